@@ -1,0 +1,96 @@
+//! documentation/index.html generated from the variable table and the model's own text.
+
+use std::fmt::Write;
+
+use crate::model::{Accessor, Causality, FmuModel};
+use crate::xml::real_to_string;
+
+/// Escape text for HTML element content and attribute values.
+pub fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn cell(value: Option<String>) -> String {
+    value.map(|v| escape(&v)).unwrap_or_default()
+}
+
+/// The documentation page shipped inside the FMU.
+pub fn index_html<M: FmuModel>() -> String {
+    let info = M::info();
+    let defaults = M::new();
+    let mut html = String::new();
+    let title = escape(info.model_name);
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\"><title>{title}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}\
+         table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:2px 6px;text-align:left}}</style>\n\
+         </head>\n<body>\n<h1>{title}</h1>\n<p>{}</p>\n{}\n<h2>Variables</h2>\n\
+         <p>Values are in SI units; the display unit is what tools may show.</p>\n<table>\n\
+         <tr><th>value reference</th><th>name</th><th>causality</th><th>type</th><th>unit</th>\
+         <th>display unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>\n",
+        escape(info.description),
+        info.documentation_html
+    );
+    for (vr, var) in M::variables().iter().enumerate() {
+        let has_start = matches!(var.causality, Causality::Parameter | Causality::Input);
+        let (unit, display, start, min, max) = match &var.accessor {
+            Accessor::Real {
+                unit,
+                display_unit,
+                min,
+                max,
+                get,
+                ..
+            } => (
+                unit.map(str::to_string),
+                display_unit.map(str::to_string),
+                has_start.then(|| real_to_string(get(&defaults))),
+                min.map(real_to_string),
+                max.map(real_to_string),
+            ),
+            Accessor::Integer { min, max, get, .. } => (
+                None,
+                None,
+                has_start.then(|| get(&defaults).to_string()),
+                min.map(|v| v.to_string()),
+                max.map(|v| v.to_string()),
+            ),
+            Accessor::Boolean { get, .. } => (
+                None,
+                None,
+                has_start.then(|| get(&defaults).to_string()),
+                None,
+                None,
+            ),
+        };
+        let _ = writeln!(
+            html,
+            "<tr><td>{vr}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(var.name),
+            var.causality.as_str(),
+            var.base_type().as_str(),
+            cell(unit),
+            cell(display),
+            cell(start),
+            cell(min),
+            cell(max),
+            escape(var.description)
+        );
+    }
+    html.push_str("</table>\n<h2>Log categories</h2>\n<ul>\n");
+    for (name, description) in crate::instance::LOG_CATEGORIES {
+        let _ = writeln!(
+            html,
+            "<li><code>{}</code>: {}</li>",
+            escape(name),
+            escape(description)
+        );
+    }
+    html.push_str("</ul>\n</body>\n</html>\n");
+    html
+}

@@ -1,0 +1,624 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine, argument checks, logging,
+//! and the typed access to the model's variable table. Pure Rust; `ffi` turns C calls into
+//! calls on this type.
+
+use std::ffi::{CStr, CString};
+
+use fmi_sys::fmi2::{
+    fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status,
+    fmi2Status_fmi2Error, fmi2Status_fmi2Fatal, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
+};
+
+use crate::model::{Accessor, BaseType, Causality, FmuModel, Variable};
+use crate::state::{self, StateError, StateReader, StateWriter};
+
+/// Log categories every FMU of this layer offers (listed in `<LogCategories>`).
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logStatusError",
+        "Errors: illegal calls, bad arguments, invalid parameters, refused states",
+    ),
+    ("logStatusWarning", "Warnings"),
+    (
+        "logStatusFatal",
+        "Fatal errors: an internal fault; the instance is unusable",
+    ),
+    ("logCalls", "Every FMI function call with its arguments"),
+];
+
+const CAT_ERROR: usize = 0;
+const CAT_WARNING: usize = 1;
+const CAT_FATAL: usize = 2;
+const CAT_CALLS: usize = 3;
+
+/// States of the FMI 2.0 co-simulation state machine (synchronous slaves only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// After fmi2Instantiate or fmi2Reset.
+    Instantiated = 1 << 0,
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    InitializationMode = 1 << 1,
+    /// Ready for fmi2DoStep.
+    StepComplete = 1 << 2,
+    /// After fmi2Terminate.
+    Terminated = 1 << 4,
+    /// After any call that returned fmi2Error.
+    Error = 1 << 5,
+    /// After a fatal fault (a caught panic): only fmi2FreeInstance is allowed.
+    Fatal = 1 << 6,
+}
+
+impl Phase {
+    fn from_u8(v: u8) -> Option<Phase> {
+        [
+            Phase::Instantiated,
+            Phase::InitializationMode,
+            Phase::StepComplete,
+            Phase::Terminated,
+            Phase::Error,
+        ]
+        .into_iter()
+        .find(|p| *p as u8 == v)
+    }
+}
+
+/// The FMI functions that act on an instance, for the state-machine table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum Call {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    Get,
+    Set,
+    GetFmuState,
+    SetFmuState,
+    FreeFmuState,
+    SerializeFmuState,
+    DeserializeFmuState,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+}
+
+const INST: u8 = Phase::Instantiated as u8;
+const INIT: u8 = Phase::InitializationMode as u8;
+const DONE: u8 = Phase::StepComplete as u8;
+const TERM: u8 = Phase::Terminated as u8;
+const ERR: u8 = Phase::Error as u8;
+const FATAL: u8 = Phase::Fatal as u8;
+
+impl Call {
+    /// The phases in which the call is legal (FMI 2.0 standard, section 4.2.4).
+    pub const fn allowed(self) -> u8 {
+        match self {
+            Call::SetDebugLogging => INST | INIT | DONE | TERM | ERR,
+            Call::FreeInstance => INST | INIT | DONE | TERM | ERR | FATAL,
+            Call::SetupExperiment | Call::EnterInitializationMode => INST,
+            Call::ExitInitializationMode => INIT,
+            Call::Terminate => DONE,
+            Call::Reset => INST | INIT | DONE | TERM | ERR,
+            Call::Get | Call::GetFmuState | Call::GetDirectionalDerivative => {
+                INIT | DONE | TERM | ERR
+            }
+            Call::Set | Call::SetRealInputDerivatives => INST | INIT | DONE,
+            Call::SetFmuState
+            | Call::FreeFmuState
+            | Call::SerializeFmuState
+            | Call::DeserializeFmuState => INST | INIT | DONE | TERM | ERR,
+            Call::GetRealOutputDerivatives => DONE | TERM | ERR,
+            Call::DoStep => DONE,
+            Call::CancelStep => 0,
+            Call::GetStatus => DONE | TERM,
+        }
+    }
+}
+
+/// A failed call: the message that goes to the logger and the status returned.
+#[derive(Debug)]
+pub struct Failure {
+    /// fmi2Error or fmi2Fatal.
+    pub status: fmi2Status,
+    /// What went wrong, naming the offending value.
+    pub message: String,
+}
+
+impl Failure {
+    /// An fmi2Error with `message`.
+    pub fn error(message: impl Into<String>) -> Self {
+        Self {
+            status: fmi2Status_fmi2Error,
+            message: message.into(),
+        }
+    }
+}
+
+/// Result of an instance operation.
+pub type CallResult<T = ()> = Result<T, Failure>;
+
+/// A snapshot for fmi2GetFMUstate: plain data, no pointers into the instance.
+#[derive(Clone)]
+pub struct Snapshot<M> {
+    model: M,
+    time: f64,
+    phase: Phase,
+}
+
+/// One instance of an FMU wrapping model `M`.
+pub struct Instance<M: FmuModel> {
+    name: CString,
+    guid: &'static str,
+    logger: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    enabled_categories: [bool; LOG_CATEGORIES.len()],
+    phase: Phase,
+    time: f64,
+    stop_time: Option<f64>,
+    model: M,
+}
+
+impl<M: FmuModel> Instance<M> {
+    /// Create an instance; `callbacks` must carry a logger (checked by the caller).
+    pub fn new(
+        name: CString,
+        guid: &'static str,
+        callbacks: &fmi2CallbackFunctions,
+        logging_on: bool,
+    ) -> Self {
+        Self {
+            name,
+            guid,
+            logger: callbacks.logger,
+            environment: callbacks.componentEnvironment,
+            enabled_categories: [logging_on; LOG_CATEGORIES.len()],
+            phase: Phase::Instantiated,
+            time: 0.0,
+            stop_time: None,
+            model: M::new(),
+        }
+    }
+
+    /// The current phase of the state machine.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Communication time reached (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Whether the master enabled `logCalls`, so callers can skip formatting otherwise.
+    pub fn logs_calls(&self) -> bool {
+        self.enabled_categories[CAT_CALLS]
+    }
+
+    /// Send `message` to the master's logger if `category` is enabled.
+    fn log(&self, category: usize, status: fmi2Status, message: &str) {
+        if !self.enabled_categories[category] {
+            return;
+        }
+        // SAFETY: both came from the master's fmi2Instantiate call.
+        unsafe {
+            send_log(
+                self.logger,
+                self.environment,
+                &self.name,
+                status,
+                LOG_CATEGORIES[category].0,
+                message,
+            )
+        };
+    }
+
+    /// Log an FMI call (only formats when `logCalls` is enabled).
+    pub fn log_call(&self, text: impl FnOnce() -> String) {
+        if self.logs_calls() {
+            self.log(CAT_CALLS, fmi2Status_fmi2OK, &text());
+        }
+    }
+
+    /// Check the state machine for `call` (named `function` in messages).
+    pub fn check_phase(&self, call: Call, function: &str) -> CallResult {
+        if call.allowed() & self.phase as u8 != 0 {
+            return Ok(());
+        }
+        Err(Failure::error(format!(
+            "{function}: illegal call in state {:?}",
+            self.phase
+        )))
+    }
+
+    /// Record a failure: log it and move to the error (or fatal) state.
+    pub fn fail(&mut self, failure: &Failure) -> fmi2Status {
+        if failure.status == fmi2Status_fmi2Fatal {
+            self.phase = Phase::Fatal;
+            self.log(CAT_FATAL, failure.status, &failure.message);
+        } else {
+            if self.phase != Phase::Fatal {
+                self.phase = Phase::Error;
+            }
+            self.log(CAT_ERROR, failure.status, &failure.message);
+        }
+        failure.status
+    }
+
+    /// Log a warning (status fmi2Warning).
+    pub fn warn(&self, message: &str) -> fmi2Status {
+        self.log(CAT_WARNING, fmi2Status_fmi2Warning, message);
+        fmi2Status_fmi2Warning
+    }
+
+    /// fmi2SetDebugLogging: enable or disable categories (all of them when `categories` is empty).
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&CStr]) -> CallResult {
+        if categories.is_empty() {
+            self.enabled_categories = [on; LOG_CATEGORIES.len()];
+            return Ok(());
+        }
+        let mut indices = Vec::with_capacity(categories.len());
+        for cat in categories {
+            let name = cat.to_string_lossy();
+            let index = LOG_CATEGORIES
+                .iter()
+                .position(|(n, _)| *n == name)
+                .ok_or_else(|| {
+                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                    Failure::error(format!(
+                        "fmi2SetDebugLogging: unknown log category {name:?} (known: {})",
+                        known.join(", ")
+                    ))
+                })?;
+            indices.push(index);
+        }
+        indices
+            .into_iter()
+            .for_each(|i| self.enabled_categories[i] = on);
+        Ok(())
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> CallResult {
+        if !start.is_finite() {
+            return Err(Failure::error(format!(
+                "fmi2SetupExperiment: startTime {start} is not finite"
+            )));
+        }
+        if let Some(stop) = stop {
+            if !(stop.is_finite() && stop >= start) {
+                return Err(Failure::error(format!(
+                    "fmi2SetupExperiment: stopTime {stop} is not a finite time at or after startTime {start}"
+                )));
+            }
+        }
+        self.time = start;
+        self.stop_time = stop;
+        Ok(())
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization(&mut self) {
+        self.phase = Phase::InitializationMode;
+    }
+
+    /// fmi2ExitInitializationMode: the model checks its parameters and prepares.
+    pub fn exit_initialization(&mut self) -> CallResult {
+        self.model
+            .initialize()
+            .map_err(|e| Failure::error(format!("fmi2ExitInitializationMode: {e}")))?;
+        self.phase = Phase::StepComplete;
+        Ok(())
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) {
+        self.phase = Phase::Terminated;
+    }
+
+    /// fmi2Reset: back to the state after fmi2Instantiate, logging settings kept.
+    pub fn reset(&mut self) {
+        self.model = M::new();
+        self.time = 0.0;
+        self.stop_time = None;
+        self.phase = Phase::Instantiated;
+    }
+
+    /// fmi2DoStep: advance by `step` from `current` (which must be the instance's time).
+    pub fn do_step(&mut self, current: f64, step: f64) -> CallResult {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(Failure::error(format!(
+                "fmi2DoStep: communicationStepSize {step} must be a finite positive number"
+            )));
+        }
+        let tolerance = 1e-9 * self.time.abs().max(step).max(1.0);
+        if !current.is_finite() || (current - self.time).abs() > tolerance {
+            return Err(Failure::error(format!(
+                "fmi2DoStep: currentCommunicationPoint {current} is not the instance's time {}",
+                self.time
+            )));
+        }
+        if let Some(stop) = self.stop_time {
+            if current + step > stop + tolerance {
+                return Err(Failure::error(format!(
+                    "fmi2DoStep: step to {} goes past stopTime {stop}",
+                    current + step
+                )));
+            }
+        }
+        self.model
+            .do_step(current, step)
+            .map_err(|e| Failure::error(format!("fmi2DoStep at t = {current}: {e}")))?;
+        self.time = current + step;
+        Ok(())
+    }
+
+    fn variable(
+        &self,
+        vr: u32,
+        expected: BaseType,
+        function: &str,
+    ) -> CallResult<&'static Variable<M>> {
+        let vars = M::variables();
+        let var = vars.get(vr as usize).ok_or_else(|| {
+            Failure::error(format!(
+                "{function}: unknown value reference {vr} (this FMU has 0..{})",
+                vars.len().saturating_sub(1)
+            ))
+        })?;
+        if var.base_type() != expected {
+            return Err(Failure::error(format!(
+                "{function}: value reference {vr} ({}) is a {}, not a {}",
+                var.name,
+                var.base_type().as_str(),
+                expected.as_str()
+            )));
+        }
+        Ok(var)
+    }
+
+    /// Whether `var` may be written now (FMI 2.0: parameters before initialisation ends,
+    /// inputs at any time).
+    fn check_settable(&self, var: &Variable<M>, vr: u32, function: &str) -> CallResult {
+        let allowed = match var.causality {
+            Causality::Input => true,
+            Causality::Parameter => {
+                matches!(self.phase, Phase::Instantiated | Phase::InitializationMode)
+            }
+            Causality::CalculatedParameter | Causality::Output => false,
+        };
+        if allowed {
+            return Ok(());
+        }
+        Err(Failure::error(format!(
+            "{function}: {} {} (value reference {vr}) cannot be set in state {:?}",
+            var.causality.as_str(),
+            var.name,
+            self.phase
+        )))
+    }
+
+    /// fmi2GetReal for one value reference.
+    pub fn get_real(&self, vr: u32) -> CallResult<f64> {
+        match &self.variable(vr, BaseType::Real, "fmi2GetReal")?.accessor {
+            Accessor::Real { get, .. } => Ok(get(&self.model)),
+            _ => unreachable!("base type checked"),
+        }
+    }
+
+    /// fmi2GetInteger for one value reference.
+    pub fn get_integer(&self, vr: u32) -> CallResult<i32> {
+        match &self
+            .variable(vr, BaseType::Integer, "fmi2GetInteger")?
+            .accessor
+        {
+            Accessor::Integer { get, .. } => Ok(get(&self.model)),
+            _ => unreachable!("base type checked"),
+        }
+    }
+
+    /// fmi2GetBoolean for one value reference.
+    pub fn get_boolean(&self, vr: u32) -> CallResult<bool> {
+        match &self
+            .variable(vr, BaseType::Boolean, "fmi2GetBoolean")?
+            .accessor
+        {
+            Accessor::Boolean { get, .. } => Ok(get(&self.model)),
+            _ => unreachable!("base type checked"),
+        }
+    }
+
+    /// fmi2GetString / fmi2SetString: this layer's models have no String variables.
+    pub fn no_string(&self, vr: u32, function: &str) -> CallResult {
+        self.variable(vr, BaseType::String, function).map(|_| ())
+    }
+
+    /// fmi2SetReal for one value reference: finite, within min/max, settable now.
+    pub fn set_real(&mut self, vr: u32, value: f64) -> CallResult {
+        let var = self.variable(vr, BaseType::Real, "fmi2SetReal")?;
+        self.check_settable(var, vr, "fmi2SetReal")?;
+        let Accessor::Real { min, max, set, .. } = &var.accessor else {
+            unreachable!("base type checked")
+        };
+        if !value.is_finite() {
+            return Err(Failure::error(format!(
+                "fmi2SetReal: {} (value reference {vr}) = {value} is not a finite number",
+                var.name
+            )));
+        }
+        check_bounds(var.name, vr, value, *min, *max)?;
+        let set = set.expect("settable variables have setters");
+        set(&mut self.model, value);
+        Ok(())
+    }
+
+    /// fmi2SetInteger for one value reference.
+    pub fn set_integer(&mut self, vr: u32, value: i32) -> CallResult {
+        let var = self.variable(vr, BaseType::Integer, "fmi2SetInteger")?;
+        self.check_settable(var, vr, "fmi2SetInteger")?;
+        let Accessor::Integer { min, max, set, .. } = &var.accessor else {
+            unreachable!("base type checked")
+        };
+        check_bounds(var.name, vr, value, *min, *max)?;
+        let set = set.expect("settable variables have setters");
+        set(&mut self.model, value);
+        Ok(())
+    }
+
+    /// fmi2SetBoolean for one value reference.
+    pub fn set_boolean(&mut self, vr: u32, value: bool) -> CallResult {
+        let var = self.variable(vr, BaseType::Boolean, "fmi2SetBoolean")?;
+        self.check_settable(var, vr, "fmi2SetBoolean")?;
+        let Accessor::Boolean { set, .. } = &var.accessor else {
+            unreachable!("base type checked")
+        };
+        let set = set.expect("settable variables have setters");
+        set(&mut self.model, value);
+        Ok(())
+    }
+
+    /// fmi2GetFMUstate: a copy of everything that determines the future.
+    pub fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            model: self.model.clone(),
+            time: self.time,
+            phase: self.phase,
+        }
+    }
+
+    /// fmi2SetFMUstate.
+    pub fn restore(&mut self, snapshot: &Snapshot<M>) {
+        self.model.clone_from(&snapshot.model);
+        self.time = snapshot.time;
+        self.phase = snapshot.phase;
+    }
+
+    /// fmi2SerializeFMUstate: the sealed byte form of a snapshot.
+    pub fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {
+        let mut w = StateWriter::default();
+        w.f64(snapshot.time);
+        w.u8(snapshot.phase as u8);
+        write_settable(&snapshot.model, &mut w);
+        snapshot.model.write_state(&mut w);
+        state::seal(self.guid, &w.into_bytes())
+    }
+
+    /// fmi2DeSerializeFMUstate: check the header and rebuild a snapshot.
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, StateError> {
+        let payload = state::unseal(self.guid, bytes)?;
+        let mut r = StateReader::new(payload);
+        let time = r.f64("time")?;
+        let phase = Phase::from_u8(r.u8("phase")?).ok_or(StateError::Invalid("phase"))?;
+        let mut model = M::new();
+        read_settable(&mut model, &mut r)?;
+        model.read_state(&mut r)?;
+        if r.remaining() != 0 {
+            return Err(StateError::TrailingBytes(r.remaining()));
+        }
+        Ok(Snapshot { model, time, phase })
+    }
+}
+
+/// Write every parameter and input through the variable table, in table order.
+fn write_settable<M: FmuModel>(model: &M, w: &mut StateWriter) {
+    for var in M::variables() {
+        match &var.accessor {
+            Accessor::Real {
+                get, set: Some(_), ..
+            } => w.f64(get(model)),
+            Accessor::Integer {
+                get, set: Some(_), ..
+            } => w.i32(get(model)),
+            Accessor::Boolean { get, set: Some(_) } => w.bool(get(model)),
+            _ => {}
+        }
+    }
+}
+
+/// Read what [`write_settable`] wrote, through the table's setters.
+fn read_settable<M: FmuModel>(model: &mut M, r: &mut StateReader<'_>) -> Result<(), StateError> {
+    for var in M::variables() {
+        match &var.accessor {
+            Accessor::Real { set: Some(set), .. } => set(model, r.f64(var.name)?),
+            Accessor::Integer { set: Some(set), .. } => set(model, r.i32(var.name)?),
+            Accessor::Boolean { set: Some(set), .. } => set(model, r.bool(var.name)?),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn check_bounds<T: PartialOrd + std::fmt::Display + Copy>(
+    name: &str,
+    vr: u32,
+    value: T,
+    min: Option<T>,
+    max: Option<T>,
+) -> CallResult {
+    let below = min.is_some_and(|m| value < m);
+    let above = max.is_some_and(|m| value > m);
+    if !(below || above) {
+        return Ok(());
+    }
+    let range = |b: Option<T>| b.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
+    Err(Failure::error(format!(
+        "{name} (value reference {vr}) = {value} is outside [{}, {}]",
+        range(min),
+        range(max)
+    )))
+}
+
+/// Call the master's logger. The message is passed as the format string with `%` doubled,
+/// so printf-style loggers print it verbatim and masters that ignore the varargs (fmpy) too.
+///
+/// # Safety
+/// `logger` and `environment` must be what the master passed to fmi2Instantiate.
+pub unsafe fn send_log(
+    logger: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: &CStr,
+    status: fmi2Status,
+    category: &str,
+    message: &str,
+) {
+    let Some(logger) = logger else { return };
+    let text = CString::new(message.replace('%', "%%").replace('\0', " "))
+        .expect("interior NULs were replaced");
+    let category = CString::new(category).expect("category names have no NUL");
+    // SAFETY: per the contract; all strings are NUL-terminated and outlive the call.
+    unsafe {
+        logger(
+            environment,
+            instance_name.as_ptr(),
+            status,
+            category.as_ptr(),
+            text.as_ptr(),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn do_step_is_legal_only_after_initialisation() {
+        let allowed = Call::DoStep.allowed();
+        assert_eq!(allowed, Phase::StepComplete as u8);
+        assert_eq!(Call::FreeInstance.allowed() & Phase::Fatal as u8, FATAL);
+        assert_eq!(Call::Get.allowed() & Phase::Instantiated as u8, 0);
+    }
+
+    #[test]
+    fn bounds_are_checked_with_a_message_naming_the_variable() {
+        let e = check_bounds("motor.resistance", 4, -1.0, Some(0.0), None).unwrap_err();
+        assert!(e.message.contains("motor.resistance"), "{}", e.message);
+        assert!(e.message.contains("-1"), "{}", e.message);
+        assert!(check_bounds("x", 0, 1.0, Some(0.0), Some(2.0)).is_ok());
+    }
+}

@@ -1,0 +1,22 @@
+//! A generic FMI 2.0 co-simulation export layer.
+//!
+//! A model implements [`FmuModel`] (a variable table plus `initialize`/`do_step` and state
+//! encoding); [`export_fmu!`] then defines the 34 `fmi2*` C functions in the model's cdylib.
+//! The layer enforces the FMI 2.0 state machine, checks every argument, routes messages through
+//! the master's logger, and never lets a Rust panic cross the C boundary.
+
+pub mod docs;
+pub mod model;
+pub mod state;
+pub mod units;
+pub mod xml;
+
+pub use model::{Accessor, BaseType, Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
+pub use units::{BaseUnit, DisplayUnit, UnitDef};
+
+pub mod ffi;
+pub mod instance;
+pub mod package;
+
+/// The FMI 2.0 C types (re-exported for [`export_fmu!`]).
+pub use fmi_sys::fmi2;

@@ -1,0 +1,349 @@
+//! What a model tells the export layer: its identity, its variable table and its behaviour.
+//!
+//! The variable table is the one source of truth: value references, `fmi2Get*`/`fmi2Set*`
+//! dispatch, the modelDescription and the HTML documentation are all derived from it.
+
+use crate::state::{StateError, StateReader, StateWriter};
+use crate::units::UnitDef;
+
+/// FMI 2.0 causality of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Set by the user before initialisation; fixed afterwards.
+    Parameter,
+    /// Computed by the model from parameters during initialisation.
+    CalculatedParameter,
+    /// Set by the master at every communication point.
+    Input,
+    /// Computed by the model; read by the master.
+    Output,
+}
+
+impl Causality {
+    /// The attribute value used in modelDescription.xml.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        }
+    }
+}
+
+/// FMI 2.0 variability; follows from the causality in this export layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    /// Fixed after initialisation (parameters and calculated parameters).
+    Fixed,
+    /// Piecewise constant (integer and boolean inputs/outputs).
+    Discrete,
+    /// Varies continuously in time (real inputs and outputs).
+    Continuous,
+}
+
+impl Variability {
+    /// The attribute value used in modelDescription.xml.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// The typed accessors of one variable. `set` is `None` for outputs and calculated parameters.
+pub enum Accessor<M> {
+    /// A Real (f64) variable with its SI unit and optional bounds.
+    Real {
+        /// Name of the unit in [`ModelInfo::units`], or `None` for a dimensionless value.
+        unit: Option<&'static str>,
+        /// Preferred display unit (one of the unit's display units).
+        display_unit: Option<&'static str>,
+        /// Physical lower bound, if the physics has one.
+        min: Option<f64>,
+        /// Physical upper bound, if the physics has one.
+        max: Option<f64>,
+        /// Reads the value.
+        get: fn(&M) -> f64,
+        /// Writes the value (parameters and inputs only).
+        set: Option<fn(&mut M, f64)>,
+    },
+    /// An Integer (i32) variable.
+    Integer {
+        /// Lower bound, if any.
+        min: Option<i32>,
+        /// Upper bound, if any.
+        max: Option<i32>,
+        /// Reads the value.
+        get: fn(&M) -> i32,
+        /// Writes the value (parameters and inputs only).
+        set: Option<fn(&mut M, i32)>,
+    },
+    /// A Boolean variable.
+    Boolean {
+        /// Reads the value.
+        get: fn(&M) -> bool,
+        /// Writes the value (parameters and inputs only).
+        set: Option<fn(&mut M, bool)>,
+    },
+}
+
+/// The FMI base type of a variable, for type checks on `fmi2Get*`/`fmi2Set*`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseType {
+    /// fmi2Real
+    Real,
+    /// fmi2Integer
+    Integer,
+    /// fmi2Boolean
+    Boolean,
+    /// fmi2String (no model here has one; kept so the type check can name it)
+    String,
+}
+
+impl BaseType {
+    /// The element name used in modelDescription.xml and in error messages.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BaseType::Real => "Real",
+            BaseType::Integer => "Integer",
+            BaseType::Boolean => "Boolean",
+            BaseType::String => "String",
+        }
+    }
+}
+
+/// One row of the variable table. Its value reference is its index in the table.
+pub struct Variable<M> {
+    /// Structured name (`amp.gain`, `omega_meas`).
+    pub name: &'static str,
+    /// What the variable is, with its unit in words.
+    pub description: &'static str,
+    /// Causality; the variability and `initial` attribute follow from it and the type.
+    pub causality: Causality,
+    /// Typed accessors and bounds.
+    pub accessor: Accessor<M>,
+    /// For an output: the inputs it depends on directly (no state in between).
+    pub direct_inputs: &'static [&'static str],
+}
+
+impl<M> Variable<M> {
+    /// A Real variable with no unit, bounds or setter yet.
+    pub const fn real(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Self {
+            name,
+            description,
+            causality,
+            accessor: Accessor::Real {
+                unit: None,
+                display_unit: None,
+                min: None,
+                max: None,
+                get,
+                set: None,
+            },
+            direct_inputs: &[],
+        }
+    }
+
+    /// An Integer variable with no bounds or setter yet.
+    pub const fn integer(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        get: fn(&M) -> i32,
+    ) -> Self {
+        Self {
+            name,
+            description,
+            causality,
+            accessor: Accessor::Integer {
+                min: None,
+                max: None,
+                get,
+                set: None,
+            },
+            direct_inputs: &[],
+        }
+    }
+
+    /// A Boolean variable with no setter yet.
+    pub const fn boolean(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        get: fn(&M) -> bool,
+    ) -> Self {
+        Self {
+            name,
+            description,
+            causality,
+            accessor: Accessor::Boolean { get, set: None },
+            direct_inputs: &[],
+        }
+    }
+
+    /// Give a Real variable its SI unit and display unit.
+    pub const fn unit(mut self, unit: &'static str, display: Option<&'static str>) -> Self {
+        if let Accessor::Real {
+            unit: ref mut u,
+            display_unit: ref mut d,
+            ..
+        } = self.accessor
+        {
+            *u = Some(unit);
+            *d = display;
+        }
+        self
+    }
+
+    /// Bound a Real variable from below.
+    pub const fn min(mut self, value: f64) -> Self {
+        if let Accessor::Real { ref mut min, .. } = self.accessor {
+            *min = Some(value);
+        }
+        self
+    }
+
+    /// Bound a Real variable from above.
+    pub const fn max(mut self, value: f64) -> Self {
+        if let Accessor::Real { ref mut max, .. } = self.accessor {
+            *max = Some(value);
+        }
+        self
+    }
+
+    /// Bound an Integer variable.
+    pub const fn int_range(mut self, lo: i32, hi: i32) -> Self {
+        if let Accessor::Integer {
+            ref mut min,
+            ref mut max,
+            ..
+        } = self.accessor
+        {
+            *min = Some(lo);
+            *max = Some(hi);
+        }
+        self
+    }
+
+    /// Make a Real parameter or input writable.
+    pub const fn set_real(mut self, setter: fn(&mut M, f64)) -> Self {
+        if let Accessor::Real { ref mut set, .. } = self.accessor {
+            *set = Some(setter);
+        }
+        self
+    }
+
+    /// Make an Integer parameter or input writable.
+    pub const fn set_integer(mut self, setter: fn(&mut M, i32)) -> Self {
+        if let Accessor::Integer { ref mut set, .. } = self.accessor {
+            *set = Some(setter);
+        }
+        self
+    }
+
+    /// Make a Boolean parameter or input writable.
+    pub const fn set_boolean(mut self, setter: fn(&mut M, bool)) -> Self {
+        if let Accessor::Boolean { ref mut set, .. } = self.accessor {
+            *set = Some(setter);
+        }
+        self
+    }
+
+    /// Declare the inputs an output depends on directly.
+    pub const fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
+        self.direct_inputs = inputs;
+        self
+    }
+}
+
+impl<M> Variable<M> {
+    /// The FMI base type.
+    pub fn base_type(&self) -> BaseType {
+        match self.accessor {
+            Accessor::Real { .. } => BaseType::Real,
+            Accessor::Integer { .. } => BaseType::Integer,
+            Accessor::Boolean { .. } => BaseType::Boolean,
+        }
+    }
+
+    /// The variability implied by causality and type.
+    pub fn variability(&self) -> Variability {
+        match (self.causality, self.base_type()) {
+            (Causality::Parameter | Causality::CalculatedParameter, _) => Variability::Fixed,
+            (_, BaseType::Real) => Variability::Continuous,
+            _ => Variability::Discrete,
+        }
+    }
+}
+
+/// Fixed facts about a model, used for the modelDescription and the documentation.
+pub struct ModelInfo {
+    /// `modelName` and title of the documentation.
+    pub model_name: &'static str,
+    /// `modelIdentifier`: the name of the shared library inside the FMU.
+    pub model_identifier: &'static str,
+    /// One-paragraph description.
+    pub description: &'static str,
+    /// Model version string.
+    pub version: &'static str,
+    /// Author or organisation.
+    pub author: &'static str,
+    /// Units the variable table refers to.
+    pub units: &'static [UnitDef],
+    /// `DefaultExperiment`: start time, stop time, tolerance and step size (s).
+    pub default_experiment: DefaultExperiment,
+    /// Longer HTML fragment describing the physics and limits, for documentation/index.html.
+    pub documentation_html: &'static str,
+}
+
+/// The `DefaultExperiment` element.
+#[derive(Clone, Copy, Debug)]
+pub struct DefaultExperiment {
+    /// Start time (s).
+    pub start_time: f64,
+    /// Stop time (s).
+    pub stop_time: f64,
+    /// Relative tolerance (dimensionless).
+    pub tolerance: f64,
+    /// Suggested communication step size (s).
+    pub step_size: f64,
+}
+
+/// A model the export layer can wrap as an FMI 2.0 co-simulation slave.
+///
+/// Implementors hold only plain data; the export layer clones them for `fmi2GetFMUstate`
+/// and serialises them through [`FmuModel::write_state`].
+pub trait FmuModel: Clone + Send + 'static {
+    /// Identity, units, log categories, documentation.
+    fn info() -> &'static ModelInfo;
+
+    /// The variable table; a variable's value reference is its index.
+    fn variables() -> &'static [Variable<Self>];
+
+    /// A model with every parameter and input at its start value.
+    fn new() -> Self;
+
+    /// Called at `fmi2ExitInitializationMode`: check parameters and prepare for stepping.
+    /// An error names the offending parameter and value.
+    fn initialize(&mut self) -> Result<(), String>;
+
+    /// Advance the model from `time` by `step` seconds (`step` > 0, inputs held constant).
+    /// Must not allocate.
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), String>;
+
+    /// Write the internal state needed to restore this model exactly. Parameters and inputs
+    /// are written by the export layer through the variable table before this is called.
+    fn write_state(&self, out: &mut StateWriter);
+
+    /// Restore what [`FmuModel::write_state`] wrote (parameters and inputs are already set).
+    fn read_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError>;
+}

@@ -1,0 +1,652 @@
+//! The azimuth drive in the time domain: amplifier with bus saturation, motor winding with
+//! back-EMF, optional compliance pair, stick-slip friction, load inertia, encoder rate filter.
+//!
+//! # Method
+//! Between friction events the drive is linear with inputs held constant over a communication
+//! step (the amplifier voltage, saturated once per step, the external torque, the sign of the
+//! Coulomb force and the quantised encoder angle). Each sub-step of at most [`MAX_SUBSTEP`] is
+//! propagated *exactly* by the matrix exponential of the augmented system `[[A, B], [0, 0]]`
+//! (zero-order hold), so any stiffness (an electrical pole at 10 kHz) and any communication
+//! step (1 s) stay stable and accurate. Friction mode changes are events located inside the
+//! sub-step by the Illinois method on the exact solution: the rate reaching zero while sliding,
+//! the applied torque exceeding the breakaway torque while stuck. At standstill the load sticks
+//! while |applied torque| ≤ breakaway torque, so there is no chatter around ω = 0.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::params::{DriveParams, ParamError};
+
+/// Number of states: current, rate, angle, two compliance states, two encoder-filter states.
+pub const N_STATES: usize = 7;
+/// Number of held inputs: amplifier voltage, external torque, Coulomb sign, quantised angle.
+const N_INPUTS: usize = 4;
+const N_AUG: usize = N_STATES + N_INPUTS;
+
+/// Longest internal sub-step (s): bounds the delay in noticing a friction event or an encoder
+/// count and sets the resolution of quantisation effects.
+pub const MAX_SUBSTEP: f64 = 1e-4;
+
+/// Events located per sub-step before the solver gives up (a stick-slip limit cycle faster
+/// than the sub-step would otherwise loop).
+const MAX_EVENTS_PER_SUBSTEP: usize = 16;
+
+// State indices.
+const I: usize = 0;
+const W: usize = 1;
+const TH: usize = 2;
+const Q1: usize = 3;
+const Q2: usize = 4;
+const Z1: usize = 5;
+const Z2: usize = 6;
+// Input indices.
+const U_V: usize = 0;
+const U_TAU: usize = 1;
+const U_SIGN: usize = 2;
+const U_THQ: usize = 3;
+
+type State = SVector<f64, N_STATES>;
+type Inputs = SVector<f64, N_INPUTS>;
+type StateMatrix = SMatrix<f64, N_STATES, N_STATES>;
+type InputMatrix = SMatrix<f64, N_STATES, N_INPUTS>;
+type Row = nalgebra::SMatrix<f64, 1, N_STATES>;
+type InputRow = nalgebra::SMatrix<f64, 1, N_INPUTS>;
+
+/// Whether the load sticks or slides, and which way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// At rest, held by static friction.
+    Stuck,
+    /// Sliding with ω > 0 (or just broken away forward).
+    Forward,
+    /// Sliding with ω < 0 (or just broken away backward).
+    Reverse,
+}
+
+impl Motion {
+    fn sign(self) -> f64 {
+        match self {
+            Motion::Stuck => 0.0,
+            Motion::Forward => 1.0,
+            Motion::Reverse => -1.0,
+        }
+    }
+
+    fn toward(torque: f64) -> Motion {
+        if torque >= 0.0 {
+            Motion::Forward
+        } else {
+            Motion::Reverse
+        }
+    }
+
+    /// Code for state serialisation.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    /// Inverse of [`Motion::code`].
+    pub fn from_code(code: u8) -> Option<Motion> {
+        [Motion::Stuck, Motion::Forward, Motion::Reverse]
+            .into_iter()
+            .find(|m| *m as u8 == code)
+    }
+}
+
+/// The linear dynamics of one friction mode: `x' = A x + B u`.
+#[derive(Clone, Copy, Debug)]
+struct ModeDynamics {
+    a: StateMatrix,
+    b: InputMatrix,
+}
+
+impl ModeDynamics {
+    /// Exact zero-order-hold propagation over `h` seconds.
+    fn propagator(&self, h: f64) -> Propagator {
+        let mut aug = SMatrix::<f64, N_AUG, N_AUG>::zeros();
+        aug.fixed_view_mut::<N_STATES, N_STATES>(0, 0)
+            .copy_from(&(self.a * h));
+        aug.fixed_view_mut::<N_STATES, N_INPUTS>(0, N_STATES)
+            .copy_from(&(self.b * h));
+        let e = aug.exp();
+        Propagator {
+            phi: e.fixed_view::<N_STATES, N_STATES>(0, 0).into_owned(),
+            gamma: e.fixed_view::<N_STATES, N_INPUTS>(0, N_STATES).into_owned(),
+        }
+    }
+}
+
+/// `x(t + h) = Φ x(t) + Γ u`.
+#[derive(Clone, Copy, Debug)]
+struct Propagator {
+    phi: StateMatrix,
+    gamma: InputMatrix,
+}
+
+impl Propagator {
+    fn apply(&self, x: &State, u: &Inputs) -> State {
+        self.phi * x + self.gamma * u
+    }
+}
+
+/// Matrices that depend only on the parameters, built once at [`Drive::prepare`].
+#[derive(Clone, Copy, Debug)]
+struct Prepared {
+    sliding: ModeDynamics,
+    stuck: ModeDynamics,
+    /// Torque applied to the load before friction, as `row · x + row_u · u`.
+    applied_x: Row,
+    applied_u: InputRow,
+    /// Sub-step length the cached propagators are for (s); 0 before the first step.
+    cached_h: f64,
+    sliding_step: Propagator,
+    stuck_step: Propagator,
+}
+
+/// Signals the drive reports at a communication point (SI units).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriveOutputs {
+    /// Load angle (rad).
+    pub theta: f64,
+    /// True load rate (rad/s).
+    pub omega: f64,
+    /// Encoder rate after differentiation and the low-pass (rad/s).
+    pub omega_meas: f64,
+    /// Load angular acceleration (rad/s²).
+    pub alpha: f64,
+    /// Winding current (A).
+    pub current: f64,
+    /// Voltage across the winding after bus saturation (V).
+    pub v_motor: f64,
+    /// Whether the amplifier is at its bus-voltage limit.
+    pub saturated: bool,
+    /// Motor shaft torque Kt·i (N·m).
+    pub motor_torque: f64,
+    /// Friction torque opposing the load (N·m); while stuck, the torque that holds it.
+    pub friction_torque: f64,
+    /// Whether the load is stuck.
+    pub stuck: bool,
+}
+
+/// The drive: parameters, state and the solver's prepared matrices.
+#[derive(Clone, Debug)]
+pub struct Drive {
+    params: DriveParams,
+    x: State,
+    motion: Motion,
+    prepared: Option<Prepared>,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Self::new(DriveParams::default())
+    }
+}
+
+impl Drive {
+    /// A drive at rest with the given parameters (checked by [`Drive::prepare`]).
+    pub fn new(params: DriveParams) -> Self {
+        Self {
+            params,
+            x: State::zeros(),
+            motion: Motion::Stuck,
+            prepared: None,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &DriveParams {
+        &self.params
+    }
+
+    /// Change parameters; the drive must be prepared again before stepping.
+    pub fn params_mut(&mut self) -> &mut DriveParams {
+        self.prepared = None;
+        &mut self.params
+    }
+
+    /// The state vector `[i, ω, θ, q1, q2, z1, z2]` and the friction mode.
+    pub fn state(&self) -> ([f64; N_STATES], Motion) {
+        (self.x.into(), self.motion)
+    }
+
+    /// Restore a state written by [`Drive::state`].
+    pub fn set_state(&mut self, x: [f64; N_STATES], motion: Motion) {
+        self.x = State::from(x);
+        self.motion = motion;
+    }
+
+    /// Validate the parameters and build the solver's matrices.
+    pub fn prepare(&mut self) -> Result<(), ParamError> {
+        self.params.validate()?;
+        let (sliding, stuck, applied_x, applied_u) = build_dynamics(&self.params);
+        let unset = Propagator {
+            phi: StateMatrix::identity(),
+            gamma: InputMatrix::zeros(),
+        };
+        self.prepared = Some(Prepared {
+            sliding,
+            stuck,
+            applied_x,
+            applied_u,
+            cached_h: 0.0,
+            sliding_step: unset,
+            stuck_step: unset,
+        });
+        Ok(())
+    }
+
+    /// Winding voltage after the amplifier, the current-loop bias and bus saturation (V).
+    pub fn winding_voltage(&self, u_cmd: f64) -> f64 {
+        let p = &self.params;
+        (p.amp_gain * u_cmd + p.resistance * p.current_bias).clamp(-p.bus_voltage, p.bus_voltage)
+    }
+
+    fn quantised_angle(&self) -> f64 {
+        let counts = self.params.encoder_counts_per_rev;
+        if counts == 0 {
+            return self.x[TH];
+        }
+        let quantum = std::f64::consts::TAU / counts as f64;
+        (self.x[TH] / quantum).floor() * quantum
+    }
+
+    fn inputs(&self, v: f64, tau_ext: f64, motion: Motion) -> Inputs {
+        Inputs::new(v, tau_ext, motion.sign(), self.quantised_angle())
+    }
+
+    /// Advance by `h` seconds with `u_cmd` (V) and `tau_ext` (N·m) held. Allocation-free.
+    pub fn step(&mut self, u_cmd: f64, tau_ext: f64, h: f64) -> Result<(), StepError> {
+        if self.prepared.is_none() {
+            return Err(StepError::NotPrepared);
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(StepError::BadStep(h));
+        }
+        if !(u_cmd.is_finite() && tau_ext.is_finite()) {
+            return Err(StepError::BadInput);
+        }
+        let substeps = (h / MAX_SUBSTEP).ceil().max(1.0);
+        let dt = h / substeps;
+        self.cache_propagators(dt);
+        let v = self.winding_voltage(u_cmd);
+        for _ in 0..substeps as u64 {
+            self.substep(v, tau_ext, dt);
+        }
+        if self.x.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(StepError::Diverged)
+        }
+    }
+
+    fn cache_propagators(&mut self, dt: f64) {
+        let p = self.prepared.as_mut().expect("checked by step");
+        if p.cached_h != dt {
+            p.sliding_step = p.sliding.propagator(dt);
+            p.stuck_step = p.stuck.propagator(dt);
+            p.cached_h = dt;
+        }
+    }
+
+    fn frictionless(&self) -> bool {
+        self.params.static_friction == 0.0 && self.params.coulomb_friction == 0.0
+    }
+
+    fn applied_torque(&self, x: &State, u: &Inputs) -> f64 {
+        let p = self.prepared.as_ref().expect("prepared");
+        (p.applied_x * x + p.applied_u * u)[0]
+    }
+
+    /// Leave standstill if the applied torque exceeds the breakaway torque; stick if sliding
+    /// has just brought the rate to exactly zero and the torque cannot move the load.
+    fn settle_mode(&mut self, v: f64, tau_ext: f64) {
+        if self.frictionless() {
+            self.motion = Motion::toward(self.x[W]);
+            return;
+        }
+        let at_rest = self.motion == Motion::Stuck || self.x[W] == 0.0;
+        if !at_rest {
+            return;
+        }
+        let u = self.inputs(v, tau_ext, Motion::Stuck);
+        let torque = self.applied_torque(&self.x, &u);
+        self.motion = if torque.abs() > self.params.breakaway_torque() {
+            Motion::toward(torque)
+        } else {
+            self.x[W] = 0.0;
+            Motion::Stuck
+        };
+    }
+
+    /// Event function: positive once the mode must change.
+    fn event_value(&self, motion: Motion, x: &State, u: &Inputs, torque_sign: f64) -> f64 {
+        match motion {
+            Motion::Stuck => {
+                torque_sign * self.applied_torque(x, u) - self.params.breakaway_torque()
+            }
+            sliding => -sliding.sign() * x[W],
+        }
+    }
+
+    fn substep(&mut self, v: f64, tau_ext: f64, dt: f64) {
+        let mut remaining = dt;
+        for _ in 0..MAX_EVENTS_PER_SUBSTEP {
+            self.settle_mode(v, tau_ext);
+            let motion = self.motion;
+            let u = self.inputs(v, tau_ext, motion);
+            let p = self.prepared.as_ref().expect("prepared");
+            let dynamics = if motion == Motion::Stuck {
+                p.stuck
+            } else {
+                p.sliding
+            };
+            let propagator = if remaining == dt {
+                if motion == Motion::Stuck {
+                    p.stuck_step
+                } else {
+                    p.sliding_step
+                }
+            } else {
+                dynamics.propagator(remaining)
+            };
+            let end = propagator.apply(&self.x, &u);
+            if self.frictionless() {
+                self.x = end;
+                return;
+            }
+            let torque_sign = self.applied_torque(&end, &u).signum();
+            if self.event_value(motion, &end, &u, torque_sign) <= 0.0 {
+                self.x = end;
+                return;
+            }
+            let g0 = self.event_value(motion, &self.x, &u, torque_sign);
+            let g1 = self.event_value(motion, &end, &u, torque_sign);
+            let t_event = self.locate(&dynamics, &u, motion, torque_sign, remaining, g0, g1);
+            self.x = dynamics.propagator(t_event).apply(&self.x, &u);
+            if motion == Motion::Stuck {
+                self.motion = Motion::toward(torque_sign);
+            } else {
+                self.x[W] = 0.0;
+            }
+            remaining -= t_event;
+            if remaining <= dt * 1e-12 {
+                return;
+            }
+        }
+    }
+
+    /// Time in `(0, h]` at which the event function crosses zero (Illinois regula falsi on
+    /// the exact solution).
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &self,
+        dynamics: &ModeDynamics,
+        u: &Inputs,
+        motion: Motion,
+        torque_sign: f64,
+        h: f64,
+        mut g_lo: f64,
+        mut g_hi: f64,
+    ) -> f64 {
+        let (mut lo, mut hi) = (0.0, h);
+        if g_lo > 0.0 {
+            return 0.0;
+        }
+        let mut side = 0i8;
+        for _ in 0..60 {
+            let t = if g_hi != g_lo {
+                hi - g_hi * (hi - lo) / (g_hi - g_lo)
+            } else {
+                0.5 * (lo + hi)
+            };
+            let t = t.clamp(lo, hi);
+            let g = self.event_value(
+                motion,
+                &dynamics.propagator(t).apply(&self.x, u),
+                u,
+                torque_sign,
+            );
+            if g > 0.0 {
+                hi = t;
+                g_hi = g;
+                if side == 1 {
+                    g_lo *= 0.5;
+                }
+                side = 1;
+            } else {
+                lo = t;
+                g_lo = g;
+                if side == -1 {
+                    g_hi *= 0.5;
+                }
+                side = -1;
+            }
+            if hi - lo <= 1e-13 * h.max(1e-300) || g == 0.0 {
+                break;
+            }
+        }
+        hi
+    }
+
+    /// The drive's signals for the inputs now applied.
+    pub fn outputs(&self, u_cmd: f64, tau_ext: f64) -> DriveOutputs {
+        let p = &self.params;
+        let v = self.winding_voltage(u_cmd);
+        let x = &self.x;
+        let current = if p.inductance > 0.0 {
+            x[I]
+        } else {
+            (v - p.kb * p.drive_ratio * x[W]) / p.resistance
+        };
+        let applied = applied_torque_of(p, x, v, tau_ext);
+        let stuck = self.motion == Motion::Stuck && !self.frictionless();
+        let friction = if stuck {
+            applied.clamp(-p.breakaway_torque(), p.breakaway_torque())
+        } else {
+            self.motion.sign() * p.coulomb_friction + p.viscous_friction * x[W]
+        };
+        let alpha = if stuck && applied.abs() <= p.breakaway_torque() {
+            0.0
+        } else {
+            (applied - friction) / p.inertia
+        };
+        DriveOutputs {
+            theta: x[TH],
+            omega: x[W],
+            omega_meas: x[Z2],
+            alpha,
+            current,
+            v_motor: v,
+            saturated: v.abs() >= p.bus_voltage,
+            motor_torque: p.kt * current,
+            friction_torque: friction,
+            stuck,
+        }
+    }
+}
+
+/// Why a step was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepError {
+    /// `prepare` was not called after the parameters changed.
+    NotPrepared,
+    /// The step size is not a finite positive number.
+    BadStep(f64),
+    /// An input is NaN or infinite.
+    BadInput,
+    /// The state became non-finite.
+    Diverged,
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StepError::NotPrepared => {
+                write!(f, "the drive was not prepared after a parameter change")
+            }
+            StepError::BadStep(h) => write!(f, "step size {h} s is not a finite positive number"),
+            StepError::BadInput => write!(f, "an input is NaN or infinite"),
+            StepError::Diverged => write!(f, "the state became non-finite"),
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
+/// Coefficients of the compliance pair normalised to unit DC gain:
+/// `k (s² + a1 s + a0) / (s² + b1 s + b0)` with `k = b0 / a0`.
+fn compliance_coefficients(p: &DriveParams) -> (f64, f64, f64, f64, f64) {
+    let c = &p.compliance;
+    let wz = std::f64::consts::TAU * c.zero_freq;
+    let wp = std::f64::consts::TAU * c.pole_freq;
+    let (a1, a0) = (2.0 * c.zero_damping * wz, wz * wz);
+    let (b1, b0) = (2.0 * c.pole_damping * wp, wp * wp);
+    (b0 / a0, a1, a0, b1, b0)
+}
+
+/// Motor torque Kt·i as a linear function of state and inputs.
+fn motor_torque_rows(p: &DriveParams) -> (Row, InputRow) {
+    let mut rx = Row::zeros();
+    let mut ru = InputRow::zeros();
+    if p.inductance > 0.0 {
+        rx[I] = p.kt;
+    } else {
+        rx[W] = -p.kt * p.kb * p.drive_ratio / p.resistance;
+        ru[U_V] = p.kt / p.resistance;
+    }
+    (rx, ru)
+}
+
+/// Torque delivered through the drive to the load, plus the external torque (N·m).
+fn applied_torque_rows(p: &DriveParams) -> (Row, InputRow) {
+    let (mut rx, mut ru) = motor_torque_rows(p);
+    if p.compliance.enabled {
+        let (k, a1, a0, b1, b0) = compliance_coefficients(p);
+        rx *= k;
+        ru *= k;
+        rx[Q1] += k * (a0 - b0);
+        rx[Q2] += k * (a1 - b1);
+    }
+    rx *= p.drive_ratio;
+    ru *= p.drive_ratio;
+    ru[U_TAU] = 1.0;
+    (rx, ru)
+}
+
+fn applied_torque_of(p: &DriveParams, x: &State, v: f64, tau_ext: f64) -> f64 {
+    let (rx, ru) = applied_torque_rows(p);
+    (rx * x)[0] + (ru * Inputs::new(v, tau_ext, 0.0, 0.0))[0]
+}
+
+/// The sliding and stuck dynamics and the applied-torque rows.
+fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow) {
+    let mut a = StateMatrix::zeros();
+    let mut b = InputMatrix::zeros();
+    if p.inductance > 0.0 {
+        a[(I, I)] = -p.resistance / p.inductance;
+        a[(I, W)] = -p.kb * p.drive_ratio / p.inductance;
+        b[(I, U_V)] = 1.0 / p.inductance;
+    }
+    let (applied_x, applied_u) = applied_torque_rows(p);
+    for j in 0..N_STATES {
+        a[(W, j)] = applied_x[j] / p.inertia;
+    }
+    a[(W, W)] -= p.viscous_friction / p.inertia;
+    b[(W, U_V)] = applied_u[U_V] / p.inertia;
+    b[(W, U_TAU)] = 1.0 / p.inertia;
+    b[(W, U_SIGN)] = -p.coulomb_friction / p.inertia;
+    a[(TH, W)] = 1.0;
+    if p.compliance.enabled {
+        let (_, _, _, b1, b0) = compliance_coefficients(p);
+        let (mx, mu) = motor_torque_rows(p);
+        a[(Q1, Q2)] = 1.0;
+        a[(Q2, Q1)] = -b0;
+        a[(Q2, Q2)] = -b1;
+        for j in 0..N_STATES {
+            a[(Q2, j)] += mx[j];
+        }
+        b[(Q2, U_V)] = mu[U_V];
+    }
+    let wc = std::f64::consts::TAU * p.encoder_filter_freq;
+    a[(Z1, Z2)] = 1.0;
+    a[(Z2, Z1)] = -wc * wc;
+    a[(Z2, Z2)] = -2.0 * p.encoder_filter_damping * wc;
+    if p.encoder_counts_per_rev == 0 {
+        a[(Z2, TH)] = wc * wc;
+    } else {
+        b[(Z2, U_THQ)] = wc * wc;
+    }
+    let sliding = ModeDynamics { a, b };
+    let mut stuck = sliding;
+    stuck.a.row_mut(W).fill(0.0);
+    stuck.b.row_mut(W).fill(0.0);
+    (sliding, stuck, applied_x, applied_u)
+}
+
+/// The drive linearised at rest with friction reduced to its viscous part and an ideal
+/// encoder: `x' = A x + B [u_cmd, tau_ext]`, outputs `C x + D u` for
+/// `[theta, omega, omega_meas, current]`. States as in [`Drive::state`].
+pub struct LinearDrive {
+    /// State matrix.
+    pub a: StateMatrix,
+    /// Input matrix for `[u_cmd (V), tau_ext (N·m)]`.
+    pub b: SMatrix<f64, N_STATES, 2>,
+    /// Output matrix for `[theta, omega, omega_meas, current]`.
+    pub c: SMatrix<f64, 4, N_STATES>,
+    /// Feedthrough.
+    pub d: SMatrix<f64, 4, 2>,
+}
+
+impl LinearDrive {
+    /// Linearise `params` (validated) about standstill, below saturation.
+    pub fn new(params: &DriveParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        let mut p = *params;
+        p.encoder_counts_per_rev = 0;
+        let (sliding, _, _, _) = build_dynamics(&p);
+        let mut b = SMatrix::<f64, N_STATES, 2>::zeros();
+        b.column_mut(0)
+            .copy_from(&(sliding.b.column(U_V) * p.amp_gain));
+        b.column_mut(1).copy_from(&sliding.b.column(U_TAU));
+        let mut c = SMatrix::<f64, 4, N_STATES>::zeros();
+        let mut d = SMatrix::<f64, 4, 2>::zeros();
+        c[(0, TH)] = 1.0;
+        c[(1, W)] = 1.0;
+        c[(2, Z2)] = 1.0;
+        if p.inductance > 0.0 {
+            c[(3, I)] = 1.0;
+        } else {
+            c[(3, W)] = -p.kb * p.drive_ratio / p.resistance;
+            d[(3, 0)] = p.amp_gain / p.resistance;
+        }
+        Ok(Self {
+            a: sliding.a,
+            b,
+            c,
+            d,
+        })
+    }
+
+    /// Complex frequency response `C (jωI − A)⁻¹ B + D` at `freq_hz` for output `output`
+    /// (0 theta, 1 omega, 2 omega_meas, 3 current) and input `input` (0 u_cmd, 1 tau_ext).
+    pub fn frequency_response(
+        &self,
+        freq_hz: f64,
+        output: usize,
+        input: usize,
+    ) -> nalgebra::Complex<f64> {
+        use nalgebra::Complex;
+        let jw = Complex::new(0.0, std::f64::consts::TAU * freq_hz);
+        let m = SMatrix::<Complex<f64>, N_STATES, N_STATES>::identity() * jw
+            - self.a.map(Complex::from);
+        let rhs = self.b.column(input).map(Complex::from);
+        let x = m
+            .lu()
+            .solve(&rhs)
+            .unwrap_or_else(|| SVector::from_element(Complex::new(f64::NAN, f64::NAN)));
+        let y: Complex<f64> = (0..N_STATES)
+            .map(|j| Complex::from(self.c[(output, j)]) * x[j])
+            .sum();
+        y + Complex::from(self.d[(output, input)])
+    }
+}

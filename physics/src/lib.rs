@@ -1,0 +1,15 @@
+//! Physics of the gimbal azimuth drive of the thesis (Chapter 2), in SI units.
+//!
+//! [`DriveParams`] holds the parameters with the thesis's values as defaults, [`Drive`]
+//! integrates the nonlinear drive (bus saturation, stick-slip friction, encoder quantisation)
+//! exactly between events, and [`LinearDrive`] is its linearisation for frequency responses
+//! and control design. Nothing here knows about FMI.
+
+pub mod drive;
+pub mod params;
+
+pub use drive::{Drive, DriveOutputs, LinearDrive, Motion, StepError, MAX_SUBSTEP, N_STATES};
+pub use params::{Compliance, DriveParams, ParamError};
+
+#[cfg(test)]
+mod tests;

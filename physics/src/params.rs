@@ -1,0 +1,259 @@
+//! Parameters of the azimuth drive, in SI units, with the thesis's values as defaults
+//! (../shared/MODEL.md §2). Names follow the dotted form used throughout the project.
+
+use std::fmt;
+
+/// Torque constant of the Kollmorgen RBE-01811-B00 (N·m/A): 44.5 oz·in/A.
+pub const KT_DEFAULT: f64 = 0.31424;
+/// Winding resistance (Ω).
+pub const RESISTANCE_DEFAULT: f64 = 5.1;
+/// Bus voltage of the DZRALTE-012L080 servo amplifier (V).
+pub const BUS_VOLTAGE_DEFAULT: f64 = 28.0;
+/// Static friction (N·m): 25 % of the maximum current times Kt (thesis eq. 2.2–2.4).
+pub const STATIC_FRICTION_DEFAULT: f64 =
+    0.25 * KT_DEFAULT * BUS_VOLTAGE_DEFAULT / RESISTANCE_DEFAULT;
+
+/// The thesis's pseudo dynamics (eq. 2.1) as a drive/structure compliance pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Compliance {
+    /// Whether the pair is in the torque path at all.
+    pub enabled: bool,
+    /// Anti-resonance (zero pair) frequency (Hz).
+    pub zero_freq: f64,
+    /// Anti-resonance damping ratio (dimensionless).
+    pub zero_damping: f64,
+    /// Resonance (pole pair) frequency (Hz).
+    pub pole_freq: f64,
+    /// Resonance damping ratio (dimensionless).
+    pub pole_damping: f64,
+}
+
+/// Every physical parameter of the drive.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveParams {
+    /// Servo amplifier voltage gain (V/V).
+    pub amp_gain: f64,
+    /// Bus voltage: the amplifier output saturates at ± this (V).
+    pub bus_voltage: f64,
+    /// Motor torque constant (N·m/A).
+    pub kt: f64,
+    /// Motor back-EMF constant (V·s/rad).
+    pub kb: f64,
+    /// Winding resistance (Ω).
+    pub resistance: f64,
+    /// Winding inductance (H); 0 gives the thesis's static motor.
+    pub inductance: f64,
+    /// Drive (Roto-Lok) ratio, motor turns per load turn (dimensionless).
+    pub drive_ratio: f64,
+    /// Load inertia about the azimuth axis (kg·m²).
+    pub inertia: f64,
+    /// Static (breakaway) friction torque (N·m).
+    pub static_friction: f64,
+    /// Coulomb (sliding) friction torque (N·m).
+    pub coulomb_friction: f64,
+    /// Viscous friction coefficient (N·m·s/rad).
+    pub viscous_friction: f64,
+    /// Current-loop bias (A): an offset current at standstill (thesis Fig. 2.11).
+    pub current_bias: f64,
+    /// The pseudo-dynamics compliance pair.
+    pub compliance: Compliance,
+    /// Encoder counts per revolution; 0 is an ideal (unquantised) encoder.
+    pub encoder_counts_per_rev: i32,
+    /// Cut-off of the 2nd-order low-pass on the differentiated encoder position (Hz).
+    pub encoder_filter_freq: f64,
+    /// Damping ratio of that low-pass (dimensionless).
+    pub encoder_filter_damping: f64,
+}
+
+impl Default for DriveParams {
+    fn default() -> Self {
+        Self {
+            amp_gain: 28.0 / 1.5,
+            bus_voltage: BUS_VOLTAGE_DEFAULT,
+            kt: KT_DEFAULT,
+            kb: KT_DEFAULT,
+            resistance: RESISTANCE_DEFAULT,
+            inductance: 0.0,
+            drive_ratio: 1.0,
+            inertia: 0.644,
+            static_friction: STATIC_FRICTION_DEFAULT,
+            coulomb_friction: STATIC_FRICTION_DEFAULT * 2.0 / 3.0,
+            viscous_friction: STATIC_FRICTION_DEFAULT,
+            current_bias: 0.0,
+            compliance: Compliance {
+                enabled: false,
+                zero_freq: 8.0,
+                zero_damping: 0.4,
+                pole_freq: 60.0,
+                pole_damping: 0.25,
+            },
+            encoder_counts_per_rev: 0,
+            encoder_filter_freq: 60.0,
+            encoder_filter_damping: std::f64::consts::FRAC_1_SQRT_2,
+        }
+    }
+}
+
+/// A parameter value the physics cannot use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamError {
+    /// Dotted parameter name (`motor.resistance`).
+    pub name: &'static str,
+    /// The offending value.
+    pub value: f64,
+    /// What it must be instead.
+    pub requirement: &'static str,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "parameter {} = {} must be {}",
+            self.name, self.value, self.requirement
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+fn require(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    requirement: &'static str,
+) -> Result<(), ParamError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError {
+            name,
+            value,
+            requirement,
+        })
+    }
+}
+
+impl DriveParams {
+    /// Maximum winding current at full bus voltage and standstill (A), thesis eq. 2.4.
+    pub fn max_current(&self) -> f64 {
+        self.bus_voltage / self.resistance
+    }
+
+    /// The force that must be exceeded to leave standstill (N·m): the larger of static and
+    /// Coulomb friction, so the model cannot chatter when Coulomb exceeds static.
+    pub fn breakaway_torque(&self) -> f64 {
+        self.static_friction.max(self.coulomb_friction)
+    }
+
+    /// Acceleration at full bus voltage from standstill, friction ignored (rad/s²), as the
+    /// thesis computes it (§2.3.3: 2.7 rad/s²).
+    pub fn max_acceleration(&self) -> f64 {
+        self.drive_ratio * self.kt * self.max_current() / self.inertia
+    }
+
+    /// Steady rate at full bus voltage, limited by back-EMF and Coulomb plus viscous
+    /// friction (rad/s); thesis Fig. 2.13.
+    pub fn max_rate(&self) -> f64 {
+        let n_kt = self.drive_ratio * self.kt;
+        let rate = (self.bus_voltage - self.resistance * self.coulomb_friction / n_kt)
+            / (self.kb * self.drive_ratio + self.resistance * self.viscous_friction / n_kt);
+        rate.max(0.0)
+    }
+
+    /// Check every value against its physical bounds; the error names the parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let c = &self.compliance;
+        require("amp.gain", self.amp_gain, self.amp_gain > 0.0, "> 0")?;
+        require(
+            "amp.bus_voltage",
+            self.bus_voltage,
+            self.bus_voltage > 0.0,
+            "> 0",
+        )?;
+        require("motor.kt", self.kt, self.kt > 0.0, "> 0")?;
+        require("motor.kb", self.kb, self.kb >= 0.0, ">= 0")?;
+        require(
+            "motor.resistance",
+            self.resistance,
+            self.resistance > 0.0,
+            "> 0",
+        )?;
+        require(
+            "motor.inductance",
+            self.inductance,
+            self.inductance >= 0.0,
+            ">= 0 (0 = static motor)",
+        )?;
+        require(
+            "drive.ratio",
+            self.drive_ratio,
+            self.drive_ratio > 0.0,
+            "> 0",
+        )?;
+        require("load.inertia", self.inertia, self.inertia > 0.0, "> 0")?;
+        require(
+            "friction.static",
+            self.static_friction,
+            self.static_friction >= 0.0,
+            ">= 0",
+        )?;
+        require(
+            "friction.coulomb",
+            self.coulomb_friction,
+            self.coulomb_friction >= 0.0,
+            ">= 0",
+        )?;
+        require(
+            "friction.viscous",
+            self.viscous_friction,
+            self.viscous_friction >= 0.0,
+            ">= 0",
+        )?;
+        require("current.bias", self.current_bias, true, "finite")?;
+        require(
+            "compliance.zero_freq",
+            c.zero_freq,
+            c.zero_freq > 0.0,
+            "> 0",
+        )?;
+        require(
+            "compliance.zero_damping",
+            c.zero_damping,
+            c.zero_damping >= 0.0,
+            ">= 0",
+        )?;
+        require(
+            "compliance.pole_freq",
+            c.pole_freq,
+            c.pole_freq > 0.0,
+            "> 0",
+        )?;
+        require(
+            "compliance.pole_damping",
+            c.pole_damping,
+            c.pole_damping > 0.0,
+            "> 0 (an undamped mode never settles)",
+        )?;
+        let counts = self.encoder_counts_per_rev as f64;
+        require(
+            "encoder.counts_per_rev",
+            counts,
+            counts >= 0.0,
+            ">= 0 (0 = ideal)",
+        )?;
+        require(
+            "encoder.filter_freq",
+            self.encoder_filter_freq,
+            self.encoder_filter_freq > 0.0,
+            "> 0",
+        )?;
+        require(
+            "encoder.filter_damping",
+            self.encoder_filter_damping,
+            self.encoder_filter_damping > 0.0,
+            "> 0",
+        )?;
+        Ok(())
+    }
+}

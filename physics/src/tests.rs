@@ -1,0 +1,258 @@
+//! Physics checks against the thesis's numbers and the solver under stiff parameters.
+// Tests start from the thesis defaults and change one thing; that reads best as assignments.
+#![allow(clippy::field_reassign_with_default)]
+
+use super::*;
+
+fn prepared(params: DriveParams) -> Drive {
+    let mut d = Drive::new(params);
+    d.prepare().expect("valid parameters");
+    d
+}
+
+/// Command (V) that gives `current` (A) at standstill through the amplifier.
+fn command_for_current(p: &DriveParams, current: f64) -> f64 {
+    current * p.resistance / p.amp_gain
+}
+
+#[test]
+fn full_command_gives_the_thesis_maximum_acceleration_without_friction() {
+    let mut p = DriveParams::default();
+    p.static_friction = 0.0;
+    p.coulomb_friction = 0.0;
+    p.viscous_friction = 0.0;
+    let d = prepared(p);
+    let out = d.outputs(1.5, 0.0);
+    assert!(out.saturated);
+    // Thesis §2.3.3: 15.3 lb·in / 5.7 lb·in·s² = 2.7 rad/s².
+    assert!((out.alpha - 2.7).abs() < 0.05, "alpha = {}", out.alpha);
+    let expected = p.kt * p.bus_voltage / p.resistance / p.inertia;
+    assert!((out.alpha - expected).abs() < 1e-12);
+}
+
+#[test]
+fn defaults_reach_the_back_emf_and_friction_limited_rate() {
+    let p = DriveParams::default();
+    let mut d = prepared(p);
+    for _ in 0..2000 {
+        d.step(1.5, 0.0, 0.01).unwrap();
+    }
+    let omega = d.outputs(1.5, 0.0).omega;
+    // Steady state: V = Kb ω + R (Fc + Fv ω) / Kt.
+    let analytic = (p.bus_voltage - p.resistance * p.coulomb_friction / p.kt)
+        / (p.kb + p.resistance * p.viscous_friction / p.kt);
+    assert!(
+        (omega - analytic).abs() < 1e-6 * analytic,
+        "{omega} vs {analytic}"
+    );
+    assert!((p.max_rate() - analytic).abs() < 1e-12);
+    assert!((omega - 3.2).abs() < 0.05, "max rate {omega}");
+}
+
+#[test]
+fn load_sticks_below_static_friction_and_breaks_away_above() {
+    let p = DriveParams::default();
+    let break_current = p.static_friction / p.kt;
+    let mut below = prepared(p);
+    for _ in 0..1000 {
+        below
+            .step(command_for_current(&p, 0.95 * break_current), 0.0, 1e-3)
+            .unwrap();
+        let out = below.outputs(0.0, 0.0);
+        assert_eq!(out.omega, 0.0);
+        assert_eq!(out.theta, 0.0);
+    }
+    let mut above = prepared(p);
+    for _ in 0..100 {
+        above
+            .step(command_for_current(&p, 1.05 * break_current), 0.0, 1e-3)
+            .unwrap();
+    }
+    assert!(above.outputs(0.0, 0.0).omega > 0.0);
+}
+
+/// Ramp the command slowly from zero in `direction` and return the current at breakaway.
+fn breakaway_current(p: DriveParams, direction: f64) -> f64 {
+    let mut d = prepared(p);
+    let rate = 0.2; // V/s on the command: 0.73 A/s of current
+    let h = 1e-3;
+    for k in 0..20_000 {
+        let u = direction * rate * k as f64 * h;
+        d.step(u, 0.0, h).unwrap();
+        let out = d.outputs(u, 0.0);
+        if out.omega != 0.0 {
+            return out.current;
+        }
+    }
+    panic!("no breakaway");
+}
+
+#[test]
+fn slow_current_ramp_reproduces_the_breakaway_measurement() {
+    let p = DriveParams::default();
+    let i_pos = breakaway_current(p, 1.0);
+    let i_neg = breakaway_current(p, -1.0);
+    let i_c = (i_pos - i_neg).abs() / 2.0;
+    // Thesis eq. 2.2–2.4: I_c = 25 % of I_max = 28 V / 5.1 Ω.
+    let fraction = i_c / p.max_current();
+    assert!(
+        (fraction - 0.25).abs() < 0.002,
+        "I_c = {i_c} A = {fraction} of I_max"
+    );
+    // Eq. 2.3: 61.2 oz·in.
+    let torque_oz_in = p.kt * i_c / 0.007_061_551_8;
+    assert!((torque_oz_in - 61.2).abs() < 0.5, "{torque_oz_in} oz.in");
+}
+
+#[test]
+fn current_bias_shifts_both_breakaway_currents() {
+    let mut p = DriveParams::default();
+    p.current_bias = 0.2;
+    let i_pos = breakaway_current(p, 1.0);
+    let i_neg = breakaway_current(p, -1.0);
+    let i_c = (i_pos - i_neg).abs() / 2.0;
+    assert!((i_c - p.static_friction / p.kt).abs() < 0.01, "I_c {i_c}");
+    // The command needed forward is smaller than backward by the bias.
+    let cmd_pos = (i_pos - p.current_bias) * p.resistance / p.amp_gain;
+    let cmd_neg = (i_neg - p.current_bias) * p.resistance / p.amp_gain;
+    assert!(cmd_pos.abs() < cmd_neg.abs(), "{cmd_pos} {cmd_neg}");
+}
+
+#[test]
+fn stops_and_stays_stopped_without_chatter() {
+    let p = DriveParams::default();
+    let mut d = prepared(p);
+    for _ in 0..500 {
+        d.step(0.5, 0.0, 1e-3).unwrap();
+    }
+    assert!(d.outputs(0.5, 0.0).omega > 0.1);
+    let mut sign_changes = 0;
+    let mut last = d.outputs(0.0, 0.0).omega;
+    for _ in 0..3000 {
+        d.step(0.0, 0.0, 1e-3).unwrap();
+        let w = d.outputs(0.0, 0.0).omega;
+        if w * last < 0.0 {
+            sign_changes += 1;
+        }
+        last = w;
+    }
+    let out = d.outputs(0.0, 0.0);
+    assert_eq!(sign_changes, 0);
+    assert!(out.stuck);
+    assert_eq!(out.omega, 0.0);
+}
+
+#[test]
+fn stiff_winding_and_one_second_steps_agree_with_fine_steps() {
+    let mut p = DriveParams::default();
+    p.inductance = p.resistance / (std::f64::consts::TAU * 1e4); // electrical pole at 10 kHz
+    p.compliance.enabled = true;
+    let mut coarse = prepared(p);
+    let mut fine = prepared(p);
+    let u = 0.8;
+    for _ in 0..3 {
+        coarse.step(u, 0.05, 1.0).unwrap();
+    }
+    for _ in 0..3000 {
+        fine.step(u, 0.05, 1e-3).unwrap();
+    }
+    let (a, _) = coarse.state();
+    let (b, _) = fine.state();
+    for k in 0..N_STATES {
+        let scale = a[k].abs().max(b[k].abs()).max(1e-9);
+        assert!(
+            (a[k] - b[k]).abs() / scale < 1e-6,
+            "state {k}: {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+    let out = coarse.outputs(u, 0.05);
+    assert!(out.omega > 1.0 && out.omega.is_finite());
+}
+
+#[test]
+fn inductance_matters_only_at_high_frequency() {
+    let mut p = DriveParams::default();
+    p.inductance = 6.197e-3;
+    let with = LinearDrive::new(&p).unwrap();
+    p.inductance = 0.0;
+    let without = LinearDrive::new(&p).unwrap();
+    let ratio =
+        |f: f64| (with.frequency_response(f, 1, 0) / without.frequency_response(f, 1, 0)).norm();
+    assert!((ratio(0.5) - 1.0).abs() < 1e-3);
+    assert!(ratio(500.0) < 0.3, "pole at 131 Hz must attenuate 500 Hz");
+}
+
+/// ω/u from the block diagram, written independently of the state-space model.
+fn block_diagram_rate_response(p: &DriveParams, f: f64) -> nalgebra::Complex<f64> {
+    use nalgebra::Complex;
+    let s = Complex::new(0.0, std::f64::consts::TAU * f);
+    let n = p.drive_ratio;
+    let c = &p.compliance;
+    let h = if c.enabled {
+        let wz = std::f64::consts::TAU * c.zero_freq;
+        let wp = std::f64::consts::TAU * c.pole_freq;
+        (s * s + 2.0 * c.zero_damping * wz * s + wz * wz)
+            / (s * s + 2.0 * c.pole_damping * wp * s + wp * wp)
+            * (wp * wp / (wz * wz))
+    } else {
+        Complex::from(1.0)
+    };
+    let winding = s * p.inductance + p.resistance;
+    let load = s * p.inertia + p.viscous_friction;
+    h * (n * p.kt * p.amp_gain) / (winding * load + h * (n * n * p.kt * p.kb))
+}
+
+#[test]
+fn state_space_matches_the_block_diagram() {
+    let mut p = DriveParams::default();
+    p.inductance = 6.197e-3;
+    p.compliance.enabled = true;
+    p.drive_ratio = 1.7;
+    let lin = LinearDrive::new(&p).unwrap();
+    for f in [0.3, 2.0, 8.0, 30.0, 60.0, 150.0] {
+        let expected = block_diagram_rate_response(&p, f);
+        let got = lin.frequency_response(f, 1, 0);
+        assert!(
+            (got - expected).norm() < 1e-9 * expected.norm(),
+            "f = {f}: {got} vs {expected}"
+        );
+        let wc = std::f64::consts::TAU * p.encoder_filter_freq;
+        let s = nalgebra::Complex::new(0.0, std::f64::consts::TAU * f);
+        let filter = wc * wc / (s * s + 2.0 * p.encoder_filter_damping * wc * s + wc * wc);
+        let meas = lin.frequency_response(f, 2, 0);
+        assert!((meas - expected * filter).norm() < 1e-9 * expected.norm());
+    }
+}
+
+#[test]
+fn quantised_encoder_rate_averages_to_the_true_rate() {
+    let mut p = DriveParams::default();
+    p.encoder_counts_per_rev = 1 << 16;
+    let mut d = prepared(p);
+    for _ in 0..3000 {
+        d.step(0.5, 0.0, 1e-3).unwrap();
+    }
+    let (mut sum_meas, mut sum_true) = (0.0, 0.0);
+    for _ in 0..1000 {
+        d.step(0.5, 0.0, 1e-3).unwrap();
+        let out = d.outputs(0.5, 0.0);
+        sum_meas += out.omega_meas;
+        sum_true += out.omega;
+    }
+    assert!(
+        (sum_meas - sum_true).abs() / sum_true < 0.01,
+        "{sum_meas} vs {sum_true}"
+    );
+}
+
+#[test]
+fn invalid_parameters_are_named() {
+    let mut d = Drive::default();
+    d.params_mut().resistance = -1.0;
+    let e = d.prepare().unwrap_err();
+    assert_eq!(e.name, "motor.resistance");
+    assert!(e.to_string().contains("-1"));
+    assert_eq!(d.step(0.0, 0.0, 1e-3), Err(StepError::NotPrepared));
+}

@@ -1,0 +1,123 @@
+//! `GimbalAzimuthPlant`: the thesis's azimuth drive (Chapter 2) as an FMI 2.0 co-simulation
+//! FMU. This crate only binds [`gimbal_physics::Drive`] to a variable table; the export layer
+//! (`fmu-export`) does everything FMI.
+
+mod variables;
+
+use fmu_export::state::{StateError, StateReader, StateWriter};
+use fmu_export::{DefaultExperiment, FmuModel, ModelInfo, Variable};
+use gimbal_physics::{Drive, Motion, N_STATES};
+
+/// The plant model behind the FMU: the drive and the inputs the master set.
+#[derive(Clone, Debug, Default)]
+pub struct PlantFmu {
+    drive: Drive,
+    /// Analog command from the DSP (V).
+    u_cmd: f64,
+    /// External torque on the load (N·m).
+    tau_ext: f64,
+    /// Whether `initialize` prepared the drive (restored with a serialized state).
+    prepared: bool,
+}
+
+static INFO: ModelInfo = ModelInfo {
+    model_name: "GimbalAzimuthPlant",
+    model_identifier: "GimbalAzimuthPlant",
+    description: "Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, \
+                  brushless torque motor with back-EMF, optional drive/structure compliance, \
+                  stick-slip friction, load inertia and encoder rate filter (physics-based \
+                  model of Chapter 2 of 'Modeling of a Gimbal Azimuth Drive and Simulation of \
+                  Control Techniques', UNM 2010).",
+    version: env!("CARGO_PKG_VERSION"),
+    author: "gimbal-fmi project",
+    units: variables::UNITS,
+    default_experiment: DefaultExperiment {
+        start_time: 0.0,
+        stop_time: 10.0,
+        tolerance: 1e-6,
+        step_size: 1e-3,
+    },
+    documentation_html: include_str!("documentation.html"),
+};
+
+impl FmuModel for PlantFmu {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn variables() -> &'static [Variable<Self>] {
+        &variables::VARIABLES
+    }
+
+    fn new() -> Self {
+        Self::default()
+    }
+
+    fn initialize(&mut self) -> Result<(), String> {
+        self.drive.prepare().map_err(|e| e.to_string())?;
+        self.prepared = true;
+        Ok(())
+    }
+
+    fn do_step(&mut self, _time: f64, step: f64) -> Result<(), String> {
+        self.drive
+            .step(self.u_cmd, self.tau_ext, step)
+            .map_err(|e| e.to_string())
+    }
+
+    fn write_state(&self, out: &mut StateWriter) {
+        let (x, motion) = self.drive.state();
+        out.f64s(&x);
+        out.u8(motion.code());
+        out.bool(self.prepared);
+    }
+
+    fn read_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        let mut x = [0.0; N_STATES];
+        input.f64s(&mut x, "drive state")?;
+        let motion = Motion::from_code(input.u8("friction mode")?)
+            .ok_or(StateError::Invalid("friction mode"))?;
+        self.prepared = input.bool("prepared flag")?;
+        if self.prepared {
+            self.drive
+                .prepare()
+                .map_err(|_| StateError::Invalid("parameters"))?;
+        }
+        self.drive.set_state(x, motion);
+        Ok(())
+    }
+}
+
+fmu_export::export_fmu!(PlantFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The committed modelDescription must be what the code generates.
+    #[test]
+    fn committed_model_description_matches_the_code() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/GimbalAzimuthPlant.xml"
+        );
+        let committed =
+            std::fs::read_to_string(path).expect("modelDescription/GimbalAzimuthPlant.xml");
+        let generated = fmu_export::xml::model_description::<PlantFmu>();
+        assert!(
+            committed == generated,
+            "modelDescription/GimbalAzimuthPlant.xml is stale: run scripts/describe and commit the result"
+        );
+    }
+
+    #[test]
+    fn every_variable_has_a_description_and_reals_have_units() {
+        for var in PlantFmu::variables() {
+            assert!(!var.description.is_empty(), "{}", var.name);
+            if let fmu_export::Accessor::Real { unit, .. } = var.accessor {
+                let dimensionless = var.description.contains("(1)");
+                assert!(unit.is_some() || dimensionless, "{} has no unit", var.name);
+            }
+        }
+    }
+}

@@ -1,0 +1,331 @@
+//! The plant's variable table: the one place that names, documents, bounds and dispatches
+//! every variable. A variable's value reference is its position here.
+
+use fmu_export::{BaseUnit, Causality, DisplayUnit, UnitDef, Variable};
+use gimbal_physics::DriveOutputs;
+
+use crate::PlantFmu;
+
+const DEG: DisplayUnit = DisplayUnit {
+    name: "deg",
+    factor: 57.29577951308232,
+};
+const OZ_IN_PER_NM: f64 = 141.61193266123496;
+
+/// Units the table refers to, with their SI base units and display units.
+pub static UNITS: &[UnitDef] = &[
+    UnitDef {
+        name: "rad",
+        base: BaseUnit { rad: 1, ..NONE },
+        display: &[DEG],
+    },
+    UnitDef {
+        name: "rad/s",
+        base: BaseUnit {
+            rad: 1,
+            s: -1,
+            ..NONE
+        },
+        display: &[
+            DisplayUnit {
+                name: "deg/s",
+                factor: 57.29577951308232,
+            },
+            DisplayUnit {
+                name: "rpm",
+                factor: 9.549296585513721,
+            },
+        ],
+    },
+    UnitDef {
+        name: "rad/s2",
+        base: BaseUnit {
+            rad: 1,
+            s: -2,
+            ..NONE
+        },
+        display: &[DisplayUnit {
+            name: "deg/s2",
+            factor: 57.29577951308232,
+        }],
+    },
+    UnitDef {
+        name: "V",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -3,
+            a: -1,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "A",
+        base: BaseUnit { a: 1, ..NONE },
+        display: &[DisplayUnit {
+            name: "mA",
+            factor: 1000.0,
+        }],
+    },
+    UnitDef {
+        name: "N.m",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            ..NONE
+        },
+        display: &[DisplayUnit {
+            name: "oz.in",
+            factor: OZ_IN_PER_NM,
+        }],
+    },
+    UnitDef {
+        name: "N.m/A",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            a: -1,
+            ..NONE
+        },
+        display: &[DisplayUnit {
+            name: "oz.in/A",
+            factor: OZ_IN_PER_NM,
+        }],
+    },
+    UnitDef {
+        name: "V.s/rad",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            a: -1,
+            rad: -1,
+        },
+        display: &[DisplayUnit {
+            name: "V/krpm",
+            factor: 104.71975511965977,
+        }],
+    },
+    UnitDef {
+        name: "N.m.s/rad",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -1,
+            rad: -1,
+            ..NONE
+        },
+        display: &[DisplayUnit {
+            name: "oz.in.s/rad",
+            factor: OZ_IN_PER_NM,
+        }],
+    },
+    UnitDef {
+        name: "Ohm",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -3,
+            a: -2,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "H",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            a: -2,
+            ..NONE
+        },
+        display: &[DisplayUnit {
+            name: "mH",
+            factor: 1000.0,
+        }],
+    },
+    UnitDef {
+        name: "kg.m2",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            ..NONE
+        },
+        display: &[
+            DisplayUnit {
+                name: "lb.in.s2",
+                factor: 8.850745791327185,
+            },
+            DisplayUnit {
+                name: "lb.in2",
+                factor: 3417.171898209399,
+            },
+        ],
+    },
+    UnitDef {
+        name: "Hz",
+        base: BaseUnit { s: -1, ..NONE },
+        display: &[],
+    },
+    UnitDef {
+        name: "s",
+        base: BaseUnit { s: 1, ..NONE },
+        display: &[DisplayUnit {
+            name: "ms",
+            factor: 1000.0,
+        }],
+    },
+];
+
+const NONE: BaseUnit = BaseUnit {
+    kg: 0,
+    m: 0,
+    s: 0,
+    a: 0,
+    rad: 0,
+};
+
+use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
+
+type V = Variable<PlantFmu>;
+
+fn out(m: &PlantFmu) -> DriveOutputs {
+    m.drive.outputs(m.u_cmd, m.tau_ext)
+}
+
+/// Every variable of the plant FMU.
+pub static VARIABLES: [Variable<PlantFmu>; 40] = [
+    // Inputs
+    V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
+        .unit("V", None)
+        .set_real(|m, v| m.u_cmd = v),
+    V::real("tau_ext", Input, "External or disturbance torque on the load, for coupling structural models (N.m)", |m| m.tau_ext)
+        .unit("N.m", Some("oz.in"))
+        .set_real(|m, v| m.tau_ext = v),
+    // Outputs
+    V::real("theta", Output, "Load angle about the azimuth axis (rad)", |m| out(m).theta)
+        .unit("rad", Some("deg")),
+    V::real("omega", Output, "True load rate (rad/s)", |m| out(m).omega)
+        .unit("rad/s", Some("deg/s")),
+    V::real("omega_meas", Output, "Measured rate: encoder angle differentiated and smoothed by the 2nd-order low-pass (rad/s)", |m| out(m).omega_meas)
+        .unit("rad/s", Some("deg/s")),
+    V::real("alpha", Output, "Load angular acceleration (rad/s2)", |m| out(m).alpha)
+        .unit("rad/s2", Some("deg/s2"))
+        .depends_on(&["u_cmd", "tau_ext"]),
+    V::real("current", Output, "Winding current (A)", |m| out(m).current)
+        .unit("A", None)
+        .depends_on(&["u_cmd"]),
+    V::real("v_motor", Output, "Voltage across the winding after bus saturation (V)", |m| out(m).v_motor)
+        .unit("V", None)
+        .depends_on(&["u_cmd"]),
+    V::real("motor_torque", Output, "Motor shaft torque Kt*i before the drive (N.m)", |m| out(m).motor_torque)
+        .unit("N.m", Some("oz.in"))
+        .depends_on(&["u_cmd"]),
+    V::real("friction_torque", Output, "Friction torque opposing the load; while stuck, the torque holding it (N.m)", |m| out(m).friction_torque)
+        .unit("N.m", Some("oz.in"))
+        .depends_on(&["u_cmd", "tau_ext"]),
+    V::boolean("saturated", Output, "True while the amplifier output is at the bus voltage", |m| out(m).saturated)
+        .depends_on(&["u_cmd"]),
+    V::boolean("stuck", Output, "True while static friction holds the load at rest", |m| out(m).stuck),
+    // Parameters
+    V::real("amp.gain", Parameter, "Servo amplifier voltage gain, 28 V / 1.5 V (1)", |m| m.drive.params().amp_gain)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().amp_gain = v),
+    V::real("amp.bus_voltage", Parameter, "Bus voltage: the amplifier output saturates at plus or minus this (V)", |m| m.drive.params().bus_voltage)
+        .unit("V", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().bus_voltage = v),
+    V::real("motor.kt", Parameter, "Motor torque constant, 44.5 oz.in/A (N.m/A)", |m| m.drive.params().kt)
+        .unit("N.m/A", Some("oz.in/A"))
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().kt = v),
+    V::real("motor.kb", Parameter, "Motor back-EMF constant; equals Kt in SI (V.s/rad)", |m| m.drive.params().kb)
+        .unit("V.s/rad", Some("V/krpm"))
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().kb = v),
+    V::real("motor.resistance", Parameter, "Winding resistance (Ohm)", |m| m.drive.params().resistance)
+        .unit("Ohm", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().resistance = v),
+    V::real("motor.inductance", Parameter, "Winding inductance; 0 is the thesis's static motor, 6.197 mH puts the electrical pole at 823 rad/s (H)", |m| m.drive.params().inductance)
+        .unit("H", Some("mH"))
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().inductance = v),
+    V::real("drive.ratio", Parameter, "Drive (Roto-Lok) ratio, motor turns per load turn (1)", |m| m.drive.params().drive_ratio)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().drive_ratio = v),
+    V::real("load.inertia", Parameter, "Load inertia about the azimuth axis, 5.7 lb.in.s2 (kg.m2)", |m| m.drive.params().inertia)
+        .unit("kg.m2", Some("lb.in.s2"))
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().inertia = v),
+    V::real("friction.static", Parameter, "Static (breakaway) friction torque, 25 % of Kt*Imax (N.m)", |m| m.drive.params().static_friction)
+        .unit("N.m", Some("oz.in"))
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().static_friction = v),
+    V::real("friction.coulomb", Parameter, "Coulomb (sliding) friction torque, 2/3 of static (N.m)", |m| m.drive.params().coulomb_friction)
+        .unit("N.m", Some("oz.in"))
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().coulomb_friction = v),
+    V::real("friction.viscous", Parameter, "Viscous friction coefficient, numerically equal to static friction (N.m.s/rad)", |m| m.drive.params().viscous_friction)
+        .unit("N.m.s/rad", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().viscous_friction = v),
+    V::real("current.bias", Parameter, "Current-loop bias: offset current at standstill, entered as R*bias at the amplifier output (A)", |m| m.drive.params().current_bias)
+        .unit("A", Some("mA"))
+        .set_real(|m, v| m.drive.params_mut().current_bias = v),
+    V::boolean("compliance.enabled", Parameter, "Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path", |m| m.drive.params().compliance.enabled)
+        .set_boolean(|m, v| m.drive.params_mut().compliance.enabled = v),
+    V::real("compliance.zero_freq", Parameter, "Anti-resonance (zero pair) frequency of the compliance (Hz)", |m| m.drive.params().compliance.zero_freq)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().compliance.zero_freq = v),
+    V::real("compliance.zero_damping", Parameter, "Anti-resonance damping ratio (1)", |m| m.drive.params().compliance.zero_damping)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().compliance.zero_damping = v),
+    V::real("compliance.pole_freq", Parameter, "Resonance (pole pair) frequency of the compliance (Hz)", |m| m.drive.params().compliance.pole_freq)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().compliance.pole_freq = v),
+    V::real("compliance.pole_damping", Parameter, "Resonance damping ratio (1)", |m| m.drive.params().compliance.pole_damping)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().compliance.pole_damping = v),
+    V::integer("encoder.counts_per_rev", Parameter, "Encoder counts per revolution; 0 is an ideal, unquantised encoder", |m| m.drive.params().encoder_counts_per_rev)
+        .int_range(0, i32::MAX)
+        .set_integer(|m, v| m.drive.params_mut().encoder_counts_per_rev = v),
+    V::real("encoder.filter_freq", Parameter, "Cut-off of the 2nd-order low-pass on the differentiated encoder angle (Hz)", |m| m.drive.params().encoder_filter_freq)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().encoder_filter_freq = v),
+    V::real("encoder.filter_damping", Parameter, "Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)", |m| m.drive.params().encoder_filter_damping)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().encoder_filter_damping = v),
+    // Calculated parameters: the thesis's headline numbers for the chosen parameters
+    V::real("motor.max_current", Calculated, "Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)", |m| m.drive.params().max_current())
+        .unit("A", None),
+    V::real("friction.breakaway_torque", Calculated, "Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)", |m| m.drive.params().breakaway_torque())
+        .unit("N.m", Some("oz.in")),
+    V::real("friction.breakaway_current", Calculated, "Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)", |m| {
+        let p = m.drive.params();
+        p.breakaway_torque() / (p.drive_ratio * p.kt)
+    })
+    .unit("A", None),
+    V::real("load.max_acceleration", Calculated, "Acceleration at full bus voltage from rest with friction ignored, thesis 2.7 rad/s2 (rad/s2)", |m| m.drive.params().max_acceleration())
+        .unit("rad/s2", Some("deg/s2")),
+    V::real("load.max_rate", Calculated, "Steady rate at full bus voltage, limited by back-EMF and friction, thesis Fig. 2.13 (rad/s)", |m| m.drive.params().max_rate())
+        .unit("rad/s", Some("deg/s")),
+    V::real("motor.electrical_pole_freq", Calculated, "Electrical pole R/(2 pi L) of the winding; 0 when the inductance is 0 (Hz)", |m| {
+        let p = m.drive.params();
+        if p.inductance > 0.0 { p.resistance / (std::f64::consts::TAU * p.inductance) } else { 0.0 }
+    })
+    .unit("Hz", None),
+    V::real("compliance.inertia_ratio", Calculated, "Total over motor-side inertia implied by a two-mass reading of the compliance pair, (pole/zero)^2 (1)", |m| {
+        let c = m.drive.params().compliance;
+        (c.pole_freq / c.zero_freq).powi(2)
+    }),
+    V::real("solver.max_substep", Calculated, "Longest internal sub-step of the exact-discretisation solver (s)", |_| gimbal_physics::MAX_SUBSTEP)
+        .unit("s", None),
+];
