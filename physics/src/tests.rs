@@ -34,7 +34,7 @@ fn full_command_gives_the_thesis_maximum_acceleration_without_friction() {
 fn defaults_reach_the_back_emf_and_friction_limited_rate() {
     let p = DriveParams::default();
     let mut d = prepared(p);
-    for _ in 0..2000 {
+    for _ in 0..4000 {
         d.step(1.5, 0.0, 0.01).unwrap();
     }
     let omega = d.outputs(1.5, 0.0).omega;

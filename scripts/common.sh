@@ -1,0 +1,39 @@
+# Shared set-up for the scripts: sourced, not run. Installs what a fresh machine lacks.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+VENV="$ROOT/.venv"
+PYTHON="$VENV/bin/python"
+
+as_root() {
+    if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi
+}
+
+# bindgen (through fmi-sys) needs libclang.
+ensure_libclang() {
+    if ! dpkg -s libclang-dev >/dev/null 2>&1; then
+        echo "== installing libclang-dev for bindgen"
+        as_root apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq libclang-dev >/dev/null
+    fi
+}
+
+# A virtual environment with the pinned requirements; rebuilt when they change.
+ensure_venv() {
+    local stamp="$VENV/.requirements"
+    if [ ! -x "$PYTHON" ] || ! cmp -s tests/requirements.txt "$stamp"; then
+        echo "== creating the Python environment (.venv)"
+        rm -rf "$VENV"
+        python3 -m venv "$VENV"
+        "$PYTHON" -m pip install -q --disable-pip-version-check -r tests/requirements.txt
+        cp tests/requirements.txt "$stamp"
+    fi
+}
+
+# Build the release cdylib and package build/fmus/GimbalAzimuthPlant.fmu.
+build_fmus() {
+    echo "== building the FMUs"
+    cargo build --release --quiet -p plant-fmu
+    ./target/release/plant-fmu-tool package \
+        --library target/release/libgimbal_azimuth_plant.so --out build/fmus
+}
