@@ -1,6 +1,8 @@
 """The packaged plant FMU: validation, modelDescription content, and the thesis's open-loop
 behaviour through fmpy's simulate_fmu."""
 
+import shutil
+import subprocess
 import zipfile
 
 import numpy as np
@@ -27,6 +29,25 @@ def test_archive_layout(plant_fmu):
     html = zipfile.ZipFile(plant_fmu).read("documentation/index.html").decode()
     for name in ["friction.static", "compliance.pole_freq", "omega_meas", "Numerical method", "Limits"]:
         assert name in html
+
+
+FMI2_CO_SIMULATION_FUNCTIONS = """
+GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment
+EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger GetBoolean
+GetString SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate
+SerializedFMUstateSize SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative
+SetRealInputDerivatives GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus
+GetIntegerStatus GetBooleanStatus GetStringStatus""".split()
+
+
+def test_library_exports_exactly_the_34_fmi2_functions(plant_dir):
+    nm = shutil.which("nm")
+    assert nm, "binutils' nm is needed to list the exported symbols"
+    so = f"{plant_dir}/binaries/linux64/GimbalAzimuthPlant.so"
+    listing = subprocess.run([nm, "-D", "--defined-only", so], check=True,
+                             capture_output=True, text=True).stdout
+    exported = sorted(line.split()[-1] for line in listing.splitlines() if line.strip())
+    assert exported == sorted("fmi2" + f for f in FMI2_CO_SIMULATION_FUNCTIONS)
 
 
 def test_every_variable_is_documented_with_units_and_legal_attributes(plant_md):

@@ -110,6 +110,59 @@ mod tests {
         );
     }
 
+    fn instance() -> fmu_export::instance::Instance<PlantFmu> {
+        // SAFETY: an all-NULL callback struct is valid (no logger: nothing is logged).
+        let callbacks: fmu_export::fmi2::fmi2CallbackFunctions = unsafe { std::mem::zeroed() };
+        let guid: &'static str = Box::leak(fmu_export::xml::guid::<PlantFmu>().into_boxed_str());
+        fmu_export::instance::Instance::new(c"test".into(), guid, &callbacks, false)
+    }
+
+    fn vr(name: &str) -> u32 {
+        PlantFmu::variables()
+            .iter()
+            .position(|v| v.name == name)
+            .unwrap() as u32
+    }
+
+    fn run(inst: &mut fmu_export::instance::Instance<PlantFmu>, steps: usize) -> Vec<f64> {
+        let mut out = Vec::new();
+        for _ in 0..steps {
+            let t = inst.time();
+            inst.set_real(vr("u_cmd"), 0.5 * (7.0 * t).sin() + 0.05)
+                .unwrap();
+            inst.do_step(t, 1e-3).unwrap();
+            out.extend(
+                ["theta", "omega", "omega_meas", "friction_torque"]
+                    .map(|n| inst.get_real(vr(n)).unwrap()),
+            );
+        }
+        out
+    }
+
+    #[test]
+    fn snapshots_and_serialized_states_rerun_bit_identically() {
+        let mut inst = instance();
+        inst.set_boolean(vr("compliance.enabled"), true).unwrap();
+        inst.set_real(vr("motor.inductance"), 6.197e-3).unwrap();
+        inst.setup_experiment(0.0, None).unwrap();
+        inst.enter_initialization();
+        inst.exit_initialization().unwrap();
+        run(&mut inst, 700);
+        let snapshot = inst.snapshot();
+        let bytes = inst.serialize(&snapshot);
+        let first = run(&mut inst, 1500);
+        inst.restore(&snapshot);
+        assert_eq!(first, run(&mut inst, 1500));
+        let mut fresh = instance();
+        let decoded = fresh.deserialize(&bytes).expect("own state");
+        fresh.restore(&decoded);
+        assert_eq!(first, run(&mut fresh, 1500));
+        let mut corrupted = bytes.clone();
+        corrupted[40] ^= 1;
+        assert!(fresh.deserialize(&corrupted).is_err());
+        assert!(fresh.deserialize(&bytes[..bytes.len() - 1]).is_err());
+    }
+
     #[test]
     fn every_variable_has_a_description_and_reals_have_units() {
         for var in PlantFmu::variables() {
