@@ -2,8 +2,8 @@
 
 use std::fmt::Write;
 
-use crate::model::{Accessor, Causality, FmuModel};
-use crate::xml::real_to_string;
+use crate::model::FmuModel;
+use crate::xml::type_attributes;
 
 /// Escape text for HTML element content and attribute values.
 pub fn escape(text: &str) -> String {
@@ -36,37 +36,20 @@ pub fn index_html<M: FmuModel>() -> String {
         info.documentation_html
     );
     for (vr, var) in M::variables().iter().enumerate() {
-        let has_start = matches!(var.causality, Causality::Parameter | Causality::Input);
-        let (unit, display, start, min, max) = match &var.accessor {
-            Accessor::Real {
-                unit,
-                display_unit,
-                min,
-                max,
-                get,
-                ..
-            } => (
-                unit.map(str::to_string),
-                display_unit.map(str::to_string),
-                has_start.then(|| real_to_string(get(&defaults))),
-                min.map(real_to_string),
-                max.map(real_to_string),
-            ),
-            Accessor::Integer { min, max, get, .. } => (
-                None,
-                None,
-                has_start.then(|| get(&defaults).to_string()),
-                min.map(|v| v.to_string()),
-                max.map(|v| v.to_string()),
-            ),
-            Accessor::Boolean { get, .. } => (
-                None,
-                None,
-                has_start.then(|| get(&defaults).to_string()),
-                None,
-                None,
-            ),
+        let attrs = type_attributes(var, &defaults);
+        let attr = |key: &str| {
+            attrs
+                .iter()
+                .find(|(k, _)| *k == key)
+                .map(|(_, v)| v.clone())
         };
+        let (unit, display, start, min, max) = (
+            attr("unit"),
+            attr("displayUnit"),
+            attr("start"),
+            attr("min"),
+            attr("max"),
+        );
         let _ = writeln!(
             html,
             "<tr><td>{vr}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\

@@ -1003,3 +1003,136 @@ macro_rules! export_fmu {
         }
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Causality, DefaultExperiment, ModelInfo, Variable};
+    use crate::state::{StateError, StateReader, StateWriter};
+
+    /// A model whose step panics when its input is positive.
+    #[derive(Clone, Default)]
+    struct Fragile {
+        x: f64,
+    }
+
+    static INFO: ModelInfo = ModelInfo {
+        model_name: "Fragile",
+        model_identifier: "Fragile",
+        description: "test model",
+        version: "0",
+        author: "tests",
+        units: &[],
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: 1e-6,
+            step_size: 1e-3,
+        },
+        documentation_html: "",
+    };
+
+    type V = Variable<Fragile>;
+    static VARIABLES: [V; 1] =
+        [V::real("x", Causality::Input, "input (1)", |m| m.x).set_real(|m, v| m.x = v)];
+
+    impl FmuModel for Fragile {
+        fn info() -> &'static ModelInfo {
+            &INFO
+        }
+        fn variables() -> &'static [Variable<Self>] {
+            &VARIABLES
+        }
+        fn new() -> Self {
+            Self::default()
+        }
+        fn initialize(&mut self) -> Result<(), String> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
+            assert!(self.x <= 0.0, "deliberate failure inside the model");
+            Ok(())
+        }
+        fn write_state(&self, _: &mut StateWriter) {}
+        fn read_state(&mut self, _: &mut StateReader<'_>) -> Result<(), StateError> {
+            Ok(())
+        }
+    }
+
+    fn callbacks() -> fmi2CallbackFunctions {
+        fmi2CallbackFunctions {
+            logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        }
+    }
+
+    #[test]
+    fn a_panic_in_the_model_becomes_fmi2_fatal_and_the_instance_stays_freeable() {
+        let guid: &'static str = Box::leak(crate::xml::guid::<Fragile>().into_boxed_str());
+        let guid_c = CString::new(guid).unwrap();
+        let cb = callbacks();
+        let c = unsafe {
+            instantiate::<Fragile>(
+                guid,
+                c"fragile".as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid_c.as_ptr(),
+                &cb,
+                1,
+            )
+        };
+        assert!(!c.is_null());
+        unsafe {
+            assert_eq!(
+                simple_call::<Fragile>(c, Call::EnterInitializationMode),
+                fmi2Status_fmi2OK
+            );
+            assert_eq!(
+                simple_call::<Fragile>(c, Call::ExitInitializationMode),
+                fmi2Status_fmi2OK
+            );
+            assert_eq!(do_step::<Fragile>(c, 0.0, 1e-3), fmi2Status_fmi2OK);
+            let vr = [0u32];
+            let one = [1.0];
+            let set = set_values::<Fragile, f64>(
+                c,
+                "fmi2SetReal",
+                vr.as_ptr(),
+                1,
+                one.as_ptr(),
+                |i, r, v| i.set_real(r, v),
+            );
+            assert_eq!(set, fmi2Status_fmi2OK);
+            assert_eq!(do_step::<Fragile>(c, 1e-3, 1e-3), fmi2Status_fmi2Fatal);
+            assert_eq!(do_step::<Fragile>(c, 1e-3, 1e-3), fmi2Status_fmi2Error);
+            assert_eq!(simple_call::<Fragile>(c, Call::Reset), fmi2Status_fmi2Error);
+            free_instance::<Fragile>(c);
+        }
+    }
+
+    #[test]
+    fn null_instances_and_wrong_guids_are_refused() {
+        let cb = callbacks();
+        let c = unsafe {
+            instantiate::<Fragile>(
+                "{a}",
+                c"x".as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                c"{b}".as_ptr(),
+                &cb,
+                1,
+            )
+        };
+        assert!(c.is_null());
+        unsafe {
+            assert_eq!(
+                do_step::<Fragile>(std::ptr::null_mut(), 0.0, 1e-3),
+                fmi2Status_fmi2Error
+            );
+            free_instance::<Fragile>(std::ptr::null_mut());
+        }
+    }
+}

@@ -162,7 +162,8 @@ fn has_start(causality: Causality) -> bool {
     matches!(causality, Causality::Parameter | Causality::Input)
 }
 
-fn type_attributes<M>(var: &Variable<M>, defaults: &M) -> Vec<(&'static str, String)> {
+/// The attributes of a variable's type element (`unit`, `displayUnit`, `min`, `max`, `start`).
+pub(crate) fn type_attributes<M>(var: &Variable<M>, defaults: &M) -> Vec<(&'static str, String)> {
     let start = has_start(var.causality);
     let mut attrs = Vec::new();
     match &var.accessor {
