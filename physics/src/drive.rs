@@ -12,7 +12,7 @@
 //! the applied torque exceeding the breakaway torque while stuck. At standstill the load sticks
 //! while |applied torque| ≤ breakaway torque, so there is no chatter around ω = 0.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::params::{DriveParams, ParamError};
 
@@ -583,6 +583,19 @@ fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow
     (sliding, stuck, applied_x, applied_u)
 }
 
+/// The rate loop's design model: `x' = A x + B u_cmd`, `omega_meas = C x`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RateLoopModel {
+    /// State matrix.
+    pub a: DMatrix<f64>,
+    /// Input matrix for `u_cmd` (V).
+    pub b: DMatrix<f64>,
+    /// Output row for `omega_meas` (rad/s).
+    pub c: DMatrix<f64>,
+    /// What each state is.
+    pub states: Vec<&'static str>,
+}
+
 /// The drive linearised at rest with friction reduced to its viscous part and an ideal
 /// encoder: `x' = A x + B [u_cmd, tau_ext]`, outputs `C x + D u` for
 /// `[theta, omega, omega_meas, current]`. States as in [`Drive::state`].
@@ -625,6 +638,46 @@ impl LinearDrive {
             c,
             d,
         })
+    }
+
+    /// The minimal model of the rate loop from `u_cmd` (V) to `omega_meas` (rad/s): the angle is
+    /// replaced by the encoder-filter error `e = z1 − θ`, so the differentiator's pole-zero
+    /// cancellation at s = 0 disappears; the current is a state only with inductance, the
+    /// compliance states only when it is enabled.
+    pub fn rate_loop(&self, params: &DriveParams) -> RateLoopModel {
+        let mut kept: Vec<(usize, &'static str)> = Vec::new();
+        if params.inductance > 0.0 {
+            kept.push((I, "current"));
+        }
+        kept.push((W, "omega"));
+        if params.compliance.enabled {
+            kept.push((Q1, "compliance.q1"));
+            kept.push((Q2, "compliance.q2"));
+        }
+        let n = kept.len() + 2;
+        let (e, z2) = (n - 2, n - 1);
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, 1);
+        for (r, &(row, _)) in kept.iter().enumerate() {
+            for (c, &(col, _)) in kept.iter().enumerate() {
+                a[(r, c)] = self.a[(row, col)];
+            }
+            b[(r, 0)] = self.b[(row, 0)];
+        }
+        let w = kept
+            .iter()
+            .position(|&(s, _)| s == W)
+            .expect("omega is always a state");
+        let wc2 = -self.a[(Z2, Z1)];
+        a[(e, z2)] = 1.0;
+        a[(e, w)] = -1.0;
+        a[(z2, e)] = -wc2;
+        a[(z2, z2)] = self.a[(Z2, Z2)];
+        let mut c = DMatrix::zeros(1, n);
+        c[(0, z2)] = 1.0;
+        let mut states: Vec<&'static str> = kept.iter().map(|&(_, name)| name).collect();
+        states.extend(["encoder.error", "omega_meas"]);
+        RateLoopModel { a, b, c, states }
     }
 
     /// Complex frequency response `C (jωI − A)⁻¹ B + D` at `freq_hz` for output `output`

@@ -8,8 +8,10 @@
 pub mod drive;
 pub mod params;
 
-pub use drive::{Drive, DriveOutputs, LinearDrive, Motion, StepError, MAX_SUBSTEP, N_STATES};
-pub use params::{Compliance, DriveParams, ParamError};
+pub use drive::{
+    Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, StepError, MAX_SUBSTEP, N_STATES,
+};
+pub use params::{Compliance, DriveParams, ParamError, UnknownParameter};
 
 #[cfg(test)]
 mod tests;

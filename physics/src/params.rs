@@ -134,7 +134,85 @@ fn require(
     }
 }
 
+/// A name that is not one of [`DriveParams::NAMES`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnknownParameter(pub String);
+
+impl fmt::Display for UnknownParameter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "unknown plant parameter {:?} (known: {})",
+            self.0,
+            DriveParams::NAMES.join(", ")
+        )
+    }
+}
+
+impl std::error::Error for UnknownParameter {}
+
 impl DriveParams {
+    /// The dotted names of every parameter, as the plant FMU names them.
+    pub const NAMES: &'static [&'static str] = &[
+        "amp.gain",
+        "amp.bus_voltage",
+        "motor.kt",
+        "motor.kb",
+        "motor.resistance",
+        "motor.inductance",
+        "drive.ratio",
+        "load.inertia",
+        "friction.static",
+        "friction.coulomb",
+        "friction.viscous",
+        "current.bias",
+        "compliance.enabled",
+        "compliance.zero_freq",
+        "compliance.zero_damping",
+        "compliance.pole_freq",
+        "compliance.pole_damping",
+        "encoder.counts_per_rev",
+        "encoder.filter_freq",
+        "encoder.filter_damping",
+    ];
+
+    /// Set a parameter by its dotted name (booleans: non-zero is true; counts are rounded).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
+        let c = &mut self.compliance;
+        let field = match name {
+            "amp.gain" => &mut self.amp_gain,
+            "amp.bus_voltage" => &mut self.bus_voltage,
+            "motor.kt" => &mut self.kt,
+            "motor.kb" => &mut self.kb,
+            "motor.resistance" => &mut self.resistance,
+            "motor.inductance" => &mut self.inductance,
+            "drive.ratio" => &mut self.drive_ratio,
+            "load.inertia" => &mut self.inertia,
+            "friction.static" => &mut self.static_friction,
+            "friction.coulomb" => &mut self.coulomb_friction,
+            "friction.viscous" => &mut self.viscous_friction,
+            "current.bias" => &mut self.current_bias,
+            "compliance.zero_freq" => &mut c.zero_freq,
+            "compliance.zero_damping" => &mut c.zero_damping,
+            "compliance.pole_freq" => &mut c.pole_freq,
+            "compliance.pole_damping" => &mut c.pole_damping,
+            "encoder.filter_freq" => &mut self.encoder_filter_freq,
+            "encoder.filter_damping" => &mut self.encoder_filter_damping,
+            "compliance.enabled" => {
+                c.enabled = value != 0.0;
+                return Ok(());
+            }
+            "encoder.counts_per_rev" => {
+                self.encoder_counts_per_rev =
+                    value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
+                return Ok(());
+            }
+            _ => return Err(UnknownParameter(name.to_string())),
+        };
+        *field = value;
+        Ok(())
+    }
+
     /// Maximum winding current at full bus voltage and standstill (A), thesis eq. 2.4.
     pub fn max_current(&self) -> f64 {
         self.bus_voltage / self.resistance

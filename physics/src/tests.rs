@@ -227,6 +227,31 @@ fn state_space_matches_the_block_diagram() {
 }
 
 #[test]
+fn rate_loop_model_has_the_same_response_with_fewer_states() {
+    for (inductance, compliance, order) in [(0.0, false, 3), (6.197e-3, true, 6)] {
+        let mut p = DriveParams::default();
+        p.inductance = inductance;
+        p.compliance.enabled = compliance;
+        let lin = LinearDrive::new(&p).unwrap();
+        let rate = lin.rate_loop(&p);
+        assert_eq!(rate.a.nrows(), order);
+        assert_eq!(rate.states.len(), order);
+        for f in [0.2, 3.0, 40.0, 300.0] {
+            let s = nalgebra::Complex::new(0.0, std::f64::consts::TAU * f);
+            let m = nalgebra::DMatrix::<nalgebra::Complex<f64>>::identity(order, order) * s
+                - rate.a.map(nalgebra::Complex::from);
+            let x = m.lu().solve(&rate.b.map(nalgebra::Complex::from)).unwrap();
+            let got = (rate.c.map(nalgebra::Complex::from) * x)[(0, 0)];
+            let expected = lin.frequency_response(f, 2, 0);
+            assert!(
+                (got - expected).norm() < 1e-9 * expected.norm(),
+                "{f} Hz: {got} vs {expected}"
+            );
+        }
+    }
+}
+
+#[test]
 fn quantised_encoder_rate_averages_to_the_true_rate() {
     let mut p = DriveParams::default();
     p.encoder_counts_per_rev = 1 << 16;

@@ -1,0 +1,153 @@
+//! Where a design model comes from: the thesis's published linear model, the plant's own
+//! linearisation (with parameter overrides), or a JSON file with `A`, `B`, `C`, `D`.
+
+use std::path::Path;
+
+use control_design::{DMatrix, StateSpace};
+use gimbal_physics::{DriveParams, LinearDrive};
+use serde::{Deserialize, Serialize};
+
+/// A design model with names for its states.
+pub struct DesignModel {
+    /// What it is, for reports.
+    pub name: String,
+    /// The model from `u_cmd` to the measured rate.
+    pub ss: StateSpace,
+    /// A name per state.
+    pub states: Vec<String>,
+}
+
+/// The thesis's published linearisation (§3.4), rate loop: the 3-state model A[2..4, 2..4],
+/// B[2..4] whose output is the rate (MODEL.md §3).
+pub fn thesis_linear() -> DesignModel {
+    let a = DMatrix::from_row_slice(
+        3,
+        3,
+        &[
+            -3.36, -457.8, -4.3098e5, -0.0038, -188.5, -1.4212e5, 0.0, 1.0, 0.0,
+        ],
+    );
+    let b = DMatrix::from_column_slice(3, 1, &[844.8, 273.63, 0.0]);
+    let c = DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]);
+    DesignModel {
+        name: "thesis-linear (published 3-state rate-loop model, thesis §3.4)".into(),
+        ss: StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).expect("consistent sizes"),
+        states: vec!["rate".into(), "pseudo.1".into(), "pseudo.2".into()],
+    }
+}
+
+/// Parse `NAME=VALUE` (for `--set`).
+pub fn parse_assignment(text: &str) -> Result<(String, f64), String> {
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("--set {text:?}: expected NAME=VALUE"))?;
+    let value = match value.trim() {
+        "true" => 1.0,
+        "false" => 0.0,
+        v => v
+            .parse::<f64>()
+            .map_err(|_| format!("--set {name}: {v:?} is not a number"))?,
+    };
+    Ok((name.trim().to_string(), value))
+}
+
+/// The plant's parameters with the overrides applied and checked.
+pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams, String> {
+    let mut params = DriveParams::default();
+    for (name, value) in overrides {
+        params
+            .set(name, *value)
+            .map_err(|e| format!("--set: {e}"))?;
+    }
+    params.validate().map_err(|e| format!("--set: {e}"))?;
+    Ok(params)
+}
+
+/// The plant FMU's own linearisation at rest (friction reduced to its viscous part): the
+/// rate loop from `u_cmd` to `omega_meas`.
+pub fn plant(overrides: &[(String, f64)]) -> Result<DesignModel, String> {
+    let params = plant_params(overrides)?;
+    let rate = LinearDrive::new(&params)
+        .map_err(|e| e.to_string())?
+        .rate_loop(&params);
+    let n = rate.a.nrows();
+    Ok(DesignModel {
+        name: "plant (GimbalAzimuthPlant linearised at rest, u_cmd -> omega_meas)".into(),
+        ss: StateSpace::new(rate.a, rate.b, rate.c, DMatrix::zeros(1, 1))
+            .map_err(|e| e.to_string())?,
+        states: rate.states.iter().take(n).map(|s| s.to_string()).collect(),
+    })
+}
+
+/// A model file: `{"A": [[..]], "B": [[..]], "C": [[..]], "D": [[..]]}` (rows of numbers).
+#[derive(Deserialize, Serialize)]
+pub struct ModelFile {
+    /// State matrix rows.
+    #[serde(rename = "A")]
+    pub a: Vec<Vec<f64>>,
+    /// Input matrix rows.
+    #[serde(rename = "B")]
+    pub b: Vec<Vec<f64>>,
+    /// Output matrix rows.
+    #[serde(rename = "C")]
+    pub c: Vec<Vec<f64>>,
+    /// Feedthrough rows (zeros when absent).
+    #[serde(rename = "D", default)]
+    pub d: Option<Vec<Vec<f64>>>,
+}
+
+/// Rows of numbers into a matrix; every row must have the same length.
+pub fn matrix(rows: &[Vec<f64>], what: &str) -> Result<DMatrix<f64>, String> {
+    let cols = rows.first().map_or(0, Vec::len);
+    if let Some((i, row)) = rows.iter().enumerate().find(|(_, r)| r.len() != cols) {
+        return Err(format!(
+            "{what}: row {} has {} entries, row 1 has {cols}",
+            i + 1,
+            row.len()
+        ));
+    }
+    Ok(DMatrix::from_fn(rows.len(), cols, |i, j| rows[i][j]))
+}
+
+/// Rows of a matrix, for JSON output.
+pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
+}
+
+/// Read a model file; errors name the file.
+pub fn from_file(path: &Path) -> Result<DesignModel, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let file: ModelFile =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let at = |what: &str| format!("{}: {what}", path.display());
+    let a = matrix(&file.a, &at("A"))?;
+    let b = matrix(&file.b, &at("B"))?;
+    let c = matrix(&file.c, &at("C"))?;
+    let d = match &file.d {
+        Some(d) => matrix(d, &at("D"))?,
+        None => DMatrix::zeros(c.nrows(), b.ncols()),
+    };
+    let ss = StateSpace::new(a, b, c, d).map_err(|e| format!("{}: {e}", path.display()))?;
+    let states = (1..=ss.order()).map(|k| format!("x{k}")).collect();
+    Ok(DesignModel {
+        name: path.display().to_string(),
+        ss,
+        states,
+    })
+}
+
+/// Resolve `--model`: `thesis-linear`, `plant`, or a path to a model file.
+pub fn load(model: &str, overrides: &[(String, f64)]) -> Result<DesignModel, String> {
+    match model {
+        "thesis-linear" => {
+            if !overrides.is_empty() {
+                return Err("--set applies to --model plant only".into());
+            }
+            Ok(thesis_linear())
+        }
+        "plant" => plant(overrides),
+        path => from_file(Path::new(path)),
+    }
+}
