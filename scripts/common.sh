@@ -30,10 +30,11 @@ ensure_venv() {
     fi
 }
 
-# Build the release cdylib and package build/fmus/GimbalAzimuthPlant.fmu.
+# Build the release binaries (the gimbal command line, the FMU cdylibs) and package
+# build/fmus/GimbalAzimuthPlant.fmu.
 build_fmus() {
-    echo "== building the FMUs"
-    cargo build --release --quiet -p plant-fmu
+    echo "== building the FMUs and the gimbal command line"
+    cargo build --release --quiet -p plant-fmu -p gimbal
     ./target/release/plant-fmu-tool package \
         --library target/release/libgimbal_azimuth_plant.so --out build/fmus
 }

@@ -35,18 +35,7 @@ pub fn is_controllable(a: &DMatrix<f64>, b: &DMatrix<f64>) -> RankTest {
         weakest_mode: Complex::from(0.0),
     };
     for lambda in poles(&a_bal) {
-        let mut m = DMatrix::<Complex<f64>>::zeros(n, n + b.ncols());
-        for i in 0..n {
-            for j in 0..n {
-                m[(i, j)] =
-                    Complex::from(a_bal[(i, j)]) - if i == j { lambda } else { Complex::from(0.0) };
-            }
-            for j in 0..b.ncols() {
-                m[(i, n + j)] = Complex::from(b_bal[(i, j)]);
-            }
-        }
-        let sigma = m.singular_values();
-        let smallest = sigma.iter().copied().fold(f64::INFINITY, f64::min) / scale;
+        let smallest = smallest_pbh_singular_value(&a_bal, &b_bal, lambda) / scale;
         if smallest < worst.margin {
             worst.margin = smallest;
             worst.weakest_mode = lambda;
@@ -54,6 +43,34 @@ pub fn is_controllable(a: &DMatrix<f64>, b: &DMatrix<f64>) -> RankTest {
     }
     worst.full_rank = n == 0 || worst.margin > RANK_TOLERANCE;
     worst
+}
+
+/// Smallest singular value of `[A − λI, B]`, through the real embedding
+/// `[[Re, −Im], [Im, Re]]` (same singular values, each twice) and an iteration-limited SVD;
+/// if that does not converge, from the eigenvalues of `M Mᵀ`.
+fn smallest_pbh_singular_value(a: &DMatrix<f64>, b: &DMatrix<f64>, lambda: Complex<f64>) -> f64 {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut real = DMatrix::<f64>::zeros(2 * n, 2 * (n + m));
+    for i in 0..n {
+        for j in 0..n {
+            let re = a[(i, j)] - if i == j { lambda.re } else { 0.0 };
+            let im = if i == j { -lambda.im } else { 0.0 };
+            real[(i, j)] = re;
+            real[(n + i, n + m + j)] = re;
+            real[(i, n + m + j)] = -im;
+            real[(n + i, j)] = im;
+        }
+        for j in 0..m {
+            real[(i, n + j)] = b[(i, j)];
+            real[(n + i, 2 * n + m + j)] = b[(i, j)];
+        }
+    }
+    let smallest = |v: &nalgebra::DVector<f64>| v.iter().copied().fold(f64::INFINITY, f64::min);
+    match nalgebra::linalg::SVD::try_new(real.clone(), false, false, f64::EPSILON, 10_000) {
+        Some(svd) => smallest(&svd.singular_values),
+        None => nalgebra::SymmetricEigen::try_new(&real * real.transpose(), f64::EPSILON, 100_000)
+            .map_or(0.0, |e| smallest(&e.eigenvalues).max(0.0).sqrt()),
+    }
 }
 
 /// Observability of `(A, C)`: controllability of the dual `(Aᵀ, Cᵀ)`.

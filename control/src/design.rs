@@ -194,7 +194,11 @@ fn symmetric_check(
     if asym > 1e-10 * m.norm().max(1e-300) {
         return Err(DesignError::BadWeight(format!("{what} is not symmetric")));
     }
-    let eig = m.clone().symmetric_eigen().eigenvalues;
+    let eig = nalgebra::SymmetricEigen::try_new(m.clone(), f64::EPSILON, 100_000)
+        .ok_or_else(|| {
+            DesignError::BadWeight(format!("{what}: eigenvalue iteration did not converge"))
+        })?
+        .eigenvalues;
     let min = eig.iter().copied().fold(f64::INFINITY, f64::min);
     let tol = 1e-12 * m.norm();
     if (definite && min <= tol) || (!definite && min < -tol) {

@@ -113,7 +113,11 @@ pub fn poles(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
     if a.nrows() == 0 {
         return Vec::new();
     }
-    let mut p: Vec<Complex<f64>> = a.clone().complex_eigenvalues().iter().copied().collect();
+    // Iteration-limited: nalgebra's unlimited Schur iteration can cycle on rare inputs.
+    let Some(schur) = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 100_000) else {
+        return vec![Complex::new(f64::NAN, f64::NAN); a.nrows()];
+    };
+    let mut p: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     p.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
     p
 }
