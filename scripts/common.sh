@@ -31,10 +31,12 @@ ensure_venv() {
 }
 
 # Build the release binaries (the gimbal command line, the FMU cdylibs) and package
-# build/fmus/GimbalAzimuthPlant.fmu.
+# build/fmus/GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
 build_fmus() {
     echo "== building the FMUs and the gimbal command line"
-    cargo build --release --quiet -p plant-fmu -p gimbal
+    cargo build --release --quiet -p plant-fmu -p controller-fmu -p gimbal
     ./target/release/plant-fmu-tool package \
         --library target/release/libgimbal_azimuth_plant.so --out build/fmus
+    ./target/release/controller-fmu-tool package \
+        --library target/release/libgimbal_rate_controller.so --out build/fmus
 }

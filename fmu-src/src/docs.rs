@@ -56,7 +56,7 @@ pub fn index_html<M: FmuModel>() -> String {
              <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape(var.name),
             var.causality.as_str(),
-            var.base_type().as_str(),
+            var.type_element(),
             cell(unit),
             cell(display),
             cell(start),

@@ -490,6 +490,35 @@ pub unsafe fn unsupported<M: FmuModel>(
     }
 }
 
+/// fmi2GetDirectionalDerivative.
+///
+/// # Safety
+/// See [`with_instance`]; the arrays must hold the given numbers of elements.
+pub unsafe fn directional_derivative<M: FmuModel>(
+    c: fmi2Component,
+    unknown: *const fmi2ValueReference,
+    n_unknown: usize,
+    known: *const fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const fmi2Real,
+    dv_unknown: *mut fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(
+            c,
+            Call::GetDirectionalDerivative,
+            "fmi2GetDirectionalDerivative",
+            |inst| {
+                let unknowns = slice(unknown, n_unknown, "vUnknown_ref")?;
+                let knowns = slice(known, n_known, "vKnown_ref")?;
+                let seed = slice(dv_known, n_known, "dvKnown")?;
+                let result = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
+                inst.directional_derivative(unknowns, knowns, seed, result)
+            },
+        )
+    }
+}
+
 /// fmi2DoStep.
 ///
 /// # Safety
@@ -566,8 +595,6 @@ macro_rules! export_fmu {
                 GUID.get_or_init(|| $crate::xml::guid::<M>())
             }
 
-            const NO_DERIVATIVES: &str =
-                "providesDirectionalDerivative is false in the modelDescription";
             const NO_INTERPOLATION: &str =
                 "canInterpolateInputs is false and maxOutputDerivativeOrder is 0";
             const SYNCHRONOUS: &str = "this FMU steps synchronously; there is no pending step";
@@ -782,19 +809,16 @@ macro_rules! export_fmu {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
-                _unknown: *const fmi2ValueReference,
-                _n_unknown: usize,
-                _known: *const fmi2ValueReference,
-                _n_known: usize,
-                _dv_known: *const fmi2Real,
-                _dv_unknown: *mut fmi2Real,
+                unknown: *const fmi2ValueReference,
+                n_unknown: usize,
+                known: *const fmi2ValueReference,
+                n_known: usize,
+                dv_known: *const fmi2Real,
+                dv_unknown: *mut fmi2Real,
             ) -> fmi2Status {
                 unsafe {
-                    rt::unsupported::<M>(
-                        c,
-                        Call::GetDirectionalDerivative,
-                        "fmi2GetDirectionalDerivative",
-                        NO_DERIVATIVES,
+                    rt::directional_derivative::<M>(
+                        c, unknown, n_unknown, known, n_known, dv_known, dv_unknown,
                     )
                 }
             }

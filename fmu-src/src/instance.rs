@@ -461,10 +461,12 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_integer(&mut self, vr: u32, value: i32) -> CallResult {
         let var = self.variable(vr, BaseType::Integer, "fmi2SetInteger")?;
         self.check_settable(var, vr, "fmi2SetInteger")?;
-        let Accessor::Integer { min, max, set, .. } = &var.accessor else {
-            unreachable!("base type checked")
+        let (min, max, set) = match &var.accessor {
+            Accessor::Integer { min, max, set, .. } => (*min, *max, set),
+            Accessor::Enumeration { items, set, .. } => (Some(1), Some(items.len() as i32), set),
+            _ => unreachable!("base type checked"),
         };
-        check_bounds(var.name, vr, value, *min, *max)?;
+        check_bounds(var.name, vr, value, min, max)?;
         let set = set.expect("settable variables have setters");
         set(&mut self.model, value);
         Ok(())
@@ -479,6 +481,63 @@ impl<M: FmuModel> Instance<M> {
         };
         let set = set.expect("settable variables have setters");
         set(&mut self.model, value);
+        Ok(())
+    }
+
+    /// fmi2GetDirectionalDerivative: `dv_unknown = (∂outputs/∂inputs) · dv_known` at the current
+    /// state, by a central difference along the seed direction on copies of the model (the
+    /// outputs here are piecewise linear in the inputs, so this is exact away from the kinks
+    /// of saturation and friction). Unknowns must be Real outputs, knowns Real inputs.
+    pub fn directional_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        result: &mut [f64],
+    ) -> CallResult {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        let setters: Vec<(fn(&mut M, f64), f64)> = knowns
+            .iter()
+            .zip(seed)
+            .map(|(&vr, &dv)| {
+                let var = self.variable(vr, BaseType::Real, F)?;
+                match (&var.accessor, var.causality) {
+                    (Accessor::Real { get, set: Some(set), .. }, Causality::Input) if dv.is_finite() => {
+                        Ok((*set, get(&self.model)))
+                    }
+                    _ => Err(Failure::error(format!(
+                        "{F}: known {} (value reference {vr}) must be a Real input with a finite seed",
+                        var.name
+                    ))),
+                }
+            })
+            .collect::<CallResult<_>>()?;
+        let getters: Vec<fn(&M) -> f64> = unknowns
+            .iter()
+            .map(|&vr| {
+                let var = self.variable(vr, BaseType::Real, F)?;
+                match (&var.accessor, var.causality) {
+                    (Accessor::Real { get, .. }, Causality::Output) => Ok(*get),
+                    _ => Err(Failure::error(format!(
+                        "{F}: unknown {} (value reference {vr}) must be a Real output",
+                        var.name
+                    ))),
+                }
+            })
+            .collect::<CallResult<_>>()?;
+        let scale = setters.iter().map(|(_, u)| u.abs()).fold(1.0, f64::max);
+        let delta = 1e-6 * scale;
+        let perturbed = |sign: f64| {
+            let mut model = self.model.clone();
+            for ((set, u), dv) in setters.iter().zip(seed) {
+                set(&mut model, u + sign * delta * dv);
+            }
+            model
+        };
+        let (plus, minus) = (perturbed(1.0), perturbed(-1.0));
+        for (out, get) in result.iter_mut().zip(&getters) {
+            *out = (get(&plus) - get(&minus)) / (2.0 * delta);
+        }
         Ok(())
     }
 
@@ -545,7 +604,8 @@ fn read_settable<M: FmuModel>(model: &mut M, r: &mut StateReader<'_>) -> Result<
     for var in M::variables() {
         match &var.accessor {
             Accessor::Real { set: Some(set), .. } => set(model, r.f64(var.name)?),
-            Accessor::Integer { set: Some(set), .. } => set(model, r.i32(var.name)?),
+            Accessor::Integer { set: Some(set), .. }
+            | Accessor::Enumeration { set: Some(set), .. } => set(model, r.i32(var.name)?),
             Accessor::Boolean { set: Some(set), .. } => set(model, r.bool(var.name)?),
             _ => {}
         }

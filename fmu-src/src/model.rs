@@ -81,6 +81,17 @@ pub enum Accessor<M> {
         /// Writes the value (parameters and inputs only).
         set: Option<fn(&mut M, i32)>,
     },
+    /// An Enumeration variable (an Integer on the C side, values 1..=items.len()).
+    Enumeration {
+        /// Name of its `<SimpleType>` in `<TypeDefinitions>`.
+        type_name: &'static str,
+        /// Items in value order (value 1 first): name and description.
+        items: &'static [(&'static str, &'static str)],
+        /// Reads the value.
+        get: fn(&M) -> i32,
+        /// Writes the value (parameters and inputs only).
+        set: Option<fn(&mut M, i32)>,
+    },
     /// A Boolean variable.
     Boolean {
         /// Reads the value.
@@ -174,6 +185,29 @@ impl<M> Variable<M> {
         }
     }
 
+    /// An Enumeration variable of type `type_name` with `items` (value 1 first).
+    pub const fn enumeration(
+        name: &'static str,
+        causality: Causality,
+        description: &'static str,
+        type_name: &'static str,
+        items: &'static [(&'static str, &'static str)],
+        get: fn(&M) -> i32,
+    ) -> Self {
+        Self {
+            name,
+            description,
+            causality,
+            accessor: Accessor::Enumeration {
+                type_name,
+                items,
+                get,
+                set: None,
+            },
+            direct_inputs: &[],
+        }
+    }
+
     /// A Boolean variable with no setter yet.
     pub const fn boolean(
         name: &'static str,
@@ -242,10 +276,13 @@ impl<M> Variable<M> {
         self
     }
 
-    /// Make an Integer parameter or input writable.
+    /// Make an Integer or Enumeration parameter or input writable.
     pub const fn set_integer(mut self, setter: fn(&mut M, i32)) -> Self {
-        if let Accessor::Integer { ref mut set, .. } = self.accessor {
-            *set = Some(setter);
+        match self.accessor {
+            Accessor::Integer { ref mut set, .. } | Accessor::Enumeration { ref mut set, .. } => {
+                *set = Some(setter);
+            }
+            _ => {}
         }
         self
     }
@@ -270,8 +307,16 @@ impl<M> Variable<M> {
     pub fn base_type(&self) -> BaseType {
         match self.accessor {
             Accessor::Real { .. } => BaseType::Real,
-            Accessor::Integer { .. } => BaseType::Integer,
+            Accessor::Integer { .. } | Accessor::Enumeration { .. } => BaseType::Integer,
             Accessor::Boolean { .. } => BaseType::Boolean,
+        }
+    }
+
+    /// The type element name in modelDescription.xml (`Real`, `Integer`, `Enumeration`, ...).
+    pub fn type_element(&self) -> &'static str {
+        match self.accessor {
+            Accessor::Enumeration { .. } => "Enumeration",
+            _ => self.base_type().as_str(),
         }
     }
 

@@ -17,7 +17,7 @@ const CAPABILITIES: &[(&str, &str)] = &[
     ("canNotUseMemoryManagementFunctions", "true"),
     ("canGetAndSetFMUstate", "true"),
     ("canSerializeFMUstate", "true"),
-    ("providesDirectionalDerivative", "false"),
+    ("providesDirectionalDerivative", "true"),
 ];
 
 /// Placeholder hashed in place of the GUID when the GUID itself is derived.
@@ -76,6 +76,7 @@ fn write_document<M: FmuModel>(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Resul
                 .with_attributes(CAPABILITIES.iter().copied())
                 .write_empty()?;
             write_units::<M>(w)?;
+            write_type_definitions::<M>(w)?;
             write_log_categories(w)?;
             write_default_experiment::<M>(w)?;
             write_variables::<M>(w)?;
@@ -113,6 +114,46 @@ fn write_units<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
                                 .with_attribute(("factor", real_to_string(d.factor).as_str()))
                                 .write_empty()?;
                         }
+                        Ok(())
+                    })?;
+            }
+            Ok(())
+        })?;
+    Ok(())
+}
+
+/// `<TypeDefinitions>`: one `<SimpleType>` per enumeration type the table uses.
+fn write_type_definitions<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
+    let mut types: Vec<(&str, &[(&str, &str)])> = Vec::new();
+    for var in M::variables() {
+        if let Accessor::Enumeration {
+            type_name, items, ..
+        } = var.accessor
+        {
+            if !types.iter().any(|(n, _)| *n == type_name) {
+                types.push((type_name, items));
+            }
+        }
+    }
+    if types.is_empty() {
+        return Ok(());
+    }
+    w.create_element("TypeDefinitions")
+        .write_inner_content(|w| {
+            for (name, items) in &types {
+                w.create_element("SimpleType")
+                    .with_attribute(("name", *name))
+                    .write_inner_content(|w| {
+                        w.create_element("Enumeration").write_inner_content(|w| {
+                            for (k, (item, description)) in items.iter().enumerate() {
+                                w.create_element("Item")
+                                    .with_attribute(("name", *item))
+                                    .with_attribute(("value", (k + 1).to_string().as_str()))
+                                    .with_attribute(("description", *description))
+                                    .write_empty()?;
+                            }
+                            Ok(())
+                        })?;
                         Ok(())
                     })?;
             }
@@ -190,6 +231,12 @@ pub(crate) fn type_attributes<M>(var: &Variable<M>, defaults: &M) -> Vec<(&'stat
                 attrs.push(("start", get(defaults).to_string()));
             }
         }
+        Accessor::Enumeration { type_name, get, .. } => {
+            attrs.push(("declaredType", type_name.to_string()));
+            if start {
+                attrs.push(("start", get(defaults).to_string()));
+            }
+        }
         Accessor::Boolean { get, .. } => {
             if start {
                 attrs.push(("start", get(defaults).to_string()));
@@ -216,7 +263,7 @@ fn write_variables<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
                 w.create_element("ScalarVariable")
                     .with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str())))
                     .write_inner_content(|w| {
-                        w.create_element(var.base_type().as_str())
+                        w.create_element(var.type_element())
                             .with_attributes(type_attrs.iter().map(|(n, v)| (*n, v.as_str())))
                             .write_empty()?;
                         Ok(())

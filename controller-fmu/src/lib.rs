@@ -1,0 +1,520 @@
+//! `GimbalRateController`: the DSP's rate loop (thesis Chapter 3) as an FMI 2.0 co-simulation
+//! FMU. This crate only binds [`gimbal_controller::RateController`] to a variable table.
+
+use fmu_export::state::{StateError, StateReader, StateWriter};
+use fmu_export::{
+    BaseUnit, Causality, DefaultExperiment, DisplayUnit, FmuModel, ModelInfo, UnitDef, Variable,
+};
+use gimbal_controller::{DesignModel, Filterset, Law, RateController, MAX_ORDER};
+
+/// The controller model behind the FMU.
+#[derive(Clone, Debug, Default)]
+pub struct ControllerFmu {
+    ctl: RateController,
+    /// Commanded rate (rad/s).
+    rate_cmd: f64,
+    /// Measured rate from the encoder (rad/s).
+    omega_meas: f64,
+    /// Measured angle (rad).
+    theta: f64,
+    /// Time of the first step: sample instants are counted from it (s).
+    start: Option<f64>,
+    /// Whether `initialize` succeeded (restored with a serialized state).
+    prepared: bool,
+}
+
+const NONE: BaseUnit = BaseUnit {
+    kg: 0,
+    m: 0,
+    s: 0,
+    a: 0,
+    rad: 0,
+};
+const DEG: f64 = 57.29577951308232;
+
+static UNITS: &[UnitDef] = &[
+    UnitDef {
+        name: "rad",
+        base: BaseUnit { rad: 1, ..NONE },
+        display: &[DisplayUnit {
+            name: "deg",
+            factor: DEG,
+        }],
+    },
+    UnitDef {
+        name: "rad/s",
+        base: BaseUnit {
+            rad: 1,
+            s: -1,
+            ..NONE
+        },
+        display: &[
+            DisplayUnit {
+                name: "deg/s",
+                factor: DEG,
+            },
+            DisplayUnit {
+                name: "rpm",
+                factor: 9.549296585513721,
+            },
+        ],
+    },
+    UnitDef {
+        name: "V",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -3,
+            a: -1,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "V.s/rad",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            a: -1,
+            rad: -1,
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "Hz",
+        base: BaseUnit { s: -1, ..NONE },
+        display: &[],
+    },
+    UnitDef {
+        name: "s",
+        base: BaseUnit { s: 1, ..NONE },
+        display: &[DisplayUnit {
+            name: "ms",
+            factor: 1000.0,
+        }],
+    },
+];
+
+static INFO: ModelInfo = ModelInfo {
+    model_name: "GimbalRateController",
+    model_identifier: "GimbalRateController",
+    description: "Sampled rate-loop controller of the gimbal azimuth axis: the thesis's classical \
+                  filterset (PI, lead, low-pass) or observer-based state feedback by pole \
+                  placement or LQR, with output saturation and anti-windup.",
+    version: env!("CARGO_PKG_VERSION"),
+    author: "gimbal-fmi project",
+    units: UNITS,
+    default_experiment: DefaultExperiment {
+        start_time: 0.0,
+        stop_time: 2.0,
+        tolerance: 1e-6,
+        step_size: 1e-3,
+    },
+    documentation_html: include_str!("documentation.html"),
+};
+
+static LAWS: &[(&str, &str)] = &[
+    (
+        "classical",
+        "PI, lead and low-pass filterset on the rate error (thesis 3.3)",
+    ),
+    (
+        "pole_placement",
+        "observer-based state feedback, gains by pole placement (thesis 3.4)",
+    ),
+    (
+        "lqr",
+        "observer-based state feedback, gains by LQR (thesis 3.4)",
+    ),
+];
+static FILTERSETS: &[(&str, &str)] = &[
+    ("gimbal", "Table 3.1 'gimbal' set with K = 5"),
+    ("model", "Table 3.1 'model' set with K = 9"),
+    ("custom", "the classical.* parameters"),
+];
+static DESIGN_MODELS: &[(&str, &str)] = &[
+    (
+        "plant",
+        "the plant FMU's own linearisation at its default parameters",
+    ),
+    (
+        "thesis_linear",
+        "the thesis's published 3-state rate-loop model",
+    ),
+];
+
+type V = Variable<ControllerFmu>;
+use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
+
+macro_rules! indexed {
+    ($name:literal, $desc:literal, $unit:expr, $field:ident, $i:literal) => {
+        V::real($name, Parameter, $desc, |m| m.ctl.params().$field[$i])
+            .unit($unit, None)
+            .set_real(|m, v| m.ctl.params_mut().$field[$i] = v)
+    };
+}
+
+macro_rules! classical {
+    ($name:literal, $desc:literal, $field:ident) => {
+        V::real($name, Parameter, $desc, |m| m.ctl.params().custom.$field)
+            .set_real(|m, v| m.ctl.params_mut().custom.$field = v)
+    };
+}
+
+macro_rules! gain {
+    ($name:literal, $desc:literal, $field:ident, $i:literal) => {
+        V::real($name, Calculated, $desc, |m| m.ctl.gains().$field[$i])
+    };
+}
+
+static VARIABLES: [V; 40] = [
+    V::real("rate_cmd", Input, "Commanded azimuth rate (rad/s)", |m| {
+        m.rate_cmd
+    })
+    .unit("rad/s", Some("deg/s"))
+    .set_real(|m, v| m.rate_cmd = v),
+    V::real(
+        "omega_meas",
+        Input,
+        "Measured rate from the encoder (rad/s)",
+        |m| m.omega_meas,
+    )
+    .unit("rad/s", Some("deg/s"))
+    .set_real(|m, v| m.omega_meas = v),
+    V::real(
+        "theta",
+        Input,
+        "Measured azimuth angle; wired as in the thesis, not used by the rate laws (rad)",
+        |m| m.theta,
+    )
+    .unit("rad", Some("deg"))
+    .set_real(|m, v| m.theta = v),
+    V::real(
+        "u_cmd",
+        Output,
+        "Analog command to the servo amplifier, held between samples (V)",
+        |m| m.ctl.output(),
+    )
+    .unit("V", None),
+    V::boolean(
+        "saturated",
+        Output,
+        "True while the last sample hit the output limit",
+        |m| m.ctl.saturated(),
+    ),
+    V::enumeration("law", Parameter, "Control law", "Law", LAWS, |m| {
+        m.ctl.params().law as i32
+    })
+    .set_integer(|m, v| m.ctl.params_mut().law = Law::from_i32(v).expect("range checked")),
+    V::real("sample_time", Parameter, "DSP sample period (s)", |m| {
+        m.ctl.params().sample_time
+    })
+    .unit("s", Some("ms"))
+    .min(0.0)
+    .set_real(|m, v| m.ctl.params_mut().sample_time = v),
+    V::real(
+        "output.limit",
+        Parameter,
+        "Saturation of u_cmd: the DSP's full-scale analog output (V)",
+        |m| m.ctl.params().output_limit,
+    )
+    .unit("V", None)
+    .min(0.0)
+    .set_real(|m, v| m.ctl.params_mut().output_limit = v),
+    V::real(
+        "classical.rate_to_volts",
+        Parameter,
+        "Rate-to-volts scaling, 1.5 V per 2.5 rad/s (V.s/rad)",
+        |m| m.ctl.params().rate_to_volts,
+    )
+    .unit("V.s/rad", None)
+    .min(0.0)
+    .set_real(|m, v| m.ctl.params_mut().rate_to_volts = v),
+    V::enumeration(
+        "classical.filterset",
+        Parameter,
+        "Filterset of the classical law",
+        "Filterset",
+        FILTERSETS,
+        |m| m.ctl.params().filterset as i32,
+    )
+    .set_integer(|m, v| {
+        m.ctl.params_mut().filterset = Filterset::from_i32(v).expect("range checked")
+    }),
+    classical!(
+        "classical.loop_gain",
+        "Rate-loop gain K of the custom set (1)",
+        loop_gain
+    )
+    .min(0.0),
+    classical!(
+        "classical.pi_freq",
+        "PI corner (integral over proportional gain) of the custom set (Hz)",
+        pi_freq
+    )
+    .unit("Hz", None)
+    .min(0.0),
+    classical!(
+        "classical.lead_zero_freq",
+        "Lead zero of the custom set (Hz)",
+        lead_zero_freq
+    )
+    .unit("Hz", None)
+    .min(0.0),
+    classical!(
+        "classical.lead_gain_db",
+        "High-frequency gain of the lead of the custom set (dB)",
+        lead_gain_db
+    ),
+    classical!(
+        "classical.lowpass1_freq",
+        "First low-pass cut-off of the custom set (Hz)",
+        lowpass1_freq
+    )
+    .unit("Hz", None)
+    .min(0.0),
+    V::integer(
+        "classical.lowpass1_order",
+        Parameter,
+        "First low-pass order of the custom set: 0 none, 1, 2",
+        |m| m.ctl.params().custom.lowpass1_order,
+    )
+    .int_range(0, 2)
+    .set_integer(|m, v| m.ctl.params_mut().custom.lowpass1_order = v),
+    classical!(
+        "classical.lowpass2_freq",
+        "Second low-pass cut-off of the custom set (Hz)",
+        lowpass2_freq
+    )
+    .unit("Hz", None)
+    .min(0.0),
+    V::integer(
+        "classical.lowpass2_order",
+        Parameter,
+        "Second low-pass order of the custom set: 0 none, 1, 2",
+        |m| m.ctl.params().custom.lowpass2_order,
+    )
+    .int_range(0, 2)
+    .set_integer(|m, v| m.ctl.params_mut().custom.lowpass2_order = v),
+    classical!(
+        "classical.lowpass_damping",
+        "Damping ratio of 2nd-order low-passes of the custom set (1)",
+        lowpass_damping
+    )
+    .min(0.0),
+    V::enumeration(
+        "design.model",
+        Parameter,
+        "Design model of the state-feedback laws",
+        "DesignModel",
+        DESIGN_MODELS,
+        |m| m.ctl.params().design_model as i32,
+    )
+    .set_integer(|m, v| {
+        m.ctl.params_mut().design_model = DesignModel::from_i32(v).expect("range checked")
+    }),
+    indexed!(
+        "pole_placement.pole1_freq",
+        "First closed-loop pole, negative real (Hz)",
+        "Hz",
+        pp_poles_hz,
+        0
+    ),
+    indexed!(
+        "pole_placement.pole2_freq",
+        "Second closed-loop pole, negative real (Hz)",
+        "Hz",
+        pp_poles_hz,
+        1
+    ),
+    indexed!(
+        "pole_placement.pole3_freq",
+        "Third closed-loop pole, negative real (Hz)",
+        "Hz",
+        pp_poles_hz,
+        2
+    ),
+    indexed!(
+        "observer.pole1_freq",
+        "First observer pole, negative real (Hz)",
+        "Hz",
+        observer_poles_hz,
+        0
+    ),
+    indexed!(
+        "observer.pole2_freq",
+        "Second observer pole, negative real (Hz)",
+        "Hz",
+        observer_poles_hz,
+        1
+    ),
+    indexed!(
+        "observer.pole3_freq",
+        "Third observer pole, negative real (Hz)",
+        "Hz",
+        observer_poles_hz,
+        2
+    ),
+    indexed!("observer.pole4_freq", "Pole of the disturbance estimate, negative real (Hz)", "Hz", observer_poles_hz, 3),
+    V::boolean("observer.estimate_disturbance", Parameter, "Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis's designs lack", |m| m.ctl.params().estimate_disturbance)
+        .set_boolean(|m, v| m.ctl.params_mut().estimate_disturbance = v),
+    V::real(
+        "lqr.q1",
+        Parameter,
+        "LQR state weight on the first design state (1)",
+        |m| m.ctl.params().lqr_q[0],
+    )
+    .min(0.0)
+    .set_real(|m, v| m.ctl.params_mut().lqr_q[0] = v),
+    V::real(
+        "lqr.q2",
+        Parameter,
+        "LQR state weight on the second design state (1)",
+        |m| m.ctl.params().lqr_q[1],
+    )
+    .min(0.0)
+    .set_real(|m, v| m.ctl.params_mut().lqr_q[1] = v),
+    V::real(
+        "lqr.q3",
+        Parameter,
+        "LQR state weight on the third design state (1)",
+        |m| m.ctl.params().lqr_q[2],
+    )
+    .min(0.0)
+    .set_real(|m, v| m.ctl.params_mut().lqr_q[2] = v),
+    V::real(
+        "lqr.r",
+        Parameter,
+        "LQR input weight; 0 means the Frobenius norm of Q, the thesis's choice (1)",
+        |m| m.ctl.params().lqr_r,
+    )
+    .min(0.0)
+    .set_real(|m, v| m.ctl.params_mut().lqr_r = v),
+    gain!(
+        "gain.k1",
+        "State-feedback gain on the first design state, computed at initialisation (1)",
+        k,
+        0
+    ),
+    gain!(
+        "gain.k2",
+        "State-feedback gain on the second design state, computed at initialisation (1)",
+        k,
+        1
+    ),
+    gain!(
+        "gain.k3",
+        "State-feedback gain on the third design state, computed at initialisation (1)",
+        k,
+        2
+    ),
+    gain!(
+        "gain.l1",
+        "Discrete observer gain on the first design state, computed at initialisation (1)",
+        l,
+        0
+    ),
+    gain!(
+        "gain.l2",
+        "Discrete observer gain on the second design state, computed at initialisation (1)",
+        l,
+        1
+    ),
+    gain!(
+        "gain.l3",
+        "Discrete observer gain on the third design state, computed at initialisation (1)",
+        l,
+        2
+    ),
+    gain!("gain.l4", "Discrete observer gain on the disturbance estimate, computed at initialisation (1)", l, 3),
+    V::real(
+        "gain.n",
+        Calculated,
+        "Reference scaling H_k(0)^-1 of the state-feedback laws (1)",
+        |m| m.ctl.gains().n_ref,
+    ),
+];
+
+impl FmuModel for ControllerFmu {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn variables() -> &'static [Variable<Self>] {
+        &VARIABLES
+    }
+
+    fn new() -> Self {
+        Self::default()
+    }
+
+    fn initialize(&mut self) -> Result<(), String> {
+        self.ctl.initialize()?;
+        self.prepared = true;
+        self.start = None;
+        Ok(())
+    }
+
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {
+        let start = *self.start.get_or_insert(time);
+        self.ctl
+            .step(start, time, step, self.rate_cmd, self.omega_meas)
+    }
+
+    fn write_state(&self, out: &mut StateWriter) {
+        let (x, integral, u, saturated, next) = self.ctl.state();
+        out.f64s(&x);
+        out.f64(integral);
+        out.f64(u);
+        out.bool(saturated);
+        out.f64(next as f64);
+        out.bool(self.start.is_some());
+        out.f64(self.start.unwrap_or(0.0));
+        out.bool(self.prepared);
+    }
+
+    fn read_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
+        let mut x = [0.0; MAX_ORDER];
+        input.f64s(&mut x, "controller state")?;
+        let integral = input.f64("integral")?;
+        let u = input.f64("output")?;
+        let saturated = input.bool("saturated")?;
+        let next = input.f64("sample index")?;
+        let started = input.bool("start flag")?;
+        let start = input.f64("start time")?;
+        self.prepared = input.bool("prepared flag")?;
+        if self.prepared {
+            self.ctl
+                .initialize()
+                .map_err(|_| StateError::Invalid("parameters"))?;
+        }
+        if !(next.is_finite() && next >= 0.0) {
+            return Err(StateError::Invalid("sample index"));
+        }
+        self.ctl.set_state(x, integral, u, saturated, next as u64);
+        self.start = started.then_some(start);
+        Ok(())
+    }
+}
+
+fmu_export::export_fmu!(ControllerFmu);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn committed_model_description_matches_the_code() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/GimbalRateController.xml"
+        );
+        let committed =
+            std::fs::read_to_string(path).expect("modelDescription/GimbalRateController.xml");
+        assert!(
+            committed == fmu_export::xml::model_description::<ControllerFmu>(),
+            "modelDescription/GimbalRateController.xml is stale: run scripts/describe and commit the result"
+        );
+    }
+}

@@ -1,0 +1,700 @@
+//! The controller: parameters, the design done at initialisation, and the sampled runtime.
+
+use std::f64::consts::TAU;
+
+use control_design::{
+    c2d, lqr, observer_gain, place, reference_gain, Complex, DMatrix, DVector, Discretization,
+    StateSpace, TransferFunction,
+};
+use gimbal_physics::{DriveParams, LinearDrive};
+use nalgebra::{SMatrix, SVector};
+
+/// Largest filter order of the classical law (lead 1 + two 2nd-order low-passes).
+pub const MAX_ORDER: usize = 5;
+/// Order of the state-feedback design models (the plant's rate loop at its defaults and the
+/// thesis's published model both have three states).
+pub const STATE_FEEDBACK_ORDER: usize = 3;
+const N: usize = STATE_FEEDBACK_ORDER;
+/// Observer order: the design states and an input-disturbance estimate.
+const NO: usize = N + 1;
+
+/// Which control law runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Law {
+    /// PI, lead and low-pass filterset on the rate error (thesis §3.3).
+    Classical = 1,
+    /// Observer-based state feedback, gains by pole placement (thesis §3.4).
+    PolePlacement = 2,
+    /// Observer-based state feedback, gains by LQR (thesis §3.4).
+    Lqr = 3,
+}
+
+/// Which classical filterset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Filterset {
+    /// Table 3.1 "gimbal" (the real DSP's): K 5.
+    Gimbal = 1,
+    /// Table 3.1 "model" (tuned on the model): K 9.
+    Model = 2,
+    /// The `classical.*` parameters as set.
+    Custom = 3,
+}
+
+/// Which linear model the state-feedback gains and the observer are designed on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DesignModel {
+    /// The plant FMU's own linearisation at its default parameters (friction reduced to its
+    /// viscous part), u_cmd → omega_meas: states omega, encoder error, omega_meas.
+    Plant = 1,
+    /// The thesis's published 3-state rate-loop model (§3.4), for reproduction.
+    ThesisLinear = 2,
+}
+
+macro_rules! enum_from_i32 {
+    ($t:ty, $($v:ident),+) => {
+        impl $t {
+            /// From the FMI enumeration value (1-based); `None` if out of range.
+            pub fn from_i32(v: i32) -> Option<Self> {
+                [$(<$t>::$v),+].into_iter().find(|x| *x as i32 == v)
+            }
+        }
+    };
+}
+enum_from_i32!(Law, Classical, PolePlacement, Lqr);
+enum_from_i32!(Filterset, Gimbal, Model, Custom);
+enum_from_i32!(DesignModel, Plant, ThesisLinear);
+
+/// The classical filterset: `u = g (f + ω_pi ∫ f)`, `f = lead · LPF1 · LPF2 · e`, `g = K · rate-to-volts`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClassicalParams {
+    /// Rate-loop gain K (dimensionless).
+    pub loop_gain: f64,
+    /// PI corner: the integral gain over the proportional gain (Hz).
+    pub pi_freq: f64,
+    /// Lead zero (Hz).
+    pub lead_zero_freq: f64,
+    /// High-frequency gain of the lead (dB); its pole sits this much above the zero.
+    pub lead_gain_db: f64,
+    /// First low-pass cut-off (Hz).
+    pub lowpass1_freq: f64,
+    /// First low-pass order (0 = none, 1, 2).
+    pub lowpass1_order: i32,
+    /// Second low-pass cut-off (Hz).
+    pub lowpass2_freq: f64,
+    /// Second low-pass order (0 = none, 1, 2).
+    pub lowpass2_order: i32,
+    /// Damping of the 2nd-order low-passes (dimensionless).
+    pub lowpass_damping: f64,
+}
+
+/// The thesis's filtersets (Table 3.1) with the loop gains of Table 3.3.
+pub struct ClassicalPreset;
+
+impl ClassicalPreset {
+    /// "gimbal": PI 0.9 Hz, lead zero 4.1 Hz with 6 dB, 1st-order low-pass 3.4 Hz, K = 5.
+    pub const GIMBAL: ClassicalParams = ClassicalParams {
+        loop_gain: 5.0,
+        pi_freq: 0.9,
+        lead_zero_freq: 4.1,
+        lead_gain_db: 6.0,
+        lowpass1_freq: 3.4,
+        lowpass1_order: 1,
+        lowpass2_freq: 12.0,
+        lowpass2_order: 0,
+        lowpass_damping: std::f64::consts::FRAC_1_SQRT_2,
+    };
+    /// "model": PI 1 Hz, lead zero 2.3 Hz with 20 dB, 2nd-order low-passes 6 and 12 Hz, K = 9.
+    pub const MODEL: ClassicalParams = ClassicalParams {
+        loop_gain: 9.0,
+        pi_freq: 1.0,
+        lead_zero_freq: 2.3,
+        lead_gain_db: 20.0,
+        lowpass1_freq: 6.0,
+        lowpass1_order: 2,
+        lowpass2_freq: 12.0,
+        lowpass2_order: 2,
+        lowpass_damping: std::f64::consts::FRAC_1_SQRT_2,
+    };
+}
+
+/// Every parameter of the controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerParams {
+    /// The law that runs.
+    pub law: Law,
+    /// DSP sample period (s).
+    pub sample_time: f64,
+    /// Output saturation: |u_cmd| ≤ this (V); the DSP's 1.5 V full-scale analog output.
+    pub output_limit: f64,
+    /// Rate-to-volts scaling of the classical law (V·s/rad): 1.5 V per 2.5 rad/s.
+    pub rate_to_volts: f64,
+    /// Which filterset the classical law uses.
+    pub filterset: Filterset,
+    /// The custom filterset (used when `filterset` is `Custom`).
+    pub custom: ClassicalParams,
+    /// The state-feedback design model.
+    pub design_model: DesignModel,
+    /// Closed-loop poles for pole placement (Hz, negative real).
+    pub pp_poles_hz: [f64; N],
+    /// Observer poles (Hz, negative real); the last is the disturbance estimate's.
+    pub observer_poles_hz: [f64; NO],
+    /// Estimate a constant input disturbance (friction, bias) and cancel it: integral action
+    /// for the state-feedback laws, which the thesis's designs lack.
+    pub estimate_disturbance: bool,
+    /// Diagonal of the LQR state weight.
+    pub lqr_q: [f64; N],
+    /// LQR input weight; 0 means ‖Q‖_F (the thesis's choice).
+    pub lqr_r: f64,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        Self {
+            law: Law::Classical,
+            sample_time: 1e-3,
+            output_limit: 1.5,
+            rate_to_volts: 1.5 / 2.5,
+            filterset: Filterset::Gimbal,
+            custom: ClassicalPreset::GIMBAL,
+            design_model: DesignModel::Plant,
+            pp_poles_hz: [-10.0, -15.0, -20.0],
+            observer_poles_hz: [-500.0, -520.0, -530.0, -20.0],
+            estimate_disturbance: true,
+            lqr_q: [1.0, 0.1, 0.1],
+            lqr_r: 0.0,
+        }
+    }
+}
+
+impl ControllerParams {
+    /// The filterset in force.
+    pub fn classical(&self) -> ClassicalParams {
+        match self.filterset {
+            Filterset::Gimbal => ClassicalPreset::GIMBAL,
+            Filterset::Model => ClassicalPreset::MODEL,
+            Filterset::Custom => self.custom,
+        }
+    }
+
+    /// The continuous design model `(A, B, C)` of the state-feedback laws.
+    pub fn design_model_matrices(&self) -> StateSpace {
+        let (a, b, c) = match self.design_model {
+            DesignModel::Plant => {
+                let p = DriveParams::default();
+                let rate = LinearDrive::new(&p)
+                    .expect("the default plant parameters are valid")
+                    .rate_loop(&p);
+                (rate.a, rate.b, rate.c)
+            }
+            DesignModel::ThesisLinear => (
+                DMatrix::from_row_slice(
+                    3,
+                    3,
+                    &[
+                        -3.36, -457.8, -4.3098e5, -0.0038, -188.5, -1.4212e5, 0.0, 1.0, 0.0,
+                    ],
+                ),
+                DMatrix::from_column_slice(3, 1, &[844.8, 273.63, 0.0]),
+                DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]),
+            ),
+        };
+        StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).expect("design models are consistent")
+    }
+}
+
+/// A discrete single-input single-output system padded to `K` states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Discrete<const K: usize> {
+    a: SMatrix<f64, K, K>,
+    b: SVector<f64, K>,
+    c: SMatrix<f64, 1, K>,
+    d: f64,
+}
+
+impl<const K: usize> Discrete<K> {
+    fn from_ss(ss: &StateSpace) -> Self {
+        let n = ss.order();
+        assert!(n <= K, "controller order {n} exceeds {K}");
+        let mut out = Self {
+            a: SMatrix::zeros(),
+            b: SVector::zeros(),
+            c: SMatrix::zeros(),
+            d: ss.d[(0, 0)],
+        };
+        for i in 0..n {
+            for j in 0..n {
+                out.a[(i, j)] = ss.a[(i, j)];
+            }
+            out.b[i] = ss.b[(i, 0)];
+            out.c[i] = ss.c[(0, i)];
+        }
+        out
+    }
+}
+
+/// What [`RateController::initialize`] computes and the runtime uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Runtime {
+    Classical {
+        filter: Discrete<MAX_ORDER>,
+        /// Integral gain per sample: `ω_pi · T`.
+        integral_gain: f64,
+        /// `K · rate-to-volts` (V·s/rad).
+        gain: f64,
+    },
+    StateFeedback {
+        /// `Ad − Ld C` of the predictor observer (design states, then the disturbance).
+        observer: SMatrix<f64, NO, NO>,
+        bd: SVector<f64, NO>,
+        ld: SVector<f64, NO>,
+        /// `[K, 1]` when the disturbance is estimated (it is cancelled), `[K, 0]` otherwise.
+        k: SMatrix<f64, 1, NO>,
+        n_ref: f64,
+    },
+}
+
+/// Gains computed at initialisation, for users to read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Gains {
+    /// State-feedback gain K (continuous design, applied every sample).
+    pub k: [f64; N],
+    /// Discrete observer gain L (poles mapped by z = exp(p T)); the last entry is the
+    /// disturbance estimate's (0 when it is not estimated).
+    pub l: [f64; NO],
+    /// Reference scaling H_k(0)⁻¹.
+    pub n_ref: f64,
+}
+
+/// The sampled rate controller.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RateController {
+    params: ControllerParams,
+    runtime: Option<Runtime>,
+    gains: Gains,
+    /// Filter or observer state.
+    x: SVector<f64, MAX_ORDER>,
+    /// Integral of the classical law.
+    integral: f64,
+    /// Output held between samples (V).
+    u: f64,
+    /// Whether the last sample saturated.
+    saturated: bool,
+    /// Index of the next sample instant (instants are k · sample_time after the start).
+    next_sample: u64,
+}
+
+impl Default for RateController {
+    fn default() -> Self {
+        Self::new(ControllerParams::default())
+    }
+}
+
+fn hz_to_poles(hz: &[f64], name: &str) -> Result<Vec<Complex<f64>>, String> {
+    for (i, f) in hz.iter().enumerate() {
+        if !(f.is_finite() && *f < 0.0) {
+            return Err(format!(
+                "{name}{} = {f} Hz must be a negative (stable) pole",
+                i + 1
+            ));
+        }
+    }
+    Ok(hz.iter().map(|f| Complex::from(TAU * f)).collect())
+}
+
+fn positive(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{name} = {v} must be > 0"))
+    }
+}
+
+fn lowpass(freq: f64, order: i32, damping: f64, name: &str) -> Result<TransferFunction, String> {
+    let w = TAU * freq;
+    let tf = match order {
+        0 => TransferFunction::new(vec![1.0], vec![1.0]),
+        1 => TransferFunction::new(vec![w], vec![1.0, w]),
+        2 => TransferFunction::new(vec![w * w], vec![1.0, 2.0 * damping * w, w * w]),
+        other => return Err(format!("{name}_order = {other} must be 0, 1 or 2")),
+    };
+    tf.map_err(|e| format!("{name}: {e}"))
+}
+
+/// `lead · LPF1 · LPF2` as a discrete system (Tustin at the sample time).
+fn classical_filter(c: &ClassicalParams, ts: f64) -> Result<Discrete<MAX_ORDER>, String> {
+    positive("classical.lead_zero_freq", c.lead_zero_freq)?;
+    positive("classical.lowpass_damping", c.lowpass_damping)?;
+    if !c.lead_gain_db.is_finite() {
+        return Err(format!(
+            "classical.lead_gain_db = {} must be finite",
+            c.lead_gain_db
+        ));
+    }
+    for (name, f, order) in [
+        ("classical.lowpass1_freq", c.lowpass1_freq, c.lowpass1_order),
+        ("classical.lowpass2_freq", c.lowpass2_freq, c.lowpass2_order),
+    ] {
+        if order != 0 {
+            positive(name, f)?;
+        }
+    }
+    let wz = TAU * c.lead_zero_freq;
+    let wp = wz * 10f64.powf(c.lead_gain_db / 20.0);
+    let lead = TransferFunction::new(vec![1.0 / wz, 1.0], vec![1.0 / wp, 1.0])
+        .map_err(|e| e.to_string())?;
+    let f = lead
+        .series(&lowpass(
+            c.lowpass1_freq,
+            c.lowpass1_order,
+            c.lowpass_damping,
+            "classical.lowpass1",
+        )?)
+        .series(&lowpass(
+            c.lowpass2_freq,
+            c.lowpass2_order,
+            c.lowpass_damping,
+            "classical.lowpass2",
+        )?);
+    let d = c2d(&f.to_ss(), ts, Discretization::Tustin { prewarp: None })
+        .map_err(|e| format!("sample_time: {e}"))?;
+    Ok(Discrete::from_ss(&d))
+}
+
+impl RateController {
+    /// A controller with these parameters (checked by [`RateController::initialize`]).
+    pub fn new(params: ControllerParams) -> Self {
+        Self {
+            params,
+            runtime: None,
+            gains: Gains::default(),
+            x: SVector::zeros(),
+            integral: 0.0,
+            u: 0.0,
+            saturated: false,
+            next_sample: 0,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// Change parameters; [`RateController::initialize`] must run again.
+    pub fn params_mut(&mut self) -> &mut ControllerParams {
+        self.runtime = None;
+        &mut self.params
+    }
+
+    /// The gains of the last initialisation.
+    pub fn gains(&self) -> &Gains {
+        &self.gains
+    }
+
+    /// Output (V) held since the last sample.
+    pub fn output(&self) -> f64 {
+        self.u
+    }
+
+    /// Whether the last sample hit the output limit.
+    pub fn saturated(&self) -> bool {
+        self.saturated
+    }
+
+    /// Check the parameters, design the law and reset the state. Errors name the parameter.
+    pub fn initialize(&mut self) -> Result<(), String> {
+        let p = self.params;
+        positive("sample_time", p.sample_time)?;
+        positive("output.limit", p.output_limit)?;
+        positive("classical.rate_to_volts", p.rate_to_volts)?;
+        let runtime = match p.law {
+            Law::Classical => {
+                let c = p.classical();
+                positive("classical.loop_gain", c.loop_gain)?;
+                if !(c.pi_freq.is_finite() && c.pi_freq >= 0.0) {
+                    return Err(format!("classical.pi_freq = {} must be >= 0", c.pi_freq));
+                }
+                self.gains = Gains::default();
+                Runtime::Classical {
+                    filter: classical_filter(&c, p.sample_time)?,
+                    integral_gain: TAU * c.pi_freq * p.sample_time,
+                    gain: c.loop_gain * p.rate_to_volts,
+                }
+            }
+            Law::PolePlacement | Law::Lqr => self.design_state_feedback()?,
+        };
+        self.runtime = Some(runtime);
+        self.x = SVector::zeros();
+        self.integral = 0.0;
+        self.u = 0.0;
+        self.saturated = false;
+        self.next_sample = 0;
+        Ok(())
+    }
+
+    fn design_state_feedback(&mut self) -> Result<Runtime, String> {
+        let p = self.params;
+        let ss = p.design_model_matrices();
+        let k = match p.law {
+            Law::PolePlacement => {
+                let poles = hz_to_poles(&p.pp_poles_hz, "pole_placement.pole")?;
+                place(&ss.a, &ss.b, &poles).map_err(|e| format!("pole_placement.pole*: {e}"))?
+            }
+            _ => {
+                let q = DMatrix::from_diagonal(&DVector::from_column_slice(&p.lqr_q));
+                let r = if p.lqr_r == 0.0 { q.norm() } else { p.lqr_r };
+                let design = lqr(&ss.a, &ss.b, &q, &DMatrix::from_element(1, 1, r))
+                    .map_err(|e| format!("lqr.q*/lqr.r: {e}"))?;
+                design.k
+            }
+        };
+        let n_ref = reference_gain(&ss.a, &ss.b, &ss.c, &ss.d, &k)
+            .map_err(|e| format!("reference scaling: {e}"))?;
+        let ts = p.sample_time;
+        let discrete =
+            c2d(&ss, ts, Discretization::Zoh).map_err(|e| format!("sample_time: {e}"))?;
+        let n_obs = if p.estimate_disturbance { NO } else { N };
+        let z: Vec<Complex<f64>> = hz_to_poles(&p.observer_poles_hz[..n_obs], "observer.pole")?
+            .iter()
+            .map(|s| (s * ts).exp())
+            .collect();
+        // The observer model: the design states, plus a constant disturbance d entering with the
+        // command (x' = A x + B (u + d)) when it is estimated.
+        let mut ao = DMatrix::identity(n_obs, n_obs);
+        ao.view_mut((0, 0), (N, N)).copy_from(&discrete.a);
+        let mut bo = DMatrix::zeros(n_obs, 1);
+        bo.view_mut((0, 0), (N, 1)).copy_from(&discrete.b);
+        if p.estimate_disturbance {
+            ao.view_mut((0, N), (N, 1)).copy_from(&discrete.b);
+        }
+        let mut co = DMatrix::zeros(1, n_obs);
+        co.view_mut((0, 0), (1, N)).copy_from(&discrete.c);
+        let ld = observer_gain(&ao, &co, &z).map_err(|e| format!("observer.pole*: {e}"))?;
+        let observer = &ao - &ld * &co;
+        let at = |m: &DMatrix<f64>, i: usize, j: usize| {
+            if i < m.nrows() && j < m.ncols() {
+                m[(i, j)]
+            } else {
+                0.0
+            }
+        };
+        let cancel = if p.estimate_disturbance { 1.0 } else { 0.0 };
+        self.gains = Gains {
+            k: std::array::from_fn(|i| k[(0, i)]),
+            l: std::array::from_fn(|i| at(&ld, i, 0)),
+            n_ref,
+        };
+        Ok(Runtime::StateFeedback {
+            observer: SMatrix::from_fn(|i, j| at(&observer, i, j)),
+            bd: SVector::from_fn(|i, _| at(&bo, i, 0)),
+            ld: SVector::from_fn(|i, _| at(&ld, i, 0)),
+            k: SMatrix::from_fn(|_, j| if j < N { k[(0, j)] } else { cancel }),
+            n_ref,
+        })
+    }
+
+    /// One DSP sample with the rate command `r` (rad/s) and measured rate `y` (rad/s).
+    fn sample(&mut self, r: f64, y: f64) {
+        let limit = self.params.output_limit;
+        match self.runtime.expect("initialised") {
+            Runtime::Classical {
+                filter,
+                integral_gain,
+                gain,
+            } => {
+                let e = r - y;
+                let xs = self.x.fixed_rows::<MAX_ORDER>(0).into_owned();
+                let f = (filter.c * xs)[0] + filter.d * e;
+                let integral = self.integral + integral_gain * f;
+                let raw = gain * (f + integral);
+                // Anti-windup by clamping: integrate only while that does not drive the output
+                // further into saturation.
+                let winding_up = raw.abs() > limit && raw * f > 0.0;
+                if !winding_up {
+                    self.integral = integral;
+                }
+                let raw = gain * (f + self.integral);
+                self.u = raw.clamp(-limit, limit);
+                self.saturated = raw.abs() > limit;
+                self.x = filter.a * xs + filter.b * e;
+            }
+            Runtime::StateFeedback {
+                observer,
+                bd,
+                ld,
+                k,
+                n_ref,
+            } => {
+                let xh = self.x.fixed_rows::<NO>(0).into_owned();
+                let raw = -(k * xh)[0] + n_ref * r;
+                self.u = raw.clamp(-limit, limit);
+                self.saturated = raw.abs() > limit;
+                // The observer sees the applied (saturated) command: no windup.
+                let next = observer * xh + bd * self.u + ld * y;
+                self.x.fixed_rows_mut::<NO>(0).copy_from(&next);
+            }
+        }
+    }
+
+    /// Advance from `time` by `step` (s) with the inputs held; every sample instant in
+    /// `[time, time + step)` is processed. Relative to the start time `start`. Allocation-free.
+    pub fn step(
+        &mut self,
+        start: f64,
+        time: f64,
+        step: f64,
+        rate_cmd: f64,
+        omega_meas: f64,
+    ) -> Result<(), String> {
+        if self.runtime.is_none() {
+            return Err("the controller was not initialised after a parameter change".into());
+        }
+        let ts = self.params.sample_time;
+        let end = time + step;
+        let tolerance = 1e-9 * ts;
+        loop {
+            let instant = start + self.next_sample as f64 * ts;
+            if instant >= end - tolerance {
+                return Ok(());
+            }
+            self.sample(rate_cmd, omega_meas);
+            self.next_sample += 1;
+        }
+    }
+
+    /// The internal state for serialisation: filter/observer state, integral, output,
+    /// saturation flag and the next sample index.
+    pub fn state(&self) -> ([f64; MAX_ORDER], f64, f64, bool, u64) {
+        (
+            self.x.into(),
+            self.integral,
+            self.u,
+            self.saturated,
+            self.next_sample,
+        )
+    }
+
+    /// Restore what [`RateController::state`] returned (after [`RateController::initialize`]).
+    pub fn set_state(
+        &mut self,
+        x: [f64; MAX_ORDER],
+        integral: f64,
+        u: f64,
+        saturated: bool,
+        next_sample: u64,
+    ) {
+        self.x = SVector::from(x);
+        self.integral = integral;
+        self.u = u;
+        self.saturated = saturated;
+        self.next_sample = next_sample;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ready(params: ControllerParams) -> RateController {
+        let mut c = RateController::new(params);
+        c.initialize().unwrap();
+        c
+    }
+
+    #[test]
+    fn classical_dc_behaviour_integrates_the_error() {
+        let mut c = ready(ControllerParams::default());
+        let mut last = 0.0;
+        for k in 0..200 {
+            c.step(0.0, k as f64 * 1e-3, 1e-3, 0.1, 0.0).unwrap();
+            assert!(
+                c.output() >= last - 1e-15,
+                "a constant positive error must not lower the output"
+            );
+            last = c.output();
+        }
+        assert!(c.output() > 0.0);
+    }
+
+    #[test]
+    fn output_saturates_and_recovers_without_windup() {
+        let mut c = ready(ControllerParams::default());
+        for k in 0..5000 {
+            c.step(0.0, k as f64 * 1e-3, 1e-3, 10.0, 0.0).unwrap();
+        }
+        assert!(c.saturated());
+        assert_eq!(c.output(), 1.5);
+        // Reverse the error: without windup the output leaves saturation quickly.
+        let mut left_after = None;
+        for k in 0..2000 {
+            c.step(0.0, (5000 + k) as f64 * 1e-3, 1e-3, -1.0, 0.0)
+                .unwrap();
+            if c.output() < 1.5 && left_after.is_none() {
+                left_after = Some(k);
+            }
+        }
+        assert!(
+            left_after.unwrap() < 300,
+            "left saturation after {left_after:?} samples"
+        );
+    }
+
+    #[test]
+    fn samples_are_held_between_instants_for_any_communication_step() {
+        let params = ControllerParams {
+            sample_time: 1e-3,
+            ..Default::default()
+        };
+        let mut fine = ready(params);
+        let mut coarse = ready(params);
+        let mut outputs = Vec::new();
+        for k in 0..100 {
+            fine.step(0.0, k as f64 * 1e-4, 1e-4, 0.3, 0.0).unwrap();
+            outputs.push(fine.output());
+        }
+        for w in outputs.chunks(10) {
+            assert!(
+                w.iter().all(|v| *v == w[0]),
+                "output changed between samples"
+            );
+        }
+        coarse.step(0.0, 0.0, 1e-2, 0.3, 0.0).unwrap();
+        assert_eq!(coarse.output(), fine.output());
+    }
+
+    #[test]
+    fn state_feedback_gains_match_the_design_library() {
+        let params = ControllerParams {
+            law: Law::PolePlacement,
+            design_model: DesignModel::ThesisLinear,
+            pp_poles_hz: [-30.0, -35.0, -40.0],
+            ..Default::default()
+        };
+        let c = ready(params);
+        let k = c.gains().k;
+        for (g, e) in k.iter().zip([4.89891688, -13.41494179, -558.47398664]) {
+            assert!((g - e).abs() < 1e-7 * e.abs());
+        }
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let mut c = RateController::new(ControllerParams {
+            sample_time: 0.0,
+            ..Default::default()
+        });
+        assert!(c.initialize().unwrap_err().contains("sample_time"));
+        let mut c = RateController::new(ControllerParams {
+            law: Law::PolePlacement,
+            pp_poles_hz: [-1.0, 2.0, -3.0],
+            ..Default::default()
+        });
+        assert!(c.initialize().unwrap_err().contains("pole_placement.pole2"));
+        let mut c = RateController::new(ControllerParams {
+            law: Law::Lqr,
+            lqr_q: [1.0, -1.0, 0.1],
+            ..Default::default()
+        });
+        assert!(c.initialize().unwrap_err().contains("lqr"));
+    }
+}

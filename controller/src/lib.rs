@@ -1,0 +1,10 @@
+//! The DSP's rate loop (thesis Chapter 3): the classical filterset (PI, lead, low-passes) and
+//! observer-based state feedback (pole placement or LQR), run as a sampled controller with
+//! zero-order hold and output saturation with anti-windup. Knows nothing about FMI.
+
+mod laws;
+
+pub use laws::{
+    ClassicalParams, ClassicalPreset, ControllerParams, DesignModel, Filterset, Gains, Law,
+    RateController, MAX_ORDER, STATE_FEEDBACK_ORDER,
+};

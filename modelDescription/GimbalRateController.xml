@@ -1,0 +1,197 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{35e99722-f7f4-5c66-9838-285cf13f9bac}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <UnitDefinitions>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
+      <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="V.s/rad">
+      <BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/>
+    </Unit>
+    <Unit name="Hz">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+      <DisplayUnit name="ms" factor="1000.0"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Law">
+      <Enumeration>
+        <Item name="classical" value="1" description="PI, lead and low-pass filterset on the rate error (thesis 3.3)"/>
+        <Item name="pole_placement" value="2" description="observer-based state feedback, gains by pole placement (thesis 3.4)"/>
+        <Item name="lqr" value="3" description="observer-based state feedback, gains by LQR (thesis 3.4)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="Filterset">
+      <Enumeration>
+        <Item name="gimbal" value="1" description="Table 3.1 &apos;gimbal&apos; set with K = 5"/>
+        <Item name="model" value="2" description="Table 3.1 &apos;model&apos; set with K = 9"/>
+        <Item name="custom" value="3" description="the classical.* parameters"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="DesignModel">
+      <Enumeration>
+        <Item name="plant" value="1" description="the plant FMU&apos;s own linearisation at its default parameters"/>
+        <Item name="thesis_linear" value="2" description="the thesis&apos;s published 3-state rate-loop model"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logStatusError" description="Errors: illegal calls, bad arguments, invalid parameters, refused states"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusFatal" description="Fatal errors: an internal fault; the instance is unusable"/>
+    <Category name="logCalls" description="Every FMI function call with its arguments"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="2.0" tolerance="1e-6" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="rate_cmd" valueReference="0" description="Commanded azimuth rate (rad/s)" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_meas" valueReference="1" description="Measured rate from the encoder (rad/s)" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="2" description="Measured azimuth angle; wired as in the thesis, not used by the rate laws (rad)" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="u_cmd" valueReference="3" description="Analog command to the servo amplifier, held between samples (V)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="saturated" valueReference="4" description="True while the last sample hit the output limit" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="law" valueReference="5" description="Control law" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="Law" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="sample_time" valueReference="6" description="DSP sample period (s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" displayUnit="ms" min="0.0" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="output.limit" valueReference="7" description="Saturation of u_cmd: the DSP&apos;s full-scale analog output (V)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" min="0.0" start="1.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.rate_to_volts" valueReference="8" description="Rate-to-volts scaling, 1.5 V per 2.5 rad/s (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V.s/rad" min="0.0" start="0.6"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.filterset" valueReference="9" description="Filterset of the classical law" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="Filterset" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.loop_gain" valueReference="10" description="Rate-loop gain K of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="5.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.pi_freq" valueReference="11" description="PI corner (integral over proportional gain) of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="0.9"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lead_zero_freq" valueReference="12" description="Lead zero of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="4.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lead_gain_db" valueReference="13" description="High-frequency gain of the lead of the custom set (dB)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="6.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass1_freq" valueReference="14" description="First low-pass cut-off of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="3.4"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass1_order" valueReference="15" description="First low-pass order of the custom set: 0 none, 1, 2" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass2_freq" valueReference="16" description="Second low-pass cut-off of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="12.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass2_order" valueReference="17" description="Second low-pass order of the custom set: 0 none, 1, 2" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass_damping" valueReference="18" description="Damping ratio of 2nd-order low-passes of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.7071067811865476"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.model" valueReference="19" description="Design model of the state-feedback laws" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="DesignModel" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole1_freq" valueReference="20" description="First closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole2_freq" valueReference="21" description="Second closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-15.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole3_freq" valueReference="22" description="Third closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole1_freq" valueReference="23" description="First observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole2_freq" valueReference="24" description="Second observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-520.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole3_freq" valueReference="25" description="Third observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-530.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole4_freq" valueReference="26" description="Pole of the disturbance estimate, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.estimate_disturbance" valueReference="27" description="Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis&apos;s designs lack" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q1" valueReference="28" description="LQR state weight on the first design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q2" valueReference="29" description="LQR state weight on the second design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q3" valueReference="30" description="LQR state weight on the third design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.r" valueReference="31" description="LQR input weight; 0 means the Frobenius norm of Q, the thesis&apos;s choice (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.k1" valueReference="32" description="State-feedback gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.k2" valueReference="33" description="State-feedback gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.k3" valueReference="34" description="State-feedback gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l1" valueReference="35" description="Discrete observer gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l2" valueReference="36" description="Discrete observer gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l3" valueReference="37" description="Discrete observer gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l4" valueReference="38" description="Discrete observer gain on the disturbance estimate, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.n" valueReference="39" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
