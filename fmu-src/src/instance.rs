@@ -140,6 +140,9 @@ impl Failure {
     }
 }
 
+/// Writes a Real variable of a model.
+type RealSetter<M> = fn(&mut M, f64);
+
 /// Result of an instance operation.
 pub type CallResult<T = ()> = Result<T, Failure>;
 
@@ -496,7 +499,7 @@ impl<M: FmuModel> Instance<M> {
         result: &mut [f64],
     ) -> CallResult {
         const F: &str = "fmi2GetDirectionalDerivative";
-        let setters: Vec<(fn(&mut M, f64), f64)> = knowns
+        let setters: Vec<(RealSetter<M>, f64)> = knowns
             .iter()
             .zip(seed)
             .map(|(&vr, &dv)| {
