@@ -9,12 +9,15 @@ as_root() {
     if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi
 }
 
-# bindgen (through fmi-sys) needs libclang.
+# bindgen (through fmi-sys) needs libclang; the plots of `gimbal` need a TrueType font.
 ensure_libclang() {
-    if ! dpkg -s libclang-dev >/dev/null 2>&1; then
-        echo "== installing libclang-dev for bindgen"
+    local missing=()
+    dpkg -s libclang-dev >/dev/null 2>&1 || missing+=(libclang-dev)
+    dpkg -s fonts-dejavu-core >/dev/null 2>&1 || missing+=(fonts-dejavu-core)
+    if [ ${#missing[@]} -gt 0 ]; then
+        echo "== installing ${missing[*]}"
         as_root apt-get update -qq
-        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq libclang-dev >/dev/null
+        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq "${missing[@]}" >/dev/null
     fi
 }
 

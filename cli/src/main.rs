@@ -2,7 +2,10 @@
 
 mod analyze_cmd;
 mod design_cmd;
+mod master;
 mod models;
+mod plot;
+mod simulate_cmd;
 
 use std::process::ExitCode;
 
@@ -29,6 +32,8 @@ enum Command {
     StepInfo(analyze_cmd::StepInfoArgs),
     /// Discretise a model by zero-order hold or (pre-warped) Tustin (JSON).
     C2d(analyze_cmd::C2dArgs),
+    /// Run the plant and controller FMUs in closed loop and measure the rate step response.
+    Simulate(simulate_cmd::SimulateArgs),
 }
 
 fn run(cli: Cli) -> Result<String, String> {
@@ -46,6 +51,25 @@ fn run(cli: Cli) -> Result<String, String> {
         Command::Analyze(args) => analyze_cmd::analyze(&args).map(pretty),
         Command::StepInfo(args) => analyze_cmd::step_info_of(&args).map(pretty),
         Command::C2d(args) => analyze_cmd::c2d_of(&args).map(pretty),
+        Command::Simulate(args) => {
+            let trace = simulate_cmd::run(&args)?;
+            let metrics = simulate_cmd::metrics(&args, &trace)?;
+            if let Some(path) = &args.output {
+                simulate_cmd::write_csv(path, &trace)?;
+            }
+            if let Some(path) = &args.plot {
+                simulate_cmd::draw(
+                    path,
+                    &format!("Rate step response, {:?} law", args.law),
+                    &trace,
+                )?;
+            }
+            Ok(if args.json {
+                serde_json::to_string_pretty(&metrics).expect("metrics serialise")
+            } else {
+                simulate_cmd::report(&metrics)
+            })
+        }
     }
 }
 
