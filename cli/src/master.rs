@@ -21,13 +21,16 @@ pub enum VarType {
     Boolean,
 }
 
+/// Variables by name: value reference and type.
+type VariableTable = HashMap<String, (u32, VarType)>;
+
 /// An unzipped, loaded FMU.
 pub struct Fmu {
     path: PathBuf,
     _dir: tempfile::TempDir,
     library: Library,
     guid: CString,
-    variables: HashMap<String, (u32, VarType)>,
+    variables: VariableTable,
 }
 
 fn context(path: &Path) -> impl Fn(String) -> String + '_ {
@@ -37,7 +40,7 @@ fn context(path: &Path) -> impl Fn(String) -> String + '_ {
 /// `guid`, `modelIdentifier` and the variables of a modelDescription.xml.
 fn parse_model_description(
     xml: &str,
-) -> Result<(String, String, HashMap<String, (u32, VarType)>), String> {
+) -> Result<(String, String, VariableTable), String> {
     let mut reader = quick_xml::Reader::from_str(xml);
     let (mut guid, mut identifier) = (None, None);
     let mut variables = HashMap::new();
