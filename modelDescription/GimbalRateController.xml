@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{35e99722-f7f4-5c66-9838-285cf13f9bac}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{68bd24d5-4a5c-58a9-9dd8-012ca4ee7c25}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -19,6 +19,18 @@
     </Unit>
     <Unit name="Hz">
       <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="N.m/A">
+      <BaseUnit kg="1" m="2" s="-2" A="-1"/>
+    </Unit>
+    <Unit name="Ohm">
+      <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
@@ -115,64 +127,91 @@
     <ScalarVariable name="design.model" valueReference="19" description="Design model of the state-feedback laws" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="DesignModel" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole1_freq" valueReference="20" description="First closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-10.0"/>
+    <ScalarVariable name="design.plant.amp.gain" valueReference="20" description="Servo amplifier gain of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="18.666666666666668"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole2_freq" valueReference="21" description="Second closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-15.0"/>
+    <ScalarVariable name="design.plant.motor.kt" valueReference="21" description="Torque constant of the plant design model (N.m/A)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/A" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole3_freq" valueReference="22" description="Third closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-20.0"/>
+    <ScalarVariable name="design.plant.motor.kb" valueReference="22" description="Back-EMF constant of the plant design model (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V.s/rad" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="observer.pole1_freq" valueReference="23" description="First observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-500.0"/>
+    <ScalarVariable name="design.plant.motor.resistance" valueReference="23" description="Winding resistance of the plant design model (Ohm)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0.0" start="5.1"/>
     </ScalarVariable>
-    <ScalarVariable name="observer.pole2_freq" valueReference="24" description="Second observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-520.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole3_freq" valueReference="25" description="Third observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-530.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole4_freq" valueReference="26" description="Pole of the disturbance estimate, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-20.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.estimate_disturbance" valueReference="27" description="Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis&apos;s designs lack" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="true"/>
-    </ScalarVariable>
-    <ScalarVariable name="lqr.q1" valueReference="28" description="LQR state weight on the first design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.drive.ratio" valueReference="24" description="Drive ratio of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q2" valueReference="29" description="LQR state weight on the second design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.load.inertia" valueReference="25" description="Load inertia of the plant design model (kg.m2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.644"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.friction.viscous" valueReference="26" description="Viscous friction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.encoder.filter_freq" valueReference="27" description="Encoder low-pass cut-off of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="60.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.encoder.filter_damping" valueReference="28" description="Encoder low-pass damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.7071067811865476"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole1_freq" valueReference="29" description="First closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole2_freq" valueReference="30" description="Second closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-15.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole3_freq" valueReference="31" description="Third closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole1_freq" valueReference="32" description="First observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole2_freq" valueReference="33" description="Second observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-520.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole3_freq" valueReference="34" description="Third observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-530.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole4_freq" valueReference="35" description="Pole of the disturbance estimate, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.estimate_disturbance" valueReference="36" description="Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis&apos;s designs lack" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q1" valueReference="37" description="LQR state weight on the first design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q2" valueReference="38" description="LQR state weight on the second design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q3" valueReference="30" description="LQR state weight on the third design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q3" valueReference="39" description="LQR state weight on the third design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.r" valueReference="31" description="LQR input weight; 0 means the Frobenius norm of Q, the thesis&apos;s choice (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.r" valueReference="40" description="LQR input weight; 0 means the Frobenius norm of Q, the thesis&apos;s choice (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k1" valueReference="32" description="State-feedback gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k1" valueReference="41" description="State-feedback gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k2" valueReference="33" description="State-feedback gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k2" valueReference="42" description="State-feedback gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k3" valueReference="34" description="State-feedback gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k3" valueReference="43" description="State-feedback gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l1" valueReference="35" description="Discrete observer gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l1" valueReference="44" description="Discrete observer gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l2" valueReference="36" description="Discrete observer gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l2" valueReference="45" description="Discrete observer gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l3" valueReference="37" description="Discrete observer gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l3" valueReference="46" description="Discrete observer gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l4" valueReference="38" description="Discrete observer gain on the disturbance estimate, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l4" valueReference="47" description="Discrete observer gain on the disturbance estimate, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.n" valueReference="39" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.n" valueReference="48" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
   </ModelVariables>
@@ -184,14 +223,14 @@
     <InitialUnknowns>
       <Unknown index="4"/>
       <Unknown index="5"/>
-      <Unknown index="33"/>
-      <Unknown index="34"/>
-      <Unknown index="35"/>
-      <Unknown index="36"/>
-      <Unknown index="37"/>
-      <Unknown index="38"/>
-      <Unknown index="39"/>
-      <Unknown index="40"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+      <Unknown index="44"/>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -10,6 +10,7 @@ use control_design::{
 use serde::Serialize;
 
 use crate::models::{self, DesignModel};
+use crate::ssp;
 
 /// How the state-feedback gain is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -47,6 +48,88 @@ pub struct DesignArgs {
     /// Print one JSON object instead of a report.
     #[arg(long)]
     pub json: bool,
+    /// Write the controller FMU parameters that run this design (SSP parameter values, .ssv).
+    #[arg(long)]
+    pub write_params: Option<std::path::PathBuf>,
+}
+
+/// Plant parameters the controller FMU's design model mirrors (`design.plant.*`): the ones
+/// that keep the rate loop at three states.
+const MIRRORED: &[&str] = &[
+    "amp.gain",
+    "motor.kt",
+    "motor.kb",
+    "motor.resistance",
+    "drive.ratio",
+    "load.inertia",
+    "friction.viscous",
+    "encoder.filter_freq",
+    "encoder.filter_damping",
+];
+
+/// Parameters that do not enter the linear design model at all.
+const NOT_IN_LINEAR_MODEL: &[&str] = &[
+    "friction.static",
+    "friction.coulomb",
+    "current.bias",
+    "amp.bus_voltage",
+    "encoder.counts_per_rev",
+];
+
+/// The controller FMU parameters (names as in its modelDescription) that run `args`.
+pub fn controller_parameters(args: &DesignArgs) -> Result<Vec<(String, ssp::Value)>, String> {
+    use ssp::Value::{Integer, Real};
+    let design_model = match args.model.as_str() {
+        "plant" => 1,
+        "thesis-linear" => 2,
+        other => return Err(format!(
+            "--write-params: the controller FMU designs on plant or thesis-linear, not {other:?}"
+        )),
+    };
+    let mut out = vec![
+        (
+            "law".to_string(),
+            Integer(match args.method {
+                Method::Place => 2,
+                Method::Lqr => 3,
+            }),
+        ),
+        ("design.model".to_string(), Integer(design_model)),
+    ];
+    let indexed = |prefix: &str, suffix: &str, values: &[f64]| -> Vec<(String, ssp::Value)> {
+        values
+            .iter()
+            .enumerate()
+            .map(|(k, v)| (format!("{prefix}{}{suffix}", k + 1), Real(*v)))
+            .collect()
+    };
+    out.extend(indexed("pole_placement.pole", "_freq", &args.poles_hz));
+    out.extend(indexed("observer.pole", "_freq", &args.observer_hz));
+    out.extend(indexed("lqr.q", "", &args.q));
+    let r = match args.r.as_str() {
+        "frobenius" => 0.0,
+        v => v
+            .parse::<f64>()
+            .map_err(|_| format!("--r: {v:?} is neither a number nor frobenius"))?,
+    };
+    out.push(("lqr.r".into(), Real(r)));
+    let params = models::plant_params(&args.set)?;
+    for (name, _) in &args.set {
+        if !MIRRORED.contains(&name.as_str()) && !NOT_IN_LINEAR_MODEL.contains(&name.as_str()) {
+            return Err(format!(
+                "--write-params: --set {name} changes the design model's order; the controller FMU's design model \
+                 mirrors only {}",
+                MIRRORED.join(", ")
+            ));
+        }
+    }
+    for name in MIRRORED {
+        let value = params
+            .get(name)
+            .expect("mirrored names are plant parameters");
+        out.push((format!("design.plant.{name}"), Real(value)));
+    }
+    Ok(out)
 }
 
 /// The design result, as `--json` prints it.

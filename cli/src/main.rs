@@ -6,6 +6,7 @@ mod master;
 mod models;
 mod plot;
 mod simulate_cmd;
+mod ssp;
 
 use std::process::ExitCode;
 
@@ -34,6 +35,25 @@ enum Command {
     C2d(analyze_cmd::C2dArgs),
     /// Run the plant and controller FMUs in closed loop and measure the rate step response.
     Simulate(simulate_cmd::SimulateArgs),
+    /// Write the closed loop as an SSP package (SystemStructure.ssd with both FMUs as resources).
+    Ssp(SspArgs),
+}
+
+/// Arguments of `gimbal ssp`.
+#[derive(clap::Args, Debug)]
+struct SspArgs {
+    /// The .ssp file to write.
+    #[arg(short = 'o', long, default_value = "build/GimbalRateLoop.ssp")]
+    output: std::path::PathBuf,
+    /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
+    #[arg(long, default_value = "build/fmus")]
+    fmu_dir: std::path::PathBuf,
+    /// Control law for resources/parameters.ssv.
+    #[arg(long, value_enum, default_value = "classical")]
+    law: simulate_cmd::LawArg,
+    /// Filterset of the classical law.
+    #[arg(long, value_enum, default_value = "gimbal")]
+    filterset: simulate_cmd::FiltersetArg,
 }
 
 fn run(cli: Cli) -> Result<String, String> {
@@ -42,6 +62,10 @@ fn run(cli: Cli) -> Result<String, String> {
     match cli.command {
         Command::Design(args) => {
             let design = design_cmd::design(&args)?;
+            if let Some(path) = &args.write_params {
+                let params = design_cmd::controller_parameters(&args)?;
+                ssp::write_ssv(path, "GimbalRateController", &params)?;
+            }
             Ok(if args.json {
                 serde_json::to_string_pretty(&design).expect("designs serialise")
             } else {
@@ -51,6 +75,17 @@ fn run(cli: Cli) -> Result<String, String> {
         Command::Analyze(args) => analyze_cmd::analyze(&args).map(pretty),
         Command::StepInfo(args) => analyze_cmd::step_info_of(&args).map(pretty),
         Command::C2d(args) => analyze_cmd::c2d_of(&args).map(pretty),
+        Command::Ssp(args) => {
+            let params = vec![
+                ("law".to_string(), ssp::Value::Integer(args.law as i32)),
+                (
+                    "classical.filterset".to_string(),
+                    ssp::Value::Integer(args.filterset as i32),
+                ),
+            ];
+            ssp::write_ssp(&args.output, &args.fmu_dir, &params)?;
+            Ok(format!("wrote {}", args.output.display()))
+        }
         Command::Simulate(args) => {
             let trace = simulate_cmd::run(&args)?;
             let metrics = simulate_cmd::metrics(&args, &trace)?;

@@ -38,9 +38,7 @@ fn context(path: &Path) -> impl Fn(String) -> String + '_ {
 }
 
 /// `guid`, `modelIdentifier` and the variables of a modelDescription.xml.
-fn parse_model_description(
-    xml: &str,
-) -> Result<(String, String, VariableTable), String> {
+fn parse_model_description(xml: &str) -> Result<(String, String, VariableTable), String> {
     let mut reader = quick_xml::Reader::from_str(xml);
     let (mut guid, mut identifier) = (None, None);
     let mut variables = HashMap::new();

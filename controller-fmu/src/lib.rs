@@ -87,6 +87,48 @@ static UNITS: &[UnitDef] = &[
         display: &[],
     },
     UnitDef {
+        name: "N.m/A",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            a: -1,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "Ohm",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -3,
+            a: -2,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "kg.m2",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "N.m.s/rad",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -1,
+            rad: -1,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
         name: "s",
         base: BaseUnit { s: 1, ..NONE },
         display: &[DisplayUnit {
@@ -162,13 +204,27 @@ macro_rules! classical {
     };
 }
 
+macro_rules! plant_param {
+    ($name:literal, $desc:literal, $unit:expr, $field:ident) => {{
+        let v = V::real($name, Parameter, $desc, |m| {
+            m.ctl.params().design_plant.$field
+        })
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().design_plant.$field = v);
+        match $unit {
+            Some(unit) => v.unit(unit, None),
+            None => v,
+        }
+    }};
+}
+
 macro_rules! gain {
     ($name:literal, $desc:literal, $field:ident, $i:literal) => {
         V::real($name, Calculated, $desc, |m| m.ctl.gains().$field[$i])
     };
 }
 
-static VARIABLES: [V; 40] = [
+static VARIABLES: [V; 49] = [
     V::real("rate_cmd", Input, "Commanded azimuth rate (rad/s)", |m| {
         m.rate_cmd
     })
@@ -314,6 +370,15 @@ static VARIABLES: [V; 40] = [
     .set_integer(|m, v| {
         m.ctl.params_mut().design_model = DesignModel::from_i32(v).expect("range checked")
     }),
+    plant_param!("design.plant.amp.gain", "Servo amplifier gain of the plant design model (1)", None, amp_gain),
+    plant_param!("design.plant.motor.kt", "Torque constant of the plant design model (N.m/A)", Some("N.m/A"), kt),
+    plant_param!("design.plant.motor.kb", "Back-EMF constant of the plant design model (V.s/rad)", Some("V.s/rad"), kb),
+    plant_param!("design.plant.motor.resistance", "Winding resistance of the plant design model (Ohm)", Some("Ohm"), resistance),
+    plant_param!("design.plant.drive.ratio", "Drive ratio of the plant design model (1)", None, drive_ratio),
+    plant_param!("design.plant.load.inertia", "Load inertia of the plant design model (kg.m2)", Some("kg.m2"), inertia),
+    plant_param!("design.plant.friction.viscous", "Viscous friction of the plant design model (N.m.s/rad)", Some("N.m.s/rad"), viscous_friction),
+    plant_param!("design.plant.encoder.filter_freq", "Encoder low-pass cut-off of the plant design model (Hz)", Some("Hz"), encoder_filter_freq),
+    plant_param!("design.plant.encoder.filter_damping", "Encoder low-pass damping of the plant design model (1)", None, encoder_filter_damping),
     indexed!(
         "pole_placement.pole1_freq",
         "First closed-loop pole, negative real (Hz)",

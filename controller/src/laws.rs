@@ -145,6 +145,8 @@ pub struct ControllerParams {
     pub lqr_q: [f64; N],
     /// LQR input weight; 0 means ‖Q‖_F (the thesis's choice).
     pub lqr_r: f64,
+    /// Plant parameters of the `Plant` design model (those that keep its three states).
+    pub design_plant: DriveParams,
 }
 
 impl Default for ControllerParams {
@@ -162,6 +164,7 @@ impl Default for ControllerParams {
             estimate_disturbance: true,
             lqr_q: [1.0, 0.1, 0.1],
             lqr_r: 0.0,
+            design_plant: DriveParams::default(),
         }
     }
 }
@@ -177,13 +180,13 @@ impl ControllerParams {
     }
 
     /// The continuous design model `(A, B, C)` of the state-feedback laws.
-    pub fn design_model_matrices(&self) -> StateSpace {
+    pub fn design_model_matrices(&self) -> Result<StateSpace, String> {
         let (a, b, c) = match self.design_model {
             DesignModel::Plant => {
-                let p = DriveParams::default();
-                let rate = LinearDrive::new(&p)
-                    .expect("the default plant parameters are valid")
-                    .rate_loop(&p);
+                let p = &self.design_plant;
+                let rate = LinearDrive::new(p)
+                    .map_err(|e| format!("design.plant: {e}"))?
+                    .rate_loop(p);
                 (rate.a, rate.b, rate.c)
             }
             DesignModel::ThesisLinear => (
@@ -198,7 +201,7 @@ impl ControllerParams {
                 DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]),
             ),
         };
-        StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).expect("design models are consistent")
+        StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).map_err(|e| format!("design model: {e}"))
     }
 }
 
@@ -434,7 +437,14 @@ impl RateController {
 
     fn design_state_feedback(&mut self) -> Result<Runtime, String> {
         let p = self.params;
-        let ss = p.design_model_matrices();
+        let ss = p.design_model_matrices()?;
+        if ss.order() != N {
+            return Err(format!(
+                "design.plant: the design model has {} states, the controller runs {N} \
+                 (inductance and compliance are not supported in the controller's design model)",
+                ss.order()
+            ));
+        }
         let k = match p.law {
             Law::PolePlacement => {
                 let poles = hz_to_poles(&p.pp_poles_hz, "pole_placement.pole")?;

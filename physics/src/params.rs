@@ -176,10 +176,10 @@ impl DriveParams {
         "encoder.filter_damping",
     ];
 
-    /// Set a parameter by its dotted name (booleans: non-zero is true; counts are rounded).
-    pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
+    /// The real-valued parameter called `name`.
+    fn real_field(&mut self, name: &str) -> Option<&mut f64> {
         let c = &mut self.compliance;
-        let field = match name {
+        Some(match name {
             "amp.gain" => &mut self.amp_gain,
             "amp.bus_voltage" => &mut self.bus_voltage,
             "motor.kt" => &mut self.kt,
@@ -198,19 +198,37 @@ impl DriveParams {
             "compliance.pole_damping" => &mut c.pole_damping,
             "encoder.filter_freq" => &mut self.encoder_filter_freq,
             "encoder.filter_damping" => &mut self.encoder_filter_damping,
-            "compliance.enabled" => {
-                c.enabled = value != 0.0;
-                return Ok(());
-            }
+            _ => return None,
+        })
+    }
+
+    /// Set a parameter by its dotted name (booleans: non-zero is true; counts are rounded).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
+        match name {
+            "compliance.enabled" => self.compliance.enabled = value != 0.0,
             "encoder.counts_per_rev" => {
                 self.encoder_counts_per_rev =
-                    value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
-                return Ok(());
+                    value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
             }
-            _ => return Err(UnknownParameter(name.to_string())),
-        };
-        *field = value;
+            _ => {
+                *self
+                    .real_field(name)
+                    .ok_or_else(|| UnknownParameter(name.to_string()))? = value
+            }
+        }
         Ok(())
+    }
+
+    /// A parameter by its dotted name (booleans as 0 or 1); `None` for an unknown name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "compliance.enabled" => Some(self.compliance.enabled as u8 as f64),
+            "encoder.counts_per_rev" => Some(self.encoder_counts_per_rev as f64),
+            _ => {
+                let mut copy = *self;
+                copy.real_field(name).map(|v| *v)
+            }
+        }
     }
 
     /// Maximum winding current at full bus voltage and standstill (A), thesis eq. 2.4.

@@ -329,3 +329,24 @@ fn stepping_allocates_nothing() {
     }
     assert_eq!(counting_allocator::count() - before, 0);
 }
+
+#[test]
+fn every_parameter_name_reads_back_what_was_set() {
+    let mut p = DriveParams::default();
+    for (k, name) in DriveParams::NAMES.iter().enumerate() {
+        let value = if *name == "compliance.enabled" {
+            1.0
+        } else {
+            k as f64 + 0.5
+        };
+        let value = if *name == "encoder.counts_per_rev" {
+            4096.0
+        } else {
+            value
+        };
+        p.set(name, value).unwrap();
+        assert_eq!(p.get(name), Some(value), "{name}");
+    }
+    assert!(p.set("motor.nonsense", 1.0).is_err());
+    assert_eq!(p.get("motor.nonsense"), None);
+}

@@ -1,0 +1,217 @@
+//! SSP 1.0 files: parameter-value sets (`.ssv`) and the closed-loop system package (`.ssp`:
+//! `SystemStructure.ssd` with both FMUs as resources), for fmpy's `simulate_ssp` or any SSP tool.
+
+use std::io::Write;
+use std::path::Path;
+
+use quick_xml::Writer;
+use zip::write::SimpleFileOptions;
+
+const SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+const SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+
+/// A parameter value of an `.ssv` file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// ssv:Real
+    Real(f64),
+    /// ssv:Integer (also used for FMI enumerations, by value)
+    Integer(i32),
+}
+
+fn io(e: std::io::Error) -> String {
+    e.to_string()
+}
+
+/// The text of a parameter set `name` with `parameters`.
+pub fn parameter_set(name: &str, parameters: &[(String, Value)]) -> String {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.create_element("ssv:ParameterSet")
+        .with_attributes([
+            ("xmlns:ssc", SSC),
+            ("xmlns:ssv", SSV),
+            ("version", "1.0"),
+            ("name", name),
+        ])
+        .write_inner_content(|w| {
+            w.create_element("ssv:Parameters")
+                .write_inner_content(|w| {
+                    for (pname, value) in parameters {
+                        w.create_element("ssv:Parameter")
+                            .with_attribute(("name", pname.as_str()))
+                            .write_inner_content(|w| {
+                                let (tag, text) = match value {
+                                    Value::Real(v) => ("ssv:Real", format!("{v:?}")),
+                                    Value::Integer(v) => ("ssv:Integer", v.to_string()),
+                                };
+                                w.create_element(tag)
+                                    .with_attribute(("value", text.as_str()))
+                                    .write_empty()?;
+                                Ok(())
+                            })?;
+                    }
+                    Ok(())
+                })?;
+            Ok(())
+        })
+        .expect("writing to a Vec cannot fail");
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{}\n",
+        String::from_utf8(w.into_inner()).expect("UTF-8")
+    )
+}
+
+/// Write a parameter set to `path`.
+pub fn write_ssv(path: &Path, name: &str, parameters: &[(String, Value)]) -> Result<(), String> {
+    std::fs::write(path, parameter_set(name, parameters))
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// A connector of the system or of a component: name, kind.
+type Connector = (&'static str, &'static str);
+
+const SYSTEM: &[Connector] = &[
+    ("rate_cmd", "input"),
+    ("omega", "output"),
+    ("omega_meas", "output"),
+    ("u_cmd", "output"),
+];
+const CONTROLLER: &[Connector] = &[
+    ("rate_cmd", "input"),
+    ("omega_meas", "input"),
+    ("theta", "input"),
+    ("u_cmd", "output"),
+];
+const PLANT: &[Connector] = &[
+    ("u_cmd", "input"),
+    ("theta", "output"),
+    ("omega", "output"),
+    ("omega_meas", "output"),
+];
+/// (start element, start connector, end element, end connector); "" is the system itself.
+const CONNECTIONS: &[(&str, &str, &str, &str)] = &[
+    ("", "rate_cmd", "controller", "rate_cmd"),
+    ("plant", "omega_meas", "controller", "omega_meas"),
+    ("plant", "theta", "controller", "theta"),
+    ("controller", "u_cmd", "plant", "u_cmd"),
+    ("plant", "omega", "", "omega"),
+    ("plant", "omega_meas", "", "omega_meas"),
+    ("controller", "u_cmd", "", "u_cmd"),
+];
+
+fn connectors(w: &mut Writer<Vec<u8>>, list: &[Connector]) -> std::io::Result<()> {
+    w.create_element("ssd:Connectors")
+        .write_inner_content(|w| {
+            for (name, kind) in list {
+                w.create_element("ssd:Connector")
+                    .with_attributes([("name", *name), ("kind", *kind)])
+                    .write_inner_content(|w| {
+                        w.create_element("ssc:Real").write_empty()?;
+                        Ok(())
+                    })?;
+            }
+            Ok(())
+        })?;
+    Ok(())
+}
+
+/// `SystemStructure.ssd` of the rate loop.
+pub fn system_structure() -> String {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.create_element("ssd:SystemStructureDescription")
+        .with_attributes([
+            ("xmlns:ssc", SSC),
+            ("xmlns:ssd", SSD),
+            ("version", "1.0"),
+            ("name", "GimbalRateLoop"),
+        ])
+        .write_inner_content(|w| {
+            w.create_element("ssd:System")
+                .with_attribute(("name", "RateLoop"))
+                .write_inner_content(|w| {
+                    connectors(w, SYSTEM)?;
+                    w.create_element("ssd:Elements").write_inner_content(|w| {
+                        for (name, fmu, list) in [
+                            (
+                                "controller",
+                                "resources/GimbalRateController.fmu",
+                                CONTROLLER,
+                            ),
+                            ("plant", "resources/GimbalAzimuthPlant.fmu", PLANT),
+                        ] {
+                            w.create_element("ssd:Component")
+                                .with_attributes([
+                                    ("name", name),
+                                    ("type", "application/x-fmu-sharedlibrary"),
+                                    ("source", fmu),
+                                ])
+                                .write_inner_content(|w| connectors(w, list))?;
+                        }
+                        Ok(())
+                    })?;
+                    w.create_element("ssd:Connections")
+                        .write_inner_content(|w| {
+                            for (se, sc, ee, ec) in CONNECTIONS {
+                                let mut attrs = Vec::new();
+                                if !se.is_empty() {
+                                    attrs.push(("startElement", *se));
+                                }
+                                attrs.push(("startConnector", *sc));
+                                if !ee.is_empty() {
+                                    attrs.push(("endElement", *ee));
+                                }
+                                attrs.push(("endConnector", *ec));
+                                w.create_element("ssd:Connection")
+                                    .with_attributes(attrs)
+                                    .write_empty()?;
+                            }
+                            Ok(())
+                        })?;
+                    Ok(())
+                })?;
+            Ok(())
+        })
+        .expect("writing to a Vec cannot fail");
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{}\n",
+        String::from_utf8(w.into_inner()).expect("UTF-8")
+    )
+}
+
+/// Write the `.ssp` package: the system structure, both FMUs, and the controller's parameters
+/// as `resources/parameters.ssv` (names prefixed `controller.`, as fmpy's `simulate_ssp` wants
+/// its `parameter_set`).
+pub fn write_ssp(out: &Path, fmu_dir: &Path, parameters: &[(String, Value)]) -> Result<(), String> {
+    let err = |e: String| format!("{}: {e}", out.display());
+    let file = std::fs::File::create(out).map_err(|e| err(e.to_string()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let prefixed: Vec<(String, Value)> = parameters
+        .iter()
+        .map(|(n, v)| (format!("controller.{n}"), v.clone()))
+        .collect();
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
+        (
+            "SystemStructure.ssd".into(),
+            system_structure().into_bytes(),
+        ),
+        (
+            "resources/parameters.ssv".into(),
+            parameter_set("parameters", &prefixed).into_bytes(),
+        ),
+    ];
+    for fmu in ["GimbalRateController.fmu", "GimbalAzimuthPlant.fmu"] {
+        let path = fmu_dir.join(fmu);
+        let bytes = std::fs::read(&path)
+            .map_err(|e| format!("{}: {e} (run scripts/build first)", path.display()))?;
+        entries.push((format!("resources/{fmu}"), bytes));
+    }
+    for (name, bytes) in entries {
+        zip.start_file(name, options)
+            .map_err(|e| err(e.to_string()))?;
+        zip.write_all(&bytes).map_err(|e| err(io(e)))?;
+    }
+    zip.finish().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}

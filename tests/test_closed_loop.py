@@ -1,0 +1,139 @@
+"""The controller FMU and the closed loop run three ways: an fmpy FMU2Slave master written here,
+an SSP package written by `gimbal ssp` run by fmpy's simulate_ssp, and the project's own Rust
+master behind `gimbal simulate`. All must give the same rate step response."""
+
+import csv
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssv
+from fmpy.validation import validate_fmu
+
+from conftest import ROOT, Master
+from fmpy import extract, read_model_description
+
+CONTROLLER_FMU = ROOT / "build" / "fmus" / "GimbalRateController.fmu"
+GIMBAL = ROOT / "target" / "release" / "gimbal"
+LAWS = {"classical": 1, "pole-placement": 2, "lqr": 3}
+DURATION, H, STEP = 2.0, 1e-3, 1.0
+
+
+@pytest.fixture(scope="session")
+def controller(plant_fmu, tmp_path_factory):
+    md = read_model_description(str(CONTROLLER_FMU))
+    return md, extract(str(CONTROLLER_FMU), unzipdir=str(tmp_path_factory.mktemp("controller")))
+
+
+def test_controller_fmu_validates_and_exports_only_fmi2(controller):
+    assert validate_fmu(str(CONTROLLER_FMU)) == []
+    md, _ = controller
+    law = next(v for v in md.modelVariables if v.name == "law")
+    assert law.type == "Enumeration" and law.declaredType.name == "Law"
+    assert [i.name for i in law.declaredType.items] == ["classical", "pole_placement", "lqr"]
+
+
+def test_bad_controller_parameters_are_named(controller):
+    md, d = controller
+    for name, value, expected in [("sample_time", 0.0, "sample_time"),
+                                  ("pole_placement.pole2_freq", 5.0, "pole_placement.pole2"),
+                                  ("design.plant.load.inertia", 0.0, "load.inertia")]:
+        m = Master(md, d, "bad")
+        m.instantiate()
+        m.slave.setupExperiment(startTime=0.0)
+        m.slave.enterInitializationMode()
+        m.slave.setInteger([m.vr["law"]], [2])
+        m.set(name, value)
+        with pytest.raises(FMICallException):
+            m.slave.exitInitializationMode()
+        assert expected in m.last_error(), m.last_error()
+        m.free()
+    m = Master(md, d, "law")
+    m.instantiate()
+    with pytest.raises(FMICallException):
+        m.slave.setInteger([m.vr["law"]], [4])
+    assert "law" in m.last_error() and "4" in m.last_error()
+    m.free()
+
+
+def fmpy_loop(plant_md, plant_dir, controller, law, plant_start=None, controller_start=None):
+    """Gauss-Seidel, as gimbal simulate does: controller steps first, the plant then applies
+    the command computed at the sample instant."""
+    md, d = controller
+    plant = Master(plant_md, plant_dir, "plant").initialize(plant_start or {})
+    ctl = Master(md, d, "controller")
+    ctl.instantiate()
+    ctl.slave.setupExperiment(startTime=0.0)
+    ctl.slave.enterInitializationMode()
+    ctl.slave.setInteger([ctl.vr["law"]], [LAWS[law]])
+    for name, value in (controller_start or {}).items():
+        ctl.set(name, value)
+    ctl.slave.exitInitializationMode()
+    omega = [plant.get("omega")]
+    for k in range(int(round(DURATION / H))):
+        ctl.set("rate_cmd", STEP)
+        ctl.set("omega_meas", plant.get("omega_meas"))
+        ctl.set("theta", plant.get("theta"))
+        ctl.step(H)
+        plant.set("u_cmd", ctl.get("u_cmd"))
+        plant.step(H)
+        omega.append(plant.get("omega"))
+    plant.free()
+    ctl.free()
+    return np.array(omega)
+
+
+def rust_master(law, tmp_path, *extra):
+    out = tmp_path / f"{law}.csv"
+    subprocess.run([str(GIMBAL), "simulate", "--law", law, "--duration", str(DURATION),
+                    "--step-size", str(H), "--step", str(STEP), "-o", str(out), *extra],
+                   check=True, cwd=ROOT, capture_output=True)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    return np.array([float(r["time"]) for r in rows]), np.array([float(r["omega"]) for r in rows])
+
+
+def ssp_run(law, tmp_path):
+    ssp = tmp_path / f"{law}.ssp"
+    subprocess.run([str(GIMBAL), "ssp", "--law", law, "-o", str(ssp)], check=True, cwd=ROOT,
+                   capture_output=True)
+    params = read_ssv(str(ssp), resource="resources/parameters.ssv")
+    result = simulate_ssp(str(ssp), stop_time=DURATION, step_size=H, parameter_set=params,
+                          input={"rate_cmd": lambda t: STEP})
+    return result["time"], result["omega"]
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_three_masters_give_the_same_step_response(plant_md, plant_dir, controller, law, tmp_path):
+    t, rust = rust_master(law, tmp_path)
+    python = fmpy_loop(plant_md, plant_dir, controller, law)
+    # Same FMUs, same call order: the same numbers.
+    assert np.max(np.abs(rust - python)) < 1e-12
+    # fmpy's SSP master is Jacobi: the plant gets the command one communication step (1 ms)
+    # later, and fmpy records the outputs after the step. Aligned on time, the responses differ
+    # by that delay only: bounded by one step's worth of rate change plus its effect on the loop.
+    t_ssp, ssp = ssp_run(law, tmp_path)
+    aligned = np.interp(t_ssp + H, t, rust)
+    print(f"{law}: Rust vs fmpy loop {np.max(np.abs(rust - python)):.1e}, vs SSP {np.max(np.abs(aligned - ssp)):.2e} rad/s")
+    assert np.max(np.abs(aligned - ssp)) < 0.02 * STEP, np.max(np.abs(aligned - ssp))
+    # Every law tracks the step on the nonlinear plant (friction, saturation).
+    assert abs(rust[-1] - STEP) < 0.02 * STEP
+
+
+def test_design_write_params_gives_a_matching_controller(plant_md, plant_dir, controller, tmp_path):
+    """A user changes the plant (heavier load); `gimbal design --write-params` produces the
+    controller parameters; applied as start values, the loop tracks the changed plant."""
+    ssv = tmp_path / "controller.ssv"
+    subprocess.run([str(GIMBAL), "design", "--model", "plant", "--set", "load.inertia=1.2",
+                    "--poles-hz=-10,-15,-20", "--write-params", str(ssv)], check=True, cwd=ROOT,
+                   capture_output=True)
+    params = read_ssv(str(ssv))
+    start = {p.name: (int(p.value) if p.type == "Integer" else float(p.value)) for p in params.parameters}
+    assert start["design.plant.load.inertia"] == 1.2
+    law = {v: k for k, v in LAWS.items()}[start.pop("law")]
+    omega = fmpy_loop(plant_md, plant_dir, controller, law, plant_start={"load.inertia": 1.2},
+                      controller_start=start)
+    assert abs(omega[-1] - STEP) < 0.01 * STEP
