@@ -82,9 +82,11 @@ pub fn controller_parameters(args: &DesignArgs) -> Result<Vec<(String, ssp::Valu
     let design_model = match args.model.as_str() {
         "plant" => 1,
         "thesis-linear" => 2,
-        other => return Err(format!(
+        other => {
+            return Err(format!(
             "--write-params: the controller FMU designs on plant or thesis-linear, not {other:?}"
-        )),
+        ))
+        }
     };
     let mut out = vec![
         (
