@@ -5,6 +5,7 @@ mod design_cmd;
 mod master;
 mod models;
 mod plot;
+mod reproduce_cmd;
 mod simulate_cmd;
 mod ssp;
 
@@ -35,6 +36,8 @@ enum Command {
     C2d(analyze_cmd::C2dArgs),
     /// Run the plant and controller FMUs in closed loop and measure the rate step response.
     Simulate(simulate_cmd::SimulateArgs),
+    /// The thesis's Tables 3.2 and 3.3 next to this project's numbers, plots, and the pole search.
+    Reproduce(reproduce_cmd::ReproduceArgs),
     /// Write the closed loop as an SSP package (SystemStructure.ssd with both FMUs as resources).
     Ssp(SspArgs),
 }
@@ -75,6 +78,7 @@ fn run(cli: Cli) -> Result<String, String> {
         Command::Analyze(args) => analyze_cmd::analyze(&args).map(pretty),
         Command::StepInfo(args) => analyze_cmd::step_info_of(&args).map(pretty),
         Command::C2d(args) => analyze_cmd::c2d_of(&args).map(pretty),
+        Command::Reproduce(args) => reproduce_cmd::reproduce(&args),
         Command::Ssp(args) => {
             let params = vec![
                 ("law".to_string(), ssp::Value::Integer(args.law as i32)),

@@ -3,6 +3,8 @@
 
 use nalgebra::{Complex, DMatrix};
 
+use crate::discrete::{c2d, Discretization};
+use crate::error::DesignError;
 use crate::lti::{poles, StateSpace};
 
 /// Result of a PBH rank test.
@@ -251,6 +253,25 @@ pub fn step_info(t: &[f64], y: &[f64], final_value: Option<f64>) -> Option<StepI
     })
 }
 
+/// Unit-step response of a SISO model sampled every `dt` seconds up to `t_end` (exact at the
+/// samples: the step is constant, so the zero-order-hold discretisation is exact).
+pub fn step_response(
+    sys: &StateSpace,
+    t_end: f64,
+    dt: f64,
+) -> Result<(Vec<f64>, Vec<f64>), DesignError> {
+    let d = c2d(sys, dt, Discretization::Zoh)?;
+    let steps = (t_end / dt).round() as usize;
+    let mut x = DMatrix::zeros(sys.order(), 1);
+    let (mut t, mut y) = (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1));
+    for k in 0..=steps {
+        t.push(k as f64 * dt);
+        y.push((&d.c * &x)[(0, 0)] + d.d[(0, 0)]);
+        x = &d.a * &x + &d.b;
+    }
+    Ok((t, y))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,6 +310,17 @@ mod tests {
         let wb = bandwidth(&g, -3.0);
         let exact = 10.0 * (10f64.powf(0.3) - 1.0).sqrt();
         assert!((wb - exact).abs() < 1e-9 * exact);
+    }
+
+    #[test]
+    fn step_response_of_a_first_order_lag_is_exact() {
+        let g = TransferFunction::new(vec![2.0], vec![1.0, 1.0])
+            .unwrap()
+            .to_ss();
+        let (t, y) = step_response(&g, 3.0, 0.01).unwrap();
+        for (t, y) in t.iter().zip(&y) {
+            assert!((y - 2.0 * (1.0 - (-t).exp())).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -13,7 +13,8 @@ mod error;
 mod lti;
 
 pub use analysis::{
-    bandwidth, is_controllable, is_observable, margin, step_info, Margins, RankTest, StepInfo,
+    bandwidth, is_controllable, is_observable, margin, step_info, step_response, Margins, RankTest,
+    StepInfo,
 };
 pub use design::{lqr, observer_gain, place, reference_gain, Lqr};
 pub use discrete::{c2d, Discretization};

@@ -323,43 +323,71 @@ fn lowpass(freq: f64, order: i32, damping: f64, name: &str) -> Result<TransferFu
     tf.map_err(|e| format!("{name}: {e}"))
 }
 
-/// `lead · LPF1 · LPF2` as a discrete system (Tustin at the sample time).
-fn classical_filter(c: &ClassicalParams, ts: f64) -> Result<Discrete<MAX_ORDER>, String> {
-    positive("classical.lead_zero_freq", c.lead_zero_freq)?;
-    positive("classical.lowpass_damping", c.lowpass_damping)?;
-    if !c.lead_gain_db.is_finite() {
-        return Err(format!(
-            "classical.lead_gain_db = {} must be finite",
-            c.lead_gain_db
-        ));
-    }
-    for (name, f, order) in [
-        ("classical.lowpass1_freq", c.lowpass1_freq, c.lowpass1_order),
-        ("classical.lowpass2_freq", c.lowpass2_freq, c.lowpass2_order),
-    ] {
-        if order != 0 {
-            positive(name, f)?;
+impl ClassicalParams {
+    /// The filters `lead · LPF1 · LPF2` in continuous time; errors name the parameter.
+    pub fn filter(&self) -> Result<TransferFunction, String> {
+        positive("classical.lead_zero_freq", self.lead_zero_freq)?;
+        positive("classical.lowpass_damping", self.lowpass_damping)?;
+        if !self.lead_gain_db.is_finite() {
+            return Err(format!(
+                "classical.lead_gain_db = {} must be finite",
+                self.lead_gain_db
+            ));
         }
+        for (name, f, order) in [
+            (
+                "classical.lowpass1_freq",
+                self.lowpass1_freq,
+                self.lowpass1_order,
+            ),
+            (
+                "classical.lowpass2_freq",
+                self.lowpass2_freq,
+                self.lowpass2_order,
+            ),
+        ] {
+            if order != 0 {
+                positive(name, f)?;
+            }
+        }
+        let wz = TAU * self.lead_zero_freq;
+        let wp = wz * 10f64.powf(self.lead_gain_db / 20.0);
+        let lead = TransferFunction::new(vec![1.0 / wz, 1.0], vec![1.0 / wp, 1.0])
+            .map_err(|e| e.to_string())?;
+        let d = self.lowpass_damping;
+        Ok(lead
+            .series(&lowpass(
+                self.lowpass1_freq,
+                self.lowpass1_order,
+                d,
+                "classical.lowpass1",
+            )?)
+            .series(&lowpass(
+                self.lowpass2_freq,
+                self.lowpass2_order,
+                d,
+                "classical.lowpass2",
+            )?))
     }
-    let wz = TAU * c.lead_zero_freq;
-    let wp = wz * 10f64.powf(c.lead_gain_db / 20.0);
-    let lead = TransferFunction::new(vec![1.0 / wz, 1.0], vec![1.0 / wp, 1.0])
-        .map_err(|e| e.to_string())?;
-    let f = lead
-        .series(&lowpass(
-            c.lowpass1_freq,
-            c.lowpass1_order,
-            c.lowpass_damping,
-            "classical.lowpass1",
-        )?)
-        .series(&lowpass(
-            c.lowpass2_freq,
-            c.lowpass2_order,
-            c.lowpass_damping,
-            "classical.lowpass2",
-        )?);
-    let d = c2d(&f.to_ss(), ts, Discretization::Tustin { prewarp: None })
-        .map_err(|e| format!("sample_time: {e}"))?;
+
+    /// The whole continuous controller from rate error (rad/s) to command (V):
+    /// `K · rate_to_volts · (s + ω_pi)/s · filter(s)`, the law the DSP runs in discrete time.
+    pub fn controller(&self, rate_to_volts: f64) -> Result<TransferFunction, String> {
+        let g = self.loop_gain * rate_to_volts;
+        let pi = TransferFunction::new(vec![g, g * TAU * self.pi_freq], vec![1.0, 0.0])
+            .map_err(|e| e.to_string())?;
+        Ok(pi.series(&self.filter()?))
+    }
+}
+
+/// The filters as a discrete system (Tustin at the sample time).
+fn classical_filter(c: &ClassicalParams, ts: f64) -> Result<Discrete<MAX_ORDER>, String> {
+    let d = c2d(
+        &c.filter()?.to_ss(),
+        ts,
+        Discretization::Tustin { prewarp: None },
+    )
+    .map_err(|e| format!("sample_time: {e}"))?;
     Ok(Discrete::from_ss(&d))
 }
 
