@@ -30,6 +30,9 @@ pub struct ReproduceArgs {
 }
 
 const RATE_TO_VOLTS: f64 = 1.5 / 2.5;
+
+/// Points of one plotted curve.
+type Curve = Vec<(f64, f64)>;
 const LINEAR_DT: f64 = 1e-4;
 const LINEAR_T_END: f64 = 2.0;
 
@@ -207,9 +210,9 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<String, String> {
     let plant_design = models::plant(&[])?.ss;
     let total = 8;
     let mut rows = Vec::new();
-    let mut linear_curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    let mut plant_curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    let mut bode: Vec<(String, Vec<(f64, f64)>, Vec<(f64, f64)>)> = Vec::new();
+    let mut linear_curves: Vec<(String, Curve)> = Vec::new();
+    let mut plant_curves: Vec<(String, Curve)> = Vec::new();
+    let mut bode: Vec<(String, Curve, Curve)> = Vec::new();
 
     // Table 3.2 and the classical row of Table 3.3.
     let classical_cases = [
