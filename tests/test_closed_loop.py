@@ -137,3 +137,67 @@ def test_design_write_params_gives_a_matching_controller(plant_md, plant_dir, co
     omega = fmpy_loop(plant_md, plant_dir, controller, law, plant_start={"load.inertia": 1.2},
                       controller_start=start)
     assert abs(omega[-1] - STEP) < 0.01 * STEP
+
+
+def test_controller_refuses_illegal_calls_like_the_plant(controller):
+    md, d = controller
+    m = Master(md, d, "c")
+    m.instantiate()
+    with pytest.raises(FMICallException):
+        m.slave.doStep(0.0, 1e-3)
+    assert "illegal call" in m.last_error()
+    m.free()
+    m = Master(md, d, "c").initialize()
+    for call, text in [(lambda: m.slave.getReal([9999]), "unknown value reference"),
+                       (lambda: m.slave.setReal([m.vr["rate_cmd"]], [float("nan")]), "not a finite")]:
+        with pytest.raises(FMICallException):
+            call()
+        assert text in m.last_error()
+        m.slave.reset()
+        m.slave.setupExperiment(startTime=0.0)
+        m.slave.enterInitializationMode()
+        m.slave.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        m.slave.doStep(0.0, -1e-3)
+    m.free()
+
+
+def test_controller_state_restores_bit_identically(controller):
+    md, d = controller
+    m = Master(md, d, "c")
+    m.instantiate()
+    m.slave.setupExperiment(startTime=0.0)
+    m.slave.enterInitializationMode()
+    m.slave.setInteger([m.vr["law"]], [2])
+    m.slave.exitInitializationMode()
+    def run(n):
+        out = []
+        for k in range(n):
+            m.set("rate_cmd", 1.0)
+            m.set("omega_meas", 0.3 * np.sin(0.01 * k))
+            m.step(1e-3)
+            out.append(m.get("u_cmd"))
+        return out
+    run(100)
+    state, t = m.slave.getFMUstate(), m.time
+    first = run(300)
+    blob = m.slave.serializeFMUstate(state)
+    m.slave.setFMUstate(state)
+    m.time = t
+    assert run(300) == first
+    restored = m.slave.deSerializeFMUstate(blob)
+    m.slave.setFMUstate(restored)
+    m.time = t
+    assert run(300) == first
+    m.free()
+
+
+def test_plant_directional_derivative_is_the_feedthrough(master):
+    """In co-simulation the knowns are the inputs: d(current)/d(u_cmd) at rest is Ka/R."""
+    m = master().initialize()
+    vr = m.vr
+    d_current = m.slave.getDirectionalDerivative([vr["current"], vr["theta"]], [vr["u_cmd"]], [1.0])
+    assert abs(d_current[0] - (28 / 1.5) / 5.1) < 1e-6
+    assert d_current[1] == 0.0
+    with pytest.raises(FMICallException):
+        m.slave.getDirectionalDerivative([vr["u_cmd"]], [vr["current"]], [1.0])

@@ -595,6 +595,9 @@ fn write_settable<M: FmuModel>(model: &M, w: &mut StateWriter) {
             } => w.f64(get(model)),
             Accessor::Integer {
                 get, set: Some(_), ..
+            }
+            | Accessor::Enumeration {
+                get, set: Some(_), ..
             } => w.i32(get(model)),
             Accessor::Boolean { get, set: Some(_) } => w.bool(get(model)),
             _ => {}
@@ -607,8 +610,28 @@ fn read_settable<M: FmuModel>(model: &mut M, r: &mut StateReader<'_>) -> Result<
     for var in M::variables() {
         match &var.accessor {
             Accessor::Real { set: Some(set), .. } => set(model, r.f64(var.name)?),
-            Accessor::Integer { set: Some(set), .. }
-            | Accessor::Enumeration { set: Some(set), .. } => set(model, r.i32(var.name)?),
+            Accessor::Integer {
+                min,
+                max,
+                set: Some(set),
+                ..
+            } => {
+                let v = r.i32(var.name)?;
+                check_bounds(var.name, 0, v, *min, *max)
+                    .map_err(|_| StateError::Invalid(var.name))?;
+                set(model, v)
+            }
+            Accessor::Enumeration {
+                items,
+                set: Some(set),
+                ..
+            } => {
+                let v = r.i32(var.name)?;
+                if !(1..=items.len() as i32).contains(&v) {
+                    return Err(StateError::Invalid(var.name));
+                }
+                set(model, v)
+            }
             Accessor::Boolean { set: Some(set), .. } => set(model, r.bool(var.name)?),
             _ => {}
         }
