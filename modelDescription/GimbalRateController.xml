@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{68bd24d5-4a5c-58a9-9dd8-012ca4ee7c25}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{65a5cc39-94f2-5df4-9178-f99f456bc082}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="rad">
@@ -25,6 +25,9 @@
     </Unit>
     <Unit name="Ohm">
       <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="H">
+      <BaseUnit kg="1" m="2" s="-2" A="-2"/>
     </Unit>
     <Unit name="kg.m2">
       <BaseUnit kg="1" m="2"/>
@@ -139,79 +142,145 @@
     <ScalarVariable name="design.plant.motor.resistance" valueReference="23" description="Winding resistance of the plant design model (Ohm)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Ohm" min="0.0" start="5.1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.drive.ratio" valueReference="24" description="Drive ratio of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.motor.inductance" valueReference="24" description="Winding inductance, 0 for the static motor of the plant design model (H)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="H" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.drive.ratio" valueReference="25" description="Drive ratio of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.load.inertia" valueReference="25" description="Load inertia of the plant design model (kg.m2)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.load.inertia" valueReference="26" description="Load inertia of the plant design model (kg.m2)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" min="0.0" start="0.644"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.friction.viscous" valueReference="26" description="Viscous friction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.friction.viscous" valueReference="27" description="Viscous friction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.encoder.filter_freq" valueReference="27" description="Encoder low-pass cut-off of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.encoder.filter_freq" valueReference="28" description="Encoder low-pass cut-off of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="60.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.encoder.filter_damping" valueReference="28" description="Encoder low-pass damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.encoder.filter_damping" valueReference="29" description="Encoder low-pass damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.7071067811865476"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole1_freq" valueReference="29" description="First closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.compliance.zero_freq" valueReference="30" description="Compliance anti-resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="8.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.zero_damping" valueReference="31" description="Compliance anti-resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.4"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.pole_freq" valueReference="32" description="Compliance resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="60.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.pole_damping" valueReference="33" description="Compliance resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.25"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.enabled" valueReference="34" description="Compliance pair in the plant design model (adds two states)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole1_freq" valueReference="35" description="First closed-loop pole, negative real; used when the design model has at least 1 states (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-10.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole2_freq" valueReference="30" description="Second closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pole_placement.pole2_freq" valueReference="36" description="Second closed-loop pole, negative real; used when the design model has at least 2 states (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-15.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole3_freq" valueReference="31" description="Third closed-loop pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pole_placement.pole3_freq" valueReference="37" description="Third closed-loop pole, negative real; used when the design model has at least 3 states (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-20.0"/>
     </ScalarVariable>
-    <ScalarVariable name="observer.pole1_freq" valueReference="32" description="First observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="pole_placement.pole4_freq" valueReference="38" description="Fourth closed-loop pole, negative real; used when the design model has at least 4 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-25.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole5_freq" valueReference="39" description="Fifth closed-loop pole, negative real; used when the design model has at least 5 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-30.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole6_freq" valueReference="40" description="Sixth closed-loop pole, negative real; used when the design model has at least 6 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-35.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole1_freq" valueReference="41" description="First observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-500.0"/>
     </ScalarVariable>
-    <ScalarVariable name="observer.pole2_freq" valueReference="33" description="Second observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="observer.pole2_freq" valueReference="42" description="Second observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-520.0"/>
     </ScalarVariable>
-    <ScalarVariable name="observer.pole3_freq" valueReference="34" description="Third observer pole, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="observer.pole3_freq" valueReference="43" description="Third observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-530.0"/>
     </ScalarVariable>
-    <ScalarVariable name="observer.pole4_freq" valueReference="35" description="Pole of the disturbance estimate, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="observer.pole4_freq" valueReference="44" description="Fourth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-540.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole5_freq" valueReference="45" description="Fifth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-550.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole6_freq" valueReference="46" description="Sixth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-560.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.disturbance_pole_freq" valueReference="47" description="Observer pole of the disturbance estimate, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-20.0"/>
     </ScalarVariable>
-    <ScalarVariable name="observer.estimate_disturbance" valueReference="36" description="Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis&apos;s designs lack" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="observer.estimate_disturbance" valueReference="48" description="Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis&apos;s designs lack" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q1" valueReference="37" description="LQR state weight on the first design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q1" valueReference="49" description="LQR state weight on the first design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q2" valueReference="38" description="LQR state weight on the second design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q2" valueReference="50" description="LQR state weight on the second design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q3" valueReference="39" description="LQR state weight on the third design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q3" valueReference="51" description="LQR state weight on the third design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.r" valueReference="40" description="LQR input weight; 0 means the Frobenius norm of Q, the thesis&apos;s choice (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q4" valueReference="52" description="LQR state weight on the fourth design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q5" valueReference="53" description="LQR state weight on the fifth design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q6" valueReference="54" description="LQR state weight on the sixth design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.r" valueReference="55" description="LQR input weight; 0 means the Frobenius norm of Q, the thesis&apos;s choice (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k1" valueReference="41" description="State-feedback gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="design.order" valueReference="56" description="Number of states of the design model, computed at initialisation" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.k1" valueReference="57" description="State-feedback gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k2" valueReference="42" description="State-feedback gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k2" valueReference="58" description="State-feedback gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k3" valueReference="43" description="State-feedback gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k3" valueReference="59" description="State-feedback gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l1" valueReference="44" description="Discrete observer gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k4" valueReference="60" description="State-feedback gain on the fourth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l2" valueReference="45" description="Discrete observer gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k5" valueReference="61" description="State-feedback gain on the fifth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l3" valueReference="46" description="Discrete observer gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k6" valueReference="62" description="State-feedback gain on the sixth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l4" valueReference="47" description="Discrete observer gain on the disturbance estimate, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l1" valueReference="63" description="Discrete observer gain entry 1: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.n" valueReference="48" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l2" valueReference="64" description="Discrete observer gain entry 2: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l3" valueReference="65" description="Discrete observer gain entry 3: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l4" valueReference="66" description="Discrete observer gain entry 4: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l5" valueReference="67" description="Discrete observer gain entry 5: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l6" valueReference="68" description="Discrete observer gain entry 6: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.l7" valueReference="69" description="Discrete observer gain entry 7: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="gain.n" valueReference="70" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
   </ModelVariables>
@@ -223,14 +292,21 @@
     <InitialUnknowns>
       <Unknown index="4"/>
       <Unknown index="5"/>
-      <Unknown index="42"/>
-      <Unknown index="43"/>
-      <Unknown index="44"/>
-      <Unknown index="45"/>
-      <Unknown index="46"/>
-      <Unknown index="47"/>
-      <Unknown index="48"/>
-      <Unknown index="49"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -123,6 +123,12 @@ def test_three_masters_give_the_same_step_response(plant_md, plant_dir, controll
     assert abs(rust[-1] - STEP) < 0.02 * STEP
 
 
+def ssv_start_values(path):
+    """Start values from an SSP parameter-value file, typed."""
+    convert = {"Integer": int, "Boolean": lambda v: v == "true"}
+    return {p.name: convert.get(p.type, float)(p.value) for p in read_ssv(str(path)).parameters}
+
+
 def test_design_write_params_gives_a_matching_controller(plant_md, plant_dir, controller, tmp_path):
     """A user changes the plant (heavier load); `gimbal design --write-params` produces the
     controller parameters; applied as start values, the loop tracks the changed plant."""
@@ -130,8 +136,7 @@ def test_design_write_params_gives_a_matching_controller(plant_md, plant_dir, co
     subprocess.run([str(GIMBAL), "design", "--model", "plant", "--set", "load.inertia=1.2",
                     "--poles-hz=-10,-15,-20", "--write-params", str(ssv)], check=True, cwd=ROOT,
                    capture_output=True)
-    params = read_ssv(str(ssv))
-    start = {p.name: (int(p.value) if p.type == "Integer" else float(p.value)) for p in params.parameters}
+    start = ssv_start_values(ssv)
     assert start["design.plant.load.inertia"] == 1.2
     law = {v: k for k, v in LAWS.items()}[start.pop("law")]
     omega = fmpy_loop(plant_md, plant_dir, controller, law, plant_start={"load.inertia": 1.2},
@@ -201,3 +206,18 @@ def test_plant_directional_derivative_is_the_feedthrough(master):
     assert d_current[1] == 0.0
     with pytest.raises(FMICallException):
         m.slave.getDirectionalDerivative([vr["u_cmd"]], [vr["current"]], [1.0])
+
+
+def test_write_params_follows_a_plant_with_more_states(plant_md, plant_dir, controller, tmp_path):
+    """Winding inductance and compliance give a 6-state design model; the controller FMU designs
+    on it from the written parameters, and the loop tracks the changed plant."""
+    change = {"motor.inductance": 6.197e-3, "compliance.enabled": True}
+    ssv = tmp_path / "controller6.ssv"
+    subprocess.run([str(GIMBAL), "design", "--model", "plant", "--set", "motor.inductance=6.197e-3",
+                    "--set", "compliance.enabled=true", "--poles-hz=-8,-10,-12,-15,-20,-25",
+                    "--observer-hz=-300,-310,-320,-330,-340,-350", "--write-params", str(ssv)],
+                   check=True, cwd=ROOT, capture_output=True)
+    start = ssv_start_values(ssv)
+    law = {v: k for k, v in LAWS.items()}[start.pop("law")]
+    omega = fmpy_loop(plant_md, plant_dir, controller, law, plant_start=change, controller_start=start)
+    assert abs(omega[-1] - STEP) < 0.01 * STEP, omega[-1]

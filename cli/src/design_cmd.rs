@@ -53,32 +53,29 @@ pub struct DesignArgs {
     pub write_params: Option<std::path::PathBuf>,
 }
 
-/// Plant parameters the controller FMU's design model mirrors (`design.plant.*`): the ones
-/// that keep the rate loop at three states.
+/// Plant parameters the controller FMU's design model mirrors (`design.plant.*`): every one
+/// that enters the linearisation.
 const MIRRORED: &[&str] = &[
     "amp.gain",
     "motor.kt",
     "motor.kb",
     "motor.resistance",
+    "motor.inductance",
     "drive.ratio",
     "load.inertia",
     "friction.viscous",
+    "compliance.enabled",
+    "compliance.zero_freq",
+    "compliance.zero_damping",
+    "compliance.pole_freq",
+    "compliance.pole_damping",
     "encoder.filter_freq",
     "encoder.filter_damping",
 ];
 
-/// Parameters that do not enter the linear design model at all.
-const NOT_IN_LINEAR_MODEL: &[&str] = &[
-    "friction.static",
-    "friction.coulomb",
-    "current.bias",
-    "amp.bus_voltage",
-    "encoder.counts_per_rev",
-];
-
 /// The controller FMU parameters (names as in its modelDescription) that run `args`.
 pub fn controller_parameters(args: &DesignArgs) -> Result<Vec<(String, ssp::Value)>, String> {
-    use ssp::Value::{Integer, Real};
+    use ssp::Value::{Boolean, Integer, Real};
     let design_model = match args.model.as_str() {
         "plant" => 1,
         "thesis-linear" => 2,
@@ -116,20 +113,16 @@ pub fn controller_parameters(args: &DesignArgs) -> Result<Vec<(String, ssp::Valu
     };
     out.push(("lqr.r".into(), Real(r)));
     let params = models::plant_params(&args.set)?;
-    for (name, _) in &args.set {
-        if !MIRRORED.contains(&name.as_str()) && !NOT_IN_LINEAR_MODEL.contains(&name.as_str()) {
-            return Err(format!(
-                "--write-params: --set {name} changes the design model's order; the controller FMU's design model \
-                 mirrors only {}",
-                MIRRORED.join(", ")
-            ));
-        }
-    }
     for name in MIRRORED {
         let value = params
             .get(name)
             .expect("mirrored names are plant parameters");
-        out.push((format!("design.plant.{name}"), Real(value)));
+        let value = if *name == "compliance.enabled" {
+            Boolean(value != 0.0)
+        } else {
+            Real(value)
+        };
+        out.push((format!("design.plant.{name}"), value));
     }
     Ok(out)
 }

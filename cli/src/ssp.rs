@@ -18,6 +18,8 @@ pub enum Value {
     Real(f64),
     /// ssv:Integer (also used for FMI enumerations, by value)
     Integer(i32),
+    /// ssv:Boolean
+    Boolean(bool),
 }
 
 fn io(e: std::io::Error) -> String {
@@ -44,6 +46,7 @@ pub fn parameter_set(name: &str, parameters: &[(String, Value)]) -> String {
                                 let (tag, text) = match value {
                                     Value::Real(v) => ("ssv:Real", format!("{v:?}")),
                                     Value::Integer(v) => ("ssv:Integer", v.to_string()),
+                                    Value::Boolean(v) => ("ssv:Boolean", v.to_string()),
                                 };
                                 w.create_element(tag)
                                     .with_attribute(("value", text.as_str()))

@@ -5,7 +5,7 @@ use fmu_export::state::{StateError, StateReader, StateWriter};
 use fmu_export::{
     BaseUnit, Causality, DefaultExperiment, DisplayUnit, FmuModel, ModelInfo, UnitDef, Variable,
 };
-use gimbal_controller::{DesignModel, Filterset, Law, RateController, MAX_ORDER};
+use gimbal_controller::{DesignModel, Filterset, Law, RateController, STATE_LEN};
 
 /// The controller model behind the FMU.
 #[derive(Clone, Debug, Default)]
@@ -103,6 +103,17 @@ static UNITS: &[UnitDef] = &[
             kg: 1,
             m: 2,
             s: -3,
+            a: -2,
+            ..NONE
+        },
+        display: &[],
+    },
+    UnitDef {
+        name: "H",
+        base: BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
             a: -2,
             ..NONE
         },
@@ -218,13 +229,27 @@ macro_rules! plant_param {
     }};
 }
 
+macro_rules! compliance_param {
+    ($name:literal, $desc:literal, $unit:expr, $field:ident) => {{
+        let v = V::real($name, Parameter, $desc, |m| {
+            m.ctl.params().design_plant.compliance.$field
+        })
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().design_plant.compliance.$field = v);
+        match $unit {
+            Some(unit) => v.unit(unit, None),
+            None => v,
+        }
+    }};
+}
+
 macro_rules! gain {
     ($name:literal, $desc:literal, $field:ident, $i:literal) => {
         V::real($name, Calculated, $desc, |m| m.ctl.gains().$field[$i])
     };
 }
 
-static VARIABLES: [V; 49] = [
+static VARIABLES: [V; 71] = [
     V::real("rate_cmd", Input, "Commanded azimuth rate (rad/s)", |m| {
         m.rate_cmd
     })
@@ -374,131 +399,71 @@ static VARIABLES: [V; 49] = [
     plant_param!("design.plant.motor.kt", "Torque constant of the plant design model (N.m/A)", Some("N.m/A"), kt),
     plant_param!("design.plant.motor.kb", "Back-EMF constant of the plant design model (V.s/rad)", Some("V.s/rad"), kb),
     plant_param!("design.plant.motor.resistance", "Winding resistance of the plant design model (Ohm)", Some("Ohm"), resistance),
+    plant_param!("design.plant.motor.inductance", "Winding inductance, 0 for the static motor of the plant design model (H)", Some("H"), inductance),
     plant_param!("design.plant.drive.ratio", "Drive ratio of the plant design model (1)", None, drive_ratio),
     plant_param!("design.plant.load.inertia", "Load inertia of the plant design model (kg.m2)", Some("kg.m2"), inertia),
     plant_param!("design.plant.friction.viscous", "Viscous friction of the plant design model (N.m.s/rad)", Some("N.m.s/rad"), viscous_friction),
     plant_param!("design.plant.encoder.filter_freq", "Encoder low-pass cut-off of the plant design model (Hz)", Some("Hz"), encoder_filter_freq),
     plant_param!("design.plant.encoder.filter_damping", "Encoder low-pass damping of the plant design model (1)", None, encoder_filter_damping),
-    indexed!(
-        "pole_placement.pole1_freq",
-        "First closed-loop pole, negative real (Hz)",
-        "Hz",
-        pp_poles_hz,
-        0
-    ),
-    indexed!(
-        "pole_placement.pole2_freq",
-        "Second closed-loop pole, negative real (Hz)",
-        "Hz",
-        pp_poles_hz,
-        1
-    ),
-    indexed!(
-        "pole_placement.pole3_freq",
-        "Third closed-loop pole, negative real (Hz)",
-        "Hz",
-        pp_poles_hz,
-        2
-    ),
-    indexed!(
-        "observer.pole1_freq",
-        "First observer pole, negative real (Hz)",
-        "Hz",
-        observer_poles_hz,
-        0
-    ),
-    indexed!(
-        "observer.pole2_freq",
-        "Second observer pole, negative real (Hz)",
-        "Hz",
-        observer_poles_hz,
-        1
-    ),
-    indexed!(
-        "observer.pole3_freq",
-        "Third observer pole, negative real (Hz)",
-        "Hz",
-        observer_poles_hz,
-        2
-    ),
-    indexed!("observer.pole4_freq", "Pole of the disturbance estimate, negative real (Hz)", "Hz", observer_poles_hz, 3),
+    compliance_param!("design.plant.compliance.zero_freq", "Compliance anti-resonance of the plant design model (Hz)", Some("Hz"), zero_freq),
+    compliance_param!("design.plant.compliance.zero_damping", "Compliance anti-resonance damping of the plant design model (1)", None, zero_damping),
+    compliance_param!("design.plant.compliance.pole_freq", "Compliance resonance of the plant design model (Hz)", Some("Hz"), pole_freq),
+    compliance_param!("design.plant.compliance.pole_damping", "Compliance resonance damping of the plant design model (1)", None, pole_damping),
+    V::boolean("design.plant.compliance.enabled", Parameter, "Compliance pair in the plant design model (adds two states)", |m| m.ctl.params().design_plant.compliance.enabled)
+        .set_boolean(|m, v| m.ctl.params_mut().design_plant.compliance.enabled = v),
+    indexed!("pole_placement.pole1_freq", "First closed-loop pole, negative real; used when the design model has at least 1 states (Hz)", "Hz", pp_poles_hz, 0),
+    indexed!("pole_placement.pole2_freq", "Second closed-loop pole, negative real; used when the design model has at least 2 states (Hz)", "Hz", pp_poles_hz, 1),
+    indexed!("pole_placement.pole3_freq", "Third closed-loop pole, negative real; used when the design model has at least 3 states (Hz)", "Hz", pp_poles_hz, 2),
+    indexed!("pole_placement.pole4_freq", "Fourth closed-loop pole, negative real; used when the design model has at least 4 states (Hz)", "Hz", pp_poles_hz, 3),
+    indexed!("pole_placement.pole5_freq", "Fifth closed-loop pole, negative real; used when the design model has at least 5 states (Hz)", "Hz", pp_poles_hz, 4),
+    indexed!("pole_placement.pole6_freq", "Sixth closed-loop pole, negative real; used when the design model has at least 6 states (Hz)", "Hz", pp_poles_hz, 5),
+    indexed!("observer.pole1_freq", "First observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 0),
+    indexed!("observer.pole2_freq", "Second observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 1),
+    indexed!("observer.pole3_freq", "Third observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 2),
+    indexed!("observer.pole4_freq", "Fourth observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 3),
+    indexed!("observer.pole5_freq", "Fifth observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 4),
+    indexed!("observer.pole6_freq", "Sixth observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 5),
+    V::real("observer.disturbance_pole_freq", Parameter, "Observer pole of the disturbance estimate, negative real (Hz)", |m| m.ctl.params().disturbance_pole_hz)
+        .unit("Hz", None)
+        .set_real(|m, v| m.ctl.params_mut().disturbance_pole_hz = v),
     V::boolean("observer.estimate_disturbance", Parameter, "Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis's designs lack", |m| m.ctl.params().estimate_disturbance)
         .set_boolean(|m, v| m.ctl.params_mut().estimate_disturbance = v),
-    V::real(
-        "lqr.q1",
-        Parameter,
-        "LQR state weight on the first design state (1)",
-        |m| m.ctl.params().lqr_q[0],
-    )
-    .min(0.0)
-    .set_real(|m, v| m.ctl.params_mut().lqr_q[0] = v),
-    V::real(
-        "lqr.q2",
-        Parameter,
-        "LQR state weight on the second design state (1)",
-        |m| m.ctl.params().lqr_q[1],
-    )
-    .min(0.0)
-    .set_real(|m, v| m.ctl.params_mut().lqr_q[1] = v),
-    V::real(
-        "lqr.q3",
-        Parameter,
-        "LQR state weight on the third design state (1)",
-        |m| m.ctl.params().lqr_q[2],
-    )
-    .min(0.0)
-    .set_real(|m, v| m.ctl.params_mut().lqr_q[2] = v),
-    V::real(
-        "lqr.r",
-        Parameter,
-        "LQR input weight; 0 means the Frobenius norm of Q, the thesis's choice (1)",
-        |m| m.ctl.params().lqr_r,
-    )
-    .min(0.0)
-    .set_real(|m, v| m.ctl.params_mut().lqr_r = v),
-    gain!(
-        "gain.k1",
-        "State-feedback gain on the first design state, computed at initialisation (1)",
-        k,
-        0
-    ),
-    gain!(
-        "gain.k2",
-        "State-feedback gain on the second design state, computed at initialisation (1)",
-        k,
-        1
-    ),
-    gain!(
-        "gain.k3",
-        "State-feedback gain on the third design state, computed at initialisation (1)",
-        k,
-        2
-    ),
-    gain!(
-        "gain.l1",
-        "Discrete observer gain on the first design state, computed at initialisation (1)",
-        l,
-        0
-    ),
-    gain!(
-        "gain.l2",
-        "Discrete observer gain on the second design state, computed at initialisation (1)",
-        l,
-        1
-    ),
-    gain!(
-        "gain.l3",
-        "Discrete observer gain on the third design state, computed at initialisation (1)",
-        l,
-        2
-    ),
-    gain!("gain.l4", "Discrete observer gain on the disturbance estimate, computed at initialisation (1)", l, 3),
-    V::real(
-        "gain.n",
-        Calculated,
-        "Reference scaling H_k(0)^-1 of the state-feedback laws (1)",
-        |m| m.ctl.gains().n_ref,
-    ),
+    V::real("lqr.q1", Parameter, "LQR state weight on the first design state (1)", |m| m.ctl.params().lqr_q[0])
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().lqr_q[0] = v),
+    V::real("lqr.q2", Parameter, "LQR state weight on the second design state (1)", |m| m.ctl.params().lqr_q[1])
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().lqr_q[1] = v),
+    V::real("lqr.q3", Parameter, "LQR state weight on the third design state (1)", |m| m.ctl.params().lqr_q[2])
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().lqr_q[2] = v),
+    V::real("lqr.q4", Parameter, "LQR state weight on the fourth design state (1)", |m| m.ctl.params().lqr_q[3])
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().lqr_q[3] = v),
+    V::real("lqr.q5", Parameter, "LQR state weight on the fifth design state (1)", |m| m.ctl.params().lqr_q[4])
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().lqr_q[4] = v),
+    V::real("lqr.q6", Parameter, "LQR state weight on the sixth design state (1)", |m| m.ctl.params().lqr_q[5])
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().lqr_q[5] = v),
+    V::real("lqr.r", Parameter, "LQR input weight; 0 means the Frobenius norm of Q, the thesis's choice (1)", |m| m.ctl.params().lqr_r)
+        .min(0.0)
+        .set_real(|m, v| m.ctl.params_mut().lqr_r = v),
+    V::integer("design.order", Calculated, "Number of states of the design model, computed at initialisation", |m| m.ctl.gains().order as i32),
+    gain!("gain.k1", "State-feedback gain on the first design state, computed at initialisation (1)", k, 0),
+    gain!("gain.k2", "State-feedback gain on the second design state, computed at initialisation (1)", k, 1),
+    gain!("gain.k3", "State-feedback gain on the third design state, computed at initialisation (1)", k, 2),
+    gain!("gain.k4", "State-feedback gain on the fourth design state, computed at initialisation (1)", k, 3),
+    gain!("gain.k5", "State-feedback gain on the fifth design state, computed at initialisation (1)", k, 4),
+    gain!("gain.k6", "State-feedback gain on the sixth design state, computed at initialisation (1)", k, 5),
+    gain!("gain.l1", "Discrete observer gain entry 1: the design states, then the disturbance estimate (1)", l, 0),
+    gain!("gain.l2", "Discrete observer gain entry 2: the design states, then the disturbance estimate (1)", l, 1),
+    gain!("gain.l3", "Discrete observer gain entry 3: the design states, then the disturbance estimate (1)", l, 2),
+    gain!("gain.l4", "Discrete observer gain entry 4: the design states, then the disturbance estimate (1)", l, 3),
+    gain!("gain.l5", "Discrete observer gain entry 5: the design states, then the disturbance estimate (1)", l, 4),
+    gain!("gain.l6", "Discrete observer gain entry 6: the design states, then the disturbance estimate (1)", l, 5),
+    gain!("gain.l7", "Discrete observer gain entry 7: the design states, then the disturbance estimate (1)", l, 6),
+    V::real("gain.n", Calculated, "Reference scaling H_k(0)^-1 of the state-feedback laws (1)", |m| m.ctl.gains().n_ref),
 ];
 
 impl FmuModel for ControllerFmu {
@@ -540,7 +505,7 @@ impl FmuModel for ControllerFmu {
     }
 
     fn read_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
-        let mut x = [0.0; MAX_ORDER];
+        let mut x = [0.0; STATE_LEN];
         input.f64s(&mut x, "controller state")?;
         let integral = input.f64("integral")?;
         let u = input.f64("output")?;

@@ -10,13 +10,15 @@ use gimbal_physics::{DriveParams, LinearDrive};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest filter order of the classical law (lead 1 + two 2nd-order low-passes).
-pub const MAX_ORDER: usize = 5;
-/// Order of the state-feedback design models (the plant's rate loop at its defaults and the
-/// thesis's published model both have three states).
-pub const STATE_FEEDBACK_ORDER: usize = 3;
-const N: usize = STATE_FEEDBACK_ORDER;
-/// Observer order: the design states and an input-disturbance estimate.
+const MAX_FILTER_ORDER: usize = 5;
+/// Largest state-feedback design model: the plant's rate loop with winding inductance and
+/// compliance has six states (three at the defaults, as the thesis's published model).
+pub const MAX_DESIGN_ORDER: usize = 6;
+const N: usize = MAX_DESIGN_ORDER;
+/// Largest observer: the design states and an input-disturbance estimate.
 const NO: usize = N + 1;
+/// Length of the controller's state vector (filter or observer state).
+pub const STATE_LEN: usize = NO;
 
 /// Which control law runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -134,18 +136,21 @@ pub struct ControllerParams {
     pub custom: ClassicalParams,
     /// The state-feedback design model.
     pub design_model: DesignModel,
-    /// Closed-loop poles for pole placement (Hz, negative real).
+    /// Closed-loop poles for pole placement (Hz, negative real); the first n are used for a
+    /// design model of n states.
     pub pp_poles_hz: [f64; N],
-    /// Observer poles (Hz, negative real); the last is the disturbance estimate's.
-    pub observer_poles_hz: [f64; NO],
+    /// Observer poles of the design states (Hz, negative real); the first n are used.
+    pub observer_poles_hz: [f64; N],
+    /// Observer pole of the disturbance estimate (Hz, negative real).
+    pub disturbance_pole_hz: f64,
     /// Estimate a constant input disturbance (friction, bias) and cancel it: integral action
     /// for the state-feedback laws, which the thesis's designs lack.
     pub estimate_disturbance: bool,
-    /// Diagonal of the LQR state weight.
+    /// Diagonal of the LQR state weight; the first n are used.
     pub lqr_q: [f64; N],
     /// LQR input weight; 0 means ‖Q‖_F (the thesis's choice).
     pub lqr_r: f64,
-    /// Plant parameters of the `Plant` design model (those that keep its three states).
+    /// Plant parameters of the `Plant` design model.
     pub design_plant: DriveParams,
 }
 
@@ -159,10 +164,11 @@ impl Default for ControllerParams {
             filterset: Filterset::Gimbal,
             custom: ClassicalPreset::GIMBAL,
             design_model: DesignModel::Plant,
-            pp_poles_hz: [-10.0, -15.0, -20.0],
-            observer_poles_hz: [-500.0, -520.0, -530.0, -20.0],
+            pp_poles_hz: [-10.0, -15.0, -20.0, -25.0, -30.0, -35.0],
+            observer_poles_hz: [-500.0, -520.0, -530.0, -540.0, -550.0, -560.0],
+            disturbance_pole_hz: -20.0,
             estimate_disturbance: true,
-            lqr_q: [1.0, 0.1, 0.1],
+            lqr_q: [1.0, 0.1, 0.1, 0.1, 0.1, 0.1],
             lqr_r: 0.0,
             design_plant: DriveParams::default(),
         }
@@ -235,11 +241,13 @@ impl<const K: usize> Discrete<K> {
     }
 }
 
-/// What [`RateController::initialize`] computes and the runtime uses.
+/// What [`RateController::initialize`] computes and the runtime uses. Kept inline (not boxed)
+/// so a controller is one fixed-size, allocation-free value.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Runtime {
     Classical {
-        filter: Discrete<MAX_ORDER>,
+        filter: Discrete<MAX_FILTER_ORDER>,
         /// Integral gain per sample: `ω_pi · T`.
         integral_gain: f64,
         /// `K · rate-to-volts` (V·s/rad).
@@ -250,7 +258,7 @@ enum Runtime {
         observer: SMatrix<f64, NO, NO>,
         bd: SVector<f64, NO>,
         ld: SVector<f64, NO>,
-        /// `[K, 1]` when the disturbance is estimated (it is cancelled), `[K, 0]` otherwise.
+        /// `[K, 1, 0…]` when the disturbance is estimated (it is cancelled), `[K, 0…]` otherwise.
         k: SMatrix<f64, 1, NO>,
         n_ref: f64,
     },
@@ -259,10 +267,12 @@ enum Runtime {
 /// Gains computed at initialisation, for users to read.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Gains {
-    /// State-feedback gain K (continuous design, applied every sample).
+    /// Number of states of the design model.
+    pub order: usize,
+    /// State-feedback gain K (continuous design, applied every sample); zeros past `order`.
     pub k: [f64; N],
-    /// Discrete observer gain L (poles mapped by z = exp(p T)); the last entry is the
-    /// disturbance estimate's (0 when it is not estimated).
+    /// Discrete observer gain L (poles mapped by z = exp(p T)) in state order: the design
+    /// states, then the disturbance estimate (0 when it is not estimated).
     pub l: [f64; NO],
     /// Reference scaling H_k(0)⁻¹.
     pub n_ref: f64,
@@ -275,7 +285,7 @@ pub struct RateController {
     runtime: Option<Runtime>,
     gains: Gains,
     /// Filter or observer state.
-    x: SVector<f64, MAX_ORDER>,
+    x: SVector<f64, STATE_LEN>,
     /// Integral of the classical law.
     integral: f64,
     /// Output held between samples (V).
@@ -381,7 +391,7 @@ impl ClassicalParams {
 }
 
 /// The filters as a discrete system (Tustin at the sample time).
-fn classical_filter(c: &ClassicalParams, ts: f64) -> Result<Discrete<MAX_ORDER>, String> {
+fn classical_filter(c: &ClassicalParams, ts: f64) -> Result<Discrete<MAX_FILTER_ORDER>, String> {
     let d = c2d(
         &c.filter()?.to_ss(),
         ts,
@@ -466,23 +476,23 @@ impl RateController {
     fn design_state_feedback(&mut self) -> Result<Runtime, String> {
         let p = self.params;
         let ss = p.design_model_matrices()?;
-        if ss.order() != N {
+        let n = ss.order();
+        if n > N {
             return Err(format!(
-                "design.plant: the design model has {} states, the controller runs {N} \
-                 (inductance and compliance are not supported in the controller's design model)",
-                ss.order()
+                "design model: {n} states, at most {N} are supported"
             ));
         }
         let k = match p.law {
             Law::PolePlacement => {
-                let poles = hz_to_poles(&p.pp_poles_hz, "pole_placement.pole")?;
-                place(&ss.a, &ss.b, &poles).map_err(|e| format!("pole_placement.pole*: {e}"))?
+                let poles = hz_to_poles(&p.pp_poles_hz[..n], "pole_placement.pole")?;
+                place(&ss.a, &ss.b, &poles)
+                    .map_err(|e| format!("pole_placement.pole1..{n}: {e}"))?
             }
             _ => {
-                let q = DMatrix::from_diagonal(&DVector::from_column_slice(&p.lqr_q));
+                let q = DMatrix::from_diagonal(&DVector::from_column_slice(&p.lqr_q[..n]));
                 let r = if p.lqr_r == 0.0 { q.norm() } else { p.lqr_r };
                 let design = lqr(&ss.a, &ss.b, &q, &DMatrix::from_element(1, 1, r))
-                    .map_err(|e| format!("lqr.q*/lqr.r: {e}"))?;
+                    .map_err(|e| format!("lqr.q1..{n}/lqr.r: {e}"))?;
                 design.k
             }
         };
@@ -491,23 +501,27 @@ impl RateController {
         let ts = p.sample_time;
         let discrete =
             c2d(&ss, ts, Discretization::Zoh).map_err(|e| format!("sample_time: {e}"))?;
-        let n_obs = if p.estimate_disturbance { NO } else { N };
-        let z: Vec<Complex<f64>> = hz_to_poles(&p.observer_poles_hz[..n_obs], "observer.pole")?
+        let mut observer_hz: Vec<f64> = p.observer_poles_hz[..n].to_vec();
+        if p.estimate_disturbance {
+            observer_hz.push(p.disturbance_pole_hz);
+        }
+        let n_obs = observer_hz.len();
+        let z: Vec<Complex<f64>> = hz_to_poles(&observer_hz, "observer.pole")?
             .iter()
             .map(|s| (s * ts).exp())
             .collect();
         // The observer model: the design states, plus a constant disturbance d entering with the
         // command (x' = A x + B (u + d)) when it is estimated.
         let mut ao = DMatrix::identity(n_obs, n_obs);
-        ao.view_mut((0, 0), (N, N)).copy_from(&discrete.a);
+        ao.view_mut((0, 0), (n, n)).copy_from(&discrete.a);
         let mut bo = DMatrix::zeros(n_obs, 1);
-        bo.view_mut((0, 0), (N, 1)).copy_from(&discrete.b);
+        bo.view_mut((0, 0), (n, 1)).copy_from(&discrete.b);
         if p.estimate_disturbance {
-            ao.view_mut((0, N), (N, 1)).copy_from(&discrete.b);
+            ao.view_mut((0, n), (n, 1)).copy_from(&discrete.b);
         }
         let mut co = DMatrix::zeros(1, n_obs);
-        co.view_mut((0, 0), (1, N)).copy_from(&discrete.c);
-        let ld = observer_gain(&ao, &co, &z).map_err(|e| format!("observer.pole*: {e}"))?;
+        co.view_mut((0, 0), (1, n)).copy_from(&discrete.c);
+        let ld = observer_gain(&ao, &co, &z).map_err(|e| format!("observer poles: {e}"))?;
         let observer = &ao - &ld * &co;
         let at = |m: &DMatrix<f64>, i: usize, j: usize| {
             if i < m.nrows() && j < m.ncols() {
@@ -518,7 +532,8 @@ impl RateController {
         };
         let cancel = if p.estimate_disturbance { 1.0 } else { 0.0 };
         self.gains = Gains {
-            k: std::array::from_fn(|i| k[(0, i)]),
+            order: n,
+            k: std::array::from_fn(|i| at(&k, 0, i)),
             l: std::array::from_fn(|i| at(&ld, i, 0)),
             n_ref,
         };
@@ -526,7 +541,15 @@ impl RateController {
             observer: SMatrix::from_fn(|i, j| at(&observer, i, j)),
             bd: SVector::from_fn(|i, _| at(&bo, i, 0)),
             ld: SVector::from_fn(|i, _| at(&ld, i, 0)),
-            k: SMatrix::from_fn(|_, j| if j < N { k[(0, j)] } else { cancel }),
+            k: SMatrix::from_fn(|_, j| {
+                if j < n {
+                    k[(0, j)]
+                } else if j == n {
+                    cancel
+                } else {
+                    0.0
+                }
+            }),
             n_ref,
         })
     }
@@ -534,15 +557,16 @@ impl RateController {
     /// One DSP sample with the rate command `r` (rad/s) and measured rate `y` (rad/s).
     fn sample(&mut self, r: f64, y: f64) {
         let limit = self.params.output_limit;
-        match self.runtime.expect("initialised") {
+        match self.runtime.as_ref().expect("initialised") {
             Runtime::Classical {
                 filter,
                 integral_gain,
                 gain,
             } => {
                 let e = r - y;
-                let xs = self.x.fixed_rows::<MAX_ORDER>(0).into_owned();
+                let xs = self.x.fixed_rows::<MAX_FILTER_ORDER>(0).into_owned();
                 let f = (filter.c * xs)[0] + filter.d * e;
+                let (gain, integral_gain) = (*gain, *integral_gain);
                 let integral = self.integral + integral_gain * f;
                 let raw = gain * (f + integral);
                 // Anti-windup by clamping: integrate only while that does not drive the output
@@ -554,7 +578,9 @@ impl RateController {
                 let raw = gain * (f + self.integral);
                 self.u = raw.clamp(-limit, limit);
                 self.saturated = raw.abs() > limit;
-                self.x = filter.a * xs + filter.b * e;
+                self.x
+                    .fixed_rows_mut::<MAX_FILTER_ORDER>(0)
+                    .copy_from(&(filter.a * xs + filter.b * e));
             }
             Runtime::StateFeedback {
                 observer,
@@ -564,7 +590,7 @@ impl RateController {
                 n_ref,
             } => {
                 let xh = self.x.fixed_rows::<NO>(0).into_owned();
-                let raw = -(k * xh)[0] + n_ref * r;
+                let raw = -(k * xh)[0] + *n_ref * r;
                 self.u = raw.clamp(-limit, limit);
                 self.saturated = raw.abs() > limit;
                 // The observer sees the applied (saturated) command: no windup.
@@ -602,7 +628,7 @@ impl RateController {
 
     /// The internal state for serialisation: filter/observer state, integral, output,
     /// saturation flag and the next sample index.
-    pub fn state(&self) -> ([f64; MAX_ORDER], f64, f64, bool, u64) {
+    pub fn state(&self) -> ([f64; STATE_LEN], f64, f64, bool, u64) {
         (
             self.x.into(),
             self.integral,
@@ -615,7 +641,7 @@ impl RateController {
     /// Restore what [`RateController::state`] returned (after [`RateController::initialize`]).
     pub fn set_state(
         &mut self,
-        x: [f64; MAX_ORDER],
+        x: [f64; STATE_LEN],
         integral: f64,
         u: f64,
         saturated: bool,
@@ -705,7 +731,7 @@ mod tests {
         let params = ControllerParams {
             law: Law::PolePlacement,
             design_model: DesignModel::ThesisLinear,
-            pp_poles_hz: [-30.0, -35.0, -40.0],
+            pp_poles_hz: [-30.0, -35.0, -40.0, -45.0, -50.0, -55.0],
             ..Default::default()
         };
         let c = ready(params);
@@ -724,13 +750,13 @@ mod tests {
         assert!(c.initialize().unwrap_err().contains("sample_time"));
         let mut c = RateController::new(ControllerParams {
             law: Law::PolePlacement,
-            pp_poles_hz: [-1.0, 2.0, -3.0],
+            pp_poles_hz: [-1.0, 2.0, -3.0, -4.0, -5.0, -6.0],
             ..Default::default()
         });
         assert!(c.initialize().unwrap_err().contains("pole_placement.pole2"));
         let mut c = RateController::new(ControllerParams {
             law: Law::Lqr,
-            lqr_q: [1.0, -1.0, 0.1],
+            lqr_q: [1.0, -1.0, 0.1, 0.1, 0.1, 0.1],
             ..Default::default()
         });
         assert!(c.initialize().unwrap_err().contains("lqr"));

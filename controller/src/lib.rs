@@ -6,5 +6,5 @@ mod laws;
 
 pub use laws::{
     ClassicalParams, ClassicalPreset, ControllerParams, DesignModel, Filterset, Gains, Law,
-    RateController, MAX_ORDER, STATE_FEEDBACK_ORDER,
+    RateController, MAX_DESIGN_ORDER, STATE_LEN,
 };
