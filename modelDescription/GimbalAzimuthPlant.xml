@@ -1,7 +1,14 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{faf84510-0234-5df8-8a9b-ace1e96d5daa}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia and encoder rate filter (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{e2c409bc-4e4a-5848-8951-b7ce74246fc2}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia and encoder rate filter (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+      <DisplayUnit name="oz.in" factor="141.61193266123496"/>
+    </Unit>
     <Unit name="rad">
       <BaseUnit rad="1"/>
       <DisplayUnit name="deg" factor="57.29577951308232"/>
@@ -15,16 +22,9 @@
       <BaseUnit s="-2" rad="1"/>
       <DisplayUnit name="deg/s2" factor="57.29577951308232"/>
     </Unit>
-    <Unit name="V">
-      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
-    </Unit>
     <Unit name="A">
       <BaseUnit A="1"/>
       <DisplayUnit name="mA" factor="1000.0"/>
-    </Unit>
-    <Unit name="N.m">
-      <BaseUnit kg="1" m="2" s="-2"/>
-      <DisplayUnit name="oz.in" factor="141.61193266123496"/>
     </Unit>
     <Unit name="N.m/A">
       <BaseUnit kg="1" m="2" s="-2" A="-1"/>
@@ -33,10 +33,6 @@
     <Unit name="V.s/rad">
       <BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/>
       <DisplayUnit name="V/krpm" factor="104.71975511965977"/>
-    </Unit>
-    <Unit name="N.m.s/rad">
-      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
-      <DisplayUnit name="oz.in.s/rad" factor="141.61193266123496"/>
     </Unit>
     <Unit name="Ohm">
       <BaseUnit kg="1" m="2" s="-3" A="-2"/>
@@ -49,6 +45,10 @@
       <BaseUnit kg="1" m="2"/>
       <DisplayUnit name="lb.in.s2" factor="8.850745791327185"/>
       <DisplayUnit name="lb.in2" factor="3417.171898209399"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+      <DisplayUnit name="oz.in.s/rad" factor="141.61193266123496"/>
     </Unit>
     <Unit name="Hz">
       <BaseUnit s="-1"/>

@@ -1,43 +1,49 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{65a5cc39-94f2-5df4-9178-f99f456bc082}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{935ae421-1ef3-5713-af14-b5c10bcac423}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
-    <Unit name="rad">
-      <BaseUnit rad="1"/>
-      <DisplayUnit name="deg" factor="57.29577951308232"/>
-    </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="deg/s" factor="57.29577951308232"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
     </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
     <Unit name="V">
       <BaseUnit kg="1" m="2" s="-3" A="-1"/>
     </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+      <DisplayUnit name="ms" factor="1000.0"/>
+    </Unit>
     <Unit name="V.s/rad">
       <BaseUnit kg="1" m="2" s="-2" A="-1" rad="-1"/>
+      <DisplayUnit name="V/krpm" factor="104.71975511965977"/>
     </Unit>
     <Unit name="Hz">
       <BaseUnit s="-1"/>
     </Unit>
     <Unit name="N.m/A">
       <BaseUnit kg="1" m="2" s="-2" A="-1"/>
+      <DisplayUnit name="oz.in/A" factor="141.61193266123496"/>
     </Unit>
     <Unit name="Ohm">
       <BaseUnit kg="1" m="2" s="-3" A="-2"/>
     </Unit>
     <Unit name="H">
       <BaseUnit kg="1" m="2" s="-2" A="-2"/>
+      <DisplayUnit name="mH" factor="1000.0"/>
     </Unit>
     <Unit name="kg.m2">
       <BaseUnit kg="1" m="2"/>
+      <DisplayUnit name="lb.in.s2" factor="8.850745791327185"/>
+      <DisplayUnit name="lb.in2" factor="3417.171898209399"/>
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
-    </Unit>
-    <Unit name="s">
-      <BaseUnit s="1"/>
-      <DisplayUnit name="ms" factor="1000.0"/>
+      <DisplayUnit name="oz.in.s/rad" factor="141.61193266123496"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>

@@ -2,9 +2,7 @@
 //! FMU. This crate only binds [`gimbal_controller::RateController`] to a variable table.
 
 use fmu_export::state::{StateError, StateReader, StateWriter};
-use fmu_export::{
-    BaseUnit, Causality, DefaultExperiment, DisplayUnit, FmuModel, ModelInfo, UnitDef, Variable,
-};
+use fmu_export::{Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
 use gimbal_controller::{DesignModel, Filterset, Law, RateController, STATE_LEN};
 
 /// The controller model behind the FMU.
@@ -23,132 +21,6 @@ pub struct ControllerFmu {
     prepared: bool,
 }
 
-const NONE: BaseUnit = BaseUnit {
-    kg: 0,
-    m: 0,
-    s: 0,
-    a: 0,
-    rad: 0,
-};
-const DEG: f64 = 57.29577951308232;
-
-static UNITS: &[UnitDef] = &[
-    UnitDef {
-        name: "rad",
-        base: BaseUnit { rad: 1, ..NONE },
-        display: &[DisplayUnit {
-            name: "deg",
-            factor: DEG,
-        }],
-    },
-    UnitDef {
-        name: "rad/s",
-        base: BaseUnit {
-            rad: 1,
-            s: -1,
-            ..NONE
-        },
-        display: &[
-            DisplayUnit {
-                name: "deg/s",
-                factor: DEG,
-            },
-            DisplayUnit {
-                name: "rpm",
-                factor: 9.549296585513721,
-            },
-        ],
-    },
-    UnitDef {
-        name: "V",
-        base: BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -3,
-            a: -1,
-            ..NONE
-        },
-        display: &[],
-    },
-    UnitDef {
-        name: "V.s/rad",
-        base: BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -2,
-            a: -1,
-            rad: -1,
-        },
-        display: &[],
-    },
-    UnitDef {
-        name: "Hz",
-        base: BaseUnit { s: -1, ..NONE },
-        display: &[],
-    },
-    UnitDef {
-        name: "N.m/A",
-        base: BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -2,
-            a: -1,
-            ..NONE
-        },
-        display: &[],
-    },
-    UnitDef {
-        name: "Ohm",
-        base: BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -3,
-            a: -2,
-            ..NONE
-        },
-        display: &[],
-    },
-    UnitDef {
-        name: "H",
-        base: BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -2,
-            a: -2,
-            ..NONE
-        },
-        display: &[],
-    },
-    UnitDef {
-        name: "kg.m2",
-        base: BaseUnit {
-            kg: 1,
-            m: 2,
-            ..NONE
-        },
-        display: &[],
-    },
-    UnitDef {
-        name: "N.m.s/rad",
-        base: BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -1,
-            rad: -1,
-            ..NONE
-        },
-        display: &[],
-    },
-    UnitDef {
-        name: "s",
-        base: BaseUnit { s: 1, ..NONE },
-        display: &[DisplayUnit {
-            name: "ms",
-            factor: 1000.0,
-        }],
-    },
-];
-
 static INFO: ModelInfo = ModelInfo {
     model_name: "GimbalRateController",
     model_identifier: "GimbalRateController",
@@ -157,7 +29,6 @@ static INFO: ModelInfo = ModelInfo {
                   placement or LQR, with output saturation and anti-windup.",
     version: env!("CARGO_PKG_VERSION"),
     author: "gimbal-fmi project",
-    units: UNITS,
     default_experiment: DefaultExperiment {
         start_time: 0.0,
         stop_time: 2.0,
@@ -540,11 +411,6 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/../modelDescription/GimbalRateController.xml"
         );
-        let committed =
-            std::fs::read_to_string(path).expect("modelDescription/GimbalRateController.xml");
-        assert!(
-            committed == fmu_export::xml::model_description::<ControllerFmu>(),
-            "modelDescription/GimbalRateController.xml is stale: run scripts/describe and commit the result"
-        );
+        fmu_export::xml::check_committed::<ControllerFmu>(std::path::Path::new(path)).unwrap();
     }
 }

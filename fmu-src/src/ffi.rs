@@ -1046,7 +1046,6 @@ mod tests {
         description: "test model",
         version: "0",
         author: "tests",
-        units: &[],
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 1.0,

@@ -4,7 +4,6 @@
 //! dispatch, the modelDescription and the HTML documentation are all derived from it.
 
 use crate::state::{StateError, StateReader, StateWriter};
-use crate::units::UnitDef;
 
 /// FMI 2.0 causality of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,7 +56,7 @@ impl Variability {
 pub enum Accessor<M> {
     /// A Real (f64) variable with its SI unit and optional bounds.
     Real {
-        /// Name of the unit in [`ModelInfo::units`], or `None` for a dimensionless value.
+        /// Name of the unit in [`crate::units::CATALOGUE`], or `None` for a dimensionless value.
         unit: Option<&'static str>,
         /// Preferred display unit (one of the unit's display units).
         display_unit: Option<&'static str>,
@@ -342,8 +341,6 @@ pub struct ModelInfo {
     pub version: &'static str,
     /// Author or organisation.
     pub author: &'static str,
-    /// Units the variable table refers to.
-    pub units: &'static [UnitDef],
     /// `DefaultExperiment`: start time, stop time, tolerance and step size (s).
     pub default_experiment: DefaultExperiment,
     /// Longer HTML fragment describing the physics and limits, for documentation/index.html.
@@ -368,7 +365,7 @@ pub struct DefaultExperiment {
 /// Implementors hold only plain data; the export layer clones them for `fmi2GetFMUstate`
 /// and serialises them through [`FmuModel::write_state`].
 pub trait FmuModel: Clone + Send + 'static {
-    /// Identity, units, log categories, documentation.
+    /// Identity and documentation.
     fn info() -> &'static ModelInfo;
 
     /// The variable table; a variable's value reference is its index.

@@ -5,6 +5,7 @@ use std::io;
 use quick_xml::Writer;
 
 use crate::model::{Accessor, Causality, FmuModel, Variable};
+use crate::units::{self, UnitDef};
 
 /// What the `<CoSimulation>` element promises; the export layer implements exactly this.
 const CAPABILITIES: &[(&str, &str)] = &[
@@ -85,10 +86,32 @@ fn write_document<M: FmuModel>(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Resul
     Ok(())
 }
 
+/// The units the variable table uses, in order of first use, from the catalogue.
+fn used_units<M: FmuModel>() -> Vec<&'static UnitDef> {
+    let mut units: Vec<&'static UnitDef> = Vec::new();
+    for var in M::variables() {
+        if let Accessor::Real {
+            unit: Some(name), ..
+        } = var.accessor
+        {
+            let unit = units::lookup(name).unwrap_or_else(|| {
+                panic!(
+                    "{}: unit {name:?} is not in fmu_export::units::CATALOGUE",
+                    var.name
+                )
+            });
+            if !units.iter().any(|u| u.name == name) {
+                units.push(unit);
+            }
+        }
+    }
+    units
+}
+
 fn write_units<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     w.create_element("UnitDefinitions")
         .write_inner_content(|w| {
-            for unit in M::info().units {
+            for unit in used_units::<M>() {
                 w.create_element("Unit")
                     .with_attribute(("name", unit.name))
                     .write_inner_content(|w| {
@@ -318,4 +341,19 @@ fn write_structure<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
             Ok(())
         })?;
     Ok(())
+}
+
+/// Whether the committed modelDescription at `path` is what the code generates (a test of each
+/// FMU crate calls this, so a stale committed file fails the build's tests).
+pub fn check_committed<M: FmuModel>(path: &std::path::Path) -> Result<(), String> {
+    let committed =
+        std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if committed == model_description::<M>() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{} is stale: run scripts/describe and commit the result",
+            path.display()
+        ))
+    }
 }

@@ -30,7 +30,6 @@ static INFO: ModelInfo = ModelInfo {
                   Control Techniques', UNM 2010).",
     version: env!("CARGO_PKG_VERSION"),
     author: "gimbal-fmi project",
-    units: variables::UNITS,
     default_experiment: DefaultExperiment {
         start_time: 0.0,
         stop_time: 10.0,
@@ -101,13 +100,7 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/../modelDescription/GimbalAzimuthPlant.xml"
         );
-        let committed =
-            std::fs::read_to_string(path).expect("modelDescription/GimbalAzimuthPlant.xml");
-        let generated = fmu_export::xml::model_description::<PlantFmu>();
-        assert!(
-            committed == generated,
-            "modelDescription/GimbalAzimuthPlant.xml is stale: run scripts/describe and commit the result"
-        );
+        fmu_export::xml::check_committed::<PlantFmu>(std::path::Path::new(path)).unwrap();
     }
 
     fn instance() -> fmu_export::instance::Instance<PlantFmu> {
