@@ -1,0 +1,528 @@
+//! Diagnosis: the residual `ln(measured / model)`, how wrong the model is and where, and a
+//! greedy search that fits effects from the vocabulary to the residual and keeps one only when
+//! the Bayesian information criterion says the data support it (ΔBIC < −[`BIC_MARGIN`]).
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{Complex, DMatrix, DVector, Dyn, Owned};
+
+use crate::effects::{Effect, Kind, KINDS};
+use crate::frf::Frf;
+
+/// Evidence a new effect must bring: a BIC drop of more than this ("very strong" on Kass and
+/// Raftery's scale).
+pub const BIC_MARGIN: f64 = 10.0;
+/// At most this many effects are kept.
+pub const MAX_EFFECTS: usize = 4;
+
+const NEPER_TO_DB: f64 = 8.685889638065035;
+
+/// `ln(measured / model)` per frequency, with weights.
+#[derive(Clone, Debug)]
+pub struct Residual {
+    /// Frequencies (Hz).
+    pub freq_hz: Vec<f64>,
+    /// Log gain ratio (Np) + j phase difference (rad), phase continuous and near 0 at the
+    /// lowest frequency.
+    pub log: Vec<Complex<f64>>,
+    /// Weight per point (from coherence: √(γ²/(1−γ²)), normalised to mean 1; 1 without).
+    pub weight: Vec<f64>,
+}
+
+/// RMS errors of a residual.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Errors {
+    /// RMS of the gain error (dB).
+    pub mag_rms_db: f64,
+    /// RMS of the phase error (deg).
+    pub phase_rms_deg: f64,
+    /// Frequency of the largest gain error (Hz).
+    pub worst_hz: f64,
+    /// Band holding the central 80 % of the squared error (Hz).
+    pub band_hz: (f64, f64),
+}
+
+impl Residual {
+    /// The residual of `measured` against the model's complex response at the same points.
+    pub fn new(measured: &Frf, model: &[Complex<f64>]) -> Self {
+        let mut log: Vec<Complex<f64>> = measured
+            .mag_db
+            .iter()
+            .zip(&measured.phase_deg)
+            .zip(model)
+            .map(|((m, p), h)| {
+                Complex::new(m / NEPER_TO_DB - h.norm().ln(), p.to_radians() - h.arg())
+            })
+            .collect();
+        let tau = std::f64::consts::TAU;
+        for k in 0..log.len() {
+            let reference = if k == 0 { 0.0 } else { log[k - 1].im };
+            log[k].im += tau * ((reference - log[k].im) / tau).round();
+        }
+        let weight = match &measured.coherence {
+            Some(c) => {
+                let raw: Vec<f64> = c.iter().map(|g| (g / (1.0 - g).max(1e-6)).sqrt()).collect();
+                let mean = raw.iter().sum::<f64>() / raw.len() as f64;
+                raw.iter().map(|w| w / mean).collect()
+            }
+            None => vec![1.0; log.len()],
+        };
+        Self {
+            freq_hz: measured.freq_hz.clone(),
+            log,
+            weight,
+        }
+    }
+
+    /// The residual left after removing `effects`.
+    pub fn without(&self, effects: &[Effect]) -> Residual {
+        let mut out = self.clone();
+        let mut buffer = vec![Complex::from(0.0); self.log.len()];
+        for e in effects {
+            e.log_response(&self.freq_hz, &mut buffer);
+            for (r, b) in out.log.iter_mut().zip(&buffer) {
+                *r -= b;
+            }
+        }
+        out
+    }
+
+    /// RMS errors and where they sit.
+    pub fn errors(&self) -> Errors {
+        let n = self.log.len() as f64;
+        let db: Vec<f64> = self.log.iter().map(|z| z.re * NEPER_TO_DB).collect();
+        let mag_rms_db = (db.iter().map(|d| d * d).sum::<f64>() / n).sqrt();
+        let phase_rms_deg = (self
+            .log
+            .iter()
+            .map(|z| z.im.to_degrees().powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        let worst = db
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .map_or(0, |(k, _)| k);
+        let energy: Vec<f64> = self.log.iter().map(|z| z.norm_sqr()).collect();
+        let total: f64 = energy.iter().sum();
+        let mut acc = 0.0;
+        let (mut lo, mut hi) = (0, energy.len().saturating_sub(1));
+        for (k, e) in energy.iter().enumerate() {
+            let before = acc;
+            acc += e;
+            if before < 0.1 * total && acc >= 0.1 * total {
+                lo = k;
+            }
+            if before < 0.9 * total && acc >= 0.9 * total {
+                hi = k;
+            }
+        }
+        Errors {
+            mag_rms_db,
+            phase_rms_deg,
+            worst_hz: self.freq_hz[worst],
+            band_hz: (self.freq_hz[lo], self.freq_hz[hi]),
+        }
+    }
+
+    /// Weighted sum of squares.
+    fn sse(&self) -> f64 {
+        self.log
+            .iter()
+            .zip(&self.weight)
+            .map(|(z, w)| w * w * z.norm_sqr())
+            .sum()
+    }
+}
+
+/// Physical range of each parameter of `kind` for a band `[f0, f1]` Hz: frequencies within a
+/// factor 5 of the band, dampings in [0.005, 1] (above 1 a "complex" pole is two real ones), delays
+/// up to 5 periods of the top frequency, gains within a factor 20.
+fn bounds(kind: Kind, f0: f64, f1: f64) -> Vec<(f64, f64)> {
+    let freq = (f0 / 5.0, f1 * 5.0);
+    let zeta = (0.005, 1.0);
+    match kind {
+        Kind::ResonancePair => vec![freq, zeta, freq, zeta],
+        Kind::ComplexPole => vec![freq, zeta],
+        Kind::RealPole => vec![freq],
+        Kind::TimeDelay => vec![(1e-7, 5.0 / f1)],
+        Kind::Gain => vec![(0.05, 20.0)],
+    }
+}
+
+/// `p = lo (hi/lo)^σ(θ)`: an unconstrained coordinate for a bounded positive parameter.
+fn from_free(theta: f64, (lo, hi): (f64, f64)) -> f64 {
+    lo * (hi / lo).powf(1.0 / (1.0 + (-theta).exp()))
+}
+
+/// Inverse of [`from_free`] (values are pulled just inside the range).
+fn to_free(p: f64, (lo, hi): (f64, f64)) -> f64 {
+    let u = ((p / lo).ln() / (hi / lo).ln()).clamp(1e-6, 1.0 - 1e-6);
+    (u / (1.0 - u)).ln()
+}
+
+/// Joint fit of several effects to a residual, in bounded coordinates.
+struct Fit<'a> {
+    residual: &'a Residual,
+    kinds: Vec<Kind>,
+    ranges: Vec<(f64, f64)>,
+    theta: DVector<f64>,
+}
+
+impl Fit<'_> {
+    fn effects_at(&self, theta: &DVector<f64>) -> Vec<Effect> {
+        let mut k = 0;
+        self.kinds
+            .iter()
+            .map(|&kind| {
+                let n = kind.n_params();
+                let params = (0..n)
+                    .map(|i| from_free(theta[k + i], self.ranges[k + i]))
+                    .collect();
+                k += n;
+                Effect { kind, params }
+            })
+            .collect()
+    }
+
+    fn residual_vector(&self, theta: &DVector<f64>) -> DVector<f64> {
+        let left = self.residual.without(&self.effects_at(theta));
+        let n = left.log.len();
+        DVector::from_fn(2 * n, |i, _| {
+            let (z, w) = (left.log[i % n], left.weight[i % n]);
+            w * if i < n { z.re } else { z.im }
+        })
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Fit<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.theta.copy_from(x);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.theta.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let r = self.residual_vector(&self.theta);
+        r.iter().all(|v| v.is_finite()).then_some(r)
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        let m = 2 * self.residual.log.len();
+        let mut j = DMatrix::zeros(m, self.theta.len());
+        for c in 0..self.theta.len() {
+            let h = 1e-6;
+            let (mut up, mut down) = (self.theta.clone(), self.theta.clone());
+            up[c] += h;
+            down[c] -= h;
+            let d = (self.residual_vector(&up) - self.residual_vector(&down)) / (2.0 * h);
+            j.set_column(c, &d);
+        }
+        j.iter().all(|v| v.is_finite()).then_some(j)
+    }
+}
+
+/// Starting points for one effect on the current residual: a coarse grid over the band.
+fn candidates(kind: Kind, freq_hz: &[f64]) -> Vec<Vec<f64>> {
+    let (f0, f1) = (freq_hz[0], *freq_hz.last().expect("non-empty"));
+    let grid = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
+        (0..n)
+            .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+            .collect()
+    };
+    let freqs = grid(40, f0, f1);
+    let dampings = [0.03, 0.1, 0.25, 0.5];
+    let mut out = Vec::new();
+    match kind {
+        Kind::ResonancePair => {
+            for &fp in &freqs {
+                for ratio in [0.15, 0.3, 0.5, 0.7, 0.85] {
+                    for &zz in &dampings {
+                        for &zp in &dampings {
+                            out.push(vec![fp * ratio, zz, fp, zp]);
+                        }
+                    }
+                }
+            }
+        }
+        Kind::ComplexPole => {
+            for &fp in &freqs {
+                for &z in &dampings {
+                    out.push(vec![fp, z]);
+                }
+            }
+        }
+        Kind::RealPole => out.extend(grid(40, f0 * 0.3, f1 * 3.0).into_iter().map(|f| vec![f])),
+        Kind::TimeDelay => out.extend(grid(30, 0.005 / f1, 0.5 / f1).into_iter().map(|d| vec![d])),
+        Kind::Gain => out.extend([0.5, 0.8, 1.25, 2.0].into_iter().map(|g| vec![g])),
+    }
+    out
+}
+
+/// The best grid start for `kind` against `residual`.
+fn best_start(kind: Kind, residual: &Residual) -> Effect {
+    candidates(kind, &residual.freq_hz)
+        .into_iter()
+        .map(|params| Effect { kind, params })
+        .map(|e| {
+            let sse = residual.without(std::slice::from_ref(&e)).sse();
+            (e, sse)
+        })
+        .filter(|(_, sse)| sse.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(e, _)| e)
+        .expect("at least one finite start")
+}
+
+/// Jointly refine `effects` against `residual`; returns the fitted effects and the SSE.
+pub fn refine(residual: &Residual, effects: &[Effect]) -> (Vec<Effect>, f64) {
+    let (f0, f1) = (
+        residual.freq_hz[0],
+        *residual.freq_hz.last().expect("non-empty"),
+    );
+    let ranges: Vec<(f64, f64)> = effects
+        .iter()
+        .flat_map(|e| bounds(e.kind, f0, f1))
+        .collect();
+    let values: Vec<f64> = effects
+        .iter()
+        .flat_map(|e| e.params.iter().copied())
+        .collect();
+    let theta = DVector::from_iterator(
+        values.len(),
+        values.iter().zip(&ranges).map(|(p, r)| to_free(*p, *r)),
+    );
+    let problem = Fit {
+        residual,
+        kinds: effects.iter().map(|e| e.kind).collect(),
+        ranges,
+        theta,
+    };
+    let (fitted, _) = LevenbergMarquardt::new()
+        .with_patience(200)
+        .minimize(problem);
+    let effects = fitted.effects_at(&fitted.theta);
+    let sse = residual.without(&effects).sse();
+    if sse.is_finite() {
+        (effects, sse)
+    } else {
+        (effects, f64::INFINITY)
+    }
+}
+
+/// Bayesian information criterion of a Gaussian fit with `k` parameters.
+fn bic(sse: f64, n: usize, k: usize) -> f64 {
+    n as f64 * (sse / n as f64).ln() + k as f64 * (n as f64).ln()
+}
+
+/// One step of the search: what was tried and what was kept.
+#[derive(Clone, Debug)]
+pub struct Finding {
+    /// The effect, as fitted jointly with the earlier findings.
+    pub effect: Effect,
+    /// The residual's errors after removing every finding up to this one.
+    pub after: Errors,
+    /// The BIC improvement that justified keeping it (negative).
+    pub delta_bic: f64,
+}
+
+/// A candidate explanation: effects fitted jointly, with their SSE and BIC.
+#[derive(Clone, Debug)]
+struct Candidate {
+    effects: Vec<Effect>,
+    bic: f64,
+}
+
+/// Whether a fitted parameter sits on the edge of its range: the class is then likely wrong
+/// (a "complex" pole pinned at ζ = 1 is two real poles), so the candidate is not used.
+fn at_bound(effects: &[Effect], f0: f64, f1: f64) -> bool {
+    effects.iter().any(|e| {
+        e.params
+            .iter()
+            .zip(bounds(e.kind, f0, f1))
+            .any(|(p, (lo, hi))| (p / lo).ln().abs() < 1e-3 || (p / hi).ln().abs() < 1e-3)
+    })
+}
+
+/// Fit the kinds in `kinds` jointly, starting each from the best grid point on what the ones
+/// before it leave.
+fn fit_set(residual: &Residual, base: &[Effect], kinds: &[Kind]) -> Option<Candidate> {
+    let (f0, f1) = (
+        residual.freq_hz[0],
+        *residual.freq_hz.last().expect("non-empty"),
+    );
+    let mut start = base.to_vec();
+    for &kind in kinds {
+        let left = residual.without(&start);
+        start.push(best_start(kind, &left));
+    }
+    let (effects, sse) = refine(residual, &start);
+    if !sse.is_finite() || at_bound(&effects, f0, f1) {
+        return None;
+    }
+    let k = effects.iter().map(|e| e.kind.n_params()).sum();
+    Some(Candidate {
+        bic: bic(sse, 2 * residual.log.len(), k),
+        effects,
+    })
+}
+
+/// The search: every single effect and every pair (both orders of start), then greedy additions
+/// to the best explanation. A larger explanation is kept only when it lowers the BIC by more than
+/// [`BIC_MARGIN`] against the best smaller one.
+pub fn search(residual: &Residual) -> Vec<Finding> {
+    let n = 2 * residual.log.len();
+    let none = Candidate {
+        effects: Vec::new(),
+        bic: bic(residual.sse(), n, 0),
+    };
+    let best_of = |cands: Vec<Option<Candidate>>| {
+        cands
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| a.bic.total_cmp(&b.bic))
+    };
+    let singles = best_of(
+        KINDS
+            .iter()
+            .map(|&k| fit_set(residual, &[], &[k]))
+            .collect(),
+    );
+    let mut pairs = Vec::new();
+    for (i, &a) in KINDS.iter().enumerate() {
+        for &b in &KINDS[i..] {
+            pairs.push(fit_set(residual, &[], &[a, b]));
+            if a != b {
+                pairs.push(fit_set(residual, &[], &[b, a]));
+            }
+        }
+    }
+    let pairs = best_of(pairs);
+    let mut best = none;
+    for cand in [singles, pairs].into_iter().flatten() {
+        if cand.bic < best.bic - BIC_MARGIN {
+            best = cand;
+        }
+    }
+    while best.effects.len() >= 2 && best.effects.len() < MAX_EFFECTS {
+        let more = best_of(
+            KINDS
+                .iter()
+                .map(|&k| fit_set(residual, &best.effects, &[k]))
+                .collect(),
+        );
+        match more {
+            Some(c) if c.bic < best.bic - BIC_MARGIN => best = c,
+            _ => break,
+        }
+    }
+    // Report each finding with the errors left after it and the ones before it, and the evidence
+    // for it: the BIC rise when it alone is left out of the final explanation.
+    let k_all: usize = best.effects.iter().map(|e| e.kind.n_params()).sum();
+    (0..best.effects.len())
+        .map(|i| {
+            let others: Vec<Effect> = best
+                .effects
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, e)| e.clone())
+                .collect();
+            let sse_without = residual.without(&others).sse();
+            let k_without = k_all - best.effects[i].kind.n_params();
+            Finding {
+                effect: best.effects[i].clone(),
+                after: residual.without(&best.effects[..=i]).errors(),
+                delta_bic: best.bic - bic(sse_without, n, k_without),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frf::log_space;
+
+    /// A measured response: `model × effects × noise` (deterministic pseudo-noise).
+    fn measured(effects: &[Effect], noise_db: f64) -> (Frf, Vec<Complex<f64>>) {
+        let f = log_space(0.5, 200.0, 150);
+        let model: Vec<Complex<f64>> = f
+            .iter()
+            .map(|&f| Complex::new(1.0, 0.0) / Complex::new(1.0, f))
+            .collect();
+        let mut seed = 12345u64;
+        let mut rand = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let h: Vec<Complex<f64>> = f
+            .iter()
+            .zip(&model)
+            .map(|(&f, m)| {
+                let e: Complex<f64> = effects.iter().map(|e| e.response(f)).product();
+                let noise = Complex::new(
+                    noise_db * rand() / NEPER_TO_DB,
+                    (noise_db * rand()).to_radians() * 6.6,
+                );
+                m * e * noise.exp()
+            })
+            .collect();
+        (Frf::from_complex(f, &h, "u_cmd", "omega_meas"), model)
+    }
+
+    #[test]
+    fn finds_nothing_in_noise() {
+        let (data, model) = measured(&[], 0.1);
+        assert!(search(&Residual::new(&data, &model)).is_empty());
+    }
+
+    #[test]
+    fn recovers_the_thesis_pseudo_dynamics() {
+        let truth = Effect {
+            kind: Kind::ResonancePair,
+            params: vec![8.0, 0.4, 60.0, 0.25],
+        };
+        let (data, model) = measured(std::slice::from_ref(&truth), 0.1);
+        let found = search(&Residual::new(&data, &model));
+        assert_eq!(found.len(), 1, "{found:?}");
+        let p = &found[0].effect.params;
+        assert_eq!(found[0].effect.kind, Kind::ResonancePair);
+        for (got, want, tol) in [
+            (p[0], 8.0, 0.03),
+            (p[1], 0.4, 0.25),
+            (p[2], 60.0, 0.03),
+            (p[3], 0.25, 0.25),
+        ] {
+            assert!((got / want - 1.0).abs() < tol, "{p:?}");
+        }
+        assert!(found[0].after.mag_rms_db < 0.2);
+    }
+
+    #[test]
+    fn finds_two_effects_at_once() {
+        let truth = [
+            Effect {
+                kind: Kind::RealPole,
+                params: vec![40.0],
+            },
+            Effect {
+                kind: Kind::TimeDelay,
+                params: vec![2e-3],
+            },
+        ];
+        let (data, model) = measured(&truth, 0.05);
+        let found = search(&Residual::new(&data, &model));
+        let mut kinds: Vec<&str> = found.iter().map(|f| f.effect.kind.name()).collect();
+        kinds.sort();
+        assert_eq!(kinds, ["real_pole", "time_delay"], "{found:?}");
+    }
+}

@@ -1,0 +1,135 @@
+//! The vocabulary of effects a measured response can show beyond the model, each a
+//! multiplicative factor `H_e(jω)` with unit gain at DC (except `gain`).
+
+use std::f64::consts::TAU;
+
+use nalgebra::Complex;
+
+/// The classes of effect.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Anti-resonance then resonance: drive or structure compliance (two-mass drive).
+    ResonancePair,
+    /// A lone lightly damped mode or a 2nd-order filter.
+    ComplexPole,
+    /// A first-order lag (the motor's electrical pole, a filter).
+    RealPole,
+    /// Pure delay (sampling and computation latency).
+    TimeDelay,
+    /// A frequency-independent gain error.
+    Gain,
+}
+
+/// Every kind, in the order the search tries them.
+pub const KINDS: [Kind; 5] = [
+    Kind::ResonancePair,
+    Kind::ComplexPole,
+    Kind::RealPole,
+    Kind::TimeDelay,
+    Kind::Gain,
+];
+
+impl Kind {
+    /// The vocabulary name used in reports and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::ResonancePair => "resonance_pair",
+            Kind::ComplexPole => "complex_pole",
+            Kind::RealPole => "real_pole",
+            Kind::TimeDelay => "time_delay",
+            Kind::Gain => "gain",
+        }
+    }
+
+    /// Names of the parameters, in the order of [`Effect::params`].
+    pub fn param_names(self) -> &'static [&'static str] {
+        match self {
+            Kind::ResonancePair => &["zero_hz", "zero_zeta", "pole_hz", "pole_zeta"],
+            Kind::ComplexPole => &["pole_hz", "pole_zeta"],
+            Kind::RealPole => &["pole_hz"],
+            Kind::TimeDelay => &["delay_s"],
+            Kind::Gain => &["factor"],
+        }
+    }
+
+    /// Number of parameters.
+    pub fn n_params(self) -> usize {
+        self.param_names().len()
+    }
+}
+
+/// One effect with its physical parameters (Hz, damping ratios, seconds, factor).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Effect {
+    /// Its class.
+    pub kind: Kind,
+    /// Parameters, named by [`Kind::param_names`].
+    pub params: Vec<f64>,
+}
+
+impl Effect {
+    /// The effect's factor at `freq_hz`.
+    pub fn response(&self, freq_hz: f64) -> Complex<f64> {
+        let s = Complex::new(0.0, TAU * freq_hz);
+        let p = &self.params;
+        match self.kind {
+            Kind::ResonancePair => {
+                let (wz, wp) = (TAU * p[0], TAU * p[2]);
+                (s * s + s * (2.0 * p[1] * wz) + wz * wz)
+                    / (s * s + s * (2.0 * p[3] * wp) + wp * wp)
+                    * (wp * wp / (wz * wz))
+            }
+            Kind::ComplexPole => {
+                let wp = TAU * p[0];
+                Complex::from(wp * wp) / (s * s + s * (2.0 * p[1] * wp) + wp * wp)
+            }
+            Kind::RealPole => Complex::from(1.0) / (s / (TAU * p[0]) + 1.0),
+            Kind::TimeDelay => (-s * p[0]).exp(),
+            Kind::Gain => Complex::from(p[0]),
+        }
+    }
+
+    /// Log-response `ln H_e` at each frequency with the phase continuous along the list.
+    pub fn log_response(&self, freq_hz: &[f64], out: &mut [Complex<f64>]) {
+        let mut last = 0.0;
+        for (k, (&f, o)) in freq_hz.iter().zip(out.iter_mut()).enumerate() {
+            let h = self.response(f);
+            let mut phase = h.arg();
+            if k > 0 {
+                phase += TAU * ((last - phase) / TAU).round();
+            }
+            last = phase;
+            *o = Complex::new(h.norm().ln(), phase);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_dc_gain_and_expected_shapes() {
+        let pair = Effect {
+            kind: Kind::ResonancePair,
+            params: vec![8.0, 0.4, 60.0, 0.25],
+        };
+        assert!((pair.response(1e-4).norm() - 1.0).abs() < 1e-6);
+        assert!((pair.response(1e4).norm() - (60.0f64 / 8.0).powi(2)).abs() < 1.0);
+        let lag = Effect {
+            kind: Kind::RealPole,
+            params: vec![131.0],
+        };
+        assert!((lag.response(131.0).norm() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12);
+        let delay = Effect {
+            kind: Kind::TimeDelay,
+            params: vec![1e-3],
+        };
+        let mut log = vec![Complex::from(0.0); 3];
+        delay.log_response(&[100.0, 400.0, 900.0], &mut log);
+        assert!(
+            (log[2].im + TAU * 900.0 * 1e-3).abs() < 1e-9,
+            "phase unwrapped past -180 deg"
+        );
+    }
+}
