@@ -2,6 +2,8 @@
 
 mod analyze_cmd;
 mod design_cmd;
+mod diagnose_cmd;
+mod frf_cmd;
 mod master;
 mod models;
 mod plot;
@@ -36,6 +38,10 @@ enum Command {
     C2d(analyze_cmd::C2dArgs),
     /// Run the plant and controller FMUs in closed loop and measure the rate step response.
     Simulate(simulate_cmd::SimulateArgs),
+    /// The plant's frequency response (analytic or stepped-sine through the FMU), as CSV.
+    Frf(frf_cmd::FrfArgs),
+    /// Compare a measured frequency response with the model: errors, named causes, the gain.
+    Diagnose(diagnose_cmd::DiagnoseArgs),
     /// The thesis's Tables 3.2 and 3.3 next to this project's numbers, plots, and the pole search.
     Reproduce(reproduce_cmd::ReproduceArgs),
     /// Write the closed loop as an SSP package (SystemStructure.ssd with both FMUs as resources).
@@ -79,6 +85,21 @@ fn run(cli: Cli) -> Result<String, String> {
         Command::StepInfo(args) => analyze_cmd::step_info_of(&args).map(pretty),
         Command::C2d(args) => analyze_cmd::c2d_of(&args).map(pretty),
         Command::Reproduce(args) => reproduce_cmd::reproduce(&args),
+        Command::Frf(args) => {
+            let text = frf_cmd::frf(&args)?;
+            Ok(match &args.out {
+                Some(path) => format!("wrote {}", path.display()),
+                None => text,
+            })
+        }
+        Command::Diagnose(args) => {
+            let result = diagnose_cmd::diagnose(&args)?;
+            Ok(if args.json {
+                pretty(result)
+            } else {
+                diagnose_cmd::report(&result)
+            })
+        }
         Command::Ssp(args) => {
             let params = vec![
                 ("law".to_string(), ssp::Value::Integer(args.law as i32)),

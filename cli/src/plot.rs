@@ -66,12 +66,14 @@ pub fn panels(path: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
         .map_err(|e| err(&e))?;
     let areas = root.split_evenly((panels.len(), 1));
     for (area, panel) in areas.iter().zip(panels) {
-        let (x0, x1) = range(
-            panel
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.0)),
-        );
+        let xs = || panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+        let (x0, x1) = if panel.log_x {
+            let lo = xs().filter(|x| *x > 0.0).fold(f64::INFINITY, f64::min);
+            let hi = xs().fold(0.0, f64::max);
+            (lo / 1.05, hi * 1.05)
+        } else {
+            range(xs())
+        };
         let (y0, y1) = range(
             panel
                 .series
@@ -114,7 +116,7 @@ pub fn panels(path: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
             }};
         }
         if panel.log_x {
-            draw!(builder.build_cartesian_2d((x0.max(1e-9)..x1).log_scale(), y0..y1));
+            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1));
         } else {
             draw!(builder.build_cartesian_2d(x0..x1, y0..y1));
         }
