@@ -24,6 +24,9 @@ pub struct DiagnoseArgs {
     /// Plant parameters of the baseline model (NAME=VALUE, repeatable).
     #[arg(long = "set", value_parser = models::parse_assignment)]
     pub set: Vec<(String, f64)>,
+    /// Plant parameters from an SSP parameter-value file (.ssv); `--set` overrides them.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     pub json: bool,
@@ -104,7 +107,7 @@ pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
     }
     let output =
         output_index(&measured.output).map_err(|e| format!("{}: {e}", args.measured.display()))?;
-    let base = models::plant_params(&args.set)?;
+    let base = models::plant_params(&models::with_file(args.params.as_deref(), &args.set)?)?;
     let model = analytic(&base, output, &measured.freq_hz)?;
     let residual = Residual::new(&measured, &model);
     let baseline = residual.errors();

@@ -27,6 +27,9 @@ pub struct FrfArgs {
     /// Plant parameters (NAME=VALUE, repeatable).
     #[arg(long = "set", value_parser = models::parse_assignment)]
     pub set: Vec<(String, f64)>,
+    /// Plant parameters from an SSP parameter-value file (.ssv); `--set` overrides them.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
     /// Lowest frequency (Hz).
     #[arg(long)]
     pub from_hz: f64,
@@ -127,7 +130,8 @@ pub fn frf(args: &FrfArgs) -> Result<String, String> {
     }
     let freq = log_space(args.from_hz, args.to_hz, args.points);
     let index = output_index(&args.output)?;
-    let params = models::plant_params(&args.set)?;
+    let assignments = models::with_file(args.params.as_deref(), &args.set)?;
+    let params = models::plant_params(&assignments)?;
     let h = match args.method {
         Method::Analytic => analytic(&params, index, &freq)?,
         Method::SteppedSine => {
@@ -135,7 +139,7 @@ pub fn frf(args: &FrfArgs) -> Result<String, String> {
             let mut out = Vec::with_capacity(freq.len());
             for (k, &f) in freq.iter().enumerate() {
                 eprintln!("[{}/{}] {f:.3} Hz", k + 1, freq.len());
-                out.push(sine_point(&fmu, &args.set, &args.output, f)?);
+                out.push(sine_point(&fmu, &assignments, &args.output, f)?);
             }
             out
         }

@@ -51,6 +51,16 @@ pub fn parse_assignment(text: &str) -> Result<(String, f64), String> {
     Ok((name.trim().to_string(), value))
 }
 
+/// Parameters from an optional `.ssv` file followed by the `--set` overrides.
+pub fn with_file(file: Option<&Path>, set: &[(String, f64)]) -> Result<Vec<(String, f64)>, String> {
+    let mut all = match file {
+        Some(path) => crate::ssp::read_ssv(path)?,
+        None => Vec::new(),
+    };
+    all.extend(set.iter().cloned());
+    Ok(all)
+}
+
 /// The plant's parameters with the overrides applied and checked.
 pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams, String> {
     let mut params = DriveParams::default();

@@ -66,7 +66,12 @@ pub fn panels(path: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
         .map_err(|e| err(&e))?;
     let areas = root.split_evenly((panels.len(), 1));
     for (area, panel) in areas.iter().zip(panels) {
-        let xs = || panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+        let xs = || {
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0))
+        };
         let (x0, x1) = if panel.log_x {
             let lo = xs().filter(|x| *x > 0.0).fold(f64::INFINITY, f64::min);
             let hi = xs().fold(0.0, f64::max);

@@ -218,3 +218,50 @@ pub fn write_ssp(out: &Path, fmu_dir: &Path, parameters: &[(String, Value)]) -> 
     zip.finish().map_err(|e| err(e.to_string()))?;
     Ok(())
 }
+
+/// Read the parameters of an `.ssv` file: names and values (booleans as 0/1).
+pub fn read_ssv(path: &Path) -> Result<Vec<(String, f64)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let mut out = Vec::new();
+    let mut name: Option<String> = None;
+    loop {
+        let event = reader
+            .read_event()
+            .map_err(|e| format!("{}: byte {}: {e}", path.display(), reader.buffer_position()))?;
+        match event {
+            quick_xml::events::Event::Start(e) | quick_xml::events::Event::Empty(e) => {
+                let attr = |key: &str| {
+                    e.attributes()
+                        .flatten()
+                        .find(|a| a.key.as_ref() == key)
+                        .and_then(|a| {
+                            a.normalized_value(quick_xml::XmlVersion::default())
+                                .ok()
+                                .map(|v| v.into_owned())
+                        })
+                };
+                match e.name().as_ref() {
+                    "ssv:Parameter" => name = attr("name"),
+                    kind @ ("ssv:Real" | "ssv:Integer" | "ssv:Boolean") => {
+                        let (Some(n), Some(v)) = (name.take(), attr("value")) else {
+                            continue;
+                        };
+                        let value = match (kind, v.as_str()) {
+                            ("ssv:Boolean", "true") => 1.0,
+                            ("ssv:Boolean", "false") => 0.0,
+                            (_, v) => v.parse::<f64>().map_err(|_| {
+                                format!("{}: parameter {n}: {v:?} is not a number", path.display())
+                            })?,
+                        };
+                        out.push((n, value));
+                    }
+                    _ => {}
+                }
+            }
+            quick_xml::events::Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(out)
+}
