@@ -231,35 +231,49 @@ pub unsafe fn setup_experiment<M: FmuModel>(
     }
 }
 
-/// The calls that take only the instance: enter/exit initialisation, terminate, reset.
+/// The calls that take only the instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lifecycle {
+    /// fmi2EnterInitializationMode
+    EnterInitialization,
+    /// fmi2ExitInitializationMode
+    ExitInitialization,
+    /// fmi2Terminate
+    Terminate,
+    /// fmi2Reset
+    Reset,
+}
+
+impl Lifecycle {
+    fn call(self) -> (Call, &'static str) {
+        match self {
+            Lifecycle::EnterInitialization => {
+                (Call::EnterInitializationMode, "fmi2EnterInitializationMode")
+            }
+            Lifecycle::ExitInitialization => {
+                (Call::ExitInitializationMode, "fmi2ExitInitializationMode")
+            }
+            Lifecycle::Terminate => (Call::Terminate, "fmi2Terminate"),
+            Lifecycle::Reset => (Call::Reset, "fmi2Reset"),
+        }
+    }
+}
+
+/// fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2Terminate, fmi2Reset.
 ///
 /// # Safety
 /// See [`with_instance`].
-pub unsafe fn simple_call<M: FmuModel>(c: fmi2Component, call: Call) -> fmi2Status {
-    let function = match call {
-        Call::EnterInitializationMode => "fmi2EnterInitializationMode",
-        Call::ExitInitializationMode => "fmi2ExitInitializationMode",
-        Call::Terminate => "fmi2Terminate",
-        Call::Reset => "fmi2Reset",
-        Call::CancelStep => "fmi2CancelStep",
-        _ => "fmi2 call",
-    };
+pub unsafe fn lifecycle<M: FmuModel>(c: fmi2Component, which: Lifecycle) -> fmi2Status {
+    let (call, function) = which.call();
     unsafe {
-        with_instance::<M>(c, call, function, |inst| match call {
-            Call::EnterInitializationMode => {
-                inst.enter_initialization();
-                Ok(())
+        with_instance::<M>(c, call, function, |inst| {
+            match which {
+                Lifecycle::EnterInitialization => inst.enter_initialization(),
+                Lifecycle::ExitInitialization => return inst.exit_initialization(),
+                Lifecycle::Terminate => inst.terminate(),
+                Lifecycle::Reset => inst.reset(),
             }
-            Call::ExitInitializationMode => inst.exit_initialization(),
-            Call::Terminate => {
-                inst.terminate();
-                Ok(())
-            }
-            Call::Reset => {
-                inst.reset();
-                Ok(())
-            }
-            _ => Err(Failure::error(format!("{function} is not supported"))),
+            Ok(())
         })
     }
 }
@@ -647,19 +661,19 @@ macro_rules! export_fmu {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { rt::simple_call::<M>(c, Call::EnterInitializationMode) }
+                unsafe { rt::lifecycle::<M>(c, rt::Lifecycle::EnterInitialization) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { rt::simple_call::<M>(c, Call::ExitInitializationMode) }
+                unsafe { rt::lifecycle::<M>(c, rt::Lifecycle::ExitInitialization) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { rt::simple_call::<M>(c, Call::Terminate) }
+                unsafe { rt::lifecycle::<M>(c, rt::Lifecycle::Terminate) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { rt::simple_call::<M>(c, Call::Reset) }
+                unsafe { rt::lifecycle::<M>(c, rt::Lifecycle::Reset) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetReal(
@@ -1110,11 +1124,11 @@ mod tests {
         assert!(!c.is_null());
         unsafe {
             assert_eq!(
-                simple_call::<Fragile>(c, Call::EnterInitializationMode),
+                lifecycle::<Fragile>(c, Lifecycle::EnterInitialization),
                 fmi2Status_fmi2OK
             );
             assert_eq!(
-                simple_call::<Fragile>(c, Call::ExitInitializationMode),
+                lifecycle::<Fragile>(c, Lifecycle::ExitInitialization),
                 fmi2Status_fmi2OK
             );
             assert_eq!(do_step::<Fragile>(c, 0.0, 1e-3), fmi2Status_fmi2OK);
@@ -1131,7 +1145,10 @@ mod tests {
             assert_eq!(set, fmi2Status_fmi2OK);
             assert_eq!(do_step::<Fragile>(c, 1e-3, 1e-3), fmi2Status_fmi2Fatal);
             assert_eq!(do_step::<Fragile>(c, 1e-3, 1e-3), fmi2Status_fmi2Error);
-            assert_eq!(simple_call::<Fragile>(c, Call::Reset), fmi2Status_fmi2Error);
+            assert_eq!(
+                lifecycle::<Fragile>(c, Lifecycle::Reset),
+                fmi2Status_fmi2Error
+            );
             free_instance::<Fragile>(c);
         }
     }
