@@ -37,6 +37,18 @@ fn context(path: &Path) -> impl Fn(String) -> String + '_ {
     move |e| format!("{}: {e}", path.display())
 }
 
+/// The value of attribute `key` of an XML element, unescaped.
+pub fn attribute(e: &quick_xml::events::BytesStart, key: &str) -> Option<String> {
+    e.attributes()
+        .flatten()
+        .find(|a| a.key.as_ref() == key)
+        .and_then(|a| {
+            a.normalized_value(quick_xml::XmlVersion::default())
+                .ok()
+                .map(|v| v.into_owned())
+        })
+}
+
 /// `guid`, `modelIdentifier` and the variables of a modelDescription.xml.
 fn parse_model_description(xml: &str) -> Result<(String, String, VariableTable), String> {
     let mut reader = quick_xml::Reader::from_str(xml);
@@ -46,16 +58,7 @@ fn parse_model_description(xml: &str) -> Result<(String, String, VariableTable),
     loop {
         match reader.read_event().map_err(|e| e.to_string())? {
             Event::Start(e) | Event::Empty(e) => {
-                let attr = |name: &str| -> Option<String> {
-                    e.attributes()
-                        .flatten()
-                        .find(|a| a.key.as_ref() == name)
-                        .and_then(|a| {
-                            a.normalized_value(quick_xml::XmlVersion::default())
-                                .ok()
-                                .map(|v| v.into_owned())
-                        })
-                };
+                let attr = |key: &str| attribute(&e, key);
                 match e.name().as_ref() {
                     "fmiModelDescription" => guid = attr("guid"),
                     "CoSimulation" => identifier = attr("modelIdentifier"),
