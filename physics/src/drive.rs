@@ -26,6 +26,10 @@ const N_AUG: usize = N_STATES + N_INPUTS;
 /// count and sets the resolution of quantisation effects.
 pub const MAX_SUBSTEP: f64 = 1e-4;
 
+/// Sub-steps one call may take (1000 s of simulated time): a longer communication step is
+/// refused rather than left to run for hours.
+const MAX_SUBSTEPS_PER_STEP: f64 = 1e7;
+
 /// Events located per sub-step before the solver gives up (a stick-slip limit cycle faster
 /// than the sub-step would otherwise loop).
 const MAX_EVENTS_PER_SUBSTEP: usize = 16;
@@ -266,6 +270,9 @@ impl Drive {
             return Err(StepError::BadInput);
         }
         let substeps = (h / MAX_SUBSTEP).ceil().max(1.0);
+        if substeps > MAX_SUBSTEPS_PER_STEP {
+            return Err(StepError::TooLong(h));
+        }
         let dt = h / substeps;
         self.cache_propagators(dt);
         let v = self.winding_voltage(u_cmd);
@@ -474,6 +481,8 @@ pub enum StepError {
     BadStep(f64),
     /// An input is NaN or infinite.
     BadInput,
+    /// The step needs more sub-steps than one call may take.
+    TooLong(f64),
     /// The state became non-finite.
     Diverged,
 }
@@ -486,6 +495,10 @@ impl std::fmt::Display for StepError {
             }
             StepError::BadStep(h) => write!(f, "step size {h} s is not a finite positive number"),
             StepError::BadInput => write!(f, "an input is NaN or infinite"),
+            StepError::TooLong(h) => write!(
+                f,
+                "a {h} s communication step needs more than {MAX_SUBSTEPS_PER_STEP:e} sub-steps of at most {MAX_SUBSTEP} s; use steps of at most 1000 s"
+            ),
             StepError::Diverged => write!(f, "the state became non-finite"),
         }
     }

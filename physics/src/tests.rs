@@ -273,6 +273,13 @@ fn quantised_encoder_rate_averages_to_the_true_rate() {
 }
 
 #[test]
+fn absurdly_long_steps_are_refused_not_run() {
+    let mut d = prepared(DriveParams::default());
+    assert_eq!(d.step(0.1, 0.0, 1e6), Err(StepError::TooLong(1e6)));
+    assert!(d.step(0.1, 0.0, 1.0).is_ok());
+}
+
+#[test]
 fn invalid_parameters_are_named() {
     let mut d = Drive::default();
     d.params_mut().resistance = -1.0;
