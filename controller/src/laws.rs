@@ -17,6 +17,9 @@ pub const MAX_DESIGN_ORDER: usize = 6;
 const N: usize = MAX_DESIGN_ORDER;
 /// Largest observer: the design states and an input-disturbance estimate.
 const NO: usize = N + 1;
+/// Samples one step may run: a longer communication step is refused rather than left to run
+/// for hours.
+const MAX_SAMPLES_PER_STEP: f64 = 1e8;
 /// Length of the controller's state vector (filter or observer state).
 pub const STATE_LEN: usize = NO;
 
@@ -616,6 +619,11 @@ impl RateController {
         let ts = self.params.sample_time;
         let end = time + step;
         let tolerance = 1e-9 * ts;
+        if step / ts > MAX_SAMPLES_PER_STEP {
+            return Err(format!(
+                "a {step} s communication step holds more than {MAX_SAMPLES_PER_STEP:e} samples of {ts} s"
+            ));
+        }
         loop {
             let instant = start + self.next_sample as f64 * ts;
             if instant >= end - tolerance {
