@@ -122,9 +122,10 @@ fn sine_point(
 
 /// Run `gimbal frf`; returns the CSV text written or to print.
 pub fn frf(args: &FrfArgs) -> Result<String, String> {
-    if !(args.from_hz > 0.0 && args.to_hz > args.from_hz && args.points >= 2) {
+    if !(args.from_hz > 0.0 && args.to_hz > args.from_hz && (2..=1_000_000).contains(&args.points))
+    {
         return Err(format!(
-            "--from-hz {} --to-hz {} --points {}: need 0 < from < to and at least 2 points",
+            "--from-hz {} --to-hz {} --points {}: need 0 < from < to and 2 to 1000000 points",
             args.from_hz, args.to_hz, args.points
         ));
     }

@@ -108,6 +108,9 @@ pub struct Metrics {
     pub final_rate_rad_s: f64,
 }
 
+/// Communication steps a run records (each row holds seven numbers).
+const MAX_RECORDED_STEPS: f64 = 2e7;
+
 /// Run plant and controller in closed loop (Gauss-Seidel: the controller steps first, the plant
 /// then sees the command computed at the sample instant).
 pub fn run(args: &SimulateArgs) -> Result<Trace, String> {
@@ -142,7 +145,14 @@ pub fn run(args: &SimulateArgs) -> Result<Trace, String> {
             args.duration
         ));
     }
-    let steps = (args.duration / h).round() as usize;
+    let steps = (args.duration / h).round();
+    if steps > MAX_RECORDED_STEPS {
+        return Err(format!(
+            "--duration {} s at --step-size {h} s is {steps:e} steps; at most {MAX_RECORDED_STEPS:e} are recorded",
+            args.duration
+        ));
+    }
+    let steps = steps as usize;
     let mut trace = Trace {
         time: Vec::with_capacity(steps + 1),
         rate_cmd: Vec::with_capacity(steps + 1),
