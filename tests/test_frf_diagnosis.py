@@ -194,3 +194,18 @@ def test_edge_and_heavy_noise_may_be_missed_but_never_misnamed(baseline, tmp_pat
     write_measured(path, f, h0 * factor(effect, params, f), rng, noise)
     findings = json.loads(run("diagnose", path, "--json").stdout)["findings"]
     assert all(x["effect"] == effect for x in findings), (effect, params, findings)
+
+
+def test_calibrated_fmu_rerun_reproduces_the_measurement(plant_fmu, tmp_path):
+    """The findings written as plant parameters, applied to the FMU itself and measured through
+    it by stepped sines, match the embedded measurement within its noise."""
+    calibrated = tmp_path / "calibrated.ssv"
+    run("diagnose", ROOT / "data" / "measured_frf.csv", "--write-params", calibrated)
+    rerun = tmp_path / "rerun.csv"
+    run("frf", "--params", calibrated, "--set", "friction.static=0", "--set", "friction.coulomb=0",
+        "--from-hz", 0.5, "--to-hz", 150, "--points", 7, "--method", "stepped-sine", "-o", rerun)
+    f, mag, phase = read_frf(rerun)
+    fm, magm, phasem = read_frf(ROOT / "data" / "measured_frf.csv")
+    assert np.max(np.abs(mag - np.interp(np.log(f), np.log(fm), magm))) < 0.6  # 4 sigma of the noise
+    wrapped = (phase - np.interp(np.log(f), np.log(fm), phasem) + 180.0) % 360.0 - 180.0
+    assert np.max(np.abs(wrapped)) < 4.0

@@ -113,6 +113,11 @@ pub fn controller_parameters(args: &DesignArgs) -> Result<Vec<(String, ssp::Valu
     };
     out.push(("lqr.r".into(), Real(r)));
     let params = models::plant_params(&args.set)?;
+    if let Some((name, _)) = args.set.iter().find(|(n, _)| n.starts_with("extension.")) {
+        return Err(format!(
+            "--write-params: --set {name}: the controller FMU's design model has no measurement-side extension"
+        ));
+    }
     for name in MIRRORED {
         let value = params
             .get(name)

@@ -75,10 +75,21 @@ fn interpret(effect: &Effect, base: &DriveParams) -> (String, Vec<(&'static str,
                 vec![("motor.inductance", inductance)],
             )
         }
-        Kind::RealPole => (format!("an unmodelled first-order lag at {:.1} Hz (a filter or the current loop)", p[0]), Vec::new()),
+        Kind::RealPole => (
+            format!("an unmodelled first-order lag at {:.1} Hz (a filter or the current loop)", p[0]),
+            if base.extension.lag_enabled {
+                Vec::new()
+            } else {
+                vec![("extension.lag_enabled", 1.0), ("extension.lag_freq", p[0])]
+            },
+        ),
         Kind::ComplexPole => (
             format!("a lone lightly damped mode or a 2nd-order filter at {:.1} Hz, damping {:.3}", p[0], p[1]),
-            Vec::new(),
+            if base.extension.mode_enabled {
+                Vec::new()
+            } else {
+                vec![("extension.mode_enabled", 1.0), ("extension.mode_freq", p[0]), ("extension.mode_damping", p[1])]
+            },
         ),
         Kind::TimeDelay => (format!("sampling and computation latency of {:.3} ms", p[0] * 1e3), Vec::new()),
         Kind::Gain => (
@@ -153,7 +164,15 @@ pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
     if let Some(path) = &args.write_params {
         let values: Vec<(String, ssp::Value)> = mapped
             .iter()
-            .map(|(n, v)| (n.clone(), ssp::Value::Real(v.as_f64().unwrap_or(f64::NAN))))
+            .map(|(n, v)| {
+                let x = v.as_f64().unwrap_or(f64::NAN);
+                let value = if n.ends_with("enabled") {
+                    ssp::Value::Boolean(x != 0.0)
+                } else {
+                    ssp::Value::Real(x)
+                };
+                (n.clone(), value)
+            })
             .collect();
         ssp::write_ssv(path, "GimbalAzimuthPlant", &values)?;
     }

@@ -16,8 +16,9 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::params::{DriveParams, ParamError};
 
-/// Number of states: current, rate, angle, two compliance states, two encoder-filter states.
-pub const N_STATES: usize = 7;
+/// Number of states: current, rate, angle, two compliance states, two encoder-filter states,
+/// and the measurement-side extension (two mode states, one lag state).
+pub const N_STATES: usize = 10;
 /// Number of held inputs: amplifier voltage, external torque, Coulomb sign, quantised angle.
 const N_INPUTS: usize = 4;
 const N_AUG: usize = N_STATES + N_INPUTS;
@@ -42,6 +43,9 @@ const Q1: usize = 3;
 const Q2: usize = 4;
 const Z1: usize = 5;
 const Z2: usize = 6;
+const EM1: usize = 7;
+const EM2: usize = 8;
+const EL: usize = 9;
 // Input indices.
 const U_V: usize = 0;
 const U_TAU: usize = 1;
@@ -460,7 +464,7 @@ impl Drive {
         DriveOutputs {
             theta: x[TH],
             omega: x[W],
-            omega_meas: x[Z2],
+            omega_meas: (measured_rate_row(p) * x)[0],
             alpha,
             current,
             v_motor: v,
@@ -505,6 +509,28 @@ impl std::fmt::Display for StepError {
 }
 
 impl std::error::Error for StepError {}
+
+/// The encoder rate after the extension's mode (the filtered rate itself without it).
+fn mode_output_row(p: &DriveParams) -> Row {
+    let mut row = Row::zeros();
+    if p.extension.mode_enabled {
+        row[EM1] = (std::f64::consts::TAU * p.extension.mode_freq).powi(2);
+    } else {
+        row[Z2] = 1.0;
+    }
+    row
+}
+
+/// The measured rate `omega_meas`: the encoder rate after the whole extension.
+fn measured_rate_row(p: &DriveParams) -> Row {
+    if p.extension.lag_enabled {
+        let mut row = Row::zeros();
+        row[EL] = 1.0;
+        row
+    } else {
+        mode_output_row(p)
+    }
+}
 
 /// Coefficients of the compliance pair normalised to unit DC gain:
 /// `k (s² + a1 s + a0) / (s² + b1 s + b0)` with `k = b0 / a0`.
@@ -589,6 +615,22 @@ fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow
     } else {
         b[(Z2, U_THQ)] = wc * wc;
     }
+    let x = &p.extension;
+    if x.mode_enabled {
+        let wm = std::f64::consts::TAU * x.mode_freq;
+        a[(EM1, EM2)] = 1.0;
+        a[(EM2, EM1)] = -wm * wm;
+        a[(EM2, EM2)] = -2.0 * x.mode_damping * wm;
+        a[(EM2, Z2)] = 1.0;
+    }
+    if x.lag_enabled {
+        let wl = std::f64::consts::TAU * x.lag_freq;
+        let input = mode_output_row(p);
+        for j in 0..N_STATES {
+            a[(EL, j)] = wl * input[j];
+        }
+        a[(EL, EL)] -= wl;
+    }
     let sliding = ModeDynamics { a, b };
     let mut stuck = sliding;
     stuck.a.row_mut(W).fill(0.0);
@@ -638,7 +680,7 @@ impl LinearDrive {
         let mut d = SMatrix::<f64, 4, 2>::zeros();
         c[(0, TH)] = 1.0;
         c[(1, W)] = 1.0;
-        c[(2, Z2)] = 1.0;
+        c.set_row(2, &measured_rate_row(&p));
         if p.inductance > 0.0 {
             c[(3, I)] = 1.0;
         } else {
@@ -658,39 +700,63 @@ impl LinearDrive {
     /// cancellation at s = 0 disappears; the current is a state only with inductance, the
     /// compliance states only when it is enabled.
     pub fn rate_loop(&self, params: &DriveParams) -> RateLoopModel {
-        let mut kept: Vec<(usize, &'static str)> = Vec::new();
+        // Local order: the drive states, e = z1 − θ, z2, then the extension's states.
+        let mut states: Vec<(usize, &'static str)> = Vec::new();
         if params.inductance > 0.0 {
-            kept.push((I, "current"));
+            states.push((I, "current"));
         }
-        kept.push((W, "omega"));
+        states.push((W, "omega"));
         if params.compliance.enabled {
-            kept.push((Q1, "compliance.q1"));
-            kept.push((Q2, "compliance.q2"));
+            states.push((Q1, "compliance.q1"));
+            states.push((Q2, "compliance.q2"));
         }
-        let n = kept.len() + 2;
-        let (e, z2) = (n - 2, n - 1);
+        let drive = states.len();
+        states.push((Z1, "encoder.error"));
+        states.push((Z2, "encoder.rate"));
+        if params.extension.mode_enabled {
+            states.push((EM1, "extension.mode.1"));
+            states.push((EM2, "extension.mode.2"));
+        }
+        if params.extension.lag_enabled {
+            states.push((EL, "extension.lag"));
+        }
+        let n = states.len();
+        let local = |full: usize| states.iter().position(|&(s, _)| s == full);
+        let (e, z2) = (drive, drive + 1);
         let mut a = DMatrix::zeros(n, n);
         let mut b = DMatrix::zeros(n, 1);
-        for (r, &(row, _)) in kept.iter().enumerate() {
-            for (c, &(col, _)) in kept.iter().enumerate() {
-                a[(r, c)] = self.a[(row, col)];
+        for (r, &(row, _)) in states.iter().enumerate() {
+            if row == Z1 {
+                continue;
+            }
+            for (col, value) in self.a.row(row).iter().enumerate() {
+                if *value != 0.0 && col != TH && col != Z1 {
+                    a[(
+                        r,
+                        local(col).expect("rows of kept states refer to kept states"),
+                    )] = *value;
+                }
             }
             b[(r, 0)] = self.b[(row, 0)];
         }
-        let w = kept
-            .iter()
-            .position(|&(s, _)| s == W)
-            .expect("omega is always a state");
+        // e' = z2 − ω and z2' = −ωc² e − 2ζωc z2: the angle drops out.
+        let w = local(W).expect("omega is always a state");
         let wc2 = -self.a[(Z2, Z1)];
         a[(e, z2)] = 1.0;
         a[(e, w)] = -1.0;
         a[(z2, e)] = -wc2;
-        a[(z2, z2)] = self.a[(Z2, Z2)];
         let mut c = DMatrix::zeros(1, n);
-        c[(0, z2)] = 1.0;
-        let mut states: Vec<&'static str> = kept.iter().map(|&(_, name)| name).collect();
-        states.extend(["encoder.error", "omega_meas"]);
-        RateLoopModel { a, b, c, states }
+        for (col, value) in self.c.row(2).iter().enumerate() {
+            if *value != 0.0 {
+                c[(0, local(col).expect("the output reads kept states"))] = *value;
+            }
+        }
+        RateLoopModel {
+            a,
+            b,
+            c,
+            states: states.iter().map(|&(_, name)| name).collect(),
+        }
     }
 
     /// Complex frequency response `C (jωI − A)⁻¹ B + D` at `freq_hz` for output `output`

@@ -11,7 +11,7 @@ pub mod params;
 pub use drive::{
     Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, StepError, MAX_SUBSTEP, N_STATES,
 };
-pub use params::{Compliance, DriveParams, ParamError, UnknownParameter};
+pub use params::{Compliance, DriveParams, Extension, ParamError, UnknownParameter};
 
 #[cfg(test)]
 mod tests;

@@ -28,6 +28,23 @@ pub struct Compliance {
     pub pole_damping: f64,
 }
 
+/// Empirical measurement-side extension found by diagnosis: dynamics between the drive and the
+/// encoder rate that the physics lacks (a structural mode the encoder sees, an extra lag). Applied
+/// to the measured rate, so it multiplies the response exactly and leaves the drive untouched.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extension {
+    /// Whether the 2nd-order mode is applied.
+    pub mode_enabled: bool,
+    /// Mode frequency (Hz).
+    pub mode_freq: f64,
+    /// Mode damping ratio (dimensionless).
+    pub mode_damping: f64,
+    /// Whether the 1st-order lag is applied.
+    pub lag_enabled: bool,
+    /// Lag corner frequency (Hz).
+    pub lag_freq: f64,
+}
+
 /// Every physical parameter of the drive.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveParams {
@@ -63,6 +80,8 @@ pub struct DriveParams {
     pub encoder_filter_freq: f64,
     /// Damping ratio of that low-pass (dimensionless).
     pub encoder_filter_damping: f64,
+    /// The measurement-side extension (off in the physics-based model).
+    pub extension: Extension,
 }
 
 impl Default for DriveParams {
@@ -90,6 +109,13 @@ impl Default for DriveParams {
             encoder_counts_per_rev: 0,
             encoder_filter_freq: 60.0,
             encoder_filter_damping: std::f64::consts::FRAC_1_SQRT_2,
+            extension: Extension {
+                mode_enabled: false,
+                mode_freq: 90.0,
+                mode_damping: 0.05,
+                lag_enabled: false,
+                lag_freq: 100.0,
+            },
         }
     }
 }
@@ -174,6 +200,11 @@ impl DriveParams {
         "encoder.counts_per_rev",
         "encoder.filter_freq",
         "encoder.filter_damping",
+        "extension.mode_enabled",
+        "extension.mode_freq",
+        "extension.mode_damping",
+        "extension.lag_enabled",
+        "extension.lag_freq",
     ];
 
     /// The real-valued parameter called `name`.
@@ -198,6 +229,9 @@ impl DriveParams {
             "compliance.pole_damping" => &mut c.pole_damping,
             "encoder.filter_freq" => &mut self.encoder_filter_freq,
             "encoder.filter_damping" => &mut self.encoder_filter_damping,
+            "extension.mode_freq" => &mut self.extension.mode_freq,
+            "extension.mode_damping" => &mut self.extension.mode_damping,
+            "extension.lag_freq" => &mut self.extension.lag_freq,
             _ => return None,
         })
     }
@@ -206,6 +240,8 @@ impl DriveParams {
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
         match name {
             "compliance.enabled" => self.compliance.enabled = value != 0.0,
+            "extension.mode_enabled" => self.extension.mode_enabled = value != 0.0,
+            "extension.lag_enabled" => self.extension.lag_enabled = value != 0.0,
             "encoder.counts_per_rev" => {
                 self.encoder_counts_per_rev =
                     value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
@@ -223,6 +259,8 @@ impl DriveParams {
     pub fn get(&self, name: &str) -> Option<f64> {
         match name {
             "compliance.enabled" => Some(self.compliance.enabled as u8 as f64),
+            "extension.mode_enabled" => Some(self.extension.mode_enabled as u8 as f64),
+            "extension.lag_enabled" => Some(self.extension.lag_enabled as u8 as f64),
             "encoder.counts_per_rev" => Some(self.encoder_counts_per_rev as f64),
             _ => {
                 let mut copy = *self;
@@ -350,6 +388,15 @@ impl DriveParams {
             self.encoder_filter_damping > 0.0,
             "> 0",
         )?;
+        let x = &self.extension;
+        require("extension.mode_freq", x.mode_freq, x.mode_freq > 0.0, "> 0")?;
+        require(
+            "extension.mode_damping",
+            x.mode_damping,
+            x.mode_damping > 0.0,
+            "> 0",
+        )?;
+        require("extension.lag_freq", x.lag_freq, x.lag_freq > 0.0, "> 0")?;
         Ok(())
     }
 }

@@ -228,10 +228,16 @@ fn state_space_matches_the_block_diagram() {
 
 #[test]
 fn rate_loop_model_has_the_same_response_with_fewer_states() {
-    for (inductance, compliance, order) in [(0.0, false, 3), (6.197e-3, true, 6)] {
+    for (inductance, compliance, extension, order) in [
+        (0.0, false, false, 3),
+        (6.197e-3, true, false, 6),
+        (6.197e-3, true, true, 9),
+    ] {
         let mut p = DriveParams::default();
         p.inductance = inductance;
         p.compliance.enabled = compliance;
+        p.extension.mode_enabled = extension;
+        p.extension.lag_enabled = extension;
         let lin = LinearDrive::new(&p).unwrap();
         let rate = lin.rate_loop(&p);
         assert_eq!(rate.a.nrows(), order);
@@ -341,7 +347,7 @@ fn stepping_allocates_nothing() {
 fn every_parameter_name_reads_back_what_was_set() {
     let mut p = DriveParams::default();
     for (k, name) in DriveParams::NAMES.iter().enumerate() {
-        let value = if *name == "compliance.enabled" {
+        let value = if name.ends_with("enabled") {
             1.0
         } else {
             k as f64 + 0.5
@@ -356,4 +362,41 @@ fn every_parameter_name_reads_back_what_was_set() {
     }
     assert!(p.set("motor.nonsense", 1.0).is_err());
     assert_eq!(p.get("motor.nonsense"), None);
+}
+
+#[test]
+fn measurement_extension_multiplies_the_response_exactly() {
+    let mut p = DriveParams::default();
+    let plain = LinearDrive::new(&p).unwrap();
+    p.extension.mode_enabled = true;
+    p.extension.lag_enabled = true;
+    let (fm, zm, fl) = (
+        p.extension.mode_freq,
+        p.extension.mode_damping,
+        p.extension.lag_freq,
+    );
+    let extended = LinearDrive::new(&p).unwrap();
+    for f in [1.0, 30.0, 90.0, 200.0] {
+        let s = nalgebra::Complex::new(0.0, std::f64::consts::TAU * f);
+        let (wm, wl) = (std::f64::consts::TAU * fm, std::f64::consts::TAU * fl);
+        let factor = wm * wm / (s * s + s * (2.0 * zm * wm) + wm * wm) / (s / wl + 1.0);
+        let expected = plain.frequency_response(f, 2, 0) * factor;
+        let got = extended.frequency_response(f, 2, 0);
+        assert!((got - expected).norm() < 1e-9 * expected.norm(), "{f} Hz");
+        // The true rate is untouched.
+        assert!(
+            (extended.frequency_response(f, 1, 0) - plain.frequency_response(f, 1, 0)).norm()
+                < 1e-12
+        );
+    }
+    // And the time-domain drive reports the same measured rate at steady state.
+    let mut d = prepared(p);
+    for _ in 0..300 {
+        d.step(0.5, 0.0, 0.1).unwrap();
+    }
+    let out = d.outputs(0.5, 0.0);
+    assert!(
+        (out.omega_meas - out.omega).abs() < 1e-6 * out.omega,
+        "{out:?}"
+    );
 }

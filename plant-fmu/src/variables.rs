@@ -15,7 +15,7 @@ fn out(m: &PlantFmu) -> DriveOutputs {
 }
 
 /// Every variable of the plant FMU.
-pub static VARIABLES: [Variable<PlantFmu>; 40] = [
+pub static VARIABLES: [Variable<PlantFmu>; 45] = [
     // Inputs
     V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
         .unit("V", None)
@@ -120,6 +120,22 @@ pub static VARIABLES: [Variable<PlantFmu>; 40] = [
     V::real("encoder.filter_damping", Parameter, "Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)", |m| m.drive.params().encoder_filter_damping)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().encoder_filter_damping = v),
+    // Measurement-side extension, for what a diagnosis finds that the physics lacks
+    V::boolean("extension.mode_enabled", Parameter, "Apply a 2nd-order mode to the measured rate: a structural mode the encoder sees (found by gimbal diagnose)", |m| m.drive.params().extension.mode_enabled)
+        .set_boolean(|m, v| m.drive.params_mut().extension.mode_enabled = v),
+    V::real("extension.mode_freq", Parameter, "Frequency of the measurement-side mode (Hz)", |m| m.drive.params().extension.mode_freq)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().extension.mode_freq = v),
+    V::real("extension.mode_damping", Parameter, "Damping ratio of the measurement-side mode (1)", |m| m.drive.params().extension.mode_damping)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().extension.mode_damping = v),
+    V::boolean("extension.lag_enabled", Parameter, "Apply a 1st-order lag to the measured rate (found by gimbal diagnose)", |m| m.drive.params().extension.lag_enabled)
+        .set_boolean(|m, v| m.drive.params_mut().extension.lag_enabled = v),
+    V::real("extension.lag_freq", Parameter, "Corner frequency of the measurement-side lag (Hz)", |m| m.drive.params().extension.lag_freq)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().extension.lag_freq = v),
     // Calculated parameters: the thesis's headline numbers for the chosen parameters
     V::real("motor.max_current", Calculated, "Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)", |m| m.drive.params().max_current())
         .unit("A", None),
