@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{bf3c3eea-de44-506b-a7cd-7bb0eca72404}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia and encoder rate filter (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{e0fafa04-61e8-5670-857f-4c0c3d4a0882}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia and encoder rate filter (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="V">
@@ -177,28 +177,31 @@
     <ScalarVariable name="extension.lag_freq" valueReference="36" description="Corner frequency of the measurement-side lag (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.max_current" valueReference="37" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="extension.delay" valueReference="37" description="Pure delay of the measured rate: sampling and computation latency; 0 for none (s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" displayUnit="ms" min="0.0" max="1.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor.max_current" valueReference="38" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.breakaway_torque" valueReference="38" description="Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="friction.breakaway_torque" valueReference="39" description="Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N.m" displayUnit="oz.in"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.breakaway_current" valueReference="39" description="Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="friction.breakaway_current" valueReference="40" description="Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="load.max_acceleration" valueReference="40" description="Acceleration at full bus voltage from rest with friction ignored, thesis 2.7 rad/s2 (rad/s2)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="load.max_acceleration" valueReference="41" description="Acceleration at full bus voltage from rest with friction ignored, thesis 2.7 rad/s2 (rad/s2)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad/s2" displayUnit="deg/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="load.max_rate" valueReference="41" description="Steady rate at full bus voltage, limited by back-EMF and friction, thesis Fig. 2.13 (rad/s)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="load.max_rate" valueReference="42" description="Steady rate at full bus voltage, limited by back-EMF and friction, thesis Fig. 2.13 (rad/s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.electrical_pole_freq" valueReference="42" description="Electrical pole R/(2 pi L) of the winding; 0 when the inductance is 0 (Hz)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="motor.electrical_pole_freq" valueReference="43" description="Electrical pole R/(2 pi L) of the winding; 0 when the inductance is 0 (Hz)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.inertia_ratio" valueReference="43" description="Total over motor-side inertia implied by a two-mass reading of the compliance pair, (pole/zero)^2 (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="compliance.inertia_ratio" valueReference="44" description="Total over motor-side inertia implied by a two-mass reading of the compliance pair, (pole/zero)^2 (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="solver.max_substep" valueReference="44" description="Longest internal sub-step of the exact-discretisation solver (s)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="solver.max_substep" valueReference="45" description="Longest internal sub-step of the exact-discretisation solver (s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -226,7 +229,6 @@
       <Unknown index="10"/>
       <Unknown index="11"/>
       <Unknown index="12"/>
-      <Unknown index="38"/>
       <Unknown index="39"/>
       <Unknown index="40"/>
       <Unknown index="41"/>
@@ -234,6 +236,7 @@
       <Unknown index="43"/>
       <Unknown index="44"/>
       <Unknown index="45"/>
+      <Unknown index="46"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -26,7 +26,8 @@ def run(m, t_end, h=1e-3):
 
 
 def test_restoring_a_state_reruns_bit_identically(master):
-    m = master().initialize(STICK_SLIP)
+    # The measurement delay's history is part of the state too.
+    m = master().initialize({**STICK_SLIP, "extension.delay": 2e-3, "extension.mode_enabled": True})
     run(m, 1.0)
     state = m.slave.getFMUstate()
     t_saved = m.time

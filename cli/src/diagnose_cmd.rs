@@ -91,7 +91,10 @@ fn interpret(effect: &Effect, base: &DriveParams) -> (String, Vec<(&'static str,
                 vec![("extension.mode_enabled", 1.0), ("extension.mode_freq", p[0]), ("extension.mode_damping", p[1])]
             },
         ),
-        Kind::TimeDelay => (format!("sampling and computation latency of {:.3} ms", p[0] * 1e3), Vec::new()),
+        Kind::TimeDelay => (
+            format!("sampling and computation latency of {:.3} ms", p[0] * 1e3),
+            if base.extension.delay == 0.0 { vec![("extension.delay", p[0])] } else { Vec::new() },
+        ),
         Kind::Gain => (
             format!(
                 "a gain error: the drive's Ka*Kt/J is {:.3} times the model's (amplifier gain, torque constant or inertia)",

@@ -77,6 +77,11 @@ pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams, String> 
 /// rate loop from `u_cmd` to `omega_meas`.
 pub fn plant(overrides: &[(String, f64)]) -> Result<DesignModel, String> {
     let params = plant_params(overrides)?;
+    if params.extension.delay > 0.0 {
+        return Err(
+            "--set extension.delay: a pure delay has no finite state-space design model".into(),
+        );
+    }
     let rate = LinearDrive::new(&params)
         .map_err(|e| e.to_string())?
         .rate_loop(&params);

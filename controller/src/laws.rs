@@ -193,6 +193,11 @@ impl ControllerParams {
         let (a, b, c) = match self.design_model {
             DesignModel::Plant => {
                 let p = &self.design_plant;
+                if p.extension.delay > 0.0 {
+                    return Err(
+                        "design.plant: a pure delay has no finite state-space design model".into(),
+                    );
+                }
                 let rate = LinearDrive::new(p)
                     .map_err(|e| format!("design.plant: {e}"))?
                     .rate_loop(p);

@@ -14,6 +14,7 @@
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 
+use crate::delay::DelayLine;
 use crate::params::{DriveParams, ParamError};
 
 /// Number of states: current, rate, angle, two compliance states, two encoder-filter states,
@@ -144,6 +145,8 @@ struct Prepared {
     /// Torque applied to the load before friction, as `row · x + row_u · u`.
     applied_x: Row,
     applied_u: InputRow,
+    /// The undelayed measured rate as a row on the state.
+    measured_row: Row,
     /// Sub-step length the cached propagators are for (s); 0 before the first step.
     cached_h: f64,
     sliding_step: Propagator,
@@ -182,6 +185,10 @@ pub struct Drive {
     x: State,
     motion: Motion,
     prepared: Option<Prepared>,
+    /// Time simulated since the start (s), for the measurement delay.
+    elapsed: f64,
+    /// Past measured rates, for `extension.delay`.
+    delay: DelayLine,
 }
 
 impl Default for Drive {
@@ -198,6 +205,8 @@ impl Drive {
             x: State::zeros(),
             motion: Motion::Stuck,
             prepared: None,
+            elapsed: 0.0,
+            delay: DelayLine::default(),
         }
     }
 
@@ -223,6 +232,17 @@ impl Drive {
         self.motion = motion;
     }
 
+    /// Time simulated and the stored history of the measurement delay, for saving the state.
+    pub fn delay_state(&self) -> (f64, Vec<(f64, f64)>) {
+        (self.elapsed, self.delay.samples().collect())
+    }
+
+    /// Restore what [`Drive::delay_state`] returned (after [`Drive::prepare`]).
+    pub fn set_delay_state(&mut self, elapsed: f64, samples: &[(f64, f64)]) {
+        self.elapsed = elapsed;
+        self.delay.set_samples(samples.iter().copied());
+    }
+
     /// Validate the parameters and build the solver's matrices.
     pub fn prepare(&mut self) -> Result<(), ParamError> {
         self.params.validate()?;
@@ -239,7 +259,9 @@ impl Drive {
             cached_h: 0.0,
             sliding_step: unset,
             stuck_step: unset,
+            measured_row: measured_rate_row(&self.params),
         });
+        self.delay = DelayLine::new(self.params.extension.delay, MAX_SUBSTEP / 2.0);
         Ok(())
     }
 
@@ -282,6 +304,15 @@ impl Drive {
         let v = self.winding_voltage(u_cmd);
         for _ in 0..substeps as u64 {
             self.substep(v, tau_ext, dt);
+            self.elapsed += dt;
+            if self.delay.delay() > 0.0 {
+                let row = self
+                    .prepared
+                    .as_ref()
+                    .expect("checked by step")
+                    .measured_row;
+                self.delay.record(self.elapsed, (row * self.x)[0]);
+            }
         }
         if self.x.iter().all(|v| v.is_finite()) {
             Ok(())
@@ -464,7 +495,9 @@ impl Drive {
         DriveOutputs {
             theta: x[TH],
             omega: x[W],
-            omega_meas: (measured_rate_row(p) * x)[0],
+            omega_meas: self
+                .delay
+                .value(self.elapsed, (measured_rate_row(p) * x)[0]),
             alpha,
             current,
             v_motor: v,
@@ -663,6 +696,8 @@ pub struct LinearDrive {
     pub c: SMatrix<f64, 4, N_STATES>,
     /// Feedthrough.
     pub d: SMatrix<f64, 4, 2>,
+    /// Pure delay of the measured rate (s), `extension.delay`.
+    pub measurement_delay: f64,
 }
 
 impl LinearDrive {
@@ -692,6 +727,7 @@ impl LinearDrive {
             b,
             c,
             d,
+            measurement_delay: p.extension.delay,
         })
     }
 
@@ -779,6 +815,11 @@ impl LinearDrive {
         let y: Complex<f64> = (0..N_STATES)
             .map(|j| Complex::from(self.c[(output, j)]) * x[j])
             .sum();
-        y + Complex::from(self.d[(output, input)])
+        let y = y + Complex::from(self.d[(output, input)]);
+        if output == 2 {
+            y * (-jw * self.measurement_delay).exp()
+        } else {
+            y
+        }
     }
 }

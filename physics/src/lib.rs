@@ -5,6 +5,7 @@
 //! exactly between events, and [`LinearDrive`] is its linearisation for frequency responses
 //! and control design. Nothing here knows about FMI.
 
+pub mod delay;
 pub mod drive;
 pub mod params;
 

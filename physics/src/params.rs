@@ -43,6 +43,8 @@ pub struct Extension {
     pub lag_enabled: bool,
     /// Lag corner frequency (Hz).
     pub lag_freq: f64,
+    /// Pure delay of the measured rate (s); 0 for none.
+    pub delay: f64,
 }
 
 /// Every physical parameter of the drive.
@@ -115,6 +117,7 @@ impl Default for DriveParams {
                 mode_damping: 0.05,
                 lag_enabled: false,
                 lag_freq: 100.0,
+                delay: 0.0,
             },
         }
     }
@@ -205,6 +208,7 @@ impl DriveParams {
         "extension.mode_damping",
         "extension.lag_enabled",
         "extension.lag_freq",
+        "extension.delay",
     ];
 
     /// The real-valued parameter called `name`.
@@ -232,6 +236,7 @@ impl DriveParams {
             "extension.mode_freq" => &mut self.extension.mode_freq,
             "extension.mode_damping" => &mut self.extension.mode_damping,
             "extension.lag_freq" => &mut self.extension.lag_freq,
+            "extension.delay" => &mut self.extension.delay,
             _ => return None,
         })
     }
@@ -397,6 +402,12 @@ impl DriveParams {
             "> 0",
         )?;
         require("extension.lag_freq", x.lag_freq, x.lag_freq > 0.0, "> 0")?;
+        require(
+            "extension.delay",
+            x.delay,
+            (0.0..=1.0).contains(&x.delay),
+            "in [0, 1] s",
+        )?;
         Ok(())
     }
 }

@@ -330,6 +330,7 @@ fn stepping_allocates_nothing() {
     p.inductance = 6.197e-3;
     p.compliance.enabled = true;
     p.encoder_counts_per_rev = 4096;
+    p.extension.delay = 2e-3;
     let mut d = prepared(p);
     d.step(0.5, 0.0, 1e-3).unwrap();
     let before = counting_allocator::count();
@@ -399,4 +400,26 @@ fn measurement_extension_multiplies_the_response_exactly() {
         (out.omega_meas - out.omega).abs() < 1e-6 * out.omega,
         "{out:?}"
     );
+}
+
+#[test]
+fn measurement_delay_shifts_the_measured_rate_only() {
+    let mut p = DriveParams::default();
+    p.static_friction = 0.0;
+    p.coulomb_friction = 0.0;
+    let mut plain = prepared(p);
+    p.extension.delay = 2e-3;
+    let mut delayed = prepared(p);
+    let mut history = Vec::new();
+    for k in 0..2000 {
+        let u = 0.3 * (k as f64 * 1e-4 * std::f64::consts::TAU * 20.0).sin();
+        plain.step(u, 0.0, 1e-4).unwrap();
+        delayed.step(u, 0.0, 1e-4).unwrap();
+        history.push(plain.outputs(u, 0.0).omega_meas);
+        let out = delayed.outputs(u, 0.0);
+        assert_eq!(out.omega, plain.outputs(u, 0.0).omega);
+        if k >= 20 {
+            assert!((out.omega_meas - history[k - 20]).abs() < 1e-12, "step {k}");
+        }
+    }
 }

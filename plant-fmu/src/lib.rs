@@ -69,6 +69,13 @@ impl FmuModel for PlantFmu {
         out.f64s(&x);
         out.u8(motion.code());
         out.bool(self.prepared);
+        let (elapsed, samples) = self.drive.delay_state();
+        out.f64(elapsed);
+        out.i32(samples.len() as i32);
+        for (t, v) in samples {
+            out.f64(t);
+            out.f64(v);
+        }
     }
 
     fn read_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -83,6 +90,16 @@ impl FmuModel for PlantFmu {
                 .map_err(|_| StateError::Invalid("parameters"))?;
         }
         self.drive.set_state(x, motion);
+        let elapsed = input.f64("elapsed time")?;
+        let count = input.i32("delay history length")?;
+        if count < 0 || count as usize > input.remaining() / 16 {
+            return Err(StateError::Invalid("delay history length"));
+        }
+        let mut samples = Vec::with_capacity(count as usize);
+        for _ in 0..count {
+            samples.push((input.f64("delay history")?, input.f64("delay history")?));
+        }
+        self.drive.set_delay_state(elapsed, &samples);
         Ok(())
     }
 }

@@ -15,7 +15,7 @@ fn out(m: &PlantFmu) -> DriveOutputs {
 }
 
 /// Every variable of the plant FMU.
-pub static VARIABLES: [Variable<PlantFmu>; 45] = [
+pub static VARIABLES: [Variable<PlantFmu>; 46] = [
     // Inputs
     V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
         .unit("V", None)
@@ -136,6 +136,11 @@ pub static VARIABLES: [Variable<PlantFmu>; 45] = [
         .unit("Hz", None)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().extension.lag_freq = v),
+    V::real("extension.delay", Parameter, "Pure delay of the measured rate: sampling and computation latency; 0 for none (s)", |m| m.drive.params().extension.delay)
+        .unit("s", Some("ms"))
+        .min(0.0)
+        .max(1.0)
+        .set_real(|m, v| m.drive.params_mut().extension.delay = v),
     // Calculated parameters: the thesis's headline numbers for the chosen parameters
     V::real("motor.max_current", Calculated, "Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)", |m| m.drive.params().max_current())
         .unit("A", None),
