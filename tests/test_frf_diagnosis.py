@@ -209,3 +209,11 @@ def test_calibrated_fmu_rerun_reproduces_the_measurement(plant_fmu, tmp_path):
     assert np.max(np.abs(mag - np.interp(np.log(f), np.log(fm), magm))) < 0.6  # 4 sigma of the noise
     wrapped = (phase - np.interp(np.log(f), np.log(fm), phasem) + 180.0) % 360.0 - 180.0
     assert np.max(np.abs(wrapped)) < 4.0
+
+
+def test_diagnose_reruns_the_extended_fmu(plant_fmu):
+    result = json.loads(run("diagnose", ROOT / "data" / "measured_frf.csv", "--rerun-fmu", "--json").stdout)
+    fmu, linear = result["extended_fmu"], result["extended"]
+    assert abs(fmu["mag_rms_db"] - linear["mag_rms_db"]) < 0.01
+    assert abs(fmu["phase_rms_deg"] - linear["phase_rms_deg"]) < 0.1
+    assert fmu["mag_rms_db"] < 0.2  # the generator's 0.15 dB noise

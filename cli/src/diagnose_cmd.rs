@@ -11,7 +11,8 @@ use identify::effects::{Effect, Kind};
 use identify::frf::Frf;
 use serde_json::{json, Map, Value};
 
-use crate::frf_cmd::{analytic, output_index};
+use crate::frf_cmd::{analytic, output_index, sine_point};
+use crate::master::Fmu;
 use crate::models;
 use crate::plot::{self, Panel, Series};
 use crate::ssp;
@@ -36,6 +37,13 @@ pub struct DiagnoseArgs {
     /// Write the calibrated plant parameters (SSP parameter values, .ssv).
     #[arg(long)]
     pub write_params: Option<PathBuf>,
+    /// Also rerun the plant FMU with the calibrated parameters, measured by stepped sines at the
+    /// data's frequencies (friction's nonlinear part off, as a linear test), and report its error.
+    #[arg(long)]
+    pub rerun_fmu: bool,
+    /// Folder with GimbalAzimuthPlant.fmu (for --rerun-fmu).
+    #[arg(long, default_value = "build/fmus")]
+    pub fmu_dir: PathBuf,
 }
 
 /// What a finding means physically, and the plant parameters that model it (if any).
@@ -164,6 +172,30 @@ pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
         .map(|(h, &f)| unmapped.iter().fold(*h, |acc, e| acc * e.response(f)))
         .collect();
     let after = Residual::new(&measured, &extended_model).errors();
+    let fmu_after = if args.rerun_fmu {
+        let mut assignments = models::with_file(args.params.as_deref(), &args.set)?;
+        assignments.extend(
+            mapped
+                .iter()
+                .map(|(n, v)| (n.clone(), v.as_f64().unwrap_or(f64::NAN))),
+        );
+        assignments.push(("friction.static".into(), 0.0));
+        assignments.push(("friction.coulomb".into(), 0.0));
+        let fmu = Fmu::load(&args.fmu_dir.join("GimbalAzimuthPlant.fmu"))?;
+        let mut h = Vec::with_capacity(measured.freq_hz.len());
+        for (k, &f) in measured.freq_hz.iter().enumerate() {
+            eprintln!(
+                "[{}/{}] rerunning the FMU at {f:.3} Hz",
+                k + 1,
+                measured.freq_hz.len()
+            );
+            let response = sine_point(&fmu, &assignments, &measured.output, f)?;
+            h.push(unmapped.iter().fold(response, |acc, e| acc * e.response(f)));
+        }
+        Some(errors_json(&Residual::new(&measured, &h).errors()))
+    } else {
+        None
+    };
     if let Some(path) = &args.write_params {
         let values: Vec<(String, ssp::Value)> = mapped
             .iter()
@@ -190,6 +222,7 @@ pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
         "baseline": errors_json(&baseline),
         "findings": findings_json,
         "extended": errors_json(&after),
+        "extended_fmu": fmu_after,
         "extended_parameters": mapped,
         "extension_effects": unmapped.iter().map(|e| e.kind.name()).collect::<Vec<_>>(),
     }))
@@ -309,6 +342,9 @@ pub fn report(v: &Value) -> String {
         );
     }
     out += &format!("  extended model error   {}\n", e(&v["extended"]));
+    if !v["extended_fmu"].is_null() {
+        out += &format!("  rerun FMU error        {}\n", e(&v["extended_fmu"]));
+    }
     out += &format!("  calibrated parameters  {}\n", v["extended_parameters"]);
     out
 }

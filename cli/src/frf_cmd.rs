@@ -79,7 +79,7 @@ const SINE_AMPLITUDE: f64 = 0.05;
 
 /// One stepped-sine point: settle, then fit sine, cosine, offset and drift over 4 periods,
 /// with the zero-order hold's effect on the input divided out.
-fn sine_point(
+pub fn sine_point(
     fmu: &Fmu,
     set: &[(String, f64)],
     output: &str,
