@@ -508,6 +508,34 @@ mod tests {
     }
 
     #[test]
+    fn low_coherence_points_do_not_mislead_the_fit() {
+        let truth = Effect {
+            kind: Kind::ComplexPole,
+            params: vec![30.0, 0.1],
+        };
+        let (mut data, model) = measured(std::slice::from_ref(&truth), 0.05);
+        let mut coherence = vec![0.999; data.freq_hz.len()];
+        // Ten points wrecked by a disturbance, which the analyser flags with a low coherence.
+        for k in (20..120).step_by(10) {
+            data.mag_db[k] += 6.0;
+            data.phase_deg[k] -= 30.0;
+            coherence[k] = 0.02;
+        }
+        data.coherence = Some(coherence);
+        let found = search(&Residual::new(&data, &model));
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].effect.kind, Kind::ComplexPole);
+        assert!(
+            (found[0].effect.params[0] / 30.0 - 1.0).abs() < 0.01,
+            "{found:?}"
+        );
+        assert!(
+            (found[0].effect.params[1] / 0.1 - 1.0).abs() < 0.1,
+            "{found:?}"
+        );
+    }
+
+    #[test]
     fn finds_two_effects_at_once() {
         let truth = [
             Effect {
