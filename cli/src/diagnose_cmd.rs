@@ -117,7 +117,25 @@ fn errors_json(e: &Errors) -> Value {
     json!({"mag_rms_db": e.mag_rms_db, "phase_rms_deg": e.phase_rms_deg, "worst_hz": e.worst_hz, "band_hz": [e.band_hz.0, e.band_hz.1]})
 }
 
-/// Run the diagnosis; returns the JSON object (the report is rendered from it).
+/// Diagnose a frequency response or, when the file has a `time` column, a time record.
+pub fn run(args: &DiagnoseArgs) -> Result<Value, String> {
+    let text = std::fs::read_to_string(&args.measured)
+        .map_err(|e| format!("{}: {e}", args.measured.display()))?;
+    if !identify::record::TimeRecord::looks_like(&text) {
+        return diagnose(args);
+    }
+    if args.plot.is_some() || args.write_params.is_some() || args.rerun_fmu {
+        return Err(format!(
+            "{}: --plot, --write-params and --rerun-fmu are not available for time records yet",
+            args.measured.display()
+        ));
+    }
+    let assignments = models::with_file(args.params.as_deref(), &args.set)?;
+    let params = models::plant_params(&assignments)?;
+    crate::replay_cmd::diagnose_record(&args.measured, &assignments, &args.fmu_dir, &params)
+}
+
+/// Run the frequency-response diagnosis; returns the JSON object (the report is rendered from it).
 pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
     let measured = Frf::read(&args.measured).map_err(|e| e.to_string())?;
     if measured.input != "u_cmd" {

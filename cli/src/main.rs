@@ -7,6 +7,7 @@ mod frf_cmd;
 mod master;
 mod models;
 mod plot;
+mod replay_cmd;
 mod reproduce_cmd;
 mod simulate_cmd;
 mod ssp;
@@ -93,9 +94,11 @@ fn run(cli: Cli) -> Result<String, String> {
             })
         }
         Command::Diagnose(args) => {
-            let result = diagnose_cmd::diagnose(&args)?;
+            let result = diagnose_cmd::run(&args)?;
             Ok(if args.json {
                 pretty(result)
+            } else if result["kind"] == "time" {
+                replay_cmd::report(&result)
             } else {
                 diagnose_cmd::report(&result)
             })

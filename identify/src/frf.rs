@@ -29,7 +29,7 @@ pub struct Frf {
 
 /// Why a file was refused.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FrfError {
+pub struct DataError {
     /// The file.
     pub file: String,
     /// 1-based line, if the problem is on one.
@@ -40,7 +40,7 @@ pub struct FrfError {
     pub message: String,
 }
 
-impl fmt::Display for FrfError {
+impl fmt::Display for DataError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.file)?;
         if let Some(line) = self.line {
@@ -53,7 +53,7 @@ impl fmt::Display for FrfError {
     }
 }
 
-impl std::error::Error for FrfError {}
+impl std::error::Error for DataError {}
 
 /// Wrap phases into a continuous curve (steps above 180° are taken as wraps).
 pub fn unwrap_deg(phase: &mut [f64]) {
@@ -96,8 +96,8 @@ impl Frf {
     }
 
     /// Parse the text of a file called `file`.
-    pub fn parse(file: &str, text: &str) -> Result<Self, FrfError> {
-        let err = |line: Option<usize>, column: Option<&str>, message: String| FrfError {
+    pub fn parse(file: &str, text: &str) -> Result<Self, DataError> {
+        let err = |line: Option<usize>, column: Option<&str>, message: String| DataError {
             file: file.to_string(),
             line,
             column: column.map(str::to_string),
@@ -134,7 +134,10 @@ impl Frf {
             return Err(err(
                 Some(header_line),
                 None,
-                format!("the header must name freq_hz, mag_db and phase_deg (found {header:?})"),
+                format!(
+                    "the header must name freq_hz, mag_db and phase_deg (found {header:?}); \
+                     a time record needs a time column"
+                ),
             ));
         };
         let i_c = index("coherence");
@@ -151,7 +154,7 @@ impl Frf {
                 continue;
             }
             let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-            let cell = |i: usize, name: &str| -> Result<f64, FrfError> {
+            let cell = |i: usize, name: &str| -> Result<f64, DataError> {
                 let text = cells.get(i).copied().unwrap_or("");
                 match text.parse::<f64>() {
                     Ok(v) if v.is_finite() => Ok(v),
@@ -207,8 +210,8 @@ impl Frf {
     }
 
     /// Read a file.
-    pub fn read(path: &Path) -> Result<Self, FrfError> {
-        let text = std::fs::read_to_string(path).map_err(|e| FrfError {
+    pub fn read(path: &Path) -> Result<Self, DataError> {
+        let text = std::fs::read_to_string(path).map_err(|e| DataError {
             file: path.display().to_string(),
             line: None,
             column: None,

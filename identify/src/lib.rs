@@ -7,3 +7,4 @@
 pub mod diagnose;
 pub mod effects;
 pub mod frf;
+pub mod record;

@@ -1,0 +1,258 @@
+//! Time records: a CSV file with a `time` column (s, strictly increasing; sampling may be
+//! non-uniform and have gaps) and columns named after FMU variables (`u_cmd`, `rate_cmd`,
+//! `theta`, `omega_meas`, `current`). NaN or non-numeric cells and records too short to say
+//! anything are refused with an error naming the file, line and column.
+
+use crate::frf::DataError;
+
+/// Fewer samples than this say nothing about friction, bias or latency.
+pub const MIN_SAMPLES: usize = 50;
+
+/// A recorded experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimeRecord {
+    /// Sample times (s).
+    pub time: Vec<f64>,
+    /// Other columns by name, in file order.
+    pub columns: Vec<(String, Vec<f64>)>,
+}
+
+impl TimeRecord {
+    /// The column called `name`.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+
+    /// Parse the text of a file called `file`.
+    pub fn parse(file: &str, text: &str) -> Result<Self, DataError> {
+        let err = |line: Option<usize>, column: Option<&str>, message: String| DataError {
+            file: file.to_string(),
+            line,
+            column: column.map(str::to_string),
+            message,
+        };
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l.trim()))
+            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+        let (header_line, header) = lines
+            .next()
+            .ok_or_else(|| err(None, None, "no header row".into()))?;
+        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        let time_index = names.iter().position(|n| *n == "time").ok_or_else(|| {
+            err(
+                Some(header_line),
+                None,
+                format!("no time column in {header:?}"),
+            )
+        })?;
+        let mut time = Vec::new();
+        let mut columns: Vec<(String, Vec<f64>)> = names
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != time_index)
+            .map(|(_, n)| (n.to_string(), Vec::new()))
+            .collect();
+        for (n, l) in lines {
+            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+            if cells.len() != names.len() {
+                return Err(err(
+                    Some(n),
+                    None,
+                    format!("{} cells, the header has {}", cells.len(), names.len()),
+                ));
+            }
+            let mut others = columns.iter_mut();
+            for (i, (cell, name)) in cells.iter().zip(&names).enumerate() {
+                let value = cell
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        err(
+                            Some(n),
+                            Some(name),
+                            format!("{cell:?} is not a finite number"),
+                        )
+                    })?;
+                if i == time_index {
+                    if time.last().is_some_and(|&last| value <= last) {
+                        return Err(err(
+                            Some(n),
+                            Some("time"),
+                            format!("{value} s does not increase"),
+                        ));
+                    }
+                    time.push(value);
+                } else {
+                    others
+                        .next()
+                        .expect("one column per non-time cell")
+                        .1
+                        .push(value);
+                }
+            }
+        }
+        if time.len() < MIN_SAMPLES {
+            return Err(err(
+                None,
+                None,
+                format!("{} samples; at least {MIN_SAMPLES} are needed", time.len()),
+            ));
+        }
+        Ok(Self { time, columns })
+    }
+
+    /// Read a file.
+    pub fn read(path: &std::path::Path) -> Result<Self, DataError> {
+        let text = std::fs::read_to_string(path).map_err(|e| DataError {
+            file: path.display().to_string(),
+            line: None,
+            column: None,
+            message: e.to_string(),
+        })?;
+        Self::parse(&path.display().to_string(), &text)
+    }
+
+    /// Whether the text of a file looks like a time record (its header names `time`).
+    pub fn looks_like(text: &str) -> bool {
+        text.lines()
+            .map(str::trim)
+            .find(|l| !l.is_empty() && !l.starts_with('#'))
+            .is_some_and(|h| h.split(',').any(|c| c.trim() == "time"))
+    }
+}
+
+/// Normalised root-mean-square error ‖y − ŷ‖ / ‖y − mean(y)‖ and the fit (%) = 100 (1 − NRMSE),
+/// as Matlab's `compare` reports it.
+pub fn nrmse(measured: &[f64], simulated: &[f64]) -> (f64, f64) {
+    let mean = measured.iter().sum::<f64>() / measured.len() as f64;
+    let err: f64 = measured
+        .iter()
+        .zip(simulated)
+        .map(|(y, s)| (y - s).powi(2))
+        .sum();
+    let spread: f64 = measured.iter().map(|y| (y - mean).powi(2)).sum();
+    let n = (err / spread.max(f64::MIN_POSITIVE)).sqrt();
+    (n, 100.0 * (1.0 - n))
+}
+
+/// The thesis's breakaway analysis (Fig. 2.11, eq. 2.2–2.3) of a slow current ramp both ways.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Breakaway {
+    /// Current when the load first moves forward (A).
+    pub current_positive: f64,
+    /// Current when the load first moves backward (A).
+    pub current_negative: f64,
+    /// I_c = |I_pos − I_neg| / 2 (A).
+    pub current: f64,
+    /// The midpoint (I_pos + I_neg) / 2 (A): for a commanded current, minus the current-loop bias.
+    pub offset: f64,
+}
+
+/// Find the breakaway currents, forward and backward: once the angle has moved more than
+/// `threshold` (rad) from where it last rested, the current at the first sample after that rest,
+/// when the motion began.
+pub fn breakaway(theta: &[f64], current: &[f64], threshold: f64) -> Option<Breakaway> {
+    let (mut rest, mut pos, mut neg) = (0usize, None, None);
+    for k in 1..theta.len() {
+        if (theta[k] - theta[k - 1]).abs() < threshold * 1e-3 {
+            rest = k;
+        }
+        let start = current[(rest + 1).min(theta.len() - 1)];
+        if theta[k] - theta[rest] > threshold && pos.is_none() {
+            pos = Some(start);
+        }
+        if theta[rest] - theta[k] > threshold && neg.is_none() {
+            neg = Some(start);
+        }
+    }
+    let (p, n) = (pos?, neg?);
+    Some(Breakaway {
+        current_positive: p,
+        current_negative: n,
+        current: (p - n).abs() / 2.0,
+        offset: (p + n) / 2.0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(n: usize) -> String {
+        let mut s = String::from("# synthetic\ntime,u_cmd,omega_meas\n");
+        for k in 0..n {
+            s += &format!("{},{},{}\n", k as f64 * 1e-3, 0.1, k as f64);
+        }
+        s
+    }
+
+    #[test]
+    fn reads_columns_and_refuses_bad_rows_by_line() {
+        let r = TimeRecord::parse("r.csv", &sample(60)).unwrap();
+        assert_eq!(r.column("omega_meas").unwrap()[59], 59.0);
+        assert!(TimeRecord::looks_like(&sample(60)));
+        let bad = sample(60).replace("\n0.005,0.1,5\n", "\n0.005,NaN,5\n");
+        let e = TimeRecord::parse("r.csv", &bad).unwrap_err();
+        assert_eq!(
+            (e.line, e.column.as_deref()),
+            (Some(8), Some("u_cmd")),
+            "{e}"
+        );
+        let bad = sample(60).replace("\n0.005,", "\n0.001,");
+        assert!(TimeRecord::parse("r.csv", &bad)
+            .unwrap_err()
+            .message
+            .contains("does not increase"));
+        assert!(TimeRecord::parse("r.csv", &sample(10))
+            .unwrap_err()
+            .message
+            .contains("at least"));
+        assert!(TimeRecord::parse("r.csv", "u_cmd\n1\n")
+            .unwrap_err()
+            .message
+            .contains("no time column"));
+    }
+
+    #[test]
+    fn fit_percent_is_matlab_compare() {
+        let y = [0.0, 1.0, 2.0, 3.0];
+        assert_eq!(nrmse(&y, &y), (0.0, 100.0));
+        let (n, fit) = nrmse(&y, &[1.5; 4]);
+        assert!((n - 1.0).abs() < 1e-12 && fit.abs() < 1e-9);
+    }
+
+    #[test]
+    fn breakaway_of_a_biased_ramp() {
+        // Current ramps up then down; the load moves above +1.2 A and below -0.8 A (bias 0.2 A).
+        let current: Vec<f64> = (0..4000)
+            .map(|k| {
+                if k < 2000 {
+                    k as f64 * 1e-3
+                } else {
+                    (4000 - k) as f64 * 1e-3 - 2.0
+                }
+            })
+            .collect();
+        let mut theta = vec![0.0; current.len()];
+        for k in 1..current.len() {
+            let moving = current[k] > 1.2 || current[k] < -0.8;
+            theta[k] = theta[k - 1]
+                + if moving {
+                    current[k].signum() * 1e-3
+                } else {
+                    0.0
+                };
+        }
+        let b = breakaway(&theta, &current, 1e-4).unwrap();
+        assert!(
+            (b.current - 1.0).abs() < 0.01 && (b.bias - 0.2).abs() < 0.01,
+            "{b:?}"
+        );
+    }
+}

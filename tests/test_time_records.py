@@ -1,0 +1,72 @@
+"""Time records in `gimbal diagnose` (issue 5, first part): records are read with errors that name
+the line, replayed through the plant FMU with per-signal fit, and a breakaway ramp is analysed the
+thesis's way."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from conftest import ROOT
+
+GIMBAL = ROOT / "target" / "release" / "gimbal"
+
+
+def run(*args, ok=True):
+    out = subprocess.run([str(GIMBAL), *map(str, args)], capture_output=True, text=True, cwd=ROOT)
+    assert (out.returncode == 0) == ok, out.stderr
+    return out
+
+
+def ramp_record(plant_fmu, path, start_values, noise=0.0, seed=0):
+    """A breakaway ramp (thesis Fig. 2.11) recorded from the plant FMU as 'measured' data."""
+    signal = np.zeros(4, dtype=[("time", float), ("u_cmd", float), ("tau_ext", float)])
+    signal["time"] = [0.0, 10.0, 30.0, 40.0]
+    signal["u_cmd"] = [0.0, 0.5, -0.5, 0.0]
+    r = simulate_fmu(plant_fmu, stop_time=40.0, output_interval=2e-3, input=signal,
+                     start_values=start_values, output=["u_cmd", "theta", "current"])
+    rng = np.random.default_rng(seed)
+    with open(path, "w") as f:
+        f.write("# synthetic record\ntime,u_cmd,theta,current\n")
+        for t, u, th, i in zip(r["time"], r["u_cmd"], r["theta"], r["current"]):
+            f.write(",".join(repr(float(v)) for v in (t, u, th + rng.normal(0, noise), i + rng.normal(0, noise))) + "\n")
+
+
+def test_replay_of_the_model_itself_fits_exactly_and_finds_the_breakaway(plant_fmu, tmp_path):
+    path = tmp_path / "ramp.csv"
+    ramp_record(plant_fmu, path, {})
+    result = json.loads(run("diagnose", path, "--json").stdout)
+    assert result["kind"] == "time"
+    for signal in ["theta", "current"]:
+        assert result["signals"][signal]["fit_percent"] > 99.9
+    b = result["breakaway"]["measured"]
+    assert abs(b["breakaway_current_a"] / (0.25 * 28 / 5.1) - 1) < 0.01  # 25 % of I_max
+    assert abs(b["bias_a"]) < 0.01
+
+
+def test_a_biased_drive_shows_in_the_breakaway_and_the_fit(plant_fmu, tmp_path):
+    path = tmp_path / "biased.csv"
+    ramp_record(plant_fmu, path, {"current.bias": 0.2}, noise=1e-5, seed=1)
+    result = json.loads(run("diagnose", path, "--json").stdout)
+    measured, model = result["breakaway"]["measured"], result["breakaway"]["model"]
+    assert abs(measured["bias_a"] - 0.2) < 0.02, measured
+    assert abs(model["bias_a"]) < 0.02
+    assert result["signals"]["theta"]["fit_percent"] < 99.0
+
+
+@pytest.mark.parametrize("text, named", [
+    ("u_cmd,theta\n" + "0,0\n" * 60, "needs a time column"),
+    ("time,u_cmd,theta\n" + "".join(f"{k * 1e-3},0,0\n" for k in range(20)), "at least 50"),
+    ("time,u_cmd,theta\n" + "".join(f"{k * 1e-3},0,0\n" for k in range(60)).replace("\n0.005,0,0", "\n0.005,nan,0"),
+     "line 7, column u_cmd"),
+    ("time,u_cmd,theta\n" + "".join(f"{k * 1e-3},0,0\n" for k in range(60)).replace("\n0.005,", "\n0.001,"),
+     "does not increase"),
+    ("time,rate_cmd,omega_meas\n" + "".join(f"{k * 1e-3},1,0\n" for k in range(60)), "no u_cmd column"),
+])
+def test_bad_records_are_refused_naming_the_line(plant_fmu, tmp_path, text, named):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    out = run("diagnose", path, ok=False)
+    assert "bad.csv" in out.stderr and named in out.stderr, out.stderr
