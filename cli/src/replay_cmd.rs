@@ -41,9 +41,9 @@ fn replay(
     };
     plant.set("u_cmd", u[0])?;
     sample(&plant)?;
-    for k in 0..record.time.len() - 1 {
-        plant.set("u_cmd", u[k])?;
-        plant.do_step(record.time[k], record.time[k + 1] - record.time[k])?;
+    for (window, &uk) in record.time.windows(2).zip(u) {
+        plant.set("u_cmd", uk)?;
+        plant.do_step(window[0], window[1] - window[0])?;
         sample(&plant)?;
     }
     Ok(out)

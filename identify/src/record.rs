@@ -251,7 +251,7 @@ mod tests {
         }
         let b = breakaway(&theta, &current, 1e-4).unwrap();
         assert!(
-            (b.current - 1.0).abs() < 0.01 && (b.bias - 0.2).abs() < 0.01,
+            (b.current - 1.0).abs() < 0.01 && (b.offset - 0.2).abs() < 0.01,
             "{b:?}"
         );
     }
