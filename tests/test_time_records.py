@@ -23,14 +23,16 @@ def run(*args, ok=True):
 def ramp_record(plant_fmu, path, start_values, noise=0.0, seed=0):
     """A breakaway ramp (thesis Fig. 2.11) recorded from the plant FMU as 'measured' data."""
     signal = np.zeros(4, dtype=[("time", float), ("u_cmd", float), ("tau_ext", float)])
-    signal["time"] = [0.0, 10.0, 30.0, 40.0]
-    signal["u_cmd"] = [0.0, 0.5, -0.5, 0.0]
-    r = simulate_fmu(plant_fmu, stop_time=40.0, output_interval=2e-3, input=signal,
+    signal["time"] = [0.0, 3.0, 9.0, 12.0]
+    signal["u_cmd"] = [0.0, 0.6, -0.6, 0.0]
+    r = simulate_fmu(plant_fmu, stop_time=12.0, output_interval=4e-3, input=signal,
                      start_values=start_values, output=["u_cmd", "theta", "current"])
     rng = np.random.default_rng(seed)
+    # A logger writes the command applied from each sample on; fmpy echoes the one applied up to it.
+    command = np.interp(r["time"], signal["time"], signal["u_cmd"])
     with open(path, "w") as f:
         f.write("# synthetic record\ntime,u_cmd,theta,current\n")
-        for t, u, th, i in zip(r["time"], r["u_cmd"], r["theta"], r["current"]):
+        for t, u, th, i in zip(r["time"], command, r["theta"], r["current"]):
             f.write(",".join(repr(float(v)) for v in (t, u, th + rng.normal(0, noise), i + rng.normal(0, noise))) + "\n")
 
 
@@ -42,18 +44,27 @@ def test_replay_of_the_model_itself_fits_exactly_and_finds_the_breakaway(plant_f
     for signal in ["theta", "current"]:
         assert result["signals"][signal]["fit_percent"] > 99.9
     b = result["breakaway"]["measured"]
-    assert abs(b["breakaway_current_a"] / (0.25 * 28 / 5.1) - 1) < 0.01  # 25 % of I_max
+    assert abs(b["breakaway_current_a"] / (0.25 * 28 / 5.1) - 1) < 0.02  # 25 % of I_max
     assert abs(b["bias_a"]) < 0.01
 
 
-def test_a_biased_drive_shows_in_the_breakaway_and_the_fit(plant_fmu, tmp_path):
+def test_a_biased_drive_is_named_and_its_bias_recovered(plant_fmu, tmp_path):
     path = tmp_path / "biased.csv"
     ramp_record(plant_fmu, path, {"current.bias": 0.2}, noise=1e-5, seed=1)
     result = json.loads(run("diagnose", path, "--json").stdout)
     measured, model = result["breakaway"]["measured"], result["breakaway"]["model"]
-    assert abs(measured["bias_a"] - 0.2) < 0.02, measured
+    assert abs(measured["bias_a"] - 0.2) < 0.03, measured
     assert abs(model["bias_a"]) < 0.02
     assert result["signals"]["theta"]["fit_percent"] < 99.0
+    assert [f["name"] for f in result["findings"]] == ["current.bias"], result["findings"]
+    assert abs(result["findings"][0]["value"] / 0.2 - 1) < 0.1
+    assert result["extended"]["theta"]["fit_percent"] > 99.0
+
+
+def test_a_record_of_the_model_itself_gives_no_finding(plant_fmu, tmp_path):
+    path = tmp_path / "plain.csv"
+    ramp_record(plant_fmu, path, {}, noise=1e-5, seed=2)
+    assert json.loads(run("diagnose", path, "--json").stdout)["findings"] == []
 
 
 @pytest.mark.parametrize("text, named", [

@@ -7,6 +7,7 @@ mod frf_cmd;
 mod master;
 mod models;
 mod plot;
+mod record_fit;
 mod replay_cmd;
 mod reproduce_cmd;
 mod simulate_cmd;

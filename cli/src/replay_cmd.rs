@@ -114,12 +114,37 @@ pub fn diagnose_record(
             json!({"nrmse": n, "fit_percent": fit, "worst_time_s": worst, "error_window_s": [window.0, window.1]}),
         );
     }
+    eprintln!("fitting the plant FMU to the record (repeated replays)...");
+    let cost = crate::record_fit::replay_cost(&fmu, &record, u, &measured_names, replay);
+    let findings = crate::record_fit::search(
+        assignments,
+        params,
+        record.time.len() * measured_names.len(),
+        &cost,
+    )?;
+    let mut extended_assignments = assignments.to_vec();
+    extended_assignments.extend(findings.iter().map(|f| (f.name.to_string(), f.value)));
+    let extended = replay(&fmu, &extended_assignments, &record, u)?;
+    let mut extended_signals = Map::new();
+    for (name, sim) in measured_names.iter().zip(&extended) {
+        let (n, fit) = nrmse(record.column(name).expect("listed"), sim);
+        extended_signals.insert(name.to_string(), json!({"nrmse": n, "fit_percent": fit}));
+    }
+    let findings_json: Vec<Value> = findings
+        .iter()
+        .map(|f| {
+            json!({"effect": "parameter", "name": f.name, "value": f.value, "baseline": f.baseline,
+                   "cause": f.cause, "delta_bic": f.delta_bic})
+        })
+        .collect();
     let mut result = json!({
         "kind": "time",
         "file": path.display().to_string(),
         "points": record.time.len(),
         "duration_s": record.time[record.time.len() - 1] - record.time[0],
         "signals": signals,
+        "findings": findings_json,
+        "extended": extended_signals,
     });
     // The thesis's breakaway analysis uses the commanded current (u_cmd·Ka/R): a current-loop
     // bias shifts the command at which the load moves, both ways alike.
@@ -161,6 +186,27 @@ pub fn report(v: &Value) -> String {
                 s["worst_time_s"].as_f64().unwrap_or(f64::NAN),
                 s["error_window_s"][0].as_f64().unwrap_or(f64::NAN),
                 s["error_window_s"][1].as_f64().unwrap_or(f64::NAN),
+            );
+        }
+    }
+    let findings = v["findings"].as_array().cloned().unwrap_or_default();
+    if findings.is_empty() {
+        out += "  findings     none: the model explains the record to its noise\n";
+    }
+    for f in &findings {
+        out += &format!(
+            "  finding: {} = {:.5} (baseline {:.5}): {}\n",
+            f["name"].as_str().unwrap_or(""),
+            f["value"].as_f64().unwrap_or(f64::NAN),
+            f["baseline"].as_f64().unwrap_or(f64::NAN),
+            f["cause"].as_str().unwrap_or("")
+        );
+    }
+    if let Some(ext) = v["extended"].as_object() {
+        for (name, s) in ext {
+            out += &format!(
+                "  extended {name:11} fit {:6.1} %\n",
+                s["fit_percent"].as_f64().unwrap_or(f64::NAN)
             );
         }
     }
