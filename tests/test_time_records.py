@@ -81,3 +81,12 @@ def test_bad_records_are_refused_naming_the_line(plant_fmu, tmp_path, text, name
     path.write_text(text)
     out = run("diagnose", path, ok=False)
     assert "bad.csv" in out.stderr and named in out.stderr, out.stderr
+
+
+@pytest.mark.parametrize("name, value", [("friction.coulomb", 0.2875 * 1.6), ("load.inertia", 0.644 * 0.5)])
+def test_an_off_parameter_is_named_and_recovered(plant_fmu, tmp_path, name, value):
+    path = tmp_path / "off.csv"
+    ramp_record(plant_fmu, path, {name: value}, noise=1e-5, seed=3)
+    findings = json.loads(run("diagnose", path, "--json").stdout)["findings"]
+    assert findings and findings[0]["name"] == name, findings
+    assert abs(findings[0]["value"] / value - 1) < 0.1, findings
