@@ -11,6 +11,8 @@ use crate::master::{Fmu, Slave};
 
 /// Signals the plant FMU outputs that a record may hold.
 const SIGNALS: &[&str] = &["theta", "omega", "omega_meas", "current"];
+/// A breakaway ramp changes the command slowly: at most this (V/s), 1.2 A/s of commanded current.
+const MAX_RAMP_RATE: f64 = 0.33;
 /// Angle a breakaway must exceed to count as motion (rad): about 20 counts of a 2^16 encoder.
 const MOTION_THRESHOLD: f64 = 2e-3;
 
@@ -149,7 +151,13 @@ pub fn diagnose_record(
     // The thesis's breakaway analysis uses the commanded current (u_cmd·Ka/R): a current-loop
     // bias shifts the command at which the load moves, both ways alike.
     let both_ways = u.iter().any(|v| *v > 0.0) && u.iter().any(|v| *v < 0.0);
-    if let (Some(theta), true) = (record.column("theta"), both_ways) {
+    let slope = record
+        .time
+        .windows(2)
+        .zip(u.windows(2))
+        .map(|(t, v)| ((v[1] - v[0]) / (t[1] - t[0])).abs())
+        .fold(0.0, f64::max);
+    if let (Some(theta), true) = (record.column("theta"), both_ways && slope < MAX_RAMP_RATE) {
         let commanded: Vec<f64> = u.iter().map(|v| v * amp_gain / resistance).collect();
         let analyse = |th: &[f64]| {
             breakaway(th, &commanded, MOTION_THRESHOLD).map(|b| {
