@@ -106,6 +106,7 @@ pub fn search(
     base: &[(String, f64)],
     params: &DriveParams,
     samples: usize,
+    noise_floor: f64,
     cost: &Cost,
 ) -> Result<Vec<ParamFinding>, String> {
     let floor = 1e-12 * samples as f64;
@@ -114,7 +115,8 @@ pub fn search(
     let mut current = cost(&assignments)?;
     let mut findings: Vec<ParamFinding> = Vec::new();
     let mut fitted = *params;
-    while findings.len() < MAX_FINDINGS {
+    // Once the error is down to the measurement noise, nothing more can be supported.
+    while findings.len() < MAX_FINDINGS && current > 1.5 * noise_floor {
         let mut best: Option<(ParamFinding, f64)> = None;
         for &(name, range, cause) in CANDIDATES {
             if findings.iter().any(|f| f.name == name) {
@@ -165,6 +167,23 @@ pub fn search(
         }
     }
     Ok(findings)
+}
+
+/// The cost a perfect model would leave: the white measurement noise, estimated per signal from
+/// its sample-to-sample differences (var(Δy)/2), in the units of [`replay_cost`].
+pub fn noise_floor(record: &TimeRecord, signals: &[&str]) -> f64 {
+    signals
+        .iter()
+        .map(|name| {
+            let y = record.column(name).expect("listed signal");
+            let n = y.len() as f64;
+            let mean = y.iter().sum::<f64>() / n;
+            let var = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).max(1e-300);
+            let noise =
+                y.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / (2.0 * (n - 1.0));
+            n * noise / var
+        })
+        .sum()
 }
 
 /// The cost function of a record replayed through the plant FMU.

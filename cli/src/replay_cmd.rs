@@ -116,40 +116,9 @@ pub fn diagnose_record(
             json!({"nrmse": n, "fit_percent": fit, "worst_time_s": worst, "error_window_s": [window.0, window.1]}),
         );
     }
-    eprintln!("fitting the plant FMU to the record (repeated replays)...");
-    let cost = crate::record_fit::replay_cost(&fmu, &record, u, &measured_names, replay);
-    let findings = crate::record_fit::search(
-        assignments,
-        params,
-        record.time.len() * measured_names.len(),
-        &cost,
-    )?;
-    let mut extended_assignments = assignments.to_vec();
-    extended_assignments.extend(findings.iter().map(|f| (f.name.to_string(), f.value)));
-    let extended = replay(&fmu, &extended_assignments, &record, u)?;
-    let mut extended_signals = Map::new();
-    for (name, sim) in measured_names.iter().zip(&extended) {
-        let (n, fit) = nrmse(record.column(name).expect("listed"), sim);
-        extended_signals.insert(name.to_string(), json!({"nrmse": n, "fit_percent": fit}));
-    }
-    let findings_json: Vec<Value> = findings
-        .iter()
-        .map(|f| {
-            json!({"effect": "parameter", "name": f.name, "value": f.value, "baseline": f.baseline,
-                   "cause": f.cause, "delta_bic": f.delta_bic})
-        })
-        .collect();
-    let mut result = json!({
-        "kind": "time",
-        "file": path.display().to_string(),
-        "points": record.time.len(),
-        "duration_s": record.time[record.time.len() - 1] - record.time[0],
-        "signals": signals,
-        "findings": findings_json,
-        "extended": extended_signals,
-    });
     // The thesis's breakaway analysis uses the commanded current (u_cmd·Ka/R): a current-loop
     // bias shifts the command at which the load moves, both ways alike.
+    let mut breakaway_json: Option<Value> = None;
     let both_ways = u.iter().any(|v| *v > 0.0) && u.iter().any(|v| *v < 0.0);
     let slope = record
         .time
@@ -170,9 +139,75 @@ pub fn diagnose_record(
                 .iter()
                 .position(|m| *m == "theta")
                 .expect("present");
-            result["breakaway"] =
-                json!({"measured": measured, "model": analyse(&simulated[index])});
+            breakaway_json =
+                Some(json!({"measured": measured, "model": analyse(&simulated[index])}));
         }
+    }
+    // A breakaway ramp measures the current-loop bias directly (thesis eq. 2.2): a clear bias
+    // seeds the fit, which then looks for what else is off.
+    let mut base = assignments.to_vec();
+    let mut seeded: Vec<Value> = Vec::new();
+    if let Some(b) = &breakaway_json {
+        let bias = b["measured"]["bias_a"].as_f64().unwrap_or(0.0)
+            - b["model"]["bias_a"].as_f64().unwrap_or(0.0);
+        let i_c = b["measured"]["breakaway_current_a"]
+            .as_f64()
+            .unwrap_or(f64::INFINITY);
+        if bias.abs() > 0.02 && bias.abs() > 0.05 * i_c {
+            let value = params.current_bias + bias;
+            base.push(("current.bias".to_string(), value));
+            seeded.push(json!({"effect": "parameter", "name": "current.bias", "value": value,
+                "baseline": params.current_bias, "source": "breakaway analysis (thesis eq. 2.2)",
+                "cause": "a current-loop bias: an offset current at standstill (thesis Fig. 2.11)"}));
+        }
+    }
+    eprintln!("fitting the plant FMU to the record (repeated replays)...");
+    let cost = crate::record_fit::replay_cost(&fmu, &record, u, &measured_names, replay);
+    let mut seeded_params = *params;
+    for (name, value) in &base[assignments.len()..] {
+        seeded_params.set(name, *value).map_err(|e| e.to_string())?;
+    }
+    let findings = crate::record_fit::search(
+        &base,
+        &seeded_params,
+        record.time.len() * measured_names.len(),
+        crate::record_fit::noise_floor(&record, &measured_names),
+        &cost,
+    )?;
+    let mut extended_assignments = base.clone();
+    extended_assignments.extend(findings.iter().map(|f| (f.name.to_string(), f.value)));
+    let extended = replay(&fmu, &extended_assignments, &record, u)?;
+    let mut extended_signals = Map::new();
+    for (name, sim) in measured_names.iter().zip(&extended) {
+        let (n, fit) = nrmse(record.column(name).expect("listed"), sim);
+        extended_signals.insert(name.to_string(), json!({"nrmse": n, "fit_percent": fit}));
+    }
+    // The fit refines a seeded bias; report it once, against the user's baseline.
+    let refined_bias = findings.iter().any(|f| f.name == "current.bias");
+    let findings_json: Vec<Value> = seeded
+        .into_iter()
+        .filter(|_| !refined_bias)
+        .chain(findings.iter().map(|f| {
+            let baseline = if f.name == "current.bias" {
+                params.current_bias
+            } else {
+                f.baseline
+            };
+            json!({"effect": "parameter", "name": f.name, "value": f.value, "baseline": baseline,
+                   "cause": f.cause, "delta_bic": f.delta_bic, "source": "fit"})
+        }))
+        .collect();
+    let mut result = json!({
+        "kind": "time",
+        "file": path.display().to_string(),
+        "points": record.time.len(),
+        "duration_s": record.time[record.time.len() - 1] - record.time[0],
+        "signals": signals,
+        "findings": findings_json,
+        "extended": extended_signals,
+    });
+    if let Some(b) = breakaway_json {
+        result["breakaway"] = b;
     }
     Ok(result)
 }

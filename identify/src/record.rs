@@ -154,24 +154,35 @@ pub struct Breakaway {
     pub offset: f64,
 }
 
-/// Find the breakaway currents, forward and backward: once the angle has moved more than
-/// `threshold` (rad) from where it last rested, the current at the first sample after that rest,
-/// when the motion began.
+/// Find the breakaway currents, forward and backward: the first time the angle rises more than
+/// `threshold` (rad) above its lowest value so far (forward) or falls that much below its highest
+/// (backward), traced back to the sample where that excursion began. The current there is the
+/// breakaway current. Noise well below `threshold` does not trigger it.
 pub fn breakaway(theta: &[f64], current: &[f64], threshold: f64) -> Option<Breakaway> {
-    let (mut rest, mut pos, mut neg) = (0usize, None, None);
-    for k in 1..theta.len() {
-        if (theta[k] - theta[k - 1]).abs() < threshold * 1e-3 {
-            rest = k;
+    let start_of = |excursion: &dyn Fn(usize) -> f64| -> Option<f64> {
+        let detected = (0..theta.len()).find(|&k| excursion(k) > threshold)?;
+        let mut start = detected;
+        while start > 0 && excursion(start - 1) > threshold / 40.0 {
+            start -= 1;
         }
-        let start = current[(rest + 1).min(theta.len() - 1)];
-        if theta[k] - theta[rest] > threshold && pos.is_none() {
-            pos = Some(start);
-        }
-        if theta[rest] - theta[k] > threshold && neg.is_none() {
-            neg = Some(start);
-        }
-    }
-    let (p, n) = (pos?, neg?);
+        Some(current[start])
+    };
+    let low: Vec<f64> = theta
+        .iter()
+        .scan(f64::INFINITY, |m, &t| {
+            *m = m.min(t);
+            Some(*m)
+        })
+        .collect();
+    let high: Vec<f64> = theta
+        .iter()
+        .scan(f64::NEG_INFINITY, |m, &t| {
+            *m = m.max(t);
+            Some(*m)
+        })
+        .collect();
+    let p = start_of(&|k| theta[k] - low[k])?;
+    let n = start_of(&|k| high[k] - theta[k])?;
     Some(Breakaway {
         current_positive: p,
         current_negative: n,
