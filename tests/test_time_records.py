@@ -90,3 +90,13 @@ def test_an_off_parameter_is_named_and_recovered(plant_fmu, tmp_path, name, valu
     findings = json.loads(run("diagnose", path, "--json").stdout)["findings"]
     assert findings and findings[0]["name"] == name, findings
     assert abs(findings[0]["value"] / value - 1) < 0.1, findings
+
+
+def test_embedded_breakaway_record_names_its_generator_s_effects():
+    """data/breakaway_ramp.csv (scripts/make_records.py): bias 0.15 A, Coulomb friction x1.4."""
+    result = json.loads(run("diagnose", ROOT / "data" / "breakaway_ramp.csv", "--json").stdout)
+    found = {f["name"]: f["value"] for f in result["findings"]}
+    assert set(found) == {"current.bias", "friction.coulomb"}, result["findings"]
+    assert abs(found["current.bias"] / 0.15 - 1) < 0.1
+    assert abs(found["friction.coulomb"] / (0.2875 * 1.4) - 1) < 0.1
+    assert abs(result["breakaway"]["measured"]["bias_a"] / 0.15 - 1) < 0.1
