@@ -202,11 +202,13 @@ pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
         let fmu = Fmu::load(&args.fmu_dir.join("GimbalAzimuthPlant.fmu"))?;
         let mut h = Vec::with_capacity(measured.freq_hz.len());
         for (k, &f) in measured.freq_hz.iter().enumerate() {
-            eprintln!(
-                "[{}/{}] rerunning the FMU at {f:.3} Hz",
-                k + 1,
-                measured.freq_hz.len()
-            );
+            if k % 20 == 0 || k + 1 == measured.freq_hz.len() {
+                eprintln!(
+                    "[{}/{}] rerunning the FMU at {f:.3} Hz",
+                    k + 1,
+                    measured.freq_hz.len()
+                );
+            }
             let response = sine_point(&fmu, &assignments, &measured.output, f)?;
             h.push(unmapped.iter().fold(response, |acc, e| acc * e.response(f)));
         }

@@ -139,7 +139,9 @@ pub fn frf(args: &FrfArgs) -> Result<String, String> {
             let fmu = Fmu::load(&args.fmu_dir.join("GimbalAzimuthPlant.fmu"))?;
             let mut out = Vec::with_capacity(freq.len());
             for (k, &f) in freq.iter().enumerate() {
-                eprintln!("[{}/{}] {f:.3} Hz", k + 1, freq.len());
+                if k % 20 == 0 || k + 1 == freq.len() {
+                    eprintln!("[{}/{}] {f:.3} Hz", k + 1, freq.len());
+                }
                 out.push(sine_point(&fmu, &assignments, &args.output, f)?);
             }
             out
