@@ -55,6 +55,16 @@ impl fmt::Display for DataError {
 
 impl std::error::Error for DataError {}
 
+/// The text of a data file; a failure names the file.
+pub fn read_text(path: &Path) -> Result<String, DataError> {
+    std::fs::read_to_string(path).map_err(|e| DataError {
+        file: path.display().to_string(),
+        line: None,
+        column: None,
+        message: e.to_string(),
+    })
+}
+
 /// Wrap phases into a continuous curve (steps above 180° are taken as wraps).
 pub fn unwrap_deg(phase: &mut [f64]) {
     for k in 1..phase.len() {
@@ -211,13 +221,7 @@ impl Frf {
 
     /// Read a file.
     pub fn read(path: &Path) -> Result<Self, DataError> {
-        let text = std::fs::read_to_string(path).map_err(|e| DataError {
-            file: path.display().to_string(),
-            line: None,
-            column: None,
-            message: e.to_string(),
-        })?;
-        Self::parse(&path.display().to_string(), &text)
+        Self::parse(&path.display().to_string(), &read_text(path)?)
     }
 
     /// The file text in the same format.

@@ -3,7 +3,7 @@
 //! `theta`, `omega_meas`, `current`). NaN or non-numeric cells and records too short to say
 //! anything are refused with an error naming the file, line and column.
 
-use crate::frf::DataError;
+use crate::frf::{read_text, DataError};
 
 /// Fewer samples than this say nothing about friction, bias or latency.
 pub const MIN_SAMPLES: usize = 50;
@@ -109,13 +109,7 @@ impl TimeRecord {
 
     /// Read a file.
     pub fn read(path: &std::path::Path) -> Result<Self, DataError> {
-        let text = std::fs::read_to_string(path).map_err(|e| DataError {
-            file: path.display().to_string(),
-            line: None,
-            column: None,
-            message: e.to_string(),
-        })?;
-        Self::parse(&path.display().to_string(), &text)
+        Self::parse(&path.display().to_string(), &read_text(path)?)
     }
 
     /// Whether the text of a file looks like a time record (its header names `time`).
