@@ -26,6 +26,14 @@ fn io(e: std::io::Error) -> String {
     e.to_string()
 }
 
+/// The finished XML document with its declaration.
+fn document(w: Writer<Vec<u8>>) -> String {
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{}\n",
+        String::from_utf8(w.into_inner()).expect("quick-xml writes UTF-8")
+    )
+}
+
 /// The text of a parameter set `name` with `parameters`.
 pub fn parameter_set(name: &str, parameters: &[(String, Value)]) -> String {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
@@ -59,10 +67,7 @@ pub fn parameter_set(name: &str, parameters: &[(String, Value)]) -> String {
             Ok(())
         })
         .expect("writing to a Vec cannot fail");
-    format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{}\n",
-        String::from_utf8(w.into_inner()).expect("UTF-8")
-    )
+    document(w)
 }
 
 /// Write a parameter set to `path`.
@@ -176,10 +181,7 @@ pub fn system_structure() -> String {
             Ok(())
         })
         .expect("writing to a Vec cannot fail");
-    format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{}\n",
-        String::from_utf8(w.into_inner()).expect("UTF-8")
-    )
+    document(w)
 }
 
 /// Write the `.ssp` package: the system structure, both FMUs, and the controller's parameters
