@@ -7,8 +7,8 @@ import subprocess
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
 
+import recordgen
 from conftest import ROOT
 
 GIMBAL = ROOT / "target" / "release" / "gimbal"
@@ -21,19 +21,13 @@ def run(*args, ok=True):
 
 
 def ramp_record(plant_fmu, path, start_values, noise=0.0, seed=0):
-    """A breakaway ramp (thesis Fig. 2.11) recorded from the plant FMU as 'measured' data."""
-    signal = np.zeros(4, dtype=[("time", float), ("u_cmd", float), ("tau_ext", float)])
-    signal["time"] = [0.0, 3.0, 9.0, 12.0]
-    signal["u_cmd"] = [0.0, 0.6, -0.6, 0.0]
-    r = simulate_fmu(plant_fmu, stop_time=12.0, output_interval=4e-3, input=signal,
-                     start_values=start_values, output=["u_cmd", "theta", "current"])
+    """A breakaway ramp (thesis Fig. 2.11) recorded from the plant FMU as 'measured' data, with
+    white noise of deviation `noise` (rad, A) on the angle and the current."""
+    r = recordgen.open_loop(plant_fmu, [0.0, 3.0, 9.0, 12.0], [0.0, 0.6, -0.6, 0.0], 12.0, truth=start_values)
     rng = np.random.default_rng(seed)
-    # A logger writes the command applied from each sample on; fmpy echoes the one applied up to it.
-    command = np.interp(r["time"], signal["time"], signal["u_cmd"])
-    with open(path, "w") as f:
-        f.write("# synthetic record\ntime,u_cmd,theta,current\n")
-        for t, u, th, i in zip(r["time"], command, r["theta"], r["current"]):
-            f.write(",".join(repr(float(v)) for v in (t, u, th + rng.normal(0, noise), i + rng.normal(0, noise))) + "\n")
+    for name in ("theta", "current"):
+        r[name] = r[name] + rng.normal(0, noise, len(r[name])) if noise else r[name]
+    recordgen.write(path, r, "synthetic record")
 
 
 def test_replay_of_the_model_itself_fits_exactly_and_finds_the_breakaway(plant_fmu, tmp_path):
@@ -41,9 +35,11 @@ def test_replay_of_the_model_itself_fits_exactly_and_finds_the_breakaway(plant_f
     ramp_record(plant_fmu, path, {})
     result = json.loads(run("diagnose", path, "--json").stdout)
     assert result["kind"] == "time"
+    record = result["records"][0]
+    assert record["loop"] == "open"
     for signal in ["theta", "current"]:
-        assert result["signals"][signal]["fit_percent"] > 99.9
-    b = result["breakaway"]["measured"]
+        assert record["signals"][signal]["fit_percent"] > 99.9
+    b = record["breakaway"]["measured"]
     assert abs(b["breakaway_current_a"] / (0.25 * 28 / 5.1) - 1) < 0.02  # 25 % of I_max
     assert abs(b["bias_a"]) < 0.01
 
@@ -52,13 +48,14 @@ def test_a_biased_drive_is_named_and_its_bias_recovered(plant_fmu, tmp_path):
     path = tmp_path / "biased.csv"
     ramp_record(plant_fmu, path, {"current.bias": 0.2}, noise=1e-5, seed=1)
     result = json.loads(run("diagnose", path, "--json").stdout)
-    measured, model = result["breakaway"]["measured"], result["breakaway"]["model"]
+    record = result["records"][0]
+    measured, model = record["breakaway"]["measured"], record["breakaway"]["model"]
     assert abs(measured["bias_a"] - 0.2) < 0.03, measured
     assert abs(model["bias_a"]) < 0.02
-    assert result["signals"]["theta"]["fit_percent"] < 99.0
+    assert record["signals"]["theta"]["fit_percent"] < 99.0
     assert [f["name"] for f in result["findings"]] == ["current.bias"], result["findings"]
     assert abs(result["findings"][0]["value"] / 0.2 - 1) < 0.1
-    assert result["extended"]["theta"]["fit_percent"] > 99.0
+    assert record["extended"]["theta"]["fit_percent"] > 99.0
 
 
 def test_a_record_of_the_model_itself_gives_no_finding(plant_fmu, tmp_path):
@@ -74,7 +71,8 @@ def test_a_record_of_the_model_itself_gives_no_finding(plant_fmu, tmp_path):
      "line 7, column u_cmd"),
     ("time,u_cmd,theta\n" + "".join(f"{k * 1e-3},0,0\n" for k in range(60)).replace("\n0.005,", "\n0.001,"),
      "does not increase"),
-    ("time,rate_cmd,omega_meas\n" + "".join(f"{k * 1e-3},1,0\n" for k in range(60)), "no u_cmd column"),
+    ("time,theta\n" + "".join(f"{k * 1e-3},0\n" for k in range(60)), "no input column"),
+    ("time,rate_cmd\n" + "".join(f"{k * 1e-3},1\n" for k in range(60)), "no measured signal"),
 ])
 def test_bad_records_are_refused_naming_the_line(plant_fmu, tmp_path, text, named):
     path = tmp_path / "bad.csv"
@@ -99,4 +97,4 @@ def test_embedded_breakaway_record_names_its_generator_s_effects():
     assert set(found) == {"current.bias", "friction.coulomb"}, result["findings"]
     assert abs(found["current.bias"] / 0.15 - 1) < 0.1
     assert abs(found["friction.coulomb"] / (0.2875 * 1.4) - 1) < 0.1
-    assert abs(result["breakaway"]["measured"]["bias_a"] / 0.15 - 1) < 0.1
+    assert abs(result["records"][0]["breakaway"]["measured"]["bias_a"] / 0.15 - 1) < 0.1

@@ -9,20 +9,35 @@ use gimbal_physics::DriveParams;
 use identify::diagnose::{search, Errors, Finding, Residual};
 use identify::effects::{Effect, Kind};
 use identify::frf::Frf;
+use identify::timefit::Assignments;
 use serde_json::{json, Map, Value};
 
 use crate::frf_cmd::{analytic, output_index, sine_point};
 use crate::master::Fmu;
 use crate::models;
 use crate::plot::{self, Panel, Series};
+use crate::simulate_cmd::{FiltersetArg, LawArg};
 use crate::ssp;
 
 /// Arguments of `gimbal diagnose`.
 #[derive(clap::Args, Debug)]
 pub struct DiagnoseArgs {
-    /// Measured response (CSV: freq_hz,mag_db,phase_deg[,coherence]).
-    pub measured: PathBuf,
-    /// Plant parameters of the baseline model (NAME=VALUE, repeatable).
+    /// A measured frequency response (CSV: freq_hz,mag_db,phase_deg[,coherence]), or one or
+    /// more time records (CSV with a `time` column: open loop with `u_cmd`, closed loop with
+    /// `rate_cmd`) that the fit calibrates on together.
+    #[arg(required = true)]
+    pub measured: Vec<PathBuf>,
+    /// A time record held out of the fit: the gain is measured on it too.
+    #[arg(long)]
+    pub validate: Option<PathBuf>,
+    /// The control law that ran a closed-loop record.
+    #[arg(long, value_enum, default_value = "classical")]
+    pub law: LawArg,
+    /// The classical law's filterset in a closed-loop record.
+    #[arg(long, value_enum, default_value = "gimbal")]
+    pub filterset: FiltersetArg,
+    /// Plant parameters of the baseline model (NAME=VALUE, repeatable); for time records a
+    /// name only the controller has sets the controller that ran.
     #[arg(long = "set", value_parser = models::parse_assignment)]
     pub set: Vec<(String, f64)>,
     /// Plant parameters from an SSP parameter-value file (.ssv); `--set` overrides them.
@@ -117,36 +132,66 @@ fn errors_json(e: &Errors) -> Value {
     json!({"mag_rms_db": e.mag_rms_db, "phase_rms_deg": e.phase_rms_deg, "worst_hz": e.worst_hz, "band_hz": [e.band_hz.0, e.band_hz.1]})
 }
 
-/// Diagnose a frequency response or, when the file has a `time` column, a time record.
+/// Diagnose a frequency response or, when the files have a `time` column, time records.
 pub fn run(args: &DiagnoseArgs) -> Result<Value, String> {
-    let text = std::fs::read_to_string(&args.measured)
-        .map_err(|e| format!("{}: {e}", args.measured.display()))?;
+    let first = &args.measured[0];
+    let text = std::fs::read_to_string(first).map_err(|e| format!("{}: {e}", first.display()))?;
     if !identify::record::TimeRecord::looks_like(&text) {
+        if args.measured.len() > 1 || args.validate.is_some() {
+            return Err(format!(
+                "{}: a frequency response is diagnosed alone (several files and --validate are for time records)",
+                first.display()
+            ));
+        }
         return diagnose(args);
     }
-    if args.plot.is_some() || args.write_params.is_some() || args.rerun_fmu {
+    if args.rerun_fmu {
         return Err(format!(
-            "{}: --plot, --write-params and --rerun-fmu are not available for time records yet",
-            args.measured.display()
+            "{}: --rerun-fmu is for frequency responses; a time record is always replayed through the FMUs",
+            first.display()
         ));
     }
-    let assignments = models::with_file(args.params.as_deref(), &args.set)?;
-    let params = models::plant_params(&assignments)?;
-    crate::replay_cmd::diagnose_record(&args.measured, &assignments, &args.fmu_dir, &params)
+    let (plant, controller) =
+        split_plant_controller(&models::with_file(args.params.as_deref(), &args.set)?);
+    let mut settings = vec![
+        ("law".to_string(), args.law as i32 as f64),
+        (
+            "classical.filterset".to_string(),
+            args.filterset as i32 as f64,
+        ),
+    ];
+    settings.extend(controller);
+    crate::replay_cmd::diagnose_records(&crate::replay_cmd::RecordJob {
+        records: &args.measured,
+        validate: args.validate.as_deref(),
+        plant: &plant,
+        controller: &settings,
+        fmu_dir: &args.fmu_dir,
+        plot: args.plot.as_deref(),
+        write_params: args.write_params.as_deref(),
+    })
+}
+
+/// Plant parameters, and the rest: parameters of the controller that ran (its FMU refuses, by
+/// name, what it does not have).
+fn split_plant_controller(all: &[(String, f64)]) -> (Assignments, Assignments) {
+    all.iter()
+        .cloned()
+        .partition(|(name, _)| DriveParams::NAMES.contains(&name.as_str()))
 }
 
 /// Run the frequency-response diagnosis; returns the JSON object (the report is rendered from it).
 pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
-    let measured = Frf::read(&args.measured).map_err(|e| e.to_string())?;
+    let path = &args.measured[0];
+    let measured = Frf::read(path).map_err(|e| e.to_string())?;
     if measured.input != "u_cmd" {
         return Err(format!(
             "{}: input {:?}: only u_cmd is modelled",
-            args.measured.display(),
+            path.display(),
             measured.input
         ));
     }
-    let output =
-        output_index(&measured.output).map_err(|e| format!("{}: {e}", args.measured.display()))?;
+    let output = output_index(&measured.output).map_err(|e| format!("{}: {e}", path.display()))?;
     let base = models::plant_params(&models::with_file(args.params.as_deref(), &args.set)?)?;
     let model = analytic(&base, output, &measured.freq_hz)?;
     let residual = Residual::new(&measured, &model);
@@ -217,26 +262,18 @@ pub fn diagnose(args: &DiagnoseArgs) -> Result<Value, String> {
         None
     };
     if let Some(path) = &args.write_params {
-        let values: Vec<(String, ssp::Value)> = mapped
+        let values: Vec<(String, f64)> = mapped
             .iter()
-            .map(|(n, v)| {
-                let x = v.as_f64().unwrap_or(f64::NAN);
-                let value = if n.ends_with("enabled") {
-                    ssp::Value::Boolean(x != 0.0)
-                } else {
-                    ssp::Value::Real(x)
-                };
-                (n.clone(), value)
-            })
+            .map(|(n, v)| (n.clone(), v.as_f64().unwrap_or(f64::NAN)))
             .collect();
-        ssp::write_ssv(path, "GimbalAzimuthPlant", &values)?;
+        ssp::write_ssv(path, "GimbalAzimuthPlant", &ssp::plant_values(&values))?;
     }
     if let Some(path) = &args.plot {
         draw(path, &measured, &model, &extended_model)?;
     }
     Ok(json!({
         "kind": "frf",
-        "file": args.measured.display().to_string(),
+        "file": path.display().to_string(),
         "output": measured.output,
         "points": measured.freq_hz.len(),
         "baseline": errors_json(&baseline),

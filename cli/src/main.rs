@@ -8,6 +8,7 @@ mod master;
 mod models;
 mod plot;
 mod record_fit;
+mod replay;
 mod replay_cmd;
 mod reproduce_cmd;
 mod simulate_cmd;

@@ -1,209 +1,281 @@
-//! Naming the plant parameters a time record shows off: the plant FMU is fitted to the record
-//! by repeated replay, one parameter at a time (golden-section search over a bounded range), and
-//! a parameter is kept only when the Bayesian information criterion falls by more than
-//! [`BIC_MARGIN`] and the normalised error by [`MIN_IMPROVEMENT`]; the search repeats with what
-//! was kept until nothing more is supported.
+//! The effects a time record can show, as candidates for [`identify::timefit::search`]: plant
+//! parameters that are off, and structural effects the baseline lacks, each mapped onto plant
+//! FMU parameters so the fit runs the FMU itself.
 
 use gimbal_physics::DriveParams;
-use identify::record::TimeRecord;
+use identify::effects::Kind;
+use identify::timefit::{Assignments, Axis, Candidate};
+use serde_json::{json, Map, Value};
 
-use crate::master::Fmu;
+use crate::replay::{Experiment, Loop};
 
-/// Evidence a finding must bring (ΔBIC below minus this).
-const BIC_MARGIN: f64 = 10.0;
-/// At most this many parameters are named.
-const MAX_FINDINGS: usize = 3;
-/// Golden-section iterations: the bracket shrinks to 0.618^13 ≈ 2e-3 of its width.
-const ITERATIONS: usize = 13;
-/// Practical significance: a finding must also cut the normalised error by this fraction, so a
-/// long, quiet record cannot make a 0.1 % tweak "significant".
-const MIN_IMPROVEMENT: f64 = 0.2;
+/// A plant parameter searched as a factor on its baseline, 1/3 to 3 (log-uniform).
+const FACTOR_RANGE: f64 = 3.0;
+/// The current-loop bias is searched within ± this (A).
+const BIAS_RANGE: f64 = 0.5;
+/// Longest latency searched (s).
+const MAX_DELAY: f64 = 10e-3;
+/// Widest backlash searched (rad).
+const MAX_BACKLASH: f64 = 10e-3;
 
-/// How a parameter is searched.
-#[derive(Clone, Copy)]
-enum Range {
-    /// A factor on the baseline from 1/3 to 3 (log-uniform).
-    Scale,
-    /// An offset from the baseline within ± this.
-    Offset(f64),
-}
-
-/// The plant parameters a record can show, and why each matters.
-const CANDIDATES: &[(&str, Range, &str)] = &[
+/// The plant parameters a record can show, and what each means.
+const PARAMETERS: &[(&str, &str)] = &[
     (
         "friction.static",
-        Range::Scale,
         "static friction: the torque that breaks the load away",
     ),
-    (
-        "friction.coulomb",
-        Range::Scale,
-        "Coulomb friction: the sliding torque",
-    ),
+    ("friction.coulomb", "Coulomb friction: the sliding torque"),
     (
         "friction.viscous",
-        Range::Scale,
         "viscous friction: torque growing with the rate",
     ),
     (
         "current.bias",
-        Range::Offset(0.5),
         "a current-loop bias: an offset current at standstill (thesis Fig. 2.11)",
     ),
-    ("load.inertia", Range::Scale, "the load inertia"),
-    ("amp.gain", Range::Scale, "the servo amplifier gain"),
+    ("load.inertia", "the load inertia"),
+    ("amp.gain", "the servo amplifier gain"),
     (
         "amp.bus_voltage",
-        Range::Scale,
         "the bus voltage: where the amplifier saturates",
     ),
 ];
 
-/// One named parameter.
-#[derive(Clone, Debug)]
-pub struct ParamFinding {
-    /// Dotted parameter name.
-    pub name: &'static str,
-    /// Fitted value (SI).
-    pub value: f64,
-    /// The baseline's value.
-    pub baseline: f64,
-    /// Physical meaning.
-    pub cause: &'static str,
-    /// The BIC change that justified it (negative).
-    pub delta_bic: f64,
+/// What a candidate is, for the report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Meaning {
+    /// A plant parameter off its baseline.
+    Parameter(&'static str, &'static str),
+    /// A structural effect of the vocabulary.
+    Structural(Structural),
 }
 
-/// Normalised squared error of a replay: Σ over signals of Σ ((y − ŷ)/σ_y)².
-pub type Cost<'a> = dyn Fn(&[(String, f64)]) -> Result<f64, String> + 'a;
+/// Structural effects the baseline lacks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Structural {
+    /// Latency in the measured rate (`extension.delay`).
+    TimeDelay,
+    /// Play between load and encoder (`extension.backlash`).
+    Backlash,
+    /// A lone mode on the measured rate (`extension.mode_*`).
+    ComplexPole,
+    /// A two-mass drive (`compliance.*`).
+    ResonancePair,
+}
 
-fn golden(
-    f: &mut dyn FnMut(f64) -> Result<f64, String>,
-    mut lo: f64,
-    mut hi: f64,
-) -> Result<(f64, f64), String> {
-    let ratio = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut a, mut b) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
-    let (mut fa, mut fb) = (f(a)?, f(b)?);
-    for _ in 0..ITERATIONS {
-        if fa < fb {
-            hi = b;
-            (b, fb) = (a, fa);
-            a = hi - ratio * (hi - lo);
-            fa = f(a)?;
+/// The candidates and their meanings, in the same order.
+pub struct Vocabulary<'a> {
+    /// For the search.
+    pub candidates: Vec<Candidate<'a>>,
+    /// For the report.
+    pub meanings: Vec<Meaning>,
+}
+
+fn log_axis(lo: f64, hi: f64, start: f64) -> Axis {
+    Axis {
+        lo: lo.ln(),
+        hi: hi.ln(),
+        start: start.ln(),
+    }
+}
+
+/// The vocabulary for `experiments` around the baseline `base`: structural effects only where
+/// a record can show them (the measured rate or angle, or a closed loop that feeds on them;
+/// modes and latency need the measured rate), and only when the baseline lacks them.
+pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<'static> {
+    let mut v = Vocabulary {
+        candidates: Vec::new(),
+        meanings: Vec::new(),
+    };
+    for &(name, cause) in PARAMETERS {
+        let baseline = base.get(name).expect("a plant parameter");
+        let (axis, to_value): (Axis, Box<dyn Fn(f64) -> f64 + Sync>) = if name == "current.bias" {
+            (
+                Axis {
+                    lo: -BIAS_RANGE,
+                    hi: BIAS_RANGE,
+                    start: 0.0,
+                },
+                Box::new(move |x| baseline + x),
+            )
+        } else if baseline > 0.0 {
+            (
+                Axis {
+                    lo: -FACTOR_RANGE.ln(),
+                    hi: FACTOR_RANGE.ln(),
+                    start: 0.0,
+                },
+                Box::new(move |x| baseline * x.exp()),
+            )
         } else {
-            lo = a;
-            (a, fa) = (b, fb);
-            b = lo + ratio * (hi - lo);
-            fb = f(b)?;
-        }
+            continue;
+        };
+        v.candidates.push(Candidate {
+            name: name.to_string(),
+            axes: vec![axis],
+            assign: Box::new(move |x| vec![(name.to_string(), to_value(x[0]))]),
+        });
+        v.meanings.push(Meaning::Parameter(name, cause));
     }
-    Ok(if fa < fb { (a, fa) } else { (b, fb) })
+    let sees = |signals: &[&str]| {
+        experiments
+            .iter()
+            .any(|e| e.kind == Loop::Closed || e.signals.iter().any(|s| signals.contains(s)))
+    };
+    let rate = sees(&["omega_meas"]);
+    let x = base.extension;
+    if rate && x.delay == 0.0 {
+        push(
+            &mut v,
+            Structural::TimeDelay,
+            vec![Axis {
+                lo: 0.0,
+                hi: MAX_DELAY,
+                start: 0.0,
+            }],
+            |x| vec![("extension.delay".into(), x[0])],
+        );
+    }
+    if sees(&["omega_meas", "theta_meas"]) && x.backlash == 0.0 {
+        push(
+            &mut v,
+            Structural::Backlash,
+            vec![Axis {
+                lo: 0.0,
+                hi: MAX_BACKLASH,
+                start: 0.0,
+            }],
+            |x| vec![("extension.backlash".into(), x[0])],
+        );
+    }
+    if rate && !x.mode_enabled {
+        push(
+            &mut v,
+            Structural::ComplexPole,
+            vec![log_axis(5.0, 300.0, 60.0), log_axis(0.01, 1.0, 0.1)],
+            |x| {
+                vec![
+                    ("extension.mode_enabled".into(), 1.0),
+                    ("extension.mode_freq".into(), x[0].exp()),
+                    ("extension.mode_damping".into(), x[1].exp()),
+                ]
+            },
+        );
+    }
+    if rate && !base.compliance.enabled {
+        push(
+            &mut v,
+            Structural::ResonancePair,
+            vec![
+                log_axis(2.0, 100.0, 10.0),
+                log_axis(1.2, 100.0, 10.0),
+                log_axis(0.02, 1.0, 0.2),
+            ],
+            resonance_assignments,
+        );
+    }
+    v
 }
 
-/// The greedy search; `cost` replays the record with extra assignments after `base`.
-pub fn search(
-    base: &[(String, f64)],
-    params: &DriveParams,
-    samples: usize,
-    noise_floor: f64,
-    cost: &Cost,
-) -> Result<Vec<ParamFinding>, String> {
-    let floor = 1e-12 * samples as f64;
-    let bic = |c: f64| samples as f64 * c.max(floor).ln();
-    let mut assignments = base.to_vec();
-    let mut current = cost(&assignments)?;
-    let mut findings: Vec<ParamFinding> = Vec::new();
-    let mut fitted = *params;
-    // Once the error is down to the measurement noise, nothing more can be supported.
-    while findings.len() < MAX_FINDINGS && current > 1.5 * noise_floor {
-        let mut best: Option<(ParamFinding, f64)> = None;
-        for &(name, range, cause) in CANDIDATES {
-            if findings.iter().any(|f| f.name == name) {
-                continue;
-            }
-            let baseline = fitted.get(name).expect("candidates are plant parameters");
-            let (lo, hi, to_value): (f64, f64, Box<dyn Fn(f64) -> f64>) = match range {
-                Range::Scale if baseline > 0.0 => (
-                    -(3f64.ln()),
-                    3f64.ln(),
-                    Box::new(move |x: f64| baseline * x.exp()),
-                ),
-                Range::Scale => continue,
-                Range::Offset(width) => (-width, width, Box::new(move |x: f64| baseline + x)),
-            };
-            let mut trial = |x: f64| {
-                let mut a = assignments.clone();
-                a.push((name.to_string(), to_value(x)));
-                cost(&a)
-            };
-            let (x, c) = golden(&mut trial, lo, hi)?;
-            let delta = bic(c) + (samples as f64).ln() - bic(current);
-            if best.as_ref().is_none_or(|(b, _)| delta < b.delta_bic) {
-                best = Some((
-                    ParamFinding {
-                        name,
-                        value: to_value(x),
-                        baseline,
-                        cause,
-                        delta_bic: delta,
-                    },
-                    c,
-                ));
-            }
-        }
-        match best {
-            Some((finding, c))
-                if finding.delta_bic < -BIC_MARGIN && c < (1.0 - MIN_IMPROVEMENT) * current =>
-            {
-                assignments.push((finding.name.to_string(), finding.value));
-                fitted
-                    .set(finding.name, finding.value)
-                    .map_err(|e| e.to_string())?;
-                current = c;
-                findings.push(finding);
-            }
-            _ => break,
-        }
-    }
-    Ok(findings)
+/// A two-mass drive with a damper across its spring: zero (anti-resonance) frequency, inertia
+/// ratio total/motor side and the resonance's damping; the anti-resonance's damping follows,
+/// ζ_zero = ζ_pole · f_zero / f_pole.
+fn resonance_assignments(x: &[f64]) -> Assignments {
+    let (zero, ratio, pole_damping) = (x[0].exp(), x[1].exp(), x[2].exp());
+    let pole = zero * ratio.sqrt();
+    vec![
+        ("compliance.enabled".into(), 1.0),
+        ("compliance.zero_freq".into(), zero),
+        ("compliance.zero_damping".into(), pole_damping * zero / pole),
+        ("compliance.pole_freq".into(), pole),
+        ("compliance.pole_damping".into(), pole_damping),
+    ]
 }
 
-/// The cost a perfect model would leave: the white measurement noise, estimated per signal from
-/// its sample-to-sample differences (var(Δy)/2), in the units of [`replay_cost`].
-pub fn noise_floor(record: &TimeRecord, signals: &[&str]) -> f64 {
-    signals
+fn push(v: &mut Vocabulary, kind: Structural, axes: Vec<Axis>, assign: fn(&[f64]) -> Assignments) {
+    v.candidates.push(Candidate {
+        name: structural_name(kind).to_string(),
+        axes,
+        assign: Box::new(assign),
+    });
+    v.meanings.push(Meaning::Structural(kind));
+}
+
+fn structural_name(kind: Structural) -> &'static str {
+    match kind {
+        Structural::TimeDelay => Kind::TimeDelay.name(),
+        Structural::Backlash => "backlash",
+        Structural::ComplexPole => Kind::ComplexPole.name(),
+        Structural::ResonancePair => Kind::ResonancePair.name(),
+    }
+}
+
+fn value_of(assignments: &[(String, f64)], name: &str) -> f64 {
+    assignments
         .iter()
-        .map(|name| {
-            let y = record.column(name).expect("listed signal");
-            let n = y.len() as f64;
-            let mean = y.iter().sum::<f64>() / n;
-            let var = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).max(1e-300);
-            let noise =
-                y.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / (2.0 * (n - 1.0));
-            n * noise / var
-        })
-        .sum()
+        .find(|(n, _)| n == name)
+        .map_or(f64::NAN, |(_, v)| *v)
 }
 
-/// The cost function of a record replayed through the plant FMU.
-pub fn replay_cost<'a>(
-    fmu: &'a Fmu,
-    record: &'a TimeRecord,
-    u: &'a [f64],
-    signals: &'a [&'a str],
-    replay: impl Fn(&Fmu, &[(String, f64)], &TimeRecord, &[f64]) -> Result<Vec<Vec<f64>>, String> + 'a,
-) -> impl Fn(&[(String, f64)]) -> Result<f64, String> + 'a {
-    move |assignments: &[(String, f64)]| {
-        let simulated = replay(fmu, assignments, record, u)?;
-        let mut total = 0.0;
-        for (name, sim) in signals.iter().zip(&simulated) {
-            let y = record.column(name).expect("listed signal");
-            let mean = y.iter().sum::<f64>() / y.len() as f64;
-            let var =
-                (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / y.len() as f64).max(1e-300);
-            total += y.iter().zip(sim).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / var;
+/// The JSON of a finding: `{"effect":"parameter","name",...}` for a parameter, the frequency
+/// vocabulary's shape (`params`, `plant_parameters`) for a structural effect.
+pub fn finding_json(
+    meaning: Meaning,
+    assignments: &[(String, f64)],
+    base: &DriveParams,
+    delta_bic: f64,
+) -> Value {
+    let plant: Map<String, Value> = assignments
+        .iter()
+        .map(|(n, v)| (n.clone(), json!(v)))
+        .collect();
+    match meaning {
+        Meaning::Parameter(name, cause) => json!({
+            "effect": "parameter", "name": name, "value": value_of(assignments, name),
+            "baseline": base.get(name), "cause": cause, "delta_bic": delta_bic,
+        }),
+        Meaning::Structural(kind) => {
+            let a = |n: &str| value_of(assignments, n);
+            let (params, cause) = match kind {
+                Structural::TimeDelay => (
+                    json!({"delay_s": a("extension.delay")}),
+                    format!(
+                        "sampling and computation latency of {:.3} ms in the measured rate",
+                        a("extension.delay") * 1e3
+                    ),
+                ),
+                Structural::Backlash => (
+                    json!({"width_rad": a("extension.backlash")}),
+                    format!(
+                        "backlash: {:.3} mrad ({:.4} deg) of play between load and encoder, crossed at every reversal",
+                        a("extension.backlash") * 1e3,
+                        a("extension.backlash").to_degrees()
+                    ),
+                ),
+                Structural::ComplexPole => (
+                    json!({"pole_hz": a("extension.mode_freq"), "pole_zeta": a("extension.mode_damping")}),
+                    format!(
+                        "a lone lightly damped mode or a 2nd-order filter at {:.1} Hz, damping {:.3}, in the measured rate",
+                        a("extension.mode_freq"),
+                        a("extension.mode_damping")
+                    ),
+                ),
+                Structural::ResonancePair => {
+                    let ratio = (a("compliance.pole_freq") / a("compliance.zero_freq")).powi(2);
+                    (
+                        json!({"zero_hz": a("compliance.zero_freq"), "zero_zeta": a("compliance.zero_damping"),
+                               "pole_hz": a("compliance.pole_freq"), "pole_zeta": a("compliance.pole_damping")}),
+                        format!(
+                            "drive or structure compliance: a two-mass drive, anti-resonance {:.1} Hz, resonance {:.1} Hz, \
+                             total/motor-side inertia ratio {ratio:.1}",
+                            a("compliance.zero_freq"),
+                            a("compliance.pole_freq")
+                        ),
+                    )
+                }
+            };
+            json!({"effect": structural_name(kind), "params": params, "plant_parameters": plant,
+                   "cause": cause, "delta_bic": delta_bic})
         }
-        Ok(total)
     }
 }

@@ -1,54 +1,42 @@
-//! Time records in `gimbal diagnose`: replay the recorded command through the plant FMU, measure
-//! what the simulation gets wrong per signal (NRMSE, fit %, where in time), and analyse a
-//! breakaway ramp the thesis's way (Fig. 2.11, eq. 2.2–2.3).
+//! Time records in `gimbal diagnose`: replay the recorded input through the FMUs, measure what
+//! the simulation gets wrong per signal (NRMSE, fit %, where in time), analyse a breakaway ramp
+//! the thesis's way (Fig. 2.11, eq. 2.2–2.3), name the effects by fitting the FMU to the records,
+//! and measure the gain in-sample and on a record the fit never saw.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use identify::record::{breakaway, nrmse, TimeRecord};
+use gimbal_physics::DriveParams;
+use identify::record::{breakaway, nrmse};
+use identify::timefit::{self, Settings};
 use serde_json::{json, Map, Value};
 
-use crate::master::{Fmu, Slave};
+use crate::master::Fmu;
+use crate::plot::{self, Panel, Series};
+use crate::record_fit::{finding_json, vocabulary};
+use crate::replay::{Experiment, Loop, Rig};
+use crate::ssp;
 
-/// Signals the plant FMU outputs that a record may hold.
-const SIGNALS: &[&str] = &["theta", "omega", "omega_meas", "current"];
 /// A breakaway ramp changes the command slowly: at most this (V/s), 1.2 A/s of commanded current.
 const MAX_RAMP_RATE: f64 = 0.33;
 /// Angle a breakaway must exceed to count as motion (rad): about 20 counts of a 2^16 encoder.
 const MOTION_THRESHOLD: f64 = 2e-3;
 
-/// The plant's response to the record's `u_cmd`, sampled at the record's times.
-fn replay(
-    fmu: &Fmu,
-    assignments: &[(String, f64)],
-    record: &TimeRecord,
-    u: &[f64],
-) -> Result<Vec<Vec<f64>>, String> {
-    let mut plant = Slave::new(fmu, "replay")?;
-    plant.enter_initialization(record.time[0])?;
-    for (name, value) in assignments {
-        plant.set(name, *value)?;
-    }
-    plant.exit_initialization()?;
-    let wanted: Vec<&str> = SIGNALS
-        .iter()
-        .copied()
-        .filter(|s| record.column(s).is_some())
-        .collect();
-    let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(record.time.len()); wanted.len()];
-    let mut sample = |plant: &Slave| -> Result<(), String> {
-        for (series, name) in out.iter_mut().zip(&wanted) {
-            series.push(plant.get(name)?);
-        }
-        Ok(())
-    };
-    plant.set("u_cmd", u[0])?;
-    sample(&plant)?;
-    for (window, &uk) in record.time.windows(2).zip(u) {
-        plant.set("u_cmd", uk)?;
-        plant.do_step(window[0], window[1] - window[0])?;
-        sample(&plant)?;
-    }
-    Ok(out)
+/// What `gimbal diagnose` was asked to do with time records.
+pub struct RecordJob<'a> {
+    /// The records the fit calibrates on.
+    pub records: &'a [PathBuf],
+    /// A record held out of the fit, to measure the gain on.
+    pub validate: Option<&'a Path>,
+    /// Baseline plant parameters (the user's `--params`/`--set`).
+    pub plant: &'a [(String, f64)],
+    /// The controller that ran the closed-loop records: law, filterset, parameters.
+    pub controller: &'a [(String, f64)],
+    /// Folder with the FMUs.
+    pub fmu_dir: &'a Path,
+    /// Draw measured, baseline and extended responses here.
+    pub plot: Option<&'a Path>,
+    /// Write the calibrated plant parameters here.
+    pub write_params: Option<&'a Path>,
 }
 
 /// Time of the largest error and the window holding the central 80 % of the squared error.
@@ -78,153 +66,392 @@ fn where_in_time(time: &[f64], measured: &[f64], simulated: &[f64]) -> (f64, (f6
     (time[worst], (time[lo], time[hi]))
 }
 
-/// Diagnose a time record; returns the JSON object.
-pub fn diagnose_record(
-    path: &Path,
-    assignments: &[(String, f64)],
-    fmu_dir: &Path,
-    params: &gimbal_physics::DriveParams,
-) -> Result<Value, String> {
-    let (kt, amp_gain, resistance) = (params.kt, params.amp_gain, params.resistance);
-    let record = TimeRecord::read(path).map_err(|e| e.to_string())?;
-    let u = record.column("u_cmd").ok_or_else(|| {
-        format!(
-            "{}: no u_cmd column (closed-loop records with rate_cmd are not replayed yet)",
-            path.display()
-        )
-    })?;
-    let fmu = Fmu::load(&fmu_dir.join("GimbalAzimuthPlant.fmu"))?;
-    let simulated = replay(&fmu, assignments, &record, u)?;
-    let measured_names: Vec<&str> = SIGNALS
-        .iter()
-        .copied()
-        .filter(|s| record.column(s).is_some())
-        .collect();
-    if measured_names.is_empty() {
-        return Err(format!(
-            "{}: no measured signal (theta, omega, omega_meas or current)",
-            path.display()
-        ));
-    }
+/// Per-signal fit of a replay, with where the error sits.
+fn signals_json(e: &Experiment, simulated: &[Vec<f64>]) -> Value {
     let mut signals = Map::new();
-    for (name, sim) in measured_names.iter().zip(&simulated) {
-        let measured = record.column(name).expect("listed");
+    for (name, sim) in e.signals.iter().zip(simulated) {
+        let measured = e.measured(name);
         let (n, fit) = nrmse(measured, sim);
-        let (worst, window) = where_in_time(&record.time, measured, sim);
+        let (worst, window) = where_in_time(&e.record.time, measured, sim);
         signals.insert(
             name.to_string(),
             json!({"nrmse": n, "fit_percent": fit, "worst_time_s": worst, "error_window_s": [window.0, window.1]}),
         );
     }
-    // The thesis's breakaway analysis uses the commanded current (u_cmd·Ka/R): a current-loop
-    // bias shifts the command at which the load moves, both ways alike.
-    let mut breakaway_json: Option<Value> = None;
+    Value::Object(signals)
+}
+
+/// Mean fit % over a record's signals.
+fn mean_fit(signals: &Value) -> f64 {
+    let fits: Vec<f64> = signals
+        .as_object()
+        .map(|m| {
+            m.values()
+                .filter_map(|s| s["fit_percent"].as_f64())
+                .collect()
+        })
+        .unwrap_or_default();
+    fits.iter().sum::<f64>() / fits.len().max(1) as f64
+}
+
+/// The thesis's breakaway analysis of an open-loop ramp, on the commanded current (u_cmd·Ka/R):
+/// a current-loop bias shifts the command at which the load moves, both ways alike.
+fn breakaway_json(e: &Experiment, simulated: &[Vec<f64>], params: &DriveParams) -> Option<Value> {
+    let u = e.command();
     let both_ways = u.iter().any(|v| *v > 0.0) && u.iter().any(|v| *v < 0.0);
-    let slope = record
+    let slope = e
+        .record
         .time
         .windows(2)
         .zip(u.windows(2))
         .map(|(t, v)| ((v[1] - v[0]) / (t[1] - t[0])).abs())
         .fold(0.0, f64::max);
-    if let (Some(theta), true) = (record.column("theta"), both_ways && slope < MAX_RAMP_RATE) {
-        let commanded: Vec<f64> = u.iter().map(|v| v * amp_gain / resistance).collect();
-        let analyse = |th: &[f64]| {
-            breakaway(th, &commanded, MOTION_THRESHOLD).map(|b| {
-                json!({"current_positive_a": b.current_positive, "current_negative_a": b.current_negative,
-                       "breakaway_current_a": b.current, "bias_a": -b.offset, "static_torque_n_m": kt * b.current})
-            })
-        };
-        if let Some(measured) = analyse(theta) {
-            let index = measured_names
-                .iter()
-                .position(|m| *m == "theta")
-                .expect("present");
-            breakaway_json =
-                Some(json!({"measured": measured, "model": analyse(&simulated[index])}));
-        }
+    let angle = ["theta", "theta_meas"]
+        .into_iter()
+        .find(|s| e.signals.contains(s))?;
+    if e.kind != Loop::Open || !both_ways || slope >= MAX_RAMP_RATE {
+        return None;
     }
-    // A breakaway ramp measures the current-loop bias directly (thesis eq. 2.2): a clear bias
-    // seeds the fit, which then looks for what else is off.
-    let mut base = assignments.to_vec();
-    let mut seeded: Vec<Value> = Vec::new();
-    if let Some(b) = &breakaway_json {
-        let bias = b["measured"]["bias_a"].as_f64().unwrap_or(0.0)
-            - b["model"]["bias_a"].as_f64().unwrap_or(0.0);
-        let i_c = b["measured"]["breakaway_current_a"]
-            .as_f64()
-            .unwrap_or(f64::INFINITY);
-        if bias.abs() > 0.02 && bias.abs() > 0.05 * i_c {
-            let value = params.current_bias + bias;
-            base.push(("current.bias".to_string(), value));
-            seeded.push(json!({"effect": "parameter", "name": "current.bias", "value": value,
-                "baseline": params.current_bias, "source": "breakaway analysis (thesis eq. 2.2)",
-                "cause": "a current-loop bias: an offset current at standstill (thesis Fig. 2.11)"}));
-        }
+    let commanded: Vec<f64> = u
+        .iter()
+        .map(|v| v * params.amp_gain / params.resistance)
+        .collect();
+    let analyse = |th: &[f64]| {
+        breakaway(th, &commanded, MOTION_THRESHOLD).map(|b| {
+            json!({"current_positive_a": b.current_positive, "current_negative_a": b.current_negative,
+                   "breakaway_current_a": b.current, "bias_a": -b.offset, "static_torque_n_m": params.kt * b.current})
+        })
+    };
+    let index = e.signals.iter().position(|s| *s == angle)?;
+    let measured = analyse(e.measured(angle))?;
+    Some(json!({"signal": angle, "measured": measured, "model": analyse(&simulated[index])}))
+}
+
+/// A clear bias in a breakaway (thesis eq. 2.2) seeds the fit, which then looks for what else is
+/// off; returns the seeded bias (A).
+fn seeded_bias(breakaway: &Value, params: &DriveParams) -> Option<f64> {
+    let bias = breakaway["measured"]["bias_a"].as_f64()? - breakaway["model"]["bias_a"].as_f64()?;
+    let i_c = breakaway["measured"]["breakaway_current_a"].as_f64()?;
+    (bias.abs() > 0.02 && bias.abs() > 0.05 * i_c).then_some(params.current_bias + bias)
+}
+
+/// Replays of every experiment with `assignments`.
+fn replay_all(
+    experiments: &[Experiment],
+    rig: &Rig,
+    assignments: &[(String, f64)],
+) -> Result<Vec<Vec<Vec<f64>>>, String> {
+    experiments
+        .iter()
+        .map(|e| e.replay(rig, assignments))
+        .collect()
+}
+
+/// Diagnose time records; returns the JSON object.
+pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
+    let params = crate::models::plant_params(job.plant)?;
+    let experiments: Vec<Experiment> = job
+        .records
+        .iter()
+        .map(|p| Experiment::read(p))
+        .collect::<Result<_, _>>()?;
+    let held_out = job.validate.map(Experiment::read).transpose()?;
+    let plant_fmu = Fmu::load(&job.fmu_dir.join("GimbalAzimuthPlant.fmu"))?;
+    let closed = experiments
+        .iter()
+        .chain(held_out.iter())
+        .any(|e| e.kind == Loop::Closed);
+    let controller_fmu = if closed {
+        Some(Fmu::load(&job.fmu_dir.join("GimbalRateController.fmu"))?)
+    } else {
+        None
+    };
+    let rig = Rig {
+        plant: &plant_fmu,
+        controller: controller_fmu.as_ref(),
+        controller_settings: job.controller,
+    };
+    let baseline = replay_all(&experiments, &rig, job.plant)?;
+    let breakaways: Vec<Option<Value>> = experiments
+        .iter()
+        .zip(&baseline)
+        .map(|(e, sim)| breakaway_json(e, sim, &params))
+        .collect();
+
+    let mut base = job.plant.to_vec();
+    let mut seeded_params = params;
+    let seed = breakaways
+        .iter()
+        .flatten()
+        .find_map(|b| seeded_bias(b, &params));
+    if let Some(bias) = seed {
+        base.push(("current.bias".to_string(), bias));
+        seeded_params.current_bias = bias;
     }
-    eprintln!("fitting the plant FMU to the record (repeated replays)...");
-    let cost = crate::record_fit::replay_cost(&fmu, &record, u, &measured_names, replay);
-    let mut seeded_params = *params;
-    for (name, value) in &base[assignments.len()..] {
-        seeded_params.set(name, *value).map_err(|e| e.to_string())?;
-    }
-    let findings = crate::record_fit::search(
-        &base,
-        &seeded_params,
-        record.time.len() * measured_names.len(),
-        crate::record_fit::noise_floor(&record, &measured_names),
+    let vocabulary = vocabulary(&seeded_params, &experiments);
+    let cost = |extra: &[(String, f64)]| -> Result<f64, String> {
+        let mut a = base.clone();
+        a.extend_from_slice(extra);
+        experiments
+            .iter()
+            .map(|e| e.replay(&rig, &a).map(|sim| e.cost(&sim)))
+            .sum()
+    };
+    let samples: usize = experiments.iter().map(Experiment::residuals).sum();
+    let noise: f64 = experiments.iter().map(Experiment::noise_floor).sum();
+    eprintln!(
+        "fitting the plant FMU to {} record(s): {} candidate effects, repeated replays on {} threads...",
+        experiments.len(),
+        vocabulary.candidates.len(),
+        rayon::current_num_threads()
+    );
+    let fit = timefit::search(
+        &vocabulary.candidates,
         &cost,
+        samples,
+        noise,
+        &Settings::default(),
     )?;
     let mut extended_assignments = base.clone();
-    extended_assignments.extend(findings.iter().map(|f| (f.name.to_string(), f.value)));
-    let extended = replay(&fmu, &extended_assignments, &record, u)?;
-    let mut extended_signals = Map::new();
-    for (name, sim) in measured_names.iter().zip(&extended) {
-        let (n, fit) = nrmse(record.column(name).expect("listed"), sim);
-        extended_signals.insert(name.to_string(), json!({"nrmse": n, "fit_percent": fit}));
+    extended_assignments.extend(fit.assignments());
+    let extended = replay_all(&experiments, &rig, &extended_assignments)?;
+
+    let refined_bias = fit.assignments().iter().any(|(n, _)| n == "current.bias");
+    let mut findings: Vec<Value> = Vec::new();
+    if let (Some(bias), false) = (seed, refined_bias) {
+        findings.push(
+            json!({"effect": "parameter", "name": "current.bias", "value": bias,
+            "baseline": params.current_bias, "source": "breakaway analysis (thesis eq. 2.2)",
+            "cause": "a current-loop bias: an offset current at standstill (thesis Fig. 2.11)"}),
+        );
     }
-    // The fit refines a seeded bias; report it once, against the user's baseline.
-    let refined_bias = findings.iter().any(|f| f.name == "current.bias");
-    let findings_json: Vec<Value> = seeded
-        .into_iter()
-        .filter(|_| !refined_bias)
-        .chain(findings.iter().map(|f| {
-            let baseline = if f.name == "current.bias" {
-                params.current_bias
-            } else {
-                f.baseline
-            };
-            json!({"effect": "parameter", "name": f.name, "value": f.value, "baseline": baseline,
-                   "cause": f.cause, "delta_bic": f.delta_bic, "source": "fit"})
-        }))
+    for f in &fit.findings {
+        let mut v = finding_json(
+            vocabulary.meanings[f.candidate],
+            &f.assignments,
+            &params,
+            f.delta_bic,
+        );
+        v["source"] = json!("fit");
+        findings.push(v);
+    }
+
+    let records: Vec<Value> = experiments
+        .iter()
+        .zip(&baseline)
+        .zip(&extended)
+        .zip(&breakaways)
+        .map(|(((e, b), x), brk)| {
+            let mut r = record_json(e, b, x);
+            if let Some(brk) = brk {
+                r["breakaway"] = brk.clone();
+            }
+            r
+        })
+        .collect();
+    let in_sample = gain_json(&records);
+    let validation = match &held_out {
+        Some(e) => {
+            let b = e.replay(&rig, job.plant)?;
+            let x = e.replay(&rig, &extended_assignments)?;
+            Some((record_json(e, &b, &x), b, x))
+        }
+        None => None,
+    };
+    if let Some(path) = job.write_params {
+        ssp::write_ssv(
+            path,
+            "GimbalAzimuthPlant",
+            &ssp::plant_values(&extended_assignments),
+        )?;
+    }
+    if let Some(path) = job.plot {
+        let mut shown: Vec<Shown> = experiments
+            .iter()
+            .zip(&baseline)
+            .zip(&extended)
+            .map(|((experiment, baseline), extended)| Shown {
+                experiment,
+                baseline,
+                extended,
+                held_out: false,
+            })
+            .collect();
+        if let (Some(experiment), Some((_, baseline, extended))) = (&held_out, &validation) {
+            shown.push(Shown {
+                experiment,
+                baseline,
+                extended,
+                held_out: true,
+            });
+        }
+        draw(path, &shown)?;
+    }
+    let calibrated: Map<String, Value> = extended_assignments
+        .iter()
+        .map(|(n, v)| (n.clone(), json!(v)))
         .collect();
     let mut result = json!({
         "kind": "time",
-        "file": path.display().to_string(),
-        "points": record.time.len(),
-        "duration_s": record.time[record.time.len() - 1] - record.time[0],
-        "signals": signals,
-        "findings": findings_json,
-        "extended": extended_signals,
+        "records": records,
+        "findings": findings,
+        "calibrated_parameters": calibrated,
+        "gain": {"in_sample": in_sample},
+        "noise_floor_cost": noise,
+        "cost": {"baseline": fit.baseline_cost, "extended": fit.cost},
     });
-    if let Some(b) = breakaway_json {
-        result["breakaway"] = b;
+    if let Some((v, _, _)) = validation {
+        result["gain"]["held_out"] = gain_json(std::slice::from_ref(&v));
+        result["validation"] = v;
     }
     Ok(result)
 }
 
+fn record_json(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -> Value {
+    let t = &e.record.time;
+    json!({
+        "file": e.path.display().to_string(),
+        "loop": if e.kind == Loop::Open { "open" } else { "closed" },
+        "points": t.len(),
+        "duration_s": t[t.len() - 1] - t[0],
+        "signals": signals_json(e, baseline),
+        "extended": signals_json(e, extended),
+    })
+}
+
+/// Mean fit % over the records' signals, baseline and extended, and the difference.
+fn gain_json(records: &[Value]) -> Value {
+    let mean = |key: &str| {
+        records.iter().map(|r| mean_fit(&r[key])).sum::<f64>() / records.len().max(1) as f64
+    };
+    let (before, after) = (mean("signals"), mean("extended"));
+    json!({"baseline_fit_percent": before, "extended_fit_percent": after, "gain_points": after - before})
+}
+
+/// One record on the plot.
+struct Shown<'a> {
+    experiment: &'a Experiment,
+    baseline: &'a [Vec<f64>],
+    extended: &'a [Vec<f64>],
+    held_out: bool,
+}
+
+/// Measured, baseline and extended responses, a panel per signal and record.
+fn draw(path: &Path, shown: &[Shown]) -> Result<(), String> {
+    let labels: Vec<String> = shown
+        .iter()
+        .flat_map(|s| {
+            let file = s
+                .experiment
+                .path
+                .file_name()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+            let held = if s.held_out { ", held out" } else { "" };
+            s.experiment
+                .signals
+                .iter()
+                .map(move |name| format!("{name} ({file}{held})"))
+        })
+        .collect();
+    let mut panels = Vec::new();
+    let mut label = labels.iter();
+    for s in shown {
+        let e = s.experiment;
+        let pts = |y: &[f64]| {
+            e.record
+                .time
+                .iter()
+                .copied()
+                .zip(y.iter().copied())
+                .collect()
+        };
+        for (k, name) in e.signals.iter().enumerate() {
+            panels.push(Panel {
+                y_label: label.next().expect("one per signal"),
+                series: vec![
+                    Series {
+                        label: "measured",
+                        points: pts(e.measured(name)),
+                    },
+                    Series {
+                        label: "baseline model",
+                        points: pts(&s.baseline[k]),
+                    },
+                    Series {
+                        label: "extended model",
+                        points: pts(&s.extended[k]),
+                    },
+                ],
+                log_x: false,
+            });
+        }
+    }
+    plot::panels(path, "Measured against the model", "time (s)", &panels)
+}
+
 /// The human-readable report.
 pub fn report(v: &Value) -> String {
+    let mut out = String::new();
+    let records = v["records"].as_array().cloned().unwrap_or_default();
+    for r in records.iter().chain(v.get("validation")) {
+        out += &record_report(r, v.get("validation") == Some(r));
+    }
+    let findings = v["findings"].as_array().cloned().unwrap_or_default();
+    if findings.is_empty() {
+        out += "  findings: none, the model explains the records to their noise\n";
+    }
+    for f in &findings {
+        out += &if f["effect"] == "parameter" {
+            format!(
+                "  finding: {} = {:.5} (baseline {:.5}): {}\n",
+                f["name"].as_str().unwrap_or(""),
+                f["value"].as_f64().unwrap_or(f64::NAN),
+                f["baseline"].as_f64().unwrap_or(f64::NAN),
+                f["cause"].as_str().unwrap_or("")
+            )
+        } else {
+            format!(
+                "  finding: {} {}: {}\n",
+                f["effect"].as_str().unwrap_or(""),
+                f["params"],
+                f["cause"].as_str().unwrap_or("")
+            )
+        };
+    }
+    let gain = |g: &Value, what: &str| {
+        format!(
+            "  gain {what}: mean fit {:.1} % -> {:.1} % ({:+.1} points)\n",
+            g["baseline_fit_percent"].as_f64().unwrap_or(f64::NAN),
+            g["extended_fit_percent"].as_f64().unwrap_or(f64::NAN),
+            g["gain_points"].as_f64().unwrap_or(f64::NAN)
+        )
+    };
+    out += &gain(&v["gain"]["in_sample"], "in-sample ");
+    if !v["gain"]["held_out"].is_null() {
+        out += &gain(&v["gain"]["held_out"], "held-out  ");
+    }
+    out
+}
+
+fn record_report(r: &Value, held_out: bool) -> String {
     let mut out = format!(
-        "{} (time record, {} samples, {:.2} s), replayed through the plant FMU\n",
-        v["file"].as_str().unwrap_or(""),
-        v["points"],
-        v["duration_s"].as_f64().unwrap_or(f64::NAN)
+        "{} ({}-loop time record{}, {} samples, {:.2} s), replayed through the FMUs\n",
+        r["file"].as_str().unwrap_or(""),
+        r["loop"].as_str().unwrap_or(""),
+        if held_out {
+            ", held out of the fit"
+        } else {
+            ""
+        },
+        r["points"],
+        r["duration_s"].as_f64().unwrap_or(f64::NAN)
     );
-    if let Some(signals) = v["signals"].as_object() {
+    if let Some(signals) = r["signals"].as_object() {
         for (name, s) in signals {
             out += &format!(
-                "  {name:11}  fit {:6.1} %  NRMSE {:.3}  worst at {:.3} s, 80 % of the error in [{:.3}, {:.3}] s\n",
+                "  {name:11} fit {:6.1} % -> {:6.1} % extended   (baseline NRMSE {:.3}, worst at {:.3} s, 80 % of the error in [{:.3}, {:.3}] s)\n",
                 s["fit_percent"].as_f64().unwrap_or(f64::NAN),
+                r["extended"][name]["fit_percent"].as_f64().unwrap_or(f64::NAN),
                 s["nrmse"].as_f64().unwrap_or(f64::NAN),
                 s["worst_time_s"].as_f64().unwrap_or(f64::NAN),
                 s["error_window_s"][0].as_f64().unwrap_or(f64::NAN),
@@ -232,28 +459,7 @@ pub fn report(v: &Value) -> String {
             );
         }
     }
-    let findings = v["findings"].as_array().cloned().unwrap_or_default();
-    if findings.is_empty() {
-        out += "  findings     none: the model explains the record to its noise\n";
-    }
-    for f in &findings {
-        out += &format!(
-            "  finding: {} = {:.5} (baseline {:.5}): {}\n",
-            f["name"].as_str().unwrap_or(""),
-            f["value"].as_f64().unwrap_or(f64::NAN),
-            f["baseline"].as_f64().unwrap_or(f64::NAN),
-            f["cause"].as_str().unwrap_or("")
-        );
-    }
-    if let Some(ext) = v["extended"].as_object() {
-        for (name, s) in ext {
-            out += &format!(
-                "  extended {name:11} fit {:6.1} %\n",
-                s["fit_percent"].as_f64().unwrap_or(f64::NAN)
-            );
-        }
-    }
-    if let Some(b) = v.get("breakaway") {
+    if let Some(b) = r.get("breakaway") {
         for (label, x) in [("measured", &b["measured"]), ("model", &b["model"])] {
             if x.is_null() {
                 continue;

@@ -70,6 +70,23 @@ pub fn parameter_set(name: &str, parameters: &[(String, Value)]) -> String {
     document(w)
 }
 
+/// Plant parameter values as SSP values: the `*enabled` switches as booleans, the rest real.
+pub fn plant_values(assignments: &[(String, f64)]) -> Vec<(String, Value)> {
+    assignments
+        .iter()
+        .map(|(n, x)| {
+            let value = if n.ends_with("enabled") {
+                Value::Boolean(*x != 0.0)
+            } else if n == "encoder.counts_per_rev" {
+                Value::Integer(x.round() as i32)
+            } else {
+                Value::Real(*x)
+            };
+            (n.clone(), value)
+        })
+        .collect()
+}
+
 /// Write a parameter set to `path`.
 pub fn write_ssv(path: &Path, name: &str, parameters: &[(String, Value)]) -> Result<(), String> {
     std::fs::write(path, parameter_set(name, parameters))

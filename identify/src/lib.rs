@@ -1,10 +1,12 @@
-//! Diagnosis from measured frequency responses: what the simulation gets wrong, named.
+//! Diagnosis from measurements: what the simulation gets wrong, named.
 //!
-//! [`frf`] reads and writes response files, [`effects`] is the vocabulary of effects, and
-//! [`diagnose`] fits them to the measured-over-model residual, keeping only what the data
-//! support.
+//! Frequency responses: [`frf`] reads and writes response files, [`effects`] is the vocabulary of
+//! effects, and [`diagnose`] fits them to the measured-over-model residual, keeping only what the
+//! data support. Time records: [`record`] reads them and measures fit, and [`timefit`] names
+//! effects by fitting a simulation to them through a cost function it knows nothing about.
 
 pub mod diagnose;
 pub mod effects;
 pub mod frf;
 pub mod record;
+pub mod timefit;

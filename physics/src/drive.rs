@@ -158,6 +158,9 @@ struct Prepared {
 pub struct DriveOutputs {
     /// Load angle (rad).
     pub theta: f64,
+    /// The encoder's angle reading (rad): the load angle after the `extension.backlash` play
+    /// and the quantisation to counts (not delayed: `extension.delay` is the rate path's).
+    pub theta_meas: f64,
     /// True load rate (rad/s).
     pub omega: f64,
     /// Encoder rate after differentiation and the low-pass (rad/s).
@@ -189,6 +192,9 @@ pub struct Drive {
     elapsed: f64,
     /// Past measured rates, for `extension.delay`.
     delay: DelayLine,
+    /// Angle of the encoder shaft (rad): the load angle, or behind it by up to half the
+    /// `extension.backlash` play.
+    encoder_angle: f64,
 }
 
 impl Default for Drive {
@@ -207,6 +213,7 @@ impl Drive {
             prepared: None,
             elapsed: 0.0,
             delay: DelayLine::default(),
+            encoder_angle: 0.0,
         }
     }
 
@@ -230,16 +237,28 @@ impl Drive {
     pub fn set_state(&mut self, x: [f64; N_STATES], motion: Motion) {
         self.x = State::from(x);
         self.motion = motion;
+        self.encoder_angle = self.x[TH];
     }
 
-    /// Time simulated and the stored history of the measurement delay, for saving the state.
-    pub fn delay_state(&self) -> (f64, Vec<(f64, f64)>) {
-        (self.elapsed, self.delay.samples().collect())
+    /// What the measurement remembers beyond the state vector, for saving the state: the time
+    /// simulated, the encoder shaft angle (rad) and the history of the measurement delay.
+    pub fn measurement_memory(&self) -> (f64, f64, Vec<(f64, f64)>) {
+        (
+            self.elapsed,
+            self.encoder_angle,
+            self.delay.samples().collect(),
+        )
     }
 
-    /// Restore what [`Drive::delay_state`] returned (after [`Drive::prepare`]).
-    pub fn set_delay_state(&mut self, elapsed: f64, samples: &[(f64, f64)]) {
+    /// Restore what [`Drive::measurement_memory`] returned (after [`Drive::set_state`]).
+    pub fn set_measurement_memory(
+        &mut self,
+        elapsed: f64,
+        encoder_angle: f64,
+        samples: &[(f64, f64)],
+    ) {
         self.elapsed = elapsed;
+        self.encoder_angle = encoder_angle;
         self.delay.set_samples(samples.iter().copied());
     }
 
@@ -262,6 +281,7 @@ impl Drive {
             measured_row: measured_rate_row(&self.params),
         });
         self.delay = DelayLine::new(self.params.extension.delay, MAX_SUBSTEP / 2.0);
+        self.encoder_angle = self.x[TH];
         Ok(())
     }
 
@@ -271,13 +291,23 @@ impl Drive {
         (p.amp_gain * u_cmd + p.resistance * p.current_bias).clamp(-p.bus_voltage, p.bus_voltage)
     }
 
+    /// Where the encoder shaft is once the load is at the current angle: it follows the load
+    /// only when the load pushes it across the play.
+    fn followed_encoder_angle(&self) -> f64 {
+        let half = 0.5 * self.params.extension.backlash;
+        self.encoder_angle
+            .clamp(self.x[TH] - half, self.x[TH] + half)
+    }
+
+    /// The encoder's reading (rad): the shaft angle after the play, quantised to counts.
     fn quantised_angle(&self) -> f64 {
+        let angle = self.followed_encoder_angle();
         let counts = self.params.encoder_counts_per_rev;
         if counts == 0 {
-            return self.x[TH];
+            return angle;
         }
         let quantum = std::f64::consts::TAU / counts as f64;
-        (self.x[TH] / quantum).floor() * quantum
+        (angle / quantum).floor() * quantum
     }
 
     fn inputs(&self, v: f64, tau_ext: f64, motion: Motion) -> Inputs {
@@ -303,6 +333,7 @@ impl Drive {
         self.cache_propagators(dt);
         let v = self.winding_voltage(u_cmd);
         for _ in 0..substeps as u64 {
+            self.encoder_angle = self.followed_encoder_angle();
             self.substep(v, tau_ext, dt);
             self.elapsed += dt;
             if self.delay.delay() > 0.0 {
@@ -494,6 +525,7 @@ impl Drive {
         };
         DriveOutputs {
             theta: x[TH],
+            theta_meas: self.quantised_angle(),
             omega: x[W],
             omega_meas: self
                 .delay

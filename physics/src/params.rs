@@ -45,6 +45,10 @@ pub struct Extension {
     pub lag_freq: f64,
     /// Pure delay of the measured rate (s); 0 for none.
     pub delay: f64,
+    /// Full width of the play between the load and the encoder (rad); 0 for none. The encoder
+    /// shaft stays put until the load has crossed the gap, so the measured angle and rate lag
+    /// at every reversal.
+    pub backlash: f64,
 }
 
 /// Every physical parameter of the drive.
@@ -118,6 +122,7 @@ impl Default for DriveParams {
                 lag_enabled: false,
                 lag_freq: 100.0,
                 delay: 0.0,
+                backlash: 0.0,
             },
         }
     }
@@ -209,6 +214,7 @@ impl DriveParams {
         "extension.lag_enabled",
         "extension.lag_freq",
         "extension.delay",
+        "extension.backlash",
     ];
 
     /// The real-valued parameter called `name`.
@@ -237,6 +243,7 @@ impl DriveParams {
             "extension.mode_damping" => &mut self.extension.mode_damping,
             "extension.lag_freq" => &mut self.extension.lag_freq,
             "extension.delay" => &mut self.extension.delay,
+            "extension.backlash" => &mut self.extension.backlash,
             _ => return None,
         })
     }
@@ -407,6 +414,12 @@ impl DriveParams {
             x.delay,
             (0.0..=1.0).contains(&x.delay),
             "in [0, 1] s",
+        )?;
+        require(
+            "extension.backlash",
+            x.backlash,
+            (0.0..=0.1).contains(&x.backlash),
+            "in [0, 0.1] rad",
         )?;
         Ok(())
     }

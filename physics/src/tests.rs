@@ -423,3 +423,45 @@ fn measurement_delay_shifts_the_measured_rate_only() {
         }
     }
 }
+
+#[test]
+fn backlash_holds_the_encoder_until_the_load_crosses_the_play() {
+    let mut p = DriveParams::default();
+    p.static_friction = 0.0;
+    p.coulomb_friction = 0.0;
+    p.extension.backlash = 4e-3;
+    let mut drive = prepared(p);
+    let run = |u: f64, steps: usize, drive: &mut Drive| {
+        for _ in 0..steps {
+            drive.step(u, 0.0, 1e-3).unwrap();
+        }
+        drive.outputs(u, 0.0)
+    };
+    // Forward: the encoder trails the load by half the play.
+    let forward = run(0.5, 300, &mut drive);
+    assert!(forward.theta > 0.02, "{forward:?}");
+    assert!(
+        (forward.theta - forward.theta_meas - 2e-3).abs() < 1e-9,
+        "{forward:?}"
+    );
+    // Reversing: the reading stays put while the load crosses the gap, then trails on the
+    // other side.
+    let mut held = drive.outputs(0.0, 0.0).theta_meas;
+    let mut crossed = false;
+    for _ in 0..3000 {
+        let out = run(-0.5, 1, &mut drive);
+        if !crossed {
+            crossed = out.theta_meas < held - 1e-12;
+            if !crossed {
+                assert!(out.theta >= held - 2e-3 - 1e-9, "{out:?}");
+            }
+        }
+        held = held.min(out.theta_meas);
+    }
+    let back = drive.outputs(-0.5, 0.0);
+    assert!(crossed);
+    assert!(
+        (back.theta_meas - back.theta - 2e-3).abs() < 1e-9,
+        "{back:?}"
+    );
+}

@@ -69,8 +69,9 @@ impl FmuModel for PlantFmu {
         out.f64s(&x);
         out.u8(motion.code());
         out.bool(self.prepared);
-        let (elapsed, samples) = self.drive.delay_state();
+        let (elapsed, encoder_angle, samples) = self.drive.measurement_memory();
         out.f64(elapsed);
+        out.f64(encoder_angle);
         out.i32(samples.len() as i32);
         for (t, v) in samples {
             out.f64(t);
@@ -91,6 +92,7 @@ impl FmuModel for PlantFmu {
         }
         self.drive.set_state(x, motion);
         let elapsed = input.f64("elapsed time")?;
+        let encoder_angle = input.f64("encoder angle")?;
         let count = input.i32("delay history length")?;
         if count < 0 || count as usize > input.remaining() / 16 {
             return Err(StateError::Invalid("delay history length"));
@@ -99,7 +101,8 @@ impl FmuModel for PlantFmu {
         for _ in 0..count {
             samples.push((input.f64("delay history")?, input.f64("delay history")?));
         }
-        self.drive.set_delay_state(elapsed, &samples);
+        self.drive
+            .set_measurement_memory(elapsed, encoder_angle, &samples);
         Ok(())
     }
 }

@@ -15,7 +15,7 @@ fn out(m: &PlantFmu) -> DriveOutputs {
 }
 
 /// Every variable of the plant FMU.
-pub static VARIABLES: [Variable<PlantFmu>; 46] = [
+pub static VARIABLES: [Variable<PlantFmu>; 48] = [
     // Inputs
     V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
         .unit("V", None)
@@ -25,6 +25,8 @@ pub static VARIABLES: [Variable<PlantFmu>; 46] = [
         .set_real(|m, v| m.tau_ext = v),
     // Outputs
     V::real("theta", Output, "Load angle about the azimuth axis (rad)", |m| out(m).theta)
+        .unit("rad", Some("deg")),
+    V::real("theta_meas", Output, "Encoder angle reading: the load angle after the extension.backlash play and the quantisation to counts (rad)", |m| out(m).theta_meas)
         .unit("rad", Some("deg")),
     V::real("omega", Output, "True load rate (rad/s)", |m| out(m).omega)
         .unit("rad/s", Some("deg/s")),
@@ -141,6 +143,11 @@ pub static VARIABLES: [Variable<PlantFmu>; 46] = [
         .min(0.0)
         .max(1.0)
         .set_real(|m, v| m.drive.params_mut().extension.delay = v),
+    V::real("extension.backlash", Parameter, "Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)", |m| m.drive.params().extension.backlash)
+        .unit("rad", Some("deg"))
+        .min(0.0)
+        .max(0.1)
+        .set_real(|m, v| m.drive.params_mut().extension.backlash = v),
     // Calculated parameters: the thesis's headline numbers for the chosen parameters
     V::real("motor.max_current", Calculated, "Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)", |m| m.drive.params().max_current())
         .unit("A", None),

@@ -1,0 +1,457 @@
+//! Naming what a time record shows: a simulation is fitted to measured records by repeated runs,
+//! over a vocabulary of candidate effects, each a few bounded coordinates. The search is greedy:
+//! every candidate is fitted on top of what is already kept (in parallel, one candidate per
+//! core), the best is kept only when the Bayesian information criterion falls by more than
+//! [`Settings::bic_margin`] and it removes a real share of the error above the noise, and the
+//! kept effects are then refined together. Knows nothing of the model behind the cost.
+
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
+
+/// One coordinate of a candidate, in the space it is searched in (for example the log of a factor
+/// on a baseline value).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axis {
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// Where the search starts (the value meaning "as the baseline").
+    pub start: f64,
+}
+
+/// Assignments `(name, value)` applied on top of the baseline.
+pub type Assignments = Vec<(String, f64)>;
+
+/// Coordinates to assignments.
+pub type AssignFn<'a> = dyn Fn(&[f64]) -> Assignments + Sync + 'a;
+
+/// A candidate effect: its coordinates and the assignments they stand for.
+pub struct Candidate<'a> {
+    /// Name of the effect (a parameter name or an effect of the vocabulary).
+    pub name: String,
+    /// The searched coordinates.
+    pub axes: Vec<Axis>,
+    /// The assignments for coordinates `x` (one per axis).
+    pub assign: Box<AssignFn<'a>>,
+}
+
+/// Normalised squared error of the simulation with extra assignments (lower is better).
+pub type Cost<'a> = dyn Fn(&[(String, f64)]) -> Result<f64, String> + Sync + 'a;
+
+/// How hard the search looks and what it demands of a finding.
+#[derive(Clone, Copy, Debug)]
+pub struct Settings {
+    /// Evidence a finding must bring: ΔBIC below minus this.
+    pub bic_margin: f64,
+    /// Share of the error above the noise floor a finding must remove.
+    pub min_improvement: f64,
+    /// At most this many findings.
+    pub max_findings: usize,
+    /// Points of the coarse scan of an axis before the golden-section search.
+    pub grid: usize,
+    /// Golden-section iterations on the bracket the scan found.
+    pub iterations: usize,
+    /// Leading candidates of a round that are refined jointly with the kept effects.
+    pub joint: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            bic_margin: 10.0,
+            min_improvement: 0.2,
+            max_findings: 3,
+            grid: 7,
+            iterations: 10,
+            joint: 3,
+        }
+    }
+}
+
+/// A kept effect.
+#[derive(Clone, Debug)]
+pub struct Finding {
+    /// Index into the candidate list.
+    pub candidate: usize,
+    /// Fitted coordinates.
+    pub x: Vec<f64>,
+    /// The assignments they stand for.
+    pub assignments: Assignments,
+    /// The BIC change when it was kept (negative).
+    pub delta_bic: f64,
+}
+
+/// The outcome of [`search`].
+#[derive(Clone, Debug)]
+pub struct Fit {
+    /// Kept effects, in the order found, with their jointly refined values.
+    pub findings: Vec<Finding>,
+    /// Cost of the baseline.
+    pub baseline_cost: f64,
+    /// Cost with every finding applied.
+    pub cost: f64,
+}
+
+impl Fit {
+    /// Every finding's assignments, in order.
+    pub fn assignments(&self) -> Assignments {
+        findings_assignments(&self.findings)
+    }
+}
+
+/// Minimum of `f` on `[lo, hi]`: golden-section search.
+fn golden(
+    f: &mut dyn FnMut(f64) -> Result<f64, String>,
+    mut lo: f64,
+    mut hi: f64,
+    iterations: usize,
+) -> Result<(f64, f64), String> {
+    let ratio = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+    let (mut fa, mut fb) = (f(a)?, f(b)?);
+    for _ in 0..iterations {
+        if fa < fb {
+            hi = b;
+            (b, fb) = (a, fa);
+            a = hi - ratio * (hi - lo);
+            fa = f(a)?;
+        } else {
+            lo = a;
+            (a, fa) = (b, fb);
+            b = lo + ratio * (hi - lo);
+            fb = f(b)?;
+        }
+    }
+    Ok(if fa < fb { (a, fa) } else { (b, fb) })
+}
+
+/// Minimum of `f` on `[lo, hi]`: a coarse scan of `grid` points (so a cost with several dips is
+/// not trapped in the wrong one), then golden section between the best point's neighbours.
+fn scan_then_golden(
+    f: &mut dyn FnMut(f64) -> Result<f64, String>,
+    lo: f64,
+    hi: f64,
+    settings: &Settings,
+    (start, at_start): (f64, f64),
+) -> Result<(f64, f64), String> {
+    let n = settings.grid.max(3);
+    let step = (hi - lo) / (n - 1) as f64;
+    let mut best = (lo, f64::INFINITY, 0);
+    for k in 0..n {
+        let x = lo + step * k as f64;
+        let c = f(x)?;
+        if c < best.1 {
+            best = (x, c, k);
+        }
+    }
+    // Nowhere better than where it started: the effect does not show in the data.
+    if best.1 >= at_start {
+        return Ok((start, at_start));
+    }
+    let a = lo + step * best.2.saturating_sub(1) as f64;
+    let b = (lo + step * (best.2 + 1) as f64).min(hi);
+    let (x, c) = golden(f, a, b, settings.iterations)?;
+    Ok(if c < best.1 { (x, c) } else { (best.0, best.1) })
+}
+
+/// Coordinate-wise minimisation of one candidate on top of `kept`, from its axes' starts, each
+/// axis scanned whole and then searched by golden section; two passes when there is more than
+/// one axis.
+fn minimise(
+    candidate: &Candidate,
+    kept: &[(String, f64)],
+    cost: &Cost,
+    settings: &Settings,
+) -> Result<(Vec<f64>, f64), String> {
+    let with = |x: &[f64]| {
+        let mut a = kept.to_vec();
+        a.extend((candidate.assign)(x));
+        cost(&a)
+    };
+    let mut x: Vec<f64> = candidate.axes.iter().map(|a| a.start).collect();
+    let mut best = with(&x)?;
+    let passes = if candidate.axes.len() > 1 { 2 } else { 1 };
+    for _ in 0..passes {
+        for (j, axis) in candidate.axes.iter().enumerate() {
+            let mut along = |v: f64| {
+                let mut trial = x.clone();
+                trial[j] = v;
+                with(&trial)
+            };
+            let (v, c) = scan_then_golden(&mut along, axis.lo, axis.hi, settings, (x[j], best))?;
+            x[j] = v;
+            best = c;
+        }
+    }
+    Ok((x, best))
+}
+
+/// The greedy search over `candidates`; `samples` is the number of residuals behind the cost,
+/// `noise_floor` the cost a perfect model would leave (measurement noise alone).
+pub fn search(
+    candidates: &[Candidate],
+    cost: &Cost,
+    samples: usize,
+    noise_floor: f64,
+    settings: &Settings,
+) -> Result<Fit, String> {
+    let n = samples.max(1) as f64;
+    let floor = 1e-12 * n;
+    let bic = |c: f64| n * c.max(floor).ln();
+    let baseline_cost = cost(&[])?;
+    let mut current = baseline_cost;
+    let mut findings: Vec<Finding> = Vec::new();
+    let excess = |c: f64| (c - noise_floor).max(0.0);
+    while findings.len() < settings.max_findings && current > NOISE_MARGIN * noise_floor {
+        let kept = findings_assignments(&findings);
+        let open: Vec<usize> = (0..candidates.len())
+            .filter(|i| !findings.iter().any(|f| f.candidate == *i))
+            .collect();
+        let fitted: Vec<(usize, Vec<f64>, f64)> = open
+            .par_iter()
+            .map(|&i| minimise(&candidates[i], &kept, cost, settings).map(|(x, v)| (i, x, v)))
+            .collect::<Result<_, String>>()?;
+        let mut scored: Vec<(usize, Vec<f64>, f64)> = fitted;
+        scored.sort_by(|a, b| a.2.total_cmp(&b.2));
+        // Effects that trade off against one kept earlier only show once the kept ones may
+        // move too: the leading candidates are refined jointly with them before the choice.
+        let tried: Vec<(Vec<Finding>, f64)> = scored
+            .into_iter()
+            .take(if findings.is_empty() {
+                1
+            } else {
+                settings.joint
+            })
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|(i, x, _)| {
+                let mut tentative = findings.clone();
+                tentative.push(Finding {
+                    candidate: i,
+                    assignments: (candidates[i].assign)(&x),
+                    x,
+                    delta_bic: 0.0,
+                });
+                let refined = refine(candidates, &mut tentative, cost, settings)?;
+                Ok((tentative, refined))
+            })
+            .collect::<Result<_, String>>()?;
+        let best = tried.into_iter().min_by(|a, b| a.1.total_cmp(&b.1));
+        match best {
+            Some((mut tentative, c)) => {
+                let k = tentative.len() - 1;
+                let axes = candidates[tentative[k].candidate].axes.len() as f64;
+                let delta = bic(c) + axes * n.ln() - bic(current);
+                if delta < -settings.bic_margin
+                    && excess(c) < (1.0 - settings.min_improvement) * excess(current)
+                {
+                    tentative[k].delta_bic = delta;
+                    findings = tentative;
+                    current = c;
+                } else {
+                    break;
+                }
+            }
+            _ => break,
+        }
+    }
+    Ok(Fit {
+        cost: cost(&findings_assignments(&findings))?,
+        findings,
+        baseline_cost,
+    })
+}
+
+fn findings_assignments(findings: &[Finding]) -> Assignments {
+    findings
+        .iter()
+        .flat_map(|f| f.assignments.iter().cloned())
+        .collect()
+}
+
+/// Refit every kept effect together (Nelder-Mead over all their coordinates, from where the
+/// greedy search left them, kept inside the bounds): an effect kept early is corrected for the
+/// ones found after it, and effects that trade off against each other move along their ridge.
+fn refine(
+    candidates: &[Candidate],
+    findings: &mut [Finding],
+    cost: &Cost,
+    settings: &Settings,
+) -> Result<f64, String> {
+    let current = cost(&findings_assignments(findings))?;
+    if findings.len() < 2 {
+        return Ok(current);
+    }
+    let axes: Vec<Axis> = findings
+        .iter()
+        .flat_map(|f| candidates[f.candidate].axes.iter().copied())
+        .collect();
+    let x0: Vec<f64> = findings.iter().flat_map(|f| f.x.iter().copied()).collect();
+    let joint = Joint {
+        candidates,
+        findings,
+        axes: &axes,
+        cost,
+    };
+    let mut simplex = vec![x0.clone()];
+    for (j, a) in axes.iter().enumerate() {
+        let mut x = x0.clone();
+        let step = (a.hi - a.lo) / (settings.grid.max(3) - 1) as f64 / 2.0;
+        x[j] = if x[j] + step <= a.hi {
+            x[j] + step
+        } else {
+            x[j] - step
+        };
+        simplex.push(x);
+    }
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-6 * current.max(1e-300))
+        .map_err(|e| e.to_string())?;
+    let result = Executor::new(joint, solver)
+        .configure(|state| state.max_iters((REFINE_ITERATIONS_PER_AXIS * axes.len()) as u64))
+        .run()
+        .map_err(|e| e.to_string())?;
+    let state = result.state();
+    let (Some(x), value) = (state.get_best_param(), state.get_best_cost()) else {
+        return Ok(current);
+    };
+    if value >= current {
+        return Ok(current);
+    }
+    let x = clamp_to(&axes, x);
+    let mut offset = 0;
+    for f in findings.iter_mut() {
+        let k = candidates[f.candidate].axes.len();
+        f.x = x[offset..offset + k].to_vec();
+        f.assignments = (candidates[f.candidate].assign)(&f.x);
+        offset += k;
+    }
+    Ok(value)
+}
+
+/// The search stops once the cost is within this factor of the noise floor.
+const NOISE_MARGIN: f64 = 1.1;
+
+/// Nelder-Mead iterations allowed per refined coordinate.
+const REFINE_ITERATIONS_PER_AXIS: usize = 40;
+
+fn clamp_to(axes: &[Axis], x: &[f64]) -> Vec<f64> {
+    x.iter()
+        .zip(axes)
+        .map(|(v, a)| v.clamp(a.lo, a.hi))
+        .collect()
+}
+
+/// The kept effects' joint cost, as argmin sees it.
+struct Joint<'a, 'b> {
+    candidates: &'a [Candidate<'b>],
+    findings: &'a [Finding],
+    axes: &'a [Axis],
+    cost: &'a Cost<'b>,
+}
+
+impl CostFunction for Joint<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        let inside = clamp_to(self.axes, x);
+        // Outside the bounds the cost grows with the distance, so the simplex turns back.
+        let outside: f64 = x.iter().zip(&inside).map(|(a, b)| (a - b).abs()).sum();
+        let mut offset = 0;
+        let mut assignments = Assignments::new();
+        for f in self.findings {
+            let k = self.candidates[f.candidate].axes.len();
+            assignments.extend((self.candidates[f.candidate].assign)(
+                &inside[offset..offset + k],
+            ));
+            offset += k;
+        }
+        let c = (self.cost)(&assignments).map_err(argmin::core::Error::msg)?;
+        Ok(c * (1.0 + outside))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A toy "simulation": y = a·t + b·t² + noise-free, a and b to be found.
+    fn toy(truth: (f64, f64)) -> impl Fn(&[(String, f64)]) -> Result<f64, String> + Sync {
+        move |extra: &[(String, f64)]| {
+            let (mut a, mut b) = (1.0, 0.0);
+            for (name, v) in extra {
+                match name.as_str() {
+                    "a" => a = *v,
+                    "b" => b = *v,
+                    _ => return Err(format!("unknown {name}")),
+                }
+            }
+            Ok((0..200)
+                .map(|k| {
+                    let t = k as f64 * 0.01;
+                    let e = (a - truth.0) * t + (b - truth.1) * t * t;
+                    e * e
+                })
+                .sum::<f64>()
+                + 1e-3)
+        }
+    }
+
+    fn candidates() -> Vec<Candidate<'static>> {
+        vec![
+            Candidate {
+                name: "a".into(),
+                axes: vec![Axis {
+                    lo: 0.0,
+                    hi: 3.0,
+                    start: 1.0,
+                }],
+                assign: Box::new(|x| vec![("a".into(), x[0])]),
+            },
+            Candidate {
+                name: "b".into(),
+                axes: vec![Axis {
+                    lo: -2.0,
+                    hi: 2.0,
+                    start: 0.0,
+                }],
+                assign: Box::new(|x| vec![("b".into(), x[0])]),
+            },
+        ]
+    }
+
+    #[test]
+    fn finds_one_effect_and_nothing_more() {
+        let cost = toy((1.7, 0.0));
+        let fit = search(&candidates(), &cost, 200, 1e-3, &Settings::default()).unwrap();
+        assert_eq!(fit.findings.len(), 1, "{fit:?}");
+        assert_eq!(fit.findings[0].candidate, 0);
+        assert!((fit.findings[0].x[0] - 1.7).abs() < 1e-3, "{fit:?}");
+    }
+
+    #[test]
+    fn finds_two_effects_and_refines_the_first() {
+        let cost = toy((1.4, 0.8));
+        let fit = search(&candidates(), &cost, 200, 1e-3, &Settings::default()).unwrap();
+        assert_eq!(fit.findings.len(), 2, "{fit:?}");
+        let value = |name: &str| {
+            fit.assignments()
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, v)| *v)
+                .unwrap()
+        };
+        assert!((value("a") - 1.4).abs() < 0.02, "{fit:?}");
+        assert!((value("b") - 0.8).abs() < 0.02, "{fit:?}");
+    }
+
+    #[test]
+    fn the_baseline_itself_gives_nothing() {
+        let cost = toy((1.0, 0.0));
+        let fit = search(&candidates(), &cost, 200, 1e-3, &Settings::default()).unwrap();
+        assert!(fit.findings.is_empty(), "{fit:?}");
+    }
+}
