@@ -212,6 +212,7 @@ impl<'a> Slave<'a> {
             set_boolean: fmu.symbol("fmi2SetBoolean")?,
             do_step: fmu.symbol("fmi2DoStep")?,
         };
+        let debug_logging: fmi2SetDebugLoggingTYPE = fmu.symbol("fmi2SetDebugLogging")?;
         let instantiate: fmi2InstantiateTYPE = fmu.symbol("fmi2Instantiate")?;
         let instantiate = instantiate.ok_or("the FMU does not export fmi2Instantiate")?;
         let callbacks = Box::new(fmi2CallbackFunctions {
@@ -249,6 +250,25 @@ impl<'a> Slave<'a> {
             _callbacks: callbacks,
         };
         call(slave.api.free, "fmi2FreeInstance")?;
+        // loggingOn enables every category, logCalls too, which would format a message per call:
+        // keep warnings and errors only.
+        let debug_logging = debug_logging.ok_or("the FMU does not export fmi2SetDebugLogging")?;
+        let categories = [
+            c"logStatusWarning".as_ptr(),
+            c"logStatusError".as_ptr(),
+            c"logStatusFatal".as_ptr(),
+        ];
+        // SAFETY: a live component and an array of NUL-terminated category names.
+        unsafe {
+            slave.check(
+                debug_logging(slave.component, 0, 0, std::ptr::null()),
+                "fmi2SetDebugLogging",
+            )?;
+            slave.check(
+                debug_logging(slave.component, 1, categories.len(), categories.as_ptr()),
+                "fmi2SetDebugLogging",
+            )?;
+        }
         Ok(slave)
     }
 

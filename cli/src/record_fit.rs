@@ -71,6 +71,16 @@ pub struct Vocabulary<'a> {
     pub meanings: Vec<Meaning>,
 }
 
+/// An axis on the square root of a size from 0 to `max`: as fine at small sizes as it needs to be
+/// (0.5 ms of latency to a few percent) while 0, no effect, stays in range.
+fn root_axis(max: f64) -> Axis {
+    Axis {
+        lo: 0.0,
+        hi: max.sqrt(),
+        start: 0.0,
+    }
+}
+
 fn log_axis(lo: f64, hi: f64, start: f64) -> Axis {
     Axis {
         lo: lo.ln(),
@@ -128,24 +138,16 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
         push(
             &mut v,
             Structural::TimeDelay,
-            vec![Axis {
-                lo: 0.0,
-                hi: MAX_DELAY,
-                start: 0.0,
-            }],
-            |x| vec![("extension.delay".into(), x[0])],
+            vec![root_axis(MAX_DELAY)],
+            |x| vec![("extension.delay".into(), x[0] * x[0])],
         );
     }
     if sees(&["omega_meas", "theta_meas"]) && x.backlash == 0.0 {
         push(
             &mut v,
             Structural::Backlash,
-            vec![Axis {
-                lo: 0.0,
-                hi: MAX_BACKLASH,
-                start: 0.0,
-            }],
-            |x| vec![("extension.backlash".into(), x[0])],
+            vec![root_axis(MAX_BACKLASH)],
+            |x| vec![("extension.backlash".into(), x[0] * x[0])],
         );
     }
     if rate && !x.mode_enabled {
@@ -170,6 +172,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
                 log_axis(2.0, 100.0, 10.0),
                 log_axis(1.2, 100.0, 10.0),
                 log_axis(0.02, 1.0, 0.2),
+                log_axis(0.02, 1.0, 0.2),
             ],
             resonance_assignments,
         );
@@ -177,18 +180,16 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
     v
 }
 
-/// A two-mass drive with a damper across its spring: zero (anti-resonance) frequency, inertia
-/// ratio total/motor side and the resonance's damping; the anti-resonance's damping follows,
-/// ζ_zero = ζ_pole · f_zero / f_pole.
+/// A two-mass drive (the thesis's pseudo dynamics, eq. 2.1): anti-resonance frequency, inertia
+/// ratio total/motor side (the resonance is at f_zero·√ratio) and the two dampings.
 fn resonance_assignments(x: &[f64]) -> Assignments {
-    let (zero, ratio, pole_damping) = (x[0].exp(), x[1].exp(), x[2].exp());
-    let pole = zero * ratio.sqrt();
+    let (zero, ratio) = (x[0].exp(), x[1].exp());
     vec![
         ("compliance.enabled".into(), 1.0),
         ("compliance.zero_freq".into(), zero),
-        ("compliance.zero_damping".into(), pole_damping * zero / pole),
-        ("compliance.pole_freq".into(), pole),
-        ("compliance.pole_damping".into(), pole_damping),
+        ("compliance.zero_damping".into(), x[2].exp()),
+        ("compliance.pole_freq".into(), zero * ratio.sqrt()),
+        ("compliance.pole_damping".into(), x[3].exp()),
     ]
 }
 

@@ -4,6 +4,7 @@
 //! and measure the gain in-sample and on a record the fit never saw.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gimbal_physics::DriveParams;
 use identify::record::{breakaway, nrmse};
@@ -189,7 +190,9 @@ pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
         seeded_params.current_bias = bias;
     }
     let vocabulary = vocabulary(&seeded_params, &experiments);
+    let replays = AtomicUsize::new(0);
     let cost = |extra: &[(String, f64)]| -> Result<f64, String> {
+        replays.fetch_add(1, Ordering::Relaxed);
         let mut a = base.clone();
         a.extend_from_slice(extra);
         experiments
@@ -298,6 +301,7 @@ pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
         "calibrated_parameters": calibrated,
         "gain": {"in_sample": in_sample},
         "noise_floor_cost": noise,
+        "fit_replays": replays.load(Ordering::Relaxed),
         "cost": {"baseline": fit.baseline_cost, "extended": fit.cost},
     });
     if let Some((v, _, _)) = validation {

@@ -62,10 +62,10 @@ impl Default for Settings {
         Self {
             bic_margin: 10.0,
             min_improvement: 0.2,
-            max_findings: 3,
+            max_findings: 4,
             grid: 7,
             iterations: 10,
-            joint: 3,
+            joint: 2,
         }
     }
 }
@@ -307,7 +307,7 @@ fn refine(
         simplex.push(x);
     }
     let solver = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-6 * current.max(1e-300))
+        .with_sd_tolerance(1e-4 * current.max(1e-300))
         .map_err(|e| e.to_string())?;
     let result = Executor::new(joint, solver)
         .configure(|state| state.max_iters((REFINE_ITERATIONS_PER_AXIS * axes.len()) as u64))
@@ -335,7 +335,7 @@ fn refine(
 const NOISE_MARGIN: f64 = 1.1;
 
 /// Nelder-Mead iterations allowed per refined coordinate.
-const REFINE_ITERATIONS_PER_AXIS: usize = 40;
+const REFINE_ITERATIONS_PER_AXIS: usize = 20;
 
 fn clamp_to(axes: &[Axis], x: &[f64]) -> Vec<f64> {
     x.iter()

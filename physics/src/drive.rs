@@ -24,6 +24,18 @@ pub const N_STATES: usize = 10;
 const N_INPUTS: usize = 4;
 const N_AUG: usize = N_STATES + N_INPUTS;
 
+/// Rungs of the event ladder: propagators over dt/2, dt/4, …, dt/2^LADDER, which locate a
+/// friction event to dt/2^LADDER (25 ns for 0.1 ms) with one matrix-vector product per rung.
+const LADDER: usize = 12;
+
+/// Length of rung `j` of the ladder for sub-steps of `dt`.
+fn ladder_length(dt: f64, j: usize) -> f64 {
+    dt * 0.5f64.powi(j as i32 + 1)
+}
+
+/// Relative difference of sub-step length within which a cached propagator is reused.
+const PROPAGATOR_REUSE: f64 = 1e-9;
+
 /// Longest internal sub-step (s): bounds the delay in noticing a friction event or an encoder
 /// count and sets the resolution of quantisation effects.
 pub const MAX_SUBSTEP: f64 = 1e-4;
@@ -195,6 +207,16 @@ pub struct Drive {
     /// Angle of the encoder shaft (rad): the load angle, or behind it by up to half the
     /// `extension.backlash` play.
     encoder_angle: f64,
+    /// Propagators over fractions of the sub-step, for locating friction events.
+    ladder: Box<Ladder>,
+}
+
+/// Propagators over dt/2, dt/4, … for both friction modes (stuck, sliding), for sub-steps of `h`.
+#[derive(Clone, Debug)]
+struct Ladder {
+    /// The sub-step they are for (s); 0 before the first event.
+    h: f64,
+    steps: [[Propagator; LADDER]; 2],
 }
 
 impl Default for Drive {
@@ -214,6 +236,13 @@ impl Drive {
             elapsed: 0.0,
             delay: DelayLine::default(),
             encoder_angle: 0.0,
+            ladder: Box::new(Ladder {
+                h: 0.0,
+                steps: [[Propagator {
+                    phi: StateMatrix::identity(),
+                    gamma: InputMatrix::zeros(),
+                }; LADDER]; 2],
+            }),
         }
     }
 
@@ -281,6 +310,7 @@ impl Drive {
             measured_row: measured_rate_row(&self.params),
         });
         self.delay = DelayLine::new(self.params.extension.delay, MAX_SUBSTEP / 2.0);
+        self.ladder.h = 0.0;
         self.encoder_angle = self.x[TH];
         Ok(())
     }
@@ -325,7 +355,9 @@ impl Drive {
         if !(u_cmd.is_finite() && tau_ext.is_finite()) {
             return Err(StepError::BadInput);
         }
-        let substeps = (h / MAX_SUBSTEP).ceil().max(1.0);
+        // A step of 1 ms give or take a rounding is ten sub-steps, not eleven: the cached
+        // propagators then serve every such step.
+        let substeps = (h / MAX_SUBSTEP * (1.0 - 1e-9)).ceil().max(1.0);
         if substeps > MAX_SUBSTEPS_PER_STEP {
             return Err(StepError::TooLong(h));
         }
@@ -354,7 +386,9 @@ impl Drive {
 
     fn cache_propagators(&mut self, dt: f64) {
         let p = self.prepared.as_mut().expect("checked by step");
-        if p.cached_h != dt {
+        // Record times carry rounding (0.004 vs 0.0040000000000001): a propagator within a part
+        // in 1e9 of the step is reused, so the time simulated is off by at most that fraction.
+        if (p.cached_h - dt).abs() > PROPAGATOR_REUSE * dt {
             p.sliding_step = p.sliding.propagator(dt);
             p.stuck_step = p.stuck.propagator(dt);
             p.cached_h = dt;
@@ -408,21 +442,16 @@ impl Drive {
             let motion = self.motion;
             let u = self.inputs(v, tau_ext, motion);
             let p = self.prepared.as_ref().expect("prepared");
-            let dynamics = if motion == Motion::Stuck {
-                p.stuck
-            } else {
-                p.sliding
-            };
-            let propagator = if remaining == dt {
-                if motion == Motion::Stuck {
+            let end = if remaining == dt {
+                let step = if motion == Motion::Stuck {
                     p.stuck_step
                 } else {
                     p.sliding_step
-                }
+                };
+                step.apply(&self.x, &u)
             } else {
-                dynamics.propagator(remaining)
+                self.propagate_part(motion, &u, dt, remaining)
             };
-            let end = propagator.apply(&self.x, &u);
             if self.frictionless() {
                 self.x = end;
                 return;
@@ -432,10 +461,8 @@ impl Drive {
                 self.x = end;
                 return;
             }
-            let g0 = self.event_value(motion, &self.x, &u, torque_sign);
-            let g1 = self.event_value(motion, &end, &u, torque_sign);
-            let t_event = self.locate(&dynamics, &u, motion, torque_sign, remaining, g0, g1);
-            self.x = dynamics.propagator(t_event).apply(&self.x, &u);
+            let (t_event, x_event) = self.locate(motion, &u, torque_sign, dt, remaining, &end);
+            self.x = x_event;
             if motion == Motion::Stuck {
                 self.motion = Motion::toward(torque_sign);
             } else {
@@ -448,57 +475,80 @@ impl Drive {
         }
     }
 
-    /// Time in `(0, h]` at which the event function crosses zero (Illinois regula falsi on
-    /// the exact solution).
-    #[allow(clippy::too_many_arguments)]
-    fn locate(
-        &self,
-        dynamics: &ModeDynamics,
-        u: &Inputs,
-        motion: Motion,
-        torque_sign: f64,
-        h: f64,
-        mut g_lo: f64,
-        mut g_hi: f64,
-    ) -> f64 {
-        let (mut lo, mut hi) = (0.0, h);
-        if g_lo > 0.0 {
-            return 0.0;
+    /// The event ladder for sub-steps of `dt` in `motion`'s dynamics, built on first use.
+    fn ladder(&mut self, motion: Motion, dt: f64) -> &[Propagator; LADDER] {
+        let p = self.prepared.as_ref().expect("prepared");
+        let l = &mut self.ladder;
+        if (l.h - dt).abs() > PROPAGATOR_REUSE * dt {
+            for (mode, dynamics) in [p.stuck, p.sliding].iter().enumerate() {
+                for (j, step) in l.steps[mode].iter_mut().enumerate() {
+                    *step = dynamics.propagator(ladder_length(dt, j));
+                }
+            }
+            l.h = dt;
         }
-        let mut side = 0i8;
-        for _ in 0..60 {
-            let t = if g_hi != g_lo {
-                hi - g_hi * (hi - lo) / (g_hi - g_lo)
+        &l.steps[(motion != Motion::Stuck) as usize]
+    }
+
+    /// The state `h` (< `dt`) seconds on in `motion`'s dynamics: the ladder's steps for the
+    /// binary digits of `h / dt`, then exactly what is left below the last rung.
+    fn propagate_part(&mut self, motion: Motion, u: &Inputs, dt: f64, h: f64) -> State {
+        let mut x = self.x;
+        let mut left = h;
+        let ladder = *self.ladder(motion, dt);
+        for (j, step) in ladder.iter().enumerate() {
+            let length = ladder_length(dt, j);
+            if length <= left {
+                x = step.apply(&x, u);
+                left -= length;
+            }
+        }
+        if left > 1e-12 * dt {
+            let p = self.prepared.as_ref().expect("prepared");
+            let dynamics = if motion == Motion::Stuck {
+                p.stuck
             } else {
-                0.5 * (lo + hi)
+                p.sliding
             };
-            let t = t.clamp(lo, hi);
-            let g = self.event_value(
-                motion,
-                &dynamics.propagator(t).apply(&self.x, u),
-                u,
-                torque_sign,
-            );
-            if g > 0.0 {
-                hi = t;
-                g_hi = g;
-                if side == 1 {
-                    g_lo *= 0.5;
-                }
-                side = 1;
-            } else {
-                lo = t;
-                g_lo = g;
-                if side == -1 {
-                    g_hi *= 0.5;
-                }
-                side = -1;
+            x = dynamics.propagator(left).apply(&x, u);
+        }
+        x
+    }
+
+    /// Time in `(0, h]` at which the event function first turns positive, and the state then:
+    /// binary search on the exact solution, one ladder rung per digit (one matrix-vector
+    /// product each), to `dt / 2^LADDER`; `end` is the state at `h`, where it is positive.
+    fn locate(
+        &mut self,
+        motion: Motion,
+        u: &Inputs,
+        torque_sign: f64,
+        dt: f64,
+        h: f64,
+        end: &State,
+    ) -> (f64, State) {
+        if self.event_value(motion, &self.x, u, torque_sign) > 0.0 {
+            return (0.0, self.x);
+        }
+        let ladder = *self.ladder(motion, dt);
+        let (mut lo, mut x_lo) = (0.0, self.x);
+        for (j, step) in ladder.iter().enumerate() {
+            let length = ladder_length(dt, j);
+            if lo + length > h {
+                continue;
             }
-            if hi - lo <= 1e-13 * h.max(1e-300) || g == 0.0 {
-                break;
+            let x = step.apply(&x_lo, u);
+            if self.event_value(motion, &x, u, torque_sign) <= 0.0 {
+                lo += length;
+                x_lo = x;
             }
         }
-        hi
+        let last = ladder_length(dt, LADDER - 1);
+        if lo + last <= h {
+            (lo + last, ladder[LADDER - 1].apply(&x_lo, u))
+        } else {
+            (h, *end)
+        }
     }
 
     /// The drive's signals for the inputs now applied.
