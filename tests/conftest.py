@@ -14,6 +14,7 @@ from fmpy.fmi2 import (
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLANT_FMU = ROOT / "build" / "fmus" / "GimbalAzimuthPlant.fmu"
+CONTROLLER_FMU = ROOT / "build" / "fmus" / "GimbalRateController.fmu"
 
 
 @pytest.fixture(scope="session")
@@ -22,6 +23,12 @@ def plant_fmu():
     if not PLANT_FMU.is_file():
         subprocess.run(["bash", str(ROOT / "scripts" / "build")], check=True)
     return str(PLANT_FMU)
+
+
+@pytest.fixture(scope="session")
+def controller_fmu(plant_fmu):
+    """Path of the packaged controller FMU (built with the plant's)."""
+    return str(CONTROLLER_FMU)
 
 
 @pytest.fixture(scope="session")

@@ -124,3 +124,80 @@ def write(path, record, note):
         f.write(",".join(names) + "\n")
         for row in zip(*(record[n] for n in names)):
             f.write(",".join(repr(float(v)) for v in row) + "\n")
+
+
+# Blind cases: one effect drawn with its size, or none, hidden in an open-loop record (a ramp both
+# ways, then an unsaturated and a saturating step) and a closed-loop one (rate steps through
+# the classical law, gimbal filterset), both with noise.
+CLASSES = ["none", "friction.static", "friction.coulomb", "friction.viscous", "current.bias", "load.inertia",
+           "amp.gain", "amp.bus_voltage", "time_delay", "backlash"]
+BLIND_CONTROLLER = {"law": 1, "classical.filterset": 1}
+
+
+def baseline(fmu, name):
+    """The start value of parameter `name` in the FMU's modelDescription."""
+    return float(next(v.start for v in read_model_description(fmu).modelVariables if v.name == name))
+
+
+def draw(plant_fmu, seed):
+    """The hidden effect of case `seed`: (class, truth start values, true size). Classes take
+    turns; sizes are drawn: a parameter factor log-uniform in [0.3, 3] (static friction in
+    [0.7, 3]: below 2/3 of its default it is under the Coulomb friction and the breakaway is the
+    Coulomb friction's, so no record can tell its value), a bias of 0.05-0.4 A either way,
+    latency 0.5-5 ms, backlash 0.5-5 mrad."""
+    rng = np.random.default_rng(1000 + seed)
+    kind = CLASSES[seed % len(CLASSES)]
+    if kind == "none":
+        return kind, {}, None
+    if kind == "current.bias":
+        size = rng.uniform(0.05, 0.4) * rng.choice([-1.0, 1.0])
+        return kind, {kind: size}, size
+    if kind == "time_delay":
+        size = rng.uniform(0.5e-3, 5e-3)
+        return kind, {"extension.delay": size}, size
+    if kind == "backlash":
+        size = rng.uniform(0.5e-3, 5e-3)
+        return kind, {"extension.backlash": size}, size
+    low = 0.7 if kind == "friction.static" else 0.3
+    factor = float(np.exp(rng.uniform(np.log(low), np.log(3.0))))
+    value = baseline(plant_fmu, kind) * factor
+    return kind, {kind: value}, value
+
+
+def blind_records(plant_fmu, controller_fmu, seed, directory):
+    """Write case `seed`'s two records into `directory`; returns (paths, class, size). The files
+    hold data only."""
+    kind, truth, size = draw(plant_fmu, seed)
+    # The ramp reaches 1.3 V, 4.8 A commanded, past the breakaway of three times the static
+    # friction, so every drawn static friction shows.
+    ol = open_loop(plant_fmu, [0.0, 1.3, 3.9, 5.2, 5.2, 6.7, 6.7, 7.7, 7.7, 8.7],
+                   [0.0, 1.3, -1.3, 0.0, 1.2, 1.2, -2.5, -2.5, 0.0, 0.0], 8.7, truth=truth,
+                   outputs=("theta_meas", "omega_meas", "current"))
+    cl = closed_loop(plant_fmu, controller_fmu, [0.0, 0.1, 0.1, 1.5, 1.5, 2.5, 2.5, 3.5],
+                     [0.0, 0.0, 1.0, 1.0, -0.3, -0.3, 0.0, 0.0], 3.5, truth=truth, controller=BLIND_CONTROLLER,
+                     outputs=("theta_meas", "omega_meas", "current"))
+    paths = [f"{directory}/case{seed}_open.csv", f"{directory}/case{seed}_closed.csv"]
+    write(paths[0], with_noise(ol, 2 * seed), "blind case, open loop")
+    write(paths[1], with_noise(cl, 2 * seed + 1), "blind case, closed loop")
+    return paths, kind, size
+
+
+def found(result):
+    """The effects a diagnosis names, {name: size}: parameters by their name, latency and
+    backlash by their size."""
+    named = {}
+    for f in result["findings"]:
+        if f["effect"] == "parameter":
+            named[f["name"]] = f["value"]
+        elif f["effect"] == "time_delay":
+            named["time_delay"] = f["params"]["delay_s"]
+        elif f["effect"] == "backlash":
+            named["backlash"] = f["params"]["width_rad"]
+        else:
+            named[f["effect"]] = None
+    return named
+
+
+def tolerance(kind):
+    """How close a recovered size must be: parameters 10 %, latency and backlash 20 %."""
+    return 0.2 if kind in ("time_delay", "backlash") else 0.1

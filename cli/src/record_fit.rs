@@ -9,8 +9,9 @@ use serde_json::{json, Map, Value};
 
 use crate::replay::{Experiment, Loop};
 
-/// A plant parameter searched as a factor on its baseline, 1/3 to 3 (log-uniform).
-const FACTOR_RANGE: f64 = 3.0;
+/// A plant parameter is searched as a factor on its baseline, from 1/4 to 4 (log-uniform): past
+/// the 0.3–3 a diagnosis is asked to recover, so the truth is never at the edge.
+const FACTOR_RANGE: f64 = 4.0;
 /// The current-loop bias is searched within ± this (A).
 const BIAS_RANGE: f64 = 0.5;
 /// Longest latency searched (s).
@@ -164,7 +165,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
             },
         );
     }
-    if rate && !base.compliance.enabled {
+    if !base.compliance.enabled {
         push(
             &mut v,
             Structural::ResonancePair,

@@ -32,8 +32,9 @@ pub struct Experiment {
     command: Vec<f64>,
     /// Measured signals the simulation is compared on (`u_cmd` too, in closed loop).
     pub signals: Vec<&'static str>,
-    /// Variance of each measured signal, which normalises its errors.
-    variances: Vec<f64>,
+    /// Each measured signal's noise variance as estimated from the record, and the variance its
+    /// errors are divided by (the noise's, or a floor for a noise-free record).
+    noise: Vec<(f64, f64)>,
 }
 
 /// The FMUs a replay uses and the controller that ran.
@@ -77,9 +78,9 @@ impl Experiment {
                 if kind == Loop::Closed { ", u_cmd" } else { "" }
             ));
         }
-        let variances = signals
+        let noise = signals
             .iter()
-            .map(|s| variance(record.column(s).expect("listed")))
+            .map(|s| noise_variance(record.column(s).expect("listed")))
             .collect();
         Ok(Self {
             path: path.to_path_buf(),
@@ -87,7 +88,7 @@ impl Experiment {
             kind,
             command,
             signals,
-            variances,
+            noise,
         })
     }
 
@@ -215,38 +216,43 @@ impl Experiment {
         Ok(())
     }
 
-    /// Normalised squared error of a replay: Σ over signals of Σ ((y − ŷ)² / var y).
+    /// Weighted squared error of a replay, Σ over signals of Σ (y − ŷ)² / σ² with σ each
+    /// signal's noise: a chi-square, about one per sample for a model that is right.
     pub fn cost(&self, simulated: &[Vec<f64>]) -> f64 {
         self.signals
             .iter()
             .zip(simulated)
-            .zip(&self.variances)
-            .map(|((name, sim), var)| {
+            .zip(&self.noise)
+            .map(|((name, sim), (_, weight_var))| {
                 let y = self.measured(name);
-                y.iter().zip(sim).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / var
+                y.iter().zip(sim).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / weight_var
             })
             .sum()
     }
 
-    /// The cost a perfect model would leave: white measurement noise, estimated per signal from
-    /// the median absolute second difference (robust to steps and edges in the signal: for white
-    /// noise of deviation σ, Δ²y has deviation √6·σ), in the units of [`Experiment::cost`].
+    /// The cost a perfect model would leave: the measurement noise, in the units of
+    /// [`Experiment::cost`] (one per sample, less for a noise-free record).
     pub fn noise_floor(&self) -> f64 {
-        self.signals
+        self.noise
             .iter()
-            .zip(&self.variances)
-            .map(|(name, var)| {
-                let y = self.measured(name);
-                let mut second: Vec<f64> = y
-                    .windows(3)
-                    .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs())
-                    .collect();
-                second.sort_by(f64::total_cmp);
-                let sigma = 1.4826 * second[second.len() / 2] / 6f64.sqrt();
-                y.len() as f64 * sigma * sigma / var
-            })
+            .map(|(noise, weight_var)| self.record.time.len() as f64 * noise / weight_var)
             .sum()
     }
+}
+
+/// White-noise variance of a sampled signal, from the median absolute third difference (for
+/// noise of deviation σ, Δ³y has deviation √20·σ; a smooth signal's third difference is
+/// negligible and the median ignores steps and kinks), and the variance to weight its errors by:
+/// the same, but at least 1e-12 of the signal's own variance (a noise-free record).
+fn noise_variance(y: &[f64]) -> (f64, f64) {
+    let mut third: Vec<f64> = y
+        .windows(4)
+        .map(|w| (w[3] - 3.0 * w[2] + 3.0 * w[1] - w[0]).abs())
+        .collect();
+    third.sort_by(f64::total_cmp);
+    let sigma = 1.4826 * third[third.len() / 2] / 20f64.sqrt();
+    let noise = sigma * sigma;
+    (noise, noise.max(1e-12 * variance(y)).max(1e-300))
 }
 
 fn variance(y: &[f64]) -> f64 {

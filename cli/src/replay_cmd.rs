@@ -157,6 +157,17 @@ pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
         .map(|p| Experiment::read(p))
         .collect::<Result<_, _>>()?;
     let held_out = job.validate.map(Experiment::read).transpose()?;
+    for e in experiments.iter().chain(held_out.iter()) {
+        for g in e.record.gaps() {
+            eprintln!(
+                "{}: line {}: no samples from {} s to {} s; the replay holds the command across the gap",
+                e.path.display(),
+                g.line,
+                g.from,
+                g.to
+            );
+        }
+    }
     let plant_fmu = Fmu::load(&job.fmu_dir.join("GimbalAzimuthPlant.fmu"))?;
     let closed = experiments
         .iter()
@@ -313,7 +324,14 @@ pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
 
 fn record_json(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -> Value {
     let t = &e.record.time;
+    let gaps: Vec<Value> = e
+        .record
+        .gaps()
+        .iter()
+        .map(|g| json!({"line": g.line, "from_s": g.from, "to_s": g.to}))
+        .collect();
     json!({
+        "gaps": gaps,
         "file": e.path.display().to_string(),
         "loop": if e.kind == Loop::Open { "open" } else { "closed" },
         "points": t.len(),
@@ -462,6 +480,14 @@ fn record_report(r: &Value, held_out: bool) -> String {
                 s["error_window_s"][1].as_f64().unwrap_or(f64::NAN),
             );
         }
+    }
+    for g in r["gaps"].as_array().into_iter().flatten() {
+        out += &format!(
+            "  gap: no samples from {:.3} s to {:.3} s (line {}), the command held across it\n",
+            g["from_s"].as_f64().unwrap_or(f64::NAN),
+            g["to_s"].as_f64().unwrap_or(f64::NAN),
+            g["line"]
+        );
     }
     if let Some(b) = r.get("breakaway") {
         for (label, x) in [("measured", &b["measured"]), ("model", &b["model"])] {

@@ -15,7 +15,24 @@ pub struct TimeRecord {
     pub time: Vec<f64>,
     /// Other columns by name, in file order.
     pub columns: Vec<(String, Vec<f64>)>,
+    /// The file line of each sample.
+    pub lines: Vec<usize>,
 }
+
+/// A stretch of a record without samples: what was applied in it is unknown (a replay holds the
+/// command of the sample before).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gap {
+    /// File line of the sample after the gap.
+    pub line: usize,
+    /// Time of the sample before (s).
+    pub from: f64,
+    /// Time of the sample after (s).
+    pub to: f64,
+}
+
+/// An interval longer than this many times the median one is a gap.
+const GAP_FACTOR: f64 = 10.0;
 
 impl TimeRecord {
     /// The column called `name`.
@@ -51,6 +68,7 @@ impl TimeRecord {
             )
         })?;
         let mut time = Vec::new();
+        let mut sample_lines = Vec::new();
         let mut columns: Vec<(String, Vec<f64>)> = names
             .iter()
             .enumerate()
@@ -88,6 +106,7 @@ impl TimeRecord {
                         ));
                     }
                     time.push(value);
+                    sample_lines.push(n);
                 } else {
                     others
                         .next()
@@ -104,7 +123,28 @@ impl TimeRecord {
                 format!("{} samples; at least {MIN_SAMPLES} are needed", time.len()),
             ));
         }
-        Ok(Self { time, columns })
+        Ok(Self {
+            time,
+            columns,
+            lines: sample_lines,
+        })
+    }
+
+    /// Intervals over [`GAP_FACTOR`] times the median interval.
+    pub fn gaps(&self) -> Vec<Gap> {
+        let mut intervals: Vec<f64> = self.time.windows(2).map(|w| w[1] - w[0]).collect();
+        intervals.sort_by(f64::total_cmp);
+        let median = intervals[intervals.len() / 2];
+        self.time
+            .windows(2)
+            .zip(&self.lines[1..])
+            .filter(|(w, _)| w[1] - w[0] > GAP_FACTOR * median)
+            .map(|(w, &line)| Gap {
+                line,
+                from: w[0],
+                to: w[1],
+            })
+            .collect()
     }
 
     /// Read a file.

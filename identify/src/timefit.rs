@@ -136,19 +136,17 @@ fn scan_then_golden(
     settings: &Settings,
     (start, at_start): (f64, f64),
 ) -> Result<(f64, f64), String> {
+    // The start (usually "as the baseline") competes with the scan: a small effect whose
+    // optimum lies between the start and the nearest grid point is searched around the start.
     let n = settings.grid.max(3);
     let step = (hi - lo) / (n - 1) as f64;
-    let mut best = (lo, f64::INFINITY, 0);
+    let mut best = (start, at_start, ((start - lo) / step).round() as usize);
     for k in 0..n {
         let x = lo + step * k as f64;
         let c = f(x)?;
         if c < best.1 {
             best = (x, c, k);
         }
-    }
-    // Nowhere better than where it started: the effect does not show in the data.
-    if best.1 >= at_start {
-        return Ok((start, at_start));
     }
     let a = lo + step * best.2.saturating_sub(1) as f64;
     let b = (lo + step * (best.2 + 1) as f64).min(hi);
@@ -248,8 +246,10 @@ pub fn search(
                     && excess(c) < (1.0 - settings.min_improvement) * excess(current)
                 {
                     tentative[k].delta_bic = delta;
+                    // Converge what is kept, so the next candidate is credited only with what
+                    // it adds, not with what the kept ones still had to move.
                     findings = tentative;
-                    current = c;
+                    current = refine(candidates, &mut findings, cost, settings)?;
                 } else {
                     break;
                 }
@@ -281,7 +281,7 @@ fn refine(
     settings: &Settings,
 ) -> Result<f64, String> {
     let current = cost(&findings_assignments(findings))?;
-    if findings.len() < 2 {
+    if findings.is_empty() {
         return Ok(current);
     }
     let axes: Vec<Axis> = findings
@@ -307,7 +307,7 @@ fn refine(
         simplex.push(x);
     }
     let solver = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-4 * current.max(1e-300))
+        .with_sd_tolerance(1e-5 * current.max(1e-300))
         .map_err(|e| e.to_string())?;
     let result = Executor::new(joint, solver)
         .configure(|state| state.max_iters((REFINE_ITERATIONS_PER_AXIS * axes.len()) as u64))
@@ -335,7 +335,7 @@ fn refine(
 const NOISE_MARGIN: f64 = 1.1;
 
 /// Nelder-Mead iterations allowed per refined coordinate.
-const REFINE_ITERATIONS_PER_AXIS: usize = 20;
+const REFINE_ITERATIONS_PER_AXIS: usize = 40;
 
 fn clamp_to(axes: &[Axis], x: &[f64]) -> Vec<f64> {
     x.iter()
