@@ -128,7 +128,7 @@ def write(path, record, note):
 
 # Blind cases: one effect drawn with its size, or none, hidden in an open-loop record (a ramp both
 # ways, then an unsaturated and a saturating step) and a closed-loop one (rate steps through
-# the classical law, gimbal filterset), both with noise.
+# the classical law, gimbal filterset, one of them saturating), both with noise.
 CLASSES = ["none", "friction.static", "friction.coulomb", "friction.viscous", "current.bias", "load.inertia",
            "amp.gain", "amp.bus_voltage", "time_delay", "backlash"]
 BLIND_CONTROLLER = {"law": 1, "classical.filterset": 1}
@@ -173,8 +173,11 @@ def blind_records(plant_fmu, controller_fmu, seed, directory):
     ol = open_loop(plant_fmu, [0.0, 1.3, 3.9, 5.2, 5.2, 6.7, 6.7, 7.7, 7.7, 8.7],
                    [0.0, 1.3, -1.3, 0.0, 1.2, 1.2, -2.5, -2.5, 0.0, 0.0], 8.7, truth=truth,
                    outputs=("theta_meas", "omega_meas", "current"))
+    # The closed loop starts from rest and never comes back to zero rate: where stick-slip
+    # decides between sticking and sliding through at a reversal, the response jumps with the
+    # smallest change of a parameter, and a search cannot follow.
     cl = closed_loop(plant_fmu, controller_fmu, [0.0, 0.1, 0.1, 1.5, 1.5, 2.5, 2.5, 3.5],
-                     [0.0, 0.0, 1.0, 1.0, -0.3, -0.3, 0.0, 0.0], 3.5, truth=truth, controller=BLIND_CONTROLLER,
+                     [0.0, 0.0, 1.0, 1.0, 0.3, 0.3, 0.6, 0.6], 3.5, truth=truth, controller=BLIND_CONTROLLER,
                      outputs=("theta_meas", "omega_meas", "current"))
     paths = [f"{directory}/case{seed}_open.csv", f"{directory}/case{seed}_closed.csv"]
     write(paths[0], with_noise(ol, 2 * seed), "blind case, open loop")

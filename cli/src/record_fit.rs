@@ -14,31 +14,46 @@ use crate::replay::{Experiment, Loop};
 const FACTOR_RANGE: f64 = 4.0;
 /// The current-loop bias is searched within ± this (A).
 const BIAS_RANGE: f64 = 0.5;
+/// Scan points of an axis: most plant parameters and the modes have smooth costs; latency and
+/// backlash in a closed loop and static friction have narrow basins among other dips, so their
+/// axes are scanned finely.
+const COARSE_SCAN: usize = 7;
+const FINE_SCAN: usize = 25;
 /// Longest latency searched (s).
 const MAX_DELAY: f64 = 10e-3;
 /// Widest backlash searched (rad).
 const MAX_BACKLASH: f64 = 10e-3;
 
-/// The plant parameters a record can show, and what each means.
-const PARAMETERS: &[(&str, &str)] = &[
+/// The plant parameters a record can show, what each means, and how finely it is scanned:
+/// static friction acts only at the instants the load breaks away, so its cost has a narrow,
+/// kinked basin.
+const PARAMETERS: &[(&str, &str, usize)] = &[
     (
         "friction.static",
         "static friction: the torque that breaks the load away",
+        FINE_SCAN,
     ),
-    ("friction.coulomb", "Coulomb friction: the sliding torque"),
+    (
+        "friction.coulomb",
+        "Coulomb friction: the sliding torque",
+        COARSE_SCAN,
+    ),
     (
         "friction.viscous",
         "viscous friction: torque growing with the rate",
+        COARSE_SCAN,
     ),
     (
         "current.bias",
         "a current-loop bias: an offset current at standstill (thesis Fig. 2.11)",
+        COARSE_SCAN,
     ),
-    ("load.inertia", "the load inertia"),
-    ("amp.gain", "the servo amplifier gain"),
+    ("load.inertia", "the load inertia", COARSE_SCAN),
+    ("amp.gain", "the servo amplifier gain", COARSE_SCAN),
     (
         "amp.bus_voltage",
         "the bus voltage: where the amplifier saturates",
+        COARSE_SCAN,
     ),
 ];
 
@@ -79,6 +94,7 @@ fn root_axis(max: f64) -> Axis {
         lo: 0.0,
         hi: max.sqrt(),
         start: 0.0,
+        points: FINE_SCAN,
     }
 }
 
@@ -87,6 +103,7 @@ fn log_axis(lo: f64, hi: f64, start: f64) -> Axis {
         lo: lo.ln(),
         hi: hi.ln(),
         start: start.ln(),
+        points: COARSE_SCAN,
     }
 }
 
@@ -98,7 +115,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
         candidates: Vec::new(),
         meanings: Vec::new(),
     };
-    for &(name, cause) in PARAMETERS {
+    for &(name, cause, points) in PARAMETERS {
         let baseline = base.get(name).expect("a plant parameter");
         let (axis, to_value): (Axis, Box<dyn Fn(f64) -> f64 + Sync>) = if name == "current.bias" {
             (
@@ -106,6 +123,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
                     lo: -BIAS_RANGE,
                     hi: BIAS_RANGE,
                     start: 0.0,
+                    points,
                 },
                 Box::new(move |x| baseline + x),
             )
@@ -115,6 +133,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
                     lo: -FACTOR_RANGE.ln(),
                     hi: FACTOR_RANGE.ln(),
                     start: 0.0,
+                    points,
                 },
                 Box::new(move |x| baseline * x.exp()),
             )

@@ -243,7 +243,9 @@ impl Experiment {
 /// White-noise variance of a sampled signal, from the median absolute third difference (for
 /// noise of deviation σ, Δ³y has deviation √20·σ; a smooth signal's third difference is
 /// negligible and the median ignores steps and kinks), and the variance to weight its errors by:
-/// the same, but at least 1e-12 of the signal's own variance (a noise-free record).
+/// the same, but at least [`TRUSTED_SPREAD`]² of the signal's own variance. A noise-free signal
+/// (a logged controller command, a synthetic record) would otherwise weigh without bound and
+/// make the cost too sharp to search.
 fn noise_variance(y: &[f64]) -> (f64, f64) {
     let mut third: Vec<f64> = y
         .windows(4)
@@ -252,8 +254,16 @@ fn noise_variance(y: &[f64]) -> (f64, f64) {
     third.sort_by(f64::total_cmp);
     let sigma = 1.4826 * third[third.len() / 2] / 20f64.sqrt();
     let noise = sigma * sigma;
-    (noise, noise.max(1e-12 * variance(y)).max(1e-300))
+    (
+        noise,
+        noise
+            .max(TRUSTED_SPREAD * TRUSTED_SPREAD * variance(y))
+            .max(1e-300),
+    )
 }
+
+/// No signal is trusted closer than this fraction of its standard deviation.
+const TRUSTED_SPREAD: f64 = 1e-4;
 
 fn variance(y: &[f64]) -> f64 {
     let n = y.len() as f64;

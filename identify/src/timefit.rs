@@ -19,6 +19,9 @@ pub struct Axis {
     pub hi: f64,
     /// Where the search starts (the value meaning "as the baseline").
     pub start: f64,
+    /// Points of the coarse scan of the axis before the golden-section search: more for an
+    /// effect whose cost has a narrow basin among other dips.
+    pub points: usize,
 }
 
 /// Assignments `(name, value)` applied on top of the baseline.
@@ -49,8 +52,6 @@ pub struct Settings {
     pub min_improvement: f64,
     /// At most this many findings.
     pub max_findings: usize,
-    /// Points of the coarse scan of an axis before the golden-section search.
-    pub grid: usize,
     /// Golden-section iterations on the bracket the scan found.
     pub iterations: usize,
     /// Leading candidates of a round that are refined jointly with the kept effects.
@@ -63,7 +64,6 @@ impl Default for Settings {
             bic_margin: 10.0,
             min_improvement: 0.2,
             max_findings: 4,
-            grid: 7,
             iterations: 10,
             joint: 2,
         }
@@ -127,18 +127,17 @@ fn golden(
     Ok(if fa < fb { (a, fa) } else { (b, fb) })
 }
 
-/// Minimum of `f` on `[lo, hi]`: a coarse scan of `grid` points (so a cost with several dips is
+/// Minimum of `f` on the axis: a coarse scan of its points (so a cost with several dips is
 /// not trapped in the wrong one), then golden section between the best point's neighbours.
 fn scan_then_golden(
     f: &mut dyn FnMut(f64) -> Result<f64, String>,
-    lo: f64,
-    hi: f64,
+    &Axis { lo, hi, points, .. }: &Axis,
     settings: &Settings,
     (start, at_start): (f64, f64),
 ) -> Result<(f64, f64), String> {
     // The start (usually "as the baseline") competes with the scan: a small effect whose
     // optimum lies between the start and the nearest grid point is searched around the start.
-    let n = settings.grid.max(3);
+    let n = points.max(3);
     let step = (hi - lo) / (n - 1) as f64;
     let mut best = (start, at_start, ((start - lo) / step).round() as usize);
     for k in 0..n {
@@ -178,7 +177,7 @@ fn minimise(
                 trial[j] = v;
                 with(&trial)
             };
-            let (v, c) = scan_then_golden(&mut along, axis.lo, axis.hi, settings, (x[j], best))?;
+            let (v, c) = scan_then_golden(&mut along, axis, settings, (x[j], best))?;
             x[j] = v;
             best = c;
         }
@@ -232,7 +231,7 @@ pub fn search(
                     x,
                     delta_bic: 0.0,
                 });
-                let refined = refine(candidates, &mut tentative, cost, settings)?;
+                let refined = refine(candidates, &mut tentative, cost)?;
                 Ok((tentative, refined))
             })
             .collect::<Result<_, String>>()?;
@@ -249,7 +248,7 @@ pub fn search(
                     // Converge what is kept, so the next candidate is credited only with what
                     // it adds, not with what the kept ones still had to move.
                     findings = tentative;
-                    current = refine(candidates, &mut findings, cost, settings)?;
+                    current = refine(candidates, &mut findings, cost)?;
                 } else {
                     break;
                 }
@@ -274,12 +273,7 @@ fn findings_assignments(findings: &[Finding]) -> Assignments {
 /// Refit every kept effect together (Nelder-Mead over all their coordinates, from where the
 /// greedy search left them, kept inside the bounds): an effect kept early is corrected for the
 /// ones found after it, and effects that trade off against each other move along their ridge.
-fn refine(
-    candidates: &[Candidate],
-    findings: &mut [Finding],
-    cost: &Cost,
-    settings: &Settings,
-) -> Result<f64, String> {
+fn refine(candidates: &[Candidate], findings: &mut [Finding], cost: &Cost) -> Result<f64, String> {
     let current = cost(&findings_assignments(findings))?;
     if findings.is_empty() {
         return Ok(current);
@@ -298,7 +292,7 @@ fn refine(
     let mut simplex = vec![x0.clone()];
     for (j, a) in axes.iter().enumerate() {
         let mut x = x0.clone();
-        let step = (a.hi - a.lo) / (settings.grid.max(3) - 1) as f64 / 2.0;
+        let step = (a.hi - a.lo) / (a.points.max(3) - 1) as f64 / 2.0;
         x[j] = if x[j] + step <= a.hi {
             x[j] + step
         } else {
@@ -408,6 +402,7 @@ mod tests {
                     lo: 0.0,
                     hi: 3.0,
                     start: 1.0,
+                    points: 7,
                 }],
                 assign: Box::new(|x| vec![("a".into(), x[0])]),
             },
@@ -417,6 +412,7 @@ mod tests {
                     lo: -2.0,
                     hi: 2.0,
                     start: 0.0,
+                    points: 7,
                 }],
                 assign: Box::new(|x| vec![("b".into(), x[0])]),
             },
