@@ -228,6 +228,7 @@ pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
     )?;
     let mut extended_assignments = base.clone();
     extended_assignments.extend(fit.assignments());
+    let extended_assignments = last_wins(extended_assignments);
     let extended = replay_all(&experiments, &rig, &extended_assignments)?;
 
     let refined_bias = fit.assignments().iter().any(|(n, _)| n == "current.bias");
@@ -322,6 +323,19 @@ pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
     Ok(result)
 }
 
+/// Assignments with each name once, at its first place, with its last value (a refined
+/// finding replaces the value it was seeded with).
+fn last_wins(assignments: Vec<(String, f64)>) -> Vec<(String, f64)> {
+    let mut out: Vec<(String, f64)> = Vec::with_capacity(assignments.len());
+    for (name, value) in assignments {
+        match out.iter_mut().find(|(n, _)| *n == name) {
+            Some(slot) => slot.1 = value,
+            None => out.push((name, value)),
+        }
+    }
+    out
+}
+
 fn record_json(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -> Value {
     let t = &e.record.time;
     let gaps: Vec<Value> = e
@@ -392,16 +406,16 @@ fn draw(path: &Path, shown: &[Shown]) -> Result<(), String> {
                 y_label: label.next().expect("one per signal"),
                 series: vec![
                     Series {
-                        label: "measured",
-                        points: pts(e.measured(name)),
-                    },
-                    Series {
                         label: "baseline model",
                         points: pts(&s.baseline[k]),
                     },
                     Series {
                         label: "extended model",
                         points: pts(&s.extended[k]),
+                    },
+                    Series {
+                        label: "measured",
+                        points: pts(e.measured(name)),
                     },
                 ],
                 log_x: false,

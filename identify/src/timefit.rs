@@ -56,6 +56,10 @@ pub struct Settings {
     pub iterations: usize,
     /// Leading candidates of a round that are refined jointly with the kept effects.
     pub joint: usize,
+    /// A finding must move at least one coordinate from its start by this fraction of the
+    /// axis: where stick-slip makes the cost jump, a change too small to mean anything
+    /// physically can still buy a large fall of the cost.
+    pub min_shift: f64,
 }
 
 impl Default for Settings {
@@ -66,6 +70,7 @@ impl Default for Settings {
             max_findings: 4,
             iterations: 10,
             joint: 2,
+            min_shift: 0.005,
         }
     }
 }
@@ -239,10 +244,16 @@ pub fn search(
         match best {
             Some((mut tentative, c)) => {
                 let k = tentative.len() - 1;
-                let axes = candidates[tentative[k].candidate].axes.len() as f64;
-                let delta = bic(c) + axes * n.ln() - bic(current);
+                let candidate = &candidates[tentative[k].candidate];
+                let delta = bic(c) + candidate.axes.len() as f64 * n.ln() - bic(current);
+                let moved = candidate
+                    .axes
+                    .iter()
+                    .zip(&tentative[k].x)
+                    .any(|(a, x)| (x - a.start).abs() >= settings.min_shift * (a.hi - a.lo));
                 if delta < -settings.bic_margin
                     && excess(c) < (1.0 - settings.min_improvement) * excess(current)
+                    && moved
                 {
                     tentative[k].delta_bic = delta;
                     // Converge what is kept, so the next candidate is credited only with what
