@@ -127,8 +127,9 @@ def write(path, record, note):
 
 
 # Blind cases: one effect drawn with its size, or none, hidden in an open-loop record (a ramp both
-# ways, then an unsaturated and a saturating step) and a closed-loop one (rate steps through
-# the classical law, gimbal filterset, one of them saturating), both with noise.
+# ways, then an unsaturated step and one asking for three times the bus voltage) and a
+# closed-loop one (rate steps through the classical law, gimbal filterset, one of them
+# saturating), both with noise.
 CLASSES = ["none", "friction.static", "friction.coulomb", "friction.viscous", "current.bias", "load.inertia",
            "amp.gain", "amp.bus_voltage", "time_delay", "backlash"]
 BLIND_CONTROLLER = {"law": 1, "classical.filterset": 1}
@@ -169,9 +170,10 @@ def blind_records(plant_fmu, controller_fmu, seed, directory):
     hold data only."""
     kind, truth, size = draw(plant_fmu, seed)
     # The ramp reaches 1.3 V, 4.8 A commanded, past the breakaway of three times the static
-    # friction, so every drawn static friction shows.
+    # friction, so every drawn static friction shows; the last step asks for 86 V, past three
+    # times the bus voltage, so every drawn bus voltage shows.
     ol = open_loop(plant_fmu, [0.0, 1.3, 3.9, 5.2, 5.2, 6.7, 6.7, 7.7, 7.7, 8.7],
-                   [0.0, 1.3, -1.3, 0.0, 1.2, 1.2, -2.5, -2.5, 0.0, 0.0], 8.7, truth=truth,
+                   [0.0, 1.3, -1.3, 0.0, 1.2, 1.2, -4.6, -4.6, 0.0, 0.0], 8.7, truth=truth,
                    outputs=("theta_meas", "omega_meas", "current"))
     # The closed loop starts from rest and never comes back to zero rate: where stick-slip
     # decides between sticking and sliding through at a reversal, the response jumps with the

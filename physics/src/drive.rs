@@ -8,8 +8,9 @@
 //! propagated *exactly* by the matrix exponential of the augmented system `[[A, B], [0, 0]]`
 //! (zero-order hold), so any stiffness (an electrical pole at 10 kHz) and any communication
 //! step (1 s) stay stable and accurate. Friction mode changes are events located inside the
-//! sub-step by the Illinois method on the exact solution: the rate reaching zero while sliding,
-//! the applied torque exceeding the breakaway torque while stuck. At standstill the load sticks
+//! sub-step by binary search on the exact solution (a ladder of propagators over dt/2, dt/4, …):
+//! the rate reaching zero while sliding, the applied torque exceeding the breakaway torque while
+//! stuck. At standstill the load sticks
 //! while |applied torque| ≤ breakaway torque, so there is no chatter around ω = 0.
 
 use nalgebra::{DMatrix, SMatrix, SVector};
