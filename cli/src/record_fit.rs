@@ -110,7 +110,13 @@ fn log_axis(lo: f64, hi: f64, start: f64) -> Axis {
 /// The vocabulary for `experiments` around the baseline `base`: structural effects only where
 /// a record can show them (the measured rate or angle, or a closed loop that feeds on them;
 /// modes and latency need the measured rate), and only when the baseline lacks them.
-pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<'static> {
+/// `seeded` names the parameters another analysis has already set in `base` (the breakaway's
+/// bias): their candidates refine that value.
+pub fn vocabulary(
+    base: &DriveParams,
+    experiments: &[Experiment],
+    seeded: &[&str],
+) -> Vocabulary<'static> {
     let mut v = Vocabulary {
         candidates: Vec::new(),
         meanings: Vec::new(),
@@ -144,6 +150,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment]) -> Vocabulary<
             name: name.to_string(),
             axes: vec![axis],
             assign: Box::new(move |x| vec![(name.to_string(), to_value(x[0]))]),
+            refines_seed: seeded.contains(&name),
         });
         v.meanings.push(Meaning::Parameter(name, cause));
     }
@@ -218,6 +225,7 @@ fn push(v: &mut Vocabulary, kind: Structural, axes: Vec<Axis>, assign: fn(&[f64]
         name: structural_name(kind).to_string(),
         axes,
         assign: Box::new(assign),
+        refines_seed: false,
     });
     v.meanings.push(Meaning::Structural(kind));
 }

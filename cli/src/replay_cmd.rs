@@ -200,7 +200,12 @@ pub fn diagnose_records(job: &RecordJob) -> Result<Value, String> {
         base.push(("current.bias".to_string(), bias));
         seeded_params.current_bias = bias;
     }
-    let vocabulary = vocabulary(&seeded_params, &experiments);
+    let seeded: &[&str] = if seed.is_some() {
+        &["current.bias"]
+    } else {
+        &[]
+    };
+    let vocabulary = vocabulary(&seeded_params, &experiments, seeded);
     let replays = AtomicUsize::new(0);
     let cost = |extra: &[(String, f64)]| -> Result<f64, String> {
         replays.fetch_add(1, Ordering::Relaxed);

@@ -38,6 +38,9 @@ pub struct Candidate<'a> {
     pub axes: Vec<Axis>,
     /// The assignments for coordinates `x` (one per axis).
     pub assign: Box<AssignFn<'a>>,
+    /// Whether the candidate refines a value another analysis already put in the model (a
+    /// seed): then any move is meaningful, and [`Settings::min_shift`] does not apply.
+    pub refines_seed: bool,
 }
 
 /// Normalised squared error of the simulation with extra assignments (lower is better).
@@ -246,11 +249,11 @@ pub fn search(
                 let k = tentative.len() - 1;
                 let candidate = &candidates[tentative[k].candidate];
                 let delta = bic(c) + candidate.axes.len() as f64 * n.ln() - bic(current);
-                let moved = candidate
-                    .axes
-                    .iter()
-                    .zip(&tentative[k].x)
-                    .any(|(a, x)| (x - a.start).abs() >= settings.min_shift * (a.hi - a.lo));
+                let moved =
+                    candidate.refines_seed
+                        || candidate.axes.iter().zip(&tentative[k].x).any(|(a, x)| {
+                            (x - a.start).abs() >= settings.min_shift * (a.hi - a.lo)
+                        });
                 if delta < -settings.bic_margin
                     && excess(c) < (1.0 - settings.min_improvement) * excess(current)
                     && moved
@@ -416,6 +419,7 @@ mod tests {
                     points: 7,
                 }],
                 assign: Box::new(|x| vec![("a".into(), x[0])]),
+                refines_seed: false,
             },
             Candidate {
                 name: "b".into(),
@@ -426,6 +430,7 @@ mod tests {
                     points: 7,
                 }],
                 assign: Box::new(|x| vec![("b".into(), x[0])]),
+                refines_seed: false,
             },
         ]
     }
