@@ -476,8 +476,8 @@ impl Drive {
         }
     }
 
-    /// The event ladder for sub-steps of `dt` in `motion`'s dynamics, built on first use.
-    fn ladder(&mut self, motion: Motion, dt: f64) -> &[Propagator; LADDER] {
+    /// Build the event ladder for sub-steps of `dt`, unless it is already built for them.
+    fn ensure_ladder(&mut self, dt: f64) {
         let p = self.prepared.as_ref().expect("prepared");
         let l = &mut self.ladder;
         if (l.h - dt).abs() > PROPAGATOR_REUSE * dt {
@@ -488,16 +488,20 @@ impl Drive {
             }
             l.h = dt;
         }
-        &l.steps[(motion != Motion::Stuck) as usize]
+    }
+
+    /// The ladder of `motion`'s dynamics (after [`Drive::ensure_ladder`]).
+    fn ladder(&self, motion: Motion) -> &[Propagator; LADDER] {
+        &self.ladder.steps[(motion != Motion::Stuck) as usize]
     }
 
     /// The state `h` (< `dt`) seconds on in `motion`'s dynamics: the ladder's steps for the
     /// binary digits of `h / dt`, then exactly what is left below the last rung.
     fn propagate_part(&mut self, motion: Motion, u: &Inputs, dt: f64, h: f64) -> State {
+        self.ensure_ladder(dt);
         let mut x = self.x;
         let mut left = h;
-        let ladder = *self.ladder(motion, dt);
-        for (j, step) in ladder.iter().enumerate() {
+        for (j, step) in self.ladder(motion).iter().enumerate() {
             let length = ladder_length(dt, j);
             if length <= left {
                 x = step.apply(&x, u);
@@ -531,7 +535,8 @@ impl Drive {
         if self.event_value(motion, &self.x, u, torque_sign) > 0.0 {
             return (0.0, self.x);
         }
-        let ladder = *self.ladder(motion, dt);
+        self.ensure_ladder(dt);
+        let ladder = self.ladder(motion);
         let (mut lo, mut x_lo) = (0.0, self.x);
         for (j, step) in ladder.iter().enumerate() {
             let length = ladder_length(dt, j);
