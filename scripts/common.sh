@@ -37,7 +37,7 @@ ensure_venv() {
 # build/fmus/GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
 build_fmus() {
     echo "== building the FMUs and the gimbal command line"
-    cargo build --release --quiet -p plant-fmu -p controller-fmu -p gimbal
+    cargo build --release --quiet -p plant-fmu -p controller-fmu -p plant-fmu-tool -p controller-fmu-tool -p gimbal
     ./target/release/plant-fmu-tool package \
         --library target/release/libgimbal_azimuth_plant.so --out build/fmus
     ./target/release/controller-fmu-tool package \

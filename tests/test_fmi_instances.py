@@ -119,6 +119,21 @@ def test_instances_in_parallel_threads_are_independent(master):
         assert np.array_equal(reference, r)
 
 
+def test_a_state_saved_before_initialisation_restores_the_parameters(master):
+    """FMI 2.0 allows fmi2GetFMUstate and fmi2SetFMUstate in the Instantiated state too."""
+    m = master()
+    m.instantiate()
+    m.set("load.inertia", 2.0)
+    state = m.slave.getFMUstate()
+    m.set("load.inertia", 3.0)
+    m.slave.setFMUstate(state)
+    m.slave.freeFMUstate(state)
+    m.slave.setupExperiment(startTime=0.0)
+    m.slave.enterInitializationMode()
+    m.slave.exitInitializationMode()
+    assert m.get("load.inertia") == 2.0
+
+
 def rss_bytes():
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * 4096

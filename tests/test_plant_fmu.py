@@ -6,8 +6,11 @@ import subprocess
 import zipfile
 
 import numpy as np
+import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
+
+from conftest import ROOT
 
 LEGAL = {  # (causality, variability) -> allowed initial values (FMI 2.0 table)
     ("parameter", "fixed"): {"exact"},
@@ -48,6 +51,16 @@ def test_library_exports_exactly_the_34_fmi2_functions(plant_dir):
                              capture_output=True, text=True).stdout
     exported = sorted(line.split()[-1] for line in listing.splitlines() if line.strip())
     assert exported == sorted("fmi2" + f for f in FMI2_CO_SIMULATION_FUNCTIONS)
+
+
+@pytest.mark.parametrize("package", ["plant-fmu", "controller-fmu"])
+def test_fmu_binaries_link_no_packaging_code(package):
+    """The zip writer and the argument parser are for the packaging tools, not the FMU binary."""
+    tree = subprocess.run(["cargo", "tree", "--offline", "-p", package, "-e", "normal", "--prefix", "none"],
+                          check=True, capture_output=True, text=True, cwd=ROOT).stdout
+    linked = {line.split()[0] for line in tree.splitlines() if line.strip()}
+    assert "fmu-src" in linked
+    assert not linked & {"zip", "clap", "fmu-package"}, sorted(linked & {"zip", "clap", "fmu-package"})
 
 
 def test_every_variable_is_documented_with_units_and_legal_attributes(plant_md):

@@ -1,8 +1,8 @@
 //! `GimbalRateController`: the DSP's rate loop (thesis Chapter 3) as an FMI 2.0 co-simulation
 //! FMU. This crate only binds [`gimbal_controller::RateController`] to a variable table.
 
-use fmu_export::state::{StateError, StateReader, StateWriter};
-use fmu_export::{Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
+use fmu_src::state::{StateError, StateReader, StateWriter};
+use fmu_src::{Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
 use gimbal_controller::{DesignModel, Filterset, Law, RateController, STATE_LEN};
 
 /// The controller model behind the FMU.
@@ -399,7 +399,7 @@ impl FmuModel for ControllerFmu {
     }
 }
 
-fmu_export::export_fmu!(ControllerFmu);
+fmu_src::export_fmu!(ControllerFmu);
 
 #[cfg(test)]
 mod tests {
@@ -411,6 +411,6 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/../modelDescription/GimbalRateController.xml"
         );
-        fmu_export::xml::check_committed::<ControllerFmu>(std::path::Path::new(path)).unwrap();
+        fmu_src::xml::check_committed::<ControllerFmu>(std::path::Path::new(path)).unwrap();
     }
 }

@@ -101,12 +101,13 @@ fn out<'a, T>(ptr: *mut T, what: &str) -> CallResult<&'a mut T> {
     unsafe { ptr.as_mut() }.ok_or_else(|| Failure::error(format!("{what} is NULL")))
 }
 
-/// fmi2Instantiate.
+/// fmi2Instantiate. `guid` gives this build's GUID; it renders the modelDescription the first
+/// time, so it runs inside the panic guard like everything else.
 ///
 /// # Safety
 /// String arguments must be NULL or NUL-terminated; `functions` NULL or valid.
 pub unsafe fn instantiate<M: FmuModel>(
-    guid: &'static str,
+    guid: fn() -> &'static str,
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
@@ -150,6 +151,7 @@ pub unsafe fn instantiate<M: FmuModel>(
                 "fmuType {fmu_type} is not fmi2CoSimulation; {identifier} supports co-simulation only"
             ));
         }
+        let guid = guid();
         let given = if fmu_guid.is_null() {
             String::from("NULL")
         } else {
@@ -288,7 +290,7 @@ pub unsafe fn get_values<M: FmuModel, T>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut T,
-    get_one: impl Fn(&Instance<M>, u32) -> CallResult<T>,
+    get_one: impl Fn(&mut Instance<M>, u32) -> CallResult<T>,
 ) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, Call::Get, function, |inst| {
@@ -327,7 +329,7 @@ pub unsafe fn set_values<M: FmuModel, T: Copy>(
 }
 
 /// fmi2GetString: no String variables exist, so any reference is refused with its reason.
-pub fn get_string<M: FmuModel>(inst: &Instance<M>, vr: u32) -> CallResult<fmi2String> {
+pub fn get_string<M: FmuModel>(inst: &mut Instance<M>, vr: u32) -> CallResult<fmi2String> {
     inst.no_string(vr, "fmi2GetString")
         .map(|_| std::ptr::null())
 }
@@ -641,7 +643,7 @@ macro_rules! export_fmu {
                 logging_on: fmi2Boolean,
             ) -> fmi2Component {
                 unsafe {
-                    rt::instantiate::<M>(guid(), name, fmu_type, fmu_guid, functions, logging_on)
+                    rt::instantiate::<M>(guid, name, fmu_type, fmu_guid, functions, logging_on)
                 }
             }
             #[unsafe(no_mangle)]
@@ -1106,14 +1108,18 @@ mod tests {
         }
     }
 
+    fn fragile_guid() -> &'static str {
+        static GUID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+        GUID.get_or_init(crate::xml::guid::<Fragile>)
+    }
+
     #[test]
     fn a_panic_in_the_model_becomes_fmi2_fatal_and_the_instance_stays_freeable() {
-        let guid: &'static str = Box::leak(crate::xml::guid::<Fragile>().into_boxed_str());
-        let guid_c = CString::new(guid).unwrap();
+        let guid_c = CString::new(fragile_guid()).unwrap();
         let cb = callbacks();
         let c = unsafe {
             instantiate::<Fragile>(
-                guid,
+                fragile_guid,
                 c"fragile".as_ptr(),
                 fmi2Type_fmi2CoSimulation,
                 guid_c.as_ptr(),
@@ -1154,11 +1160,27 @@ mod tests {
     }
 
     #[test]
+    fn a_panic_while_rendering_the_guid_is_refused_not_an_abort() {
+        let cb = callbacks();
+        let c = unsafe {
+            instantiate::<Fragile>(
+                || panic!("the modelDescription cannot be rendered"),
+                c"x".as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                c"{a}".as_ptr(),
+                &cb,
+                1,
+            )
+        };
+        assert!(c.is_null());
+    }
+
+    #[test]
     fn null_instances_and_wrong_guids_are_refused() {
         let cb = callbacks();
         let c = unsafe {
             instantiate::<Fragile>(
-                "{a}",
+                || "{a}",
                 c"x".as_ptr(),
                 fmi2Type_fmi2CoSimulation,
                 c"{b}".as_ptr(),

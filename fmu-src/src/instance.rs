@@ -105,11 +105,10 @@ impl Call {
             Call::ExitInitializationMode => INIT,
             Call::Terminate => DONE,
             Call::Reset => INST | INIT | DONE | TERM | ERR,
-            Call::Get | Call::GetFmuState | Call::GetDirectionalDerivative => {
-                INIT | DONE | TERM | ERR
-            }
+            Call::Get | Call::GetDirectionalDerivative => INIT | DONE | TERM | ERR,
             Call::Set | Call::SetRealInputDerivatives => INST | INIT | DONE,
-            Call::SetFmuState
+            Call::GetFmuState
+            | Call::SetFmuState
             | Call::FreeFmuState
             | Call::SerializeFmuState
             | Call::DeserializeFmuState => INST | INIT | DONE | TERM | ERR,
@@ -154,6 +153,13 @@ pub struct Snapshot<M> {
     phase: Phase,
 }
 
+impl<M> Snapshot<M> {
+    /// The model as it was when the snapshot was taken.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+}
+
 /// One instance of an FMU wrapping model `M`.
 pub struct Instance<M: FmuModel> {
     name: CString,
@@ -165,6 +171,8 @@ pub struct Instance<M: FmuModel> {
     time: f64,
     stop_time: Option<f64>,
     model: M,
+    /// Whether anything changed since the model last updated its outputs.
+    outputs_stale: bool,
 }
 
 impl<M: FmuModel> Instance<M> {
@@ -185,6 +193,7 @@ impl<M: FmuModel> Instance<M> {
             time: 0.0,
             stop_time: None,
             model: M::new(),
+            outputs_stale: true,
         }
     }
 
@@ -312,6 +321,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// fmi2ExitInitializationMode: the model checks its parameters and prepares.
     pub fn exit_initialization(&mut self) -> CallResult {
+        self.outputs_stale = true;
         self.model
             .initialize()
             .map_err(|e| Failure::error(format!("fmi2ExitInitializationMode: {e}")))?;
@@ -330,6 +340,7 @@ impl<M: FmuModel> Instance<M> {
         self.time = 0.0;
         self.stop_time = None;
         self.phase = Phase::Instantiated;
+        self.outputs_stale = true;
     }
 
     /// fmi2DoStep: advance by `step` from `current` (which must be the instance's time).
@@ -354,6 +365,7 @@ impl<M: FmuModel> Instance<M> {
                 )));
             }
         }
+        self.outputs_stale = true;
         self.model
             .do_step(current, step)
             .map_err(|e| Failure::error(format!("fmi2DoStep at t = {current}: {e}")))?;
@@ -406,8 +418,17 @@ impl<M: FmuModel> Instance<M> {
         )))
     }
 
+    /// Let the model update its outputs if anything changed since it last did.
+    fn refresh(&mut self) {
+        if self.outputs_stale {
+            self.model.update_outputs();
+            self.outputs_stale = false;
+        }
+    }
+
     /// fmi2GetReal for one value reference.
-    pub fn get_real(&self, vr: u32) -> CallResult<f64> {
+    pub fn get_real(&mut self, vr: u32) -> CallResult<f64> {
+        self.refresh();
         match &self.variable(vr, BaseType::Real, "fmi2GetReal")?.accessor {
             Accessor::Real { get, .. } => Ok(get(&self.model)),
             _ => unreachable!("base type checked"),
@@ -415,7 +436,8 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// fmi2GetInteger for one value reference.
-    pub fn get_integer(&self, vr: u32) -> CallResult<i32> {
+    pub fn get_integer(&mut self, vr: u32) -> CallResult<i32> {
+        self.refresh();
         match &self
             .variable(vr, BaseType::Integer, "fmi2GetInteger")?
             .accessor
@@ -426,7 +448,8 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// fmi2GetBoolean for one value reference.
-    pub fn get_boolean(&self, vr: u32) -> CallResult<bool> {
+    pub fn get_boolean(&mut self, vr: u32) -> CallResult<bool> {
+        self.refresh();
         match &self
             .variable(vr, BaseType::Boolean, "fmi2GetBoolean")?
             .accessor
@@ -457,6 +480,7 @@ impl<M: FmuModel> Instance<M> {
         check_bounds(var.name, vr, value, *min, *max)?;
         let set = set.expect("settable variables have setters");
         set(&mut self.model, value);
+        self.outputs_stale = true;
         Ok(())
     }
 
@@ -472,6 +496,7 @@ impl<M: FmuModel> Instance<M> {
         check_bounds(var.name, vr, value, min, max)?;
         let set = set.expect("settable variables have setters");
         set(&mut self.model, value);
+        self.outputs_stale = true;
         Ok(())
     }
 
@@ -484,6 +509,7 @@ impl<M: FmuModel> Instance<M> {
         };
         let set = set.expect("settable variables have setters");
         set(&mut self.model, value);
+        self.outputs_stale = true;
         Ok(())
     }
 
@@ -535,6 +561,7 @@ impl<M: FmuModel> Instance<M> {
             for ((set, u), dv) in setters.iter().zip(seed) {
                 set(&mut model, u + sign * delta * dv);
             }
+            model.update_outputs();
             model
         };
         let (plus, minus) = (perturbed(1.0), perturbed(-1.0));
@@ -558,6 +585,7 @@ impl<M: FmuModel> Instance<M> {
         self.model.clone_from(&snapshot.model);
         self.time = snapshot.time;
         self.phase = snapshot.phase;
+        self.outputs_stale = true;
     }
 
     /// fmi2SerializeFMUstate: the sealed byte form of a snapshot.
@@ -691,6 +719,117 @@ pub unsafe fn send_log(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::{DefaultExperiment, ModelInfo};
+
+    /// A model whose output is twice its input, computed only in `update_outputs`, which
+    /// counts its calls.
+    #[derive(Clone, Default)]
+    struct Doubler {
+        x: f64,
+        y: f64,
+        updates: u32,
+    }
+
+    static INFO: ModelInfo = ModelInfo {
+        model_name: "Doubler",
+        model_identifier: "Doubler",
+        description: "test model",
+        version: "0",
+        author: "tests",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            tolerance: 1e-6,
+            step_size: 1e-3,
+        },
+        documentation_html: "",
+    };
+
+    type V = Variable<Doubler>;
+    static VARIABLES: [V; 3] = [
+        V::real("x", Causality::Input, "input (1)", |m| m.x).set_real(|m, v| m.x = v),
+        V::real("y", Causality::Output, "2 x (1)", |m| m.y),
+        V::real("y_again", Causality::Output, "2 x again (1)", |m| m.y),
+    ];
+
+    impl FmuModel for Doubler {
+        fn info() -> &'static ModelInfo {
+            &INFO
+        }
+        fn variables() -> &'static [Variable<Self>] {
+            &VARIABLES
+        }
+        fn new() -> Self {
+            Self::default()
+        }
+        fn initialize(&mut self) -> Result<(), String> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
+            Ok(())
+        }
+        fn update_outputs(&mut self) {
+            self.y = 2.0 * self.x;
+            self.updates += 1;
+        }
+        fn write_state(&self, _: &mut StateWriter) {}
+        fn read_state(&mut self, _: &mut StateReader<'_>) -> Result<(), StateError> {
+            Ok(())
+        }
+    }
+
+    fn doubler() -> Instance<Doubler> {
+        // SAFETY: an all-NULL callback struct is valid (no logger: nothing is logged).
+        let callbacks: fmi_sys::fmi2::fmi2CallbackFunctions = unsafe { std::mem::zeroed() };
+        let mut inst = Instance::new(c"test".into(), "{guid}", &callbacks, false);
+        inst.enter_initialization();
+        inst.exit_initialization().unwrap();
+        inst
+    }
+
+    #[test]
+    fn outputs_are_updated_once_per_change_and_never_stale() {
+        let mut inst = doubler();
+        let reads =
+            |inst: &mut Instance<Doubler>| (inst.get_real(1).unwrap(), inst.get_real(2).unwrap());
+        assert_eq!(reads(&mut inst), (0.0, 0.0));
+        assert_eq!(reads(&mut inst), (0.0, 0.0));
+        assert_eq!(inst.model.updates, 1, "four reads, one update");
+        inst.set_real(0, 1.5).unwrap();
+        assert_eq!(reads(&mut inst), (3.0, 3.0), "a set input is seen at once");
+        assert_eq!(inst.model.updates, 2);
+        inst.do_step(0.0, 1e-3).unwrap();
+        inst.get_real(1).unwrap();
+        assert_eq!(inst.model.updates, 3, "a step makes the outputs stale");
+        let snapshot = inst.snapshot();
+        inst.set_real(0, -1.0).unwrap();
+        assert_eq!(inst.get_real(1).unwrap(), -2.0);
+        inst.restore(&snapshot);
+        assert_eq!(
+            inst.get_real(1).unwrap(),
+            3.0,
+            "a restored state is seen at once"
+        );
+        let mut dv = [0.0];
+        inst.directional_derivative(&[1], &[0], &[1.0], &mut dv)
+            .unwrap();
+        assert!(
+            (dv[0] - 2.0).abs() < 1e-9,
+            "derivative on updated copies: {}",
+            dv[0]
+        );
+    }
+
+    #[test]
+    fn states_can_be_saved_and_restored_before_initialisation() {
+        for call in [
+            Call::GetFmuState,
+            Call::SetFmuState,
+            Call::SerializeFmuState,
+        ] {
+            assert_ne!(call.allowed() & INST, 0, "{call:?} in Instantiated");
+        }
+    }
 
     #[test]
     fn do_step_is_legal_only_after_initialisation() {

@@ -16,7 +16,7 @@ pub use units::{BaseUnit, DisplayUnit, UnitDef};
 
 pub mod ffi;
 pub mod instance;
-pub mod package;
+pub mod platform;
 
 /// The FMI 2.0 C types (re-exported for [`export_fmu!`]).
 pub use fmi_sys::fmi2;

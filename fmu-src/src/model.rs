@@ -382,6 +382,12 @@ pub trait FmuModel: Clone + Send + 'static {
     /// Must not allocate.
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), String>;
 
+    /// Bring what the getters read up to date with the inputs, parameters and state (the
+    /// Reference FMUs' `calculateValues`). The export layer calls it before the first read after
+    /// anything changed (a dirty flag), so a master reading many outputs evaluates the model
+    /// once. The default does nothing, for models whose getters read stored values.
+    fn update_outputs(&mut self) {}
+
     /// Write the internal state needed to restore this model exactly. Parameters and inputs
     /// are written by the export layer through the variable table before this is called.
     fn write_state(&self, out: &mut StateWriter);

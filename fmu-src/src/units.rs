@@ -147,9 +147,29 @@ mod tests {
             (5.7 / lb_in_s2 - 0.644).abs() < 1e-3,
             "5.7 lb.in.s2 is 0.644 kg.m2"
         );
+    }
+
+    /// Names that occur more than once, wherever they stand in the list.
+    fn repeated<'a>(names: &[&'a str]) -> Vec<&'a str> {
+        let mut sorted = names.to_vec();
+        sorted.sort_unstable();
+        let mut out: Vec<&str> = sorted
+            .windows(2)
+            .filter(|w| w[0] == w[1])
+            .map(|w| w[0])
+            .collect();
+        out.dedup();
+        out
+    }
+
+    #[test]
+    fn unit_names_are_unique() {
+        assert_eq!(
+            repeated(&["rad", "V", "A", "V"]),
+            ["V"],
+            "the check sees a non-adjacent repeat"
+        );
         let names: Vec<&str> = CATALOGUE.iter().map(|u| u.name).collect();
-        let mut unique = names.clone();
-        unique.dedup();
-        assert_eq!(names.len(), unique.len());
+        assert_eq!(repeated(&names), Vec::<&str>::new());
     }
 }

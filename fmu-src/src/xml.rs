@@ -58,7 +58,7 @@ fn render<M: FmuModel>(guid: &str) -> String {
 
 fn write_document<M: FmuModel>(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Result<()> {
     let info = M::info();
-    let generation_tool = concat!("fmu-export ", env!("CARGO_PKG_VERSION"));
+    let generation_tool = concat!("fmu-src ", env!("CARGO_PKG_VERSION"));
     w.create_element("fmiModelDescription")
         .with_attributes([
             ("fmiVersion", "2.0"),
@@ -96,7 +96,7 @@ fn used_units<M: FmuModel>() -> Vec<&'static UnitDef> {
         {
             let unit = units::lookup(name).unwrap_or_else(|| {
                 panic!(
-                    "{}: unit {name:?} is not in fmu_export::units::CATALOGUE",
+                    "{}: unit {name:?} is not in fmu_src::units::CATALOGUE",
                     var.name
                 )
             });

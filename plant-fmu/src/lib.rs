@@ -1,14 +1,15 @@
 //! `GimbalAzimuthPlant`: the thesis's azimuth drive (Chapter 2) as an FMI 2.0 co-simulation
 //! FMU. This crate only binds [`gimbal_physics::Drive`] to a variable table; the export layer
-//! (`fmu-export`) does everything FMI.
+//! (`fmu-src`) does everything FMI.
 
 mod variables;
 
-use fmu_export::state::{StateError, StateReader, StateWriter};
-use fmu_export::{DefaultExperiment, FmuModel, ModelInfo, Variable};
-use gimbal_physics::{Drive, Motion, N_STATES};
+use fmu_src::state::{StateError, StateReader, StateWriter};
+use fmu_src::{DefaultExperiment, FmuModel, ModelInfo, Variable};
+use gimbal_physics::{Drive, DriveOutputs, Motion, N_STATES};
 
-/// The plant model behind the FMU: the drive and the inputs the master set.
+/// The plant model behind the FMU: the drive, the inputs the master set, and the drive's
+/// outputs for them (updated by the export layer before a read when anything changed).
 #[derive(Clone, Debug, Default)]
 pub struct PlantFmu {
     drive: Drive,
@@ -16,6 +17,8 @@ pub struct PlantFmu {
     u_cmd: f64,
     /// External torque on the load (N·m).
     tau_ext: f64,
+    /// The drive's signals for the present inputs and state (SI units).
+    outputs: DriveOutputs,
     /// Whether `initialize` prepared the drive (restored with a serialized state).
     prepared: bool,
 }
@@ -64,6 +67,10 @@ impl FmuModel for PlantFmu {
             .map_err(|e| e.to_string())
     }
 
+    fn update_outputs(&mut self) {
+        self.outputs = self.drive.outputs(self.u_cmd, self.tau_ext);
+    }
+
     fn write_state(&self, out: &mut StateWriter) {
         let (x, motion) = self.drive.state();
         out.f64s(&x);
@@ -107,7 +114,7 @@ impl FmuModel for PlantFmu {
     }
 }
 
-fmu_export::export_fmu!(PlantFmu);
+fmu_src::export_fmu!(PlantFmu);
 
 #[cfg(test)]
 mod tests {
@@ -120,14 +127,14 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/../modelDescription/GimbalAzimuthPlant.xml"
         );
-        fmu_export::xml::check_committed::<PlantFmu>(std::path::Path::new(path)).unwrap();
+        fmu_src::xml::check_committed::<PlantFmu>(std::path::Path::new(path)).unwrap();
     }
 
-    fn instance() -> fmu_export::instance::Instance<PlantFmu> {
+    fn instance() -> fmu_src::instance::Instance<PlantFmu> {
         // SAFETY: an all-NULL callback struct is valid (no logger: nothing is logged).
-        let callbacks: fmu_export::fmi2::fmi2CallbackFunctions = unsafe { std::mem::zeroed() };
-        let guid: &'static str = Box::leak(fmu_export::xml::guid::<PlantFmu>().into_boxed_str());
-        fmu_export::instance::Instance::new(c"test".into(), guid, &callbacks, false)
+        let callbacks: fmu_src::fmi2::fmi2CallbackFunctions = unsafe { std::mem::zeroed() };
+        let guid: &'static str = Box::leak(fmu_src::xml::guid::<PlantFmu>().into_boxed_str());
+        fmu_src::instance::Instance::new(c"test".into(), guid, &callbacks, false)
     }
 
     fn vr(name: &str) -> u32 {
@@ -137,7 +144,7 @@ mod tests {
             .unwrap() as u32
     }
 
-    fn run(inst: &mut fmu_export::instance::Instance<PlantFmu>, steps: usize) -> Vec<f64> {
+    fn run(inst: &mut fmu_src::instance::Instance<PlantFmu>, steps: usize) -> Vec<f64> {
         let mut out = Vec::new();
         for _ in 0..steps {
             let t = inst.time();
@@ -177,10 +184,50 @@ mod tests {
     }
 
     #[test]
+    fn cached_outputs_always_match_a_fresh_evaluation() {
+        let mut inst = instance();
+        inst.setup_experiment(0.0, None).unwrap();
+        inst.enter_initialization();
+        inst.exit_initialization().unwrap();
+        let outputs = [
+            "theta",
+            "omega",
+            "omega_meas",
+            "alpha",
+            "current",
+            "v_motor",
+        ];
+        for k in 0..400 {
+            let t = inst.time();
+            inst.set_real(vr("u_cmd"), 1.2 * (9.0 * t).sin()).unwrap();
+            if k % 3 == 0 {
+                inst.set_real(vr("tau_ext"), 0.1 * (k % 5) as f64).unwrap();
+            }
+            let read: Vec<f64> = outputs.map(|n| inst.get_real(vr(n)).unwrap()).to_vec();
+            let fresh = inst.snapshot();
+            let model = fresh.model();
+            let d = model.drive.outputs(model.u_cmd, model.tau_ext);
+            let expected = [
+                d.theta,
+                d.omega,
+                d.omega_meas,
+                d.alpha,
+                d.current,
+                d.v_motor,
+            ];
+            assert_eq!(
+                read, expected,
+                "step {k}: the feedthrough of a new input is seen"
+            );
+            inst.do_step(t, 1e-3).unwrap();
+        }
+    }
+
+    #[test]
     fn parameter_names_agree_with_the_physics() {
         let table: Vec<&str> = PlantFmu::variables()
             .iter()
-            .filter(|v| v.causality == fmu_export::Causality::Parameter)
+            .filter(|v| v.causality == fmu_src::Causality::Parameter)
             .map(|v| v.name)
             .collect();
         assert_eq!(table, gimbal_physics::DriveParams::NAMES);
@@ -190,7 +237,7 @@ mod tests {
     fn every_variable_has_a_description_and_reals_have_units() {
         for var in PlantFmu::variables() {
             assert!(!var.description.is_empty(), "{}", var.name);
-            if let fmu_export::Accessor::Real { unit, .. } = var.accessor {
+            if let fmu_src::Accessor::Real { unit, .. } = var.accessor {
                 let dimensionless = var.description.contains("(1)");
                 assert!(unit.is_some() || dimensionless, "{} has no unit", var.name);
             }

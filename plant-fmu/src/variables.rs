@@ -1,18 +1,13 @@
 //! The plant's variable table: the one place that names, documents, bounds and dispatches
 //! every variable. A variable's value reference is its position here.
 
-use fmu_export::{Causality, Variable};
-use gimbal_physics::DriveOutputs;
+use fmu_src::{Causality, Variable};
 
 use crate::PlantFmu;
 
 use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
 
 type V = Variable<PlantFmu>;
-
-fn out(m: &PlantFmu) -> DriveOutputs {
-    m.drive.outputs(m.u_cmd, m.tau_ext)
-}
 
 /// Every variable of the plant FMU.
 pub static VARIABLES: [Variable<PlantFmu>; 48] = [
@@ -24,32 +19,32 @@ pub static VARIABLES: [Variable<PlantFmu>; 48] = [
         .unit("N.m", Some("oz.in"))
         .set_real(|m, v| m.tau_ext = v),
     // Outputs
-    V::real("theta", Output, "Load angle about the azimuth axis (rad)", |m| out(m).theta)
+    V::real("theta", Output, "Load angle about the azimuth axis (rad)", |m| m.outputs.theta)
         .unit("rad", Some("deg")),
-    V::real("theta_meas", Output, "Encoder angle reading: the load angle after the extension.backlash play and the quantisation to counts (rad)", |m| out(m).theta_meas)
+    V::real("theta_meas", Output, "Encoder angle reading: the load angle after the extension.backlash play and the quantisation to counts (rad)", |m| m.outputs.theta_meas)
         .unit("rad", Some("deg")),
-    V::real("omega", Output, "True load rate (rad/s)", |m| out(m).omega)
+    V::real("omega", Output, "True load rate (rad/s)", |m| m.outputs.omega)
         .unit("rad/s", Some("deg/s")),
-    V::real("omega_meas", Output, "Measured rate: encoder angle differentiated and smoothed by the 2nd-order low-pass (rad/s)", |m| out(m).omega_meas)
+    V::real("omega_meas", Output, "Measured rate: encoder angle differentiated and smoothed by the 2nd-order low-pass (rad/s)", |m| m.outputs.omega_meas)
         .unit("rad/s", Some("deg/s")),
-    V::real("alpha", Output, "Load angular acceleration (rad/s2)", |m| out(m).alpha)
+    V::real("alpha", Output, "Load angular acceleration (rad/s2)", |m| m.outputs.alpha)
         .unit("rad/s2", Some("deg/s2"))
         .depends_on(&["u_cmd", "tau_ext"]),
-    V::real("current", Output, "Winding current (A)", |m| out(m).current)
+    V::real("current", Output, "Winding current (A)", |m| m.outputs.current)
         .unit("A", None)
         .depends_on(&["u_cmd"]),
-    V::real("v_motor", Output, "Voltage across the winding after bus saturation (V)", |m| out(m).v_motor)
+    V::real("v_motor", Output, "Voltage across the winding after bus saturation (V)", |m| m.outputs.v_motor)
         .unit("V", None)
         .depends_on(&["u_cmd"]),
-    V::real("motor_torque", Output, "Motor shaft torque Kt*i before the drive (N.m)", |m| out(m).motor_torque)
+    V::real("motor_torque", Output, "Motor shaft torque Kt*i before the drive (N.m)", |m| m.outputs.motor_torque)
         .unit("N.m", Some("oz.in"))
         .depends_on(&["u_cmd"]),
-    V::real("friction_torque", Output, "Friction torque opposing the load; while stuck, the torque holding it (N.m)", |m| out(m).friction_torque)
+    V::real("friction_torque", Output, "Friction torque opposing the load; while stuck, the torque holding it (N.m)", |m| m.outputs.friction_torque)
         .unit("N.m", Some("oz.in"))
         .depends_on(&["u_cmd", "tau_ext"]),
-    V::boolean("saturated", Output, "True while the amplifier output is at the bus voltage", |m| out(m).saturated)
+    V::boolean("saturated", Output, "True while the amplifier output is at the bus voltage", |m| m.outputs.saturated)
         .depends_on(&["u_cmd"]),
-    V::boolean("stuck", Output, "True while static friction holds the load at rest", |m| out(m).stuck),
+    V::boolean("stuck", Output, "True while static friction holds the load at rest", |m| m.outputs.stuck),
     // Parameters
     V::real("amp.gain", Parameter, "Servo amplifier voltage gain, 28 V / 1.5 V (1)", |m| m.drive.params().amp_gain)
         .min(0.0)

@@ -1,5 +1,5 @@
 //! Writes the plant's modelDescription.xml and packages `GimbalAzimuthPlant.fmu`.
 
 fn main() -> std::process::ExitCode {
-    fmu_export::package::tool_main::<gimbal_azimuth_plant::PlantFmu>()
+    fmu_package::tool_main::<gimbal_azimuth_plant::PlantFmu>()
 }

@@ -1,6 +1,6 @@
-//! Packaging: the `.fmu` zip archive (modelDescription.xml, the shared library under
-//! `binaries/<platform>/`, documentation/index.html) and the small command-line tool each FMU
-//! crate ships to build it.
+//! Packaging of `fmu-src` models: the `.fmu` zip archive (modelDescription.xml, the shared
+//! library under `binaries/<platform>/`, documentation/index.html) and the small command-line
+//! tool each FMU ships to build it. A build-time crate: it is not linked into any FMU binary.
 
 use std::fs::File;
 use std::io::{self, Write};
@@ -9,21 +9,8 @@ use std::path::{Path, PathBuf};
 use clap::{Parser, Subcommand};
 use zip::write::SimpleFileOptions;
 
-use crate::model::FmuModel;
-use crate::{docs, xml};
-
-/// The FMI 2.0 platform folder for the machine this runs on.
-pub fn platform_folder() -> io::Result<&'static str> {
-    match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", "x86_64") => Ok("linux64"),
-        ("linux", "x86") => Ok("linux32"),
-        ("windows", "x86_64") => Ok("win64"),
-        ("macos", _) => Ok("darwin64"),
-        (os, arch) => Err(io::Error::other(format!(
-            "no FMI 2.0 platform folder for {os}/{arch}"
-        ))),
-    }
-}
+use fmu_src::platform::{self, Platform};
+use fmu_src::{docs, xml, FmuModel};
 
 /// Write `<out_dir>/<modelIdentifier>.fmu` from the built shared library at `library`.
 pub fn write_fmu<M: FmuModel>(library: &Path, out_dir: &Path) -> io::Result<PathBuf> {
@@ -38,11 +25,8 @@ pub fn write_fmu<M: FmuModel>(library: &Path, out_dir: &Path) -> io::Result<Path
     let path = out_dir.join(format!("{id}.fmu"));
     let mut zip = zip::ZipWriter::new(File::create(&path)?);
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let library_name = format!(
-        "binaries/{}/{id}{}",
-        platform_folder()?,
-        std::env::consts::DLL_SUFFIX
-    );
+    let host = Platform::host().ok_or_else(|| io::Error::other(platform::unsupported_host()))?;
+    let library_name = host.library_path(id);
     let description = xml::model_description::<M>();
     let documentation = docs::index_html::<M>();
     let entries: [(&str, &[u8]); 3] = [

@@ -1,5 +1,5 @@
 //! Writes the controller's modelDescription.xml and packages `GimbalRateController.fmu`.
 
 fn main() -> std::process::ExitCode {
-    fmu_export::package::tool_main::<gimbal_rate_controller::ControllerFmu>()
+    fmu_package::tool_main::<gimbal_rate_controller::ControllerFmu>()
 }
