@@ -413,4 +413,28 @@ mod tests {
         );
         fmu_src::xml::check_committed::<ControllerFmu>(std::path::Path::new(path)).unwrap();
     }
+
+    #[test]
+    fn enumerations_read_and_write_as_integers() {
+        // SAFETY: an all-NULL callback struct is valid (no logger: nothing is logged).
+        let callbacks: fmu_src::fmi2::fmi2CallbackFunctions = unsafe { std::mem::zeroed() };
+        let mut inst = fmu_src::instance::Instance::<ControllerFmu>::new(
+            c"t".into(),
+            "{g}",
+            &callbacks,
+            false,
+        );
+        let vr = |name: &str| {
+            ControllerFmu::variables()
+                .iter()
+                .position(|v| v.name == name)
+                .unwrap() as u32
+        };
+        inst.enter_initialization();
+        for name in ["law", "classical.filterset", "design.model"] {
+            assert_eq!(inst.get_integer(vr(name)).unwrap(), 1, "{name}");
+        }
+        inst.set_integer(vr("law"), 3).unwrap();
+        assert_eq!(inst.get_integer(vr("law")).unwrap(), 3);
+    }
 }

@@ -442,7 +442,9 @@ impl<M: FmuModel> Instance<M> {
             .variable(vr, BaseType::Integer, "fmi2GetInteger")?
             .accessor
         {
-            Accessor::Integer { get, .. } => Ok(get(&self.model)),
+            Accessor::Integer { get, .. } | Accessor::Enumeration { get, .. } => {
+                Ok(get(&self.model))
+            }
             _ => unreachable!("base type checked"),
         }
     }

@@ -1,0 +1,391 @@
+//! What a master needs of a modelDescription.xml: the identity, the co-simulation capabilities,
+//! the log categories and the variables, with typed value references resolved by name.
+
+use std::collections::HashMap;
+
+use quick_xml::events::{BytesStart, Event};
+
+use crate::error::Error;
+
+/// The declared type of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// `<Real>`: fmi2GetReal / fmi2SetReal.
+    Real,
+    /// `<Integer>`: fmi2GetInteger / fmi2SetInteger.
+    Integer,
+    /// `<Enumeration>`: an Integer on the C side.
+    Enumeration,
+    /// `<Boolean>`: fmi2GetBoolean / fmi2SetBoolean.
+    Boolean,
+    /// `<String>`: fmi2GetString / fmi2SetString.
+    String,
+}
+
+impl Kind {
+    /// The element name in modelDescription.xml.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Enumeration => "Enumeration",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
+    }
+
+    /// The name with its article, for messages ("an Integer").
+    pub fn with_article(self) -> &'static str {
+        match self {
+            Kind::Real => "a Real",
+            Kind::Integer => "an Integer",
+            Kind::Enumeration => "an Enumeration",
+            Kind::Boolean => "a Boolean",
+            Kind::String => "a String",
+        }
+    }
+
+    fn from_element(name: &str) -> Option<Kind> {
+        [
+            Kind::Real,
+            Kind::Integer,
+            Kind::Enumeration,
+            Kind::Boolean,
+            Kind::String,
+        ]
+        .into_iter()
+        .find(|k| k.as_str() == name)
+    }
+}
+
+/// FMI 2.0 causality.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Set before initialisation ends.
+    Parameter,
+    /// Computed from parameters at initialisation.
+    CalculatedParameter,
+    /// Set by the master at communication points.
+    Input,
+    /// Read by the master.
+    Output,
+    /// Internal, readable.
+    Local,
+    /// The independent variable (time).
+    Independent,
+}
+
+impl Causality {
+    fn parse(text: &str) -> Option<Causality> {
+        Some(match text {
+            "parameter" => Causality::Parameter,
+            "calculatedParameter" => Causality::CalculatedParameter,
+            "input" => Causality::Input,
+            "output" => Causality::Output,
+            "local" => Causality::Local,
+            "independent" => Causality::Independent,
+            _ => return None,
+        })
+    }
+}
+
+/// One `<ScalarVariable>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarVariable {
+    /// Its name (`amp.gain`, `omega_meas`).
+    pub name: String,
+    /// Its value reference.
+    pub value_reference: u32,
+    /// Its declared type.
+    pub kind: Kind,
+    /// Its causality (`local` when the attribute is absent, as the standard says).
+    pub causality: Causality,
+    /// Its description, empty when absent.
+    pub description: String,
+}
+
+/// A Real variable's value reference, checked to be a Real when it was resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(transparent)]
+pub struct RealRef(pub(crate) u32);
+
+/// An Integer or Enumeration variable's value reference, checked when it was resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(transparent)]
+pub struct IntegerRef(pub(crate) u32);
+
+/// A Boolean variable's value reference, checked when it was resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(transparent)]
+pub struct BooleanRef(pub(crate) u32);
+
+/// A value of any of the numeric types, for setting a variable whose type is known only at run
+/// time (a parameter named on the command line).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    /// For a Real.
+    Real(f64),
+    /// For an Integer or an Enumeration.
+    Integer(i32),
+    /// For a Boolean.
+    Boolean(bool),
+}
+
+impl ScalarVariable {
+    /// `number` as a value of this variable's type: any number for a Real, a whole number for an
+    /// Integer or Enumeration, 0 or 1 for a Boolean.
+    pub fn value_of(&self, number: f64) -> Result<Value, Error> {
+        let refuse = || Error::BadValue {
+            name: self.name.clone(),
+            kind: self.kind,
+            value: number,
+        };
+        match self.kind {
+            Kind::Real => Ok(Value::Real(number)),
+            Kind::Integer | Kind::Enumeration => {
+                let whole = number.round();
+                if whole != number || whole.abs() > i32::MAX as f64 {
+                    return Err(refuse());
+                }
+                Ok(Value::Integer(whole as i32))
+            }
+            Kind::Boolean if number == 0.0 || number == 1.0 => Ok(Value::Boolean(number == 1.0)),
+            Kind::Boolean | Kind::String => Err(refuse()),
+        }
+    }
+}
+
+/// The parts of a modelDescription.xml a co-simulation master uses.
+#[derive(Clone, Debug)]
+pub struct ModelDescription {
+    /// `modelName`.
+    pub model_name: String,
+    /// `guid`, passed to fmi2Instantiate.
+    pub guid: String,
+    /// `<CoSimulation modelIdentifier>`: the shared library's name.
+    pub model_identifier: String,
+    /// `canGetAndSetFMUstate`.
+    pub can_get_and_set_state: bool,
+    /// `canSerializeFMUstate`.
+    pub can_serialize_state: bool,
+    /// The `<LogCategories>` names.
+    pub log_categories: Vec<String>,
+    /// Every variable, in file order.
+    pub variables: Vec<ScalarVariable>,
+    by_name: HashMap<String, usize>,
+}
+
+/// The value of attribute `key` of an element, unescaped.
+pub fn attribute(e: &BytesStart, key: &str) -> Option<String> {
+    e.attributes()
+        .flatten()
+        .find(|a| a.key.as_ref() == key)
+        .and_then(|a| {
+            a.normalized_value(quick_xml::XmlVersion::default())
+                .ok()
+                .map(|v| v.into_owned())
+        })
+}
+
+impl ModelDescription {
+    /// Parse a modelDescription.xml; an error says what is wrong and where.
+    pub fn parse(xml: &str) -> Result<Self, String> {
+        let mut reader = quick_xml::Reader::from_str(xml);
+        let mut md = ModelDescription {
+            model_name: String::new(),
+            guid: String::new(),
+            model_identifier: String::new(),
+            can_get_and_set_state: false,
+            can_serialize_state: false,
+            log_categories: Vec::new(),
+            variables: Vec::new(),
+            by_name: HashMap::new(),
+        };
+        let (mut version, mut guid, mut co_simulation) = (None, None, false);
+        let mut current: Option<(String, u32, Causality, String)> = None;
+        loop {
+            let event = reader
+                .read_event()
+                .map_err(|e| format!("byte {}: {e}", reader.buffer_position()))?;
+            let e = match event {
+                Event::Start(e) | Event::Empty(e) => e,
+                Event::Eof => break,
+                _ => continue,
+            };
+            let attr = |key: &str| attribute(&e, key);
+            let flag = |key: &str| attr(key).is_some_and(|v| v == "true");
+            let element = e.name().as_ref().to_string();
+            match element.as_str() {
+                "fmiModelDescription" => {
+                    version = attr("fmiVersion");
+                    guid = attr("guid");
+                    md.model_name = attr("modelName").unwrap_or_default();
+                }
+                "CoSimulation" => {
+                    co_simulation = true;
+                    md.model_identifier =
+                        attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
+                    md.can_get_and_set_state = flag("canGetAndSetFMUstate");
+                    md.can_serialize_state = flag("canSerializeFMUstate");
+                }
+                "Category" => md.log_categories.extend(attr("name")),
+                "ScalarVariable" => current = Some(scalar_variable(&e)?),
+                kind => {
+                    if let (Some(kind), Some(_)) = (Kind::from_element(kind), &current) {
+                        let (name, value_reference, causality, description) =
+                            current.take().expect("checked");
+                        md.by_name.insert(name.clone(), md.variables.len());
+                        md.variables.push(ScalarVariable {
+                            name,
+                            value_reference,
+                            kind,
+                            causality,
+                            description,
+                        });
+                    }
+                }
+            }
+        }
+        match version.as_deref() {
+            Some("2.0") => {}
+            Some(v) => return Err(format!("fmiVersion {v:?}: only FMI 2.0 is supported")),
+            None => return Err("no fmiModelDescription element with an fmiVersion".into()),
+        }
+        md.guid = guid.ok_or("fmiModelDescription has no guid")?;
+        if !co_simulation {
+            return Err("no <CoSimulation> element: not a co-simulation FMU".into());
+        }
+        Ok(md)
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Result<&ScalarVariable, Error> {
+        self.by_name
+            .get(name)
+            .map(|&i| &self.variables[i])
+            .ok_or_else(|| Error::UnknownVariable {
+                model: self.model_name.clone(),
+                name: name.to_string(),
+            })
+    }
+
+    /// Whether there is a variable called `name`.
+    pub fn has(&self, name: &str) -> bool {
+        self.by_name.contains_key(name)
+    }
+
+    fn typed(&self, name: &str, accepted: &[Kind], expected: &'static str) -> Result<u32, Error> {
+        let v = self.variable(name)?;
+        if accepted.contains(&v.kind) {
+            Ok(v.value_reference)
+        } else {
+            Err(Error::WrongType {
+                model: self.model_name.clone(),
+                name: name.to_string(),
+                expected,
+                found: v.kind,
+            })
+        }
+    }
+
+    /// The Real variable called `name`.
+    pub fn real(&self, name: &str) -> Result<RealRef, Error> {
+        self.typed(name, &[Kind::Real], "Real").map(RealRef)
+    }
+
+    /// The Integer or Enumeration variable called `name`.
+    pub fn integer(&self, name: &str) -> Result<IntegerRef, Error> {
+        self.typed(name, &[Kind::Integer, Kind::Enumeration], "Integer")
+            .map(IntegerRef)
+    }
+
+    /// The Boolean variable called `name`.
+    pub fn boolean(&self, name: &str) -> Result<BooleanRef, Error> {
+        self.typed(name, &[Kind::Boolean], "Boolean")
+            .map(BooleanRef)
+    }
+}
+
+/// Name, value reference, causality and description of a `<ScalarVariable>`.
+fn scalar_variable(e: &BytesStart) -> Result<(String, u32, Causality, String), String> {
+    let attr = |key: &str| attribute(e, key);
+    let name = attr("name").ok_or("a ScalarVariable has no name")?;
+    let vr = attr("valueReference")
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| format!("variable {name:?} has no valid valueReference"))?;
+    let causality = match attr("causality") {
+        None => Causality::Local,
+        Some(c) => Causality::parse(&c)
+            .ok_or_else(|| format!("variable {name:?}: unknown causality {c:?}"))?,
+    };
+    Ok((name, vr, causality, attr("description").unwrap_or_default()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CONTROLLER: &str = include_str!("../../modelDescription/GimbalRateController.xml");
+    const PLANT: &str = include_str!("../../modelDescription/GimbalAzimuthPlant.xml");
+
+    #[test]
+    fn parses_the_committed_model_descriptions_with_their_types() {
+        let md = ModelDescription::parse(CONTROLLER).unwrap();
+        assert!(md.guid.starts_with('{'));
+        assert_eq!(md.model_identifier, "GimbalRateController");
+        assert_eq!(md.variable("law").unwrap().kind, Kind::Enumeration);
+        assert!(
+            md.integer("law").is_ok(),
+            "an Enumeration is an Integer on the C side"
+        );
+        assert_eq!(md.variable("u_cmd").unwrap().causality, Causality::Output);
+        assert!(md.log_categories.iter().any(|c| c == "logStatusError"));
+        let plant = ModelDescription::parse(PLANT).unwrap();
+        assert!(plant.can_get_and_set_state && plant.can_serialize_state);
+        assert!(plant.boolean("saturated").is_ok());
+        assert_eq!(
+            plant.variable("theta").unwrap().value_reference,
+            plant.real("theta").unwrap().0
+        );
+    }
+
+    #[test]
+    fn resolving_a_variable_as_the_wrong_type_names_both() {
+        let md = ModelDescription::parse(CONTROLLER).unwrap();
+        let e = md.real("law").unwrap_err().to_string();
+        assert!(
+            e.contains("law") && e.contains("Enumeration") && e.contains("Real"),
+            "{e}"
+        );
+        let e = md.real("no.such").unwrap_err().to_string();
+        assert!(
+            e.contains("no.such") && e.contains("GimbalRateController"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn numbers_become_values_of_the_variables_type_or_are_refused() {
+        let md = ModelDescription::parse(PLANT).unwrap();
+        let counts = md.variable("encoder.counts_per_rev").unwrap();
+        assert_eq!(counts.value_of(4096.0).unwrap(), Value::Integer(4096));
+        assert!(counts
+            .value_of(1.5)
+            .unwrap_err()
+            .to_string()
+            .contains("1.5"));
+        let enabled = md.variable("compliance.enabled").unwrap();
+        assert_eq!(enabled.value_of(1.0).unwrap(), Value::Boolean(true));
+        assert!(enabled.value_of(2.0).is_err());
+    }
+
+    #[test]
+    fn other_versions_and_model_exchange_only_fmus_are_refused() {
+        let v1 = CONTROLLER.replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"");
+        assert!(ModelDescription::parse(&v1).unwrap_err().contains("1.0"));
+        let me = CONTROLLER.replace("<CoSimulation", "<ModelExchange");
+        assert!(ModelDescription::parse(&me)
+            .unwrap_err()
+            .contains("co-simulation"));
+    }
+}

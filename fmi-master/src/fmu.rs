@@ -1,0 +1,241 @@
+//! A loaded FMU: the unpacked archive, its model description, and its library with the FMI 2.0
+//! functions resolved once.
+
+use std::ffi::c_void;
+use std::path::{Path, PathBuf};
+
+use fmi_sys::fmi2::*;
+use fmu_src::platform::{self, Platform};
+use libloading::Library;
+
+use crate::description::ModelDescription;
+use crate::error::Error;
+use crate::instance::Instance;
+
+pub(crate) type Instantiate = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
+pub(crate) type FreeInstance = unsafe extern "C" fn(fmi2Component);
+pub(crate) type SetDebugLogging =
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
+pub(crate) type SetupExperiment = unsafe extern "C" fn(
+    fmi2Component,
+    fmi2Boolean,
+    fmi2Real,
+    fmi2Real,
+    fmi2Boolean,
+    fmi2Real,
+) -> fmi2Status;
+pub(crate) type Lifecycle = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+pub(crate) type Get<T> =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut T) -> fmi2Status;
+pub(crate) type Set<T> =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const T) -> fmi2Status;
+pub(crate) type DoStep =
+    unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+pub(crate) type GetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+pub(crate) type SetState = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
+pub(crate) type StateSize =
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
+pub(crate) type Serialize =
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
+pub(crate) type Deserialize =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
+
+/// The standard header's function types are these signatures (checked at compile time).
+const _: () = {
+    let _: fn(Instantiate) -> fmi2InstantiateTYPE = Some;
+    let _: fn(FreeInstance) -> fmi2FreeInstanceTYPE = Some;
+    let _: fn(SetDebugLogging) -> fmi2SetDebugLoggingTYPE = Some;
+    let _: fn(SetupExperiment) -> fmi2SetupExperimentTYPE = Some;
+    let _: fn(Lifecycle) -> fmi2ExitInitializationModeTYPE = Some;
+    let _: fn(Get<fmi2Real>) -> fmi2GetRealTYPE = Some;
+    let _: fn(Get<fmi2Integer>) -> fmi2GetIntegerTYPE = Some;
+    let _: fn(Get<fmi2Boolean>) -> fmi2GetBooleanTYPE = Some;
+    let _: fn(Set<fmi2Real>) -> fmi2SetRealTYPE = Some;
+    let _: fn(Set<fmi2Integer>) -> fmi2SetIntegerTYPE = Some;
+    let _: fn(Set<fmi2Boolean>) -> fmi2SetBooleanTYPE = Some;
+    let _: fn(DoStep) -> fmi2DoStepTYPE = Some;
+    let _: fn(GetState) -> fmi2GetFMUstateTYPE = Some;
+    let _: fn(SetState) -> fmi2SetFMUstateTYPE = Some;
+    let _: fn(GetState) -> fmi2FreeFMUstateTYPE = Some;
+    let _: fn(StateSize) -> fmi2SerializedFMUstateSizeTYPE = Some;
+    let _: fn(Serialize) -> fmi2SerializeFMUstateTYPE = Some;
+    let _: fn(Deserialize) -> fmi2DeSerializeFMUstateTYPE = Some;
+};
+
+/// The functions for saving and restoring states (present when the FMU declares them).
+pub(crate) struct StateApi {
+    pub get: GetState,
+    pub set: SetState,
+    pub free: GetState,
+    pub size: StateSize,
+    pub serialize: Serialize,
+    pub deserialize: Deserialize,
+}
+
+/// The FMI 2.0 functions the master calls, resolved at load.
+pub(crate) struct Api {
+    pub instantiate: Instantiate,
+    pub free_instance: FreeInstance,
+    pub set_debug_logging: SetDebugLogging,
+    pub setup_experiment: SetupExperiment,
+    pub enter_initialization_mode: Lifecycle,
+    pub exit_initialization_mode: Lifecycle,
+    pub terminate: Lifecycle,
+    pub reset: Lifecycle,
+    pub get_real: Get<fmi2Real>,
+    pub get_integer: Get<fmi2Integer>,
+    pub get_boolean: Get<fmi2Boolean>,
+    pub set_real: Set<fmi2Real>,
+    pub set_integer: Set<fmi2Integer>,
+    pub set_boolean: Set<fmi2Boolean>,
+    pub do_step: DoStep,
+    pub states: Option<StateApi>,
+}
+
+/// An unpacked, loaded FMU. Instances borrow it.
+pub struct Fmu {
+    path: PathBuf,
+    description: ModelDescription,
+    pub(crate) api: Api,
+    /// Declared before the folder so that the library is unloaded before the folder goes.
+    _library: Library,
+    _dir: tempfile::TempDir,
+}
+
+fn resolve<T: Copy>(library: &Library, path: &Path, name: &'static str) -> Result<T, Error> {
+    // SAFETY: `T` is the standard's signature for `name` (checked against fmi-sys above).
+    unsafe { library.get::<T>(name.as_bytes()) }
+        .map(|symbol| *symbol)
+        .map_err(|_| Error::MissingFunction {
+            path: path.to_path_buf(),
+            function: name,
+        })
+}
+
+impl Fmu {
+    /// Unpack `path`, read its model description and load its library for this platform.
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        let archive_error = |message: String| Error::Archive {
+            path: path.to_path_buf(),
+            message,
+        };
+        let file = std::fs::File::open(path).map_err(|e| archive_error(e.to_string()))?;
+        let mut archive =
+            zip::ZipArchive::new(file).map_err(|e| archive_error(format!("not an FMU: {e}")))?;
+        let dir = tempfile::Builder::new()
+            .prefix("fmi-master")
+            .tempdir()
+            .map_err(|e| archive_error(e.to_string()))?;
+        archive
+            .extract(dir.path())
+            .map_err(|e| archive_error(e.to_string()))?;
+        let description = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
+            .map_err(|e| e.to_string())
+            .and_then(|xml| ModelDescription::parse(&xml))
+            .map_err(|message| Error::Description {
+                path: path.to_path_buf(),
+                message,
+            })?;
+        let library = load_library(path, dir.path(), &description.model_identifier)?;
+        let states = if description.can_get_and_set_state {
+            Some(StateApi {
+                get: resolve(&library, path, "fmi2GetFMUstate")?,
+                set: resolve(&library, path, "fmi2SetFMUstate")?,
+                free: resolve(&library, path, "fmi2FreeFMUstate")?,
+                size: resolve(&library, path, "fmi2SerializedFMUstateSize")?,
+                serialize: resolve(&library, path, "fmi2SerializeFMUstate")?,
+                deserialize: resolve(&library, path, "fmi2DeSerializeFMUstate")?,
+            })
+        } else {
+            None
+        };
+        let api = Api {
+            instantiate: resolve(&library, path, "fmi2Instantiate")?,
+            free_instance: resolve(&library, path, "fmi2FreeInstance")?,
+            set_debug_logging: resolve(&library, path, "fmi2SetDebugLogging")?,
+            setup_experiment: resolve(&library, path, "fmi2SetupExperiment")?,
+            enter_initialization_mode: resolve(&library, path, "fmi2EnterInitializationMode")?,
+            exit_initialization_mode: resolve(&library, path, "fmi2ExitInitializationMode")?,
+            terminate: resolve(&library, path, "fmi2Terminate")?,
+            reset: resolve(&library, path, "fmi2Reset")?,
+            get_real: resolve(&library, path, "fmi2GetReal")?,
+            get_integer: resolve(&library, path, "fmi2GetInteger")?,
+            get_boolean: resolve(&library, path, "fmi2GetBoolean")?,
+            set_real: resolve(&library, path, "fmi2SetReal")?,
+            set_integer: resolve(&library, path, "fmi2SetInteger")?,
+            set_boolean: resolve(&library, path, "fmi2SetBoolean")?,
+            do_step: resolve(&library, path, "fmi2DoStep")?,
+            states,
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            description,
+            api,
+            _library: library,
+            _dir: dir,
+        })
+    }
+
+    /// The .fmu file it came from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Its model description.
+    pub fn description(&self) -> &ModelDescription {
+        &self.description
+    }
+
+    /// A new co-simulation instance called `name`.
+    pub fn instantiate(&self, name: &str) -> Result<Instance<'_>, Error> {
+        Instance::new(self, name)
+    }
+}
+
+/// Load `binaries/<this platform>/<identifier><suffix>` from the unpacked FMU in `dir`.
+fn load_library(fmu: &Path, dir: &Path, identifier: &str) -> Result<Library, Error> {
+    let library_error = |message: String| Error::Library {
+        path: fmu.to_path_buf(),
+        message,
+    };
+    let host = Platform::host().ok_or_else(|| library_error(platform::unsupported_host()))?;
+    let relative = host.library_path(identifier);
+    let file = dir.join(&relative);
+    if !file.is_file() {
+        let present: Vec<String> = std::fs::read_dir(dir.join("binaries"))
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        return Err(library_error(format!(
+            "no {relative} in the FMU (it has binaries for: {})",
+            if present.is_empty() {
+                "none".to_string()
+            } else {
+                present.join(", ")
+            }
+        )));
+    }
+    // SAFETY: loading an FMU's library runs its initialisers; the FMU is trusted code.
+    unsafe { Library::new(&file) }.map_err(|e| library_error(format!("{relative}: {e}")))
+}
+
+unsafe extern "C" {
+    /// The C runtime's allocator, for the FMU's memory callbacks.
+    fn calloc(count: usize, size: usize) -> *mut c_void;
+    fn free(pointer: *mut c_void);
+}
+
+/// The memory callbacks the standard requires (FMUs may allocate through them).
+pub(crate) fn allocator() -> (fmi2CallbackAllocateMemory, fmi2CallbackFreeMemory) {
+    (Some(calloc), Some(free))
+}

@@ -1,0 +1,110 @@
+//! The master against the project's two packaged FMUs. Needs build/fmus (scripts/build);
+//! scripts/test runs these after packaging: `cargo test -p fmi-master -- --ignored`.
+
+use std::path::{Path, PathBuf};
+
+use fmi_master::{Causality, Error, Fmu, Kind, Value};
+
+fn fmu(name: &str) -> Fmu {
+    let path: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../build/fmus")
+        .join(name);
+    Fmu::load(&path).unwrap_or_else(|e| panic!("{e} (run scripts/build first)"))
+}
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
+fn every_variable_of_both_fmus_reads_as_its_own_type() {
+    for name in ["GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"] {
+        let fmu = fmu(name);
+        let mut inst = fmu.instantiate("all variables").unwrap();
+        inst.setup_experiment(0.0, None).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        let read = |inst: &fmi_master::Instance| {
+            for v in &fmu.description().variables {
+                let value = inst.get_value(v).unwrap_or_else(|e| panic!("{name}: {e}"));
+                let expected = match v.kind {
+                    Kind::Real => matches!(value, Value::Real(_)),
+                    Kind::Boolean => matches!(value, Value::Boolean(_)),
+                    _ => matches!(value, Value::Integer(_)),
+                };
+                assert!(expected, "{name}: {} read as {value:?}", v.name);
+            }
+        };
+        read(&inst);
+        inst.exit_initialization_mode().unwrap();
+        inst.do_step(0.0, 1e-3).unwrap();
+        read(&inst);
+    }
+}
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
+fn the_control_law_is_an_integer_and_a_bad_parameter_comes_with_the_fmus_reason() {
+    let fmu = fmu("GimbalRateController.fmu");
+    let md = fmu.description();
+    let law = md.integer("law").unwrap();
+    let mut inst = fmu.instantiate("controller").unwrap();
+    inst.setup_experiment(0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    inst.set_integer(law, 3).unwrap();
+    assert_eq!(inst.get_integer(law).unwrap(), 3);
+    let e = inst.set_number("law", 7.0).unwrap_err().to_string();
+    assert!(e.contains("law = 7") && e.contains("outside [1, 3]"), "{e}");
+    let mut bad = fmu.instantiate("bad").unwrap();
+    bad.setup_experiment(0.0, None).unwrap();
+    bad.enter_initialization_mode().unwrap();
+    bad.set_number("sample_time", 0.0).unwrap();
+    let e = bad.exit_initialization_mode().unwrap_err();
+    assert!(
+        matches!(&e, Error::Call { message: Some(m), .. } if m.contains("sample_time")),
+        "{e}"
+    );
+    assert_eq!(
+        md.variable("gain.k1").unwrap().causality,
+        Causality::CalculatedParameter
+    );
+}
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
+fn plant_states_saved_serialized_and_restored_rerun_bit_identically() {
+    let fmu = fmu("GimbalAzimuthPlant.fmu");
+    let md = fmu.description();
+    let (u, omega, current) = (
+        md.real("u_cmd").unwrap(),
+        md.real("omega").unwrap(),
+        md.real("current").unwrap(),
+    );
+    let run = |inst: &mut fmi_master::Instance, from: usize| -> Vec<f64> {
+        let mut out = Vec::new();
+        for k in from..from + 800 {
+            inst.set_real(u, 0.6 * (k as f64 * 4e-3).sin() + 0.1)
+                .unwrap();
+            inst.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+            let mut y = [0.0; 2];
+            inst.get_reals(&[omega, current], &mut y).unwrap();
+            out.extend(y);
+        }
+        out
+    };
+    let start = |name| {
+        let mut inst = fmu.instantiate(name).unwrap();
+        inst.setup_experiment(0.0, None).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        inst.set_number("compliance.enabled", 1.0).unwrap();
+        inst.exit_initialization_mode().unwrap();
+        inst
+    };
+    let mut inst = start("plant");
+    run(&mut inst, 0);
+    let saved = inst.save_state().unwrap();
+    let bytes = inst.serialize_state(&saved).unwrap();
+    let first = run(&mut inst, 800);
+    inst.restore_state(&saved).unwrap();
+    assert_eq!(first, run(&mut inst, 800));
+    let mut other = start("other");
+    let restored = other.deserialize_state(&bytes).unwrap();
+    other.restore_state(&restored).unwrap();
+    assert_eq!(first, run(&mut other, 800));
+}
