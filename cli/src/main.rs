@@ -1,22 +1,20 @@
-//! `gimbal`: control design and analysis for the gimbal azimuth drive.
+//! `gimbal`: the command line over the gimbal-sim library: argument parsing, text and JSON
+//! reports, and plots.
 
 mod analyze_cmd;
+mod args;
 mod design_cmd;
 mod diagnose_cmd;
 mod frf_cmd;
-mod master;
-mod models;
 mod plot;
-mod record_fit;
-mod replay;
-mod replay_cmd;
+mod records_report;
 mod reproduce_cmd;
 mod simulate_cmd;
-mod ssp;
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use gimbal_sim::simulate::{Filterset, Law};
 
 #[derive(Parser)]
 #[command(
@@ -62,79 +60,49 @@ struct SspArgs {
     fmu_dir: std::path::PathBuf,
     /// Control law for resources/parameters.ssv.
     #[arg(long, value_enum, default_value = "classical")]
-    law: simulate_cmd::LawArg,
+    law: Law,
     /// Filterset of the classical law.
     #[arg(long, value_enum, default_value = "gimbal")]
-    filterset: simulate_cmd::FiltersetArg,
+    filterset: Filterset,
+}
+
+/// Pretty JSON of a result, or its error's message.
+fn json<T: serde::Serialize>(result: gimbal_sim::Result<T>) -> Result<String, String> {
+    result
+        .map(|v| serde_json::to_string_pretty(&v).expect("results serialise"))
+        .map_err(|e| e.to_string())
 }
 
 fn run(cli: Cli) -> Result<String, String> {
-    let pretty =
-        |v: serde_json::Value| serde_json::to_string_pretty(&v).expect("JSON values serialise");
+    use gimbal_sim::analysis;
     match cli.command {
-        Command::Design(args) => {
-            let design = design_cmd::design(&args)?;
-            if let Some(path) = &args.write_params {
-                let params = design_cmd::controller_parameters(&args)?;
-                ssp::write_ssv(path, "GimbalRateController", &params)?;
-            }
-            Ok(if args.json {
-                serde_json::to_string_pretty(&design).expect("designs serialise")
-            } else {
-                design_cmd::report(&design)
-            })
-        }
-        Command::Analyze(args) => analyze_cmd::analyze(&args).map(pretty),
-        Command::StepInfo(args) => analyze_cmd::step_info_of(&args).map(pretty),
-        Command::C2d(args) => analyze_cmd::c2d_of(&args).map(pretty),
-        Command::Reproduce(args) => reproduce_cmd::reproduce(&args),
-        Command::Frf(args) => {
-            let text = frf_cmd::frf(&args)?;
-            Ok(match &args.out {
-                Some(path) => format!("wrote {}", path.display()),
-                None => text,
-            })
-        }
-        Command::Diagnose(args) => {
-            let result = diagnose_cmd::run(&args)?;
-            Ok(if args.json {
-                pretty(result)
-            } else if result["kind"] == "time" {
-                replay_cmd::report(&result)
-            } else {
-                diagnose_cmd::report(&result)
-            })
-        }
+        Command::Design(args) => design_cmd::run(&args),
+        Command::Analyze(a) => json(analysis::analyze(&a.model, &a.set)),
+        Command::StepInfo(a) => json(analysis::step_metrics(
+            &a.csv,
+            &a.time,
+            &a.signal,
+            a.final_value,
+        )),
+        Command::C2d(a) => json(analysis::discretise(&a.model, a.ts, a.method, a.prewarp_hz)),
+        Command::Reproduce(args) => reproduce_cmd::run(&args),
+        Command::Frf(args) => frf_cmd::run(&args),
+        Command::Diagnose(args) => diagnose_cmd::run(&args),
         Command::Ssp(args) => {
             let params = vec![
-                ("law".to_string(), ssp::Value::Integer(args.law as i32)),
+                (
+                    "law".to_string(),
+                    gimbal_sim::ssp::Value::Integer(args.law.code()),
+                ),
                 (
                     "classical.filterset".to_string(),
-                    ssp::Value::Integer(args.filterset as i32),
+                    gimbal_sim::ssp::Value::Integer(args.filterset.code()),
                 ),
             ];
-            ssp::write_ssp(&args.output, &args.fmu_dir, &params)?;
+            gimbal_sim::ssp::write_ssp(&args.output, &args.fmu_dir, &params)?;
             Ok(format!("wrote {}", args.output.display()))
         }
-        Command::Simulate(args) => {
-            let trace = simulate_cmd::run(&args)?;
-            let metrics = simulate_cmd::metrics(&args, &trace)?;
-            if let Some(path) = &args.output {
-                simulate_cmd::write_csv(path, &trace)?;
-            }
-            if let Some(path) = &args.plot {
-                simulate_cmd::draw(
-                    path,
-                    &format!("Rate step response, {:?} law", args.law),
-                    &trace,
-                )?;
-            }
-            Ok(if args.json {
-                serde_json::to_string_pretty(&metrics).expect("metrics serialise")
-            } else {
-                simulate_cmd::report(&metrics)
-            })
-        }
+        Command::Simulate(args) => simulate_cmd::run(&args),
     }
 }
 

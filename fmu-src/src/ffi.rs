@@ -1047,56 +1047,7 @@ macro_rules! export_fmu {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{Causality, DefaultExperiment, ModelInfo, Variable};
-    use crate::state::{StateError, StateReader, StateWriter};
-
-    /// A model whose step panics when its input is positive.
-    #[derive(Clone, Default)]
-    struct Fragile {
-        x: f64,
-    }
-
-    static INFO: ModelInfo = ModelInfo {
-        model_name: "Fragile",
-        model_identifier: "Fragile",
-        description: "test model",
-        version: "0",
-        author: "tests",
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 1.0,
-            tolerance: 1e-6,
-            step_size: 1e-3,
-        },
-        documentation_html: "",
-    };
-
-    type V = Variable<Fragile>;
-    static VARIABLES: [V; 1] =
-        [V::real("x", Causality::Input, "input (1)", |m| m.x).set_real(|m, v| m.x = v)];
-
-    impl FmuModel for Fragile {
-        fn info() -> &'static ModelInfo {
-            &INFO
-        }
-        fn variables() -> &'static [Variable<Self>] {
-            &VARIABLES
-        }
-        fn new() -> Self {
-            Self::default()
-        }
-        fn initialize(&mut self) -> Result<(), String> {
-            Ok(())
-        }
-        fn do_step(&mut self, _: f64, _: f64) -> Result<(), String> {
-            assert!(self.x <= 0.0, "deliberate failure inside the model");
-            Ok(())
-        }
-        fn write_state(&self, _: &mut StateWriter) {}
-        fn read_state(&mut self, _: &mut StateReader<'_>) -> Result<(), StateError> {
-            Ok(())
-        }
-    }
+    use crate::testing::{Doubler, PANIC_ABOVE};
 
     fn callbacks() -> fmi2CallbackFunctions {
         fmi2CallbackFunctions {
@@ -1108,19 +1059,19 @@ mod tests {
         }
     }
 
-    fn fragile_guid() -> &'static str {
+    fn doubler_guid() -> &'static str {
         static GUID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-        GUID.get_or_init(crate::xml::guid::<Fragile>)
+        GUID.get_or_init(crate::xml::guid::<Doubler>)
     }
 
     #[test]
     fn a_panic_in_the_model_becomes_fmi2_fatal_and_the_instance_stays_freeable() {
-        let guid_c = CString::new(fragile_guid()).unwrap();
+        let guid_c = CString::new(doubler_guid()).unwrap();
         let cb = callbacks();
         let c = unsafe {
-            instantiate::<Fragile>(
-                fragile_guid,
-                c"fragile".as_ptr(),
+            instantiate::<Doubler>(
+                doubler_guid,
+                c"doubler".as_ptr(),
                 fmi2Type_fmi2CoSimulation,
                 guid_c.as_ptr(),
                 &cb,
@@ -1130,17 +1081,17 @@ mod tests {
         assert!(!c.is_null());
         unsafe {
             assert_eq!(
-                lifecycle::<Fragile>(c, Lifecycle::EnterInitialization),
+                lifecycle::<Doubler>(c, Lifecycle::EnterInitialization),
                 fmi2Status_fmi2OK
             );
             assert_eq!(
-                lifecycle::<Fragile>(c, Lifecycle::ExitInitialization),
+                lifecycle::<Doubler>(c, Lifecycle::ExitInitialization),
                 fmi2Status_fmi2OK
             );
-            assert_eq!(do_step::<Fragile>(c, 0.0, 1e-3), fmi2Status_fmi2OK);
+            assert_eq!(do_step::<Doubler>(c, 0.0, 1e-3), fmi2Status_fmi2OK);
             let vr = [0u32];
-            let one = [1.0];
-            let set = set_values::<Fragile, f64>(
+            let one = [2.0 * PANIC_ABOVE];
+            let set = set_values::<Doubler, f64>(
                 c,
                 "fmi2SetReal",
                 vr.as_ptr(),
@@ -1149,13 +1100,13 @@ mod tests {
                 |i, r, v| i.set_real(r, v),
             );
             assert_eq!(set, fmi2Status_fmi2OK);
-            assert_eq!(do_step::<Fragile>(c, 1e-3, 1e-3), fmi2Status_fmi2Fatal);
-            assert_eq!(do_step::<Fragile>(c, 1e-3, 1e-3), fmi2Status_fmi2Error);
+            assert_eq!(do_step::<Doubler>(c, 1e-3, 1e-3), fmi2Status_fmi2Fatal);
+            assert_eq!(do_step::<Doubler>(c, 1e-3, 1e-3), fmi2Status_fmi2Error);
             assert_eq!(
-                lifecycle::<Fragile>(c, Lifecycle::Reset),
+                lifecycle::<Doubler>(c, Lifecycle::Reset),
                 fmi2Status_fmi2Error
             );
-            free_instance::<Fragile>(c);
+            free_instance::<Doubler>(c);
         }
     }
 
@@ -1163,7 +1114,7 @@ mod tests {
     fn a_panic_while_rendering_the_guid_is_refused_not_an_abort() {
         let cb = callbacks();
         let c = unsafe {
-            instantiate::<Fragile>(
+            instantiate::<Doubler>(
                 || panic!("the modelDescription cannot be rendered"),
                 c"x".as_ptr(),
                 fmi2Type_fmi2CoSimulation,
@@ -1179,7 +1130,7 @@ mod tests {
     fn null_instances_and_wrong_guids_are_refused() {
         let cb = callbacks();
         let c = unsafe {
-            instantiate::<Fragile>(
+            instantiate::<Doubler>(
                 || "{a}",
                 c"x".as_ptr(),
                 fmi2Type_fmi2CoSimulation,
@@ -1191,10 +1142,10 @@ mod tests {
         assert!(c.is_null());
         unsafe {
             assert_eq!(
-                do_step::<Fragile>(std::ptr::null_mut(), 0.0, 1e-3),
+                do_step::<Doubler>(std::ptr::null_mut(), 0.0, 1e-3),
                 fmi2Status_fmi2Error
             );
-            free_instance::<Fragile>(std::ptr::null_mut());
+            free_instance::<Doubler>(std::ptr::null_mut());
         }
     }
 }

@@ -17,6 +17,8 @@ pub use units::{BaseUnit, DisplayUnit, UnitDef};
 pub mod ffi;
 pub mod instance;
 pub mod platform;
+#[cfg(test)]
+mod testing;
 
 /// The FMI 2.0 C types (re-exported for [`export_fmu!`]).
 pub use fmi_sys::fmi2;

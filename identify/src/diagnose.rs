@@ -41,6 +41,25 @@ pub struct Errors {
     pub band_hz: (f64, f64),
 }
 
+/// First and last index of the stretch holding the central 80 % of `energy` (10 % of the total
+/// before it, 10 % after): where an error sits, in frequency or in time.
+pub fn central_band(energy: &[f64]) -> (usize, usize) {
+    let total: f64 = energy.iter().sum();
+    let mut acc = 0.0;
+    let (mut lo, mut hi) = (0, energy.len().saturating_sub(1));
+    for (k, e) in energy.iter().enumerate() {
+        let before = acc;
+        acc += e;
+        if before < 0.1 * total && acc >= 0.1 * total {
+            lo = k;
+        }
+        if before < 0.9 * total && acc >= 0.9 * total {
+            hi = k;
+        }
+    }
+    (lo, hi)
+}
+
 impl Residual {
     /// The residual of `measured` against the model's complex response at the same points.
     pub fn new(measured: &Frf, model: &[Complex<f64>]) -> Self {
@@ -104,19 +123,7 @@ impl Residual {
             .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
             .map_or(0, |(k, _)| k);
         let energy: Vec<f64> = self.log.iter().map(|z| z.norm_sqr()).collect();
-        let total: f64 = energy.iter().sum();
-        let mut acc = 0.0;
-        let (mut lo, mut hi) = (0, energy.len().saturating_sub(1));
-        for (k, e) in energy.iter().enumerate() {
-            let before = acc;
-            acc += e;
-            if before < 0.1 * total && acc >= 0.1 * total {
-                lo = k;
-            }
-            if before < 0.9 * total && acc >= 0.9 * total {
-                hi = k;
-            }
-        }
+        let (lo, hi) = central_band(&energy);
         Errors {
             mag_rms_db,
             phase_rms_deg,

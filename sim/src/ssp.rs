@@ -250,7 +250,7 @@ pub fn read_ssv(path: &Path) -> Result<Vec<(String, f64)>, String> {
             .map_err(|e| format!("{}: byte {}: {e}", path.display(), reader.buffer_position()))?;
         match event {
             quick_xml::events::Event::Start(e) | quick_xml::events::Event::Empty(e) => {
-                let attr = |key: &str| crate::master::attribute(&e, key);
+                let attr = |key: &str| fmi_master::attribute(&e, key);
                 match e.name().as_ref() {
                     "ssv:Parameter" => name = attr("name"),
                     kind @ ("ssv:Real" | "ssv:Integer" | "ssv:Boolean") => {

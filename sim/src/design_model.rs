@@ -4,8 +4,11 @@
 use std::path::Path;
 
 use control_design::{DMatrix, StateSpace};
-use gimbal_physics::{DriveParams, LinearDrive};
+use gimbal_physics::LinearDrive;
 use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+use crate::parameters::plant_params;
 
 /// A design model with names for its states.
 pub struct DesignModel {
@@ -36,46 +39,9 @@ pub fn thesis_linear() -> DesignModel {
     }
 }
 
-/// Parse `NAME=VALUE` (for `--set`).
-pub fn parse_assignment(text: &str) -> Result<(String, f64), String> {
-    let (name, value) = text
-        .split_once('=')
-        .ok_or_else(|| format!("--set {text:?}: expected NAME=VALUE"))?;
-    let value = match value.trim() {
-        "true" => 1.0,
-        "false" => 0.0,
-        v => v
-            .parse::<f64>()
-            .map_err(|_| format!("--set {name}: {v:?} is not a number"))?,
-    };
-    Ok((name.trim().to_string(), value))
-}
-
-/// Parameters from an optional `.ssv` file followed by the `--set` overrides.
-pub fn with_file(file: Option<&Path>, set: &[(String, f64)]) -> Result<Vec<(String, f64)>, String> {
-    let mut all = match file {
-        Some(path) => crate::ssp::read_ssv(path)?,
-        None => Vec::new(),
-    };
-    all.extend(set.iter().cloned());
-    Ok(all)
-}
-
-/// The plant's parameters with the overrides applied and checked.
-pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams, String> {
-    let mut params = DriveParams::default();
-    for (name, value) in overrides {
-        params
-            .set(name, *value)
-            .map_err(|e| format!("--set: {e}"))?;
-    }
-    params.validate().map_err(|e| format!("--set: {e}"))?;
-    Ok(params)
-}
-
 /// The plant FMU's own linearisation at rest (friction reduced to its viscous part): the
 /// rate loop from `u_cmd` to `omega_meas`.
-pub fn plant(overrides: &[(String, f64)]) -> Result<DesignModel, String> {
+pub fn plant(overrides: &[(String, f64)]) -> Result<DesignModel> {
     let params = plant_params(overrides)?;
     if params.extension.delay > 0.0 {
         return Err(
@@ -112,14 +78,15 @@ pub struct ModelFile {
 }
 
 /// Rows of numbers into a matrix; every row must have the same length.
-pub fn matrix(rows: &[Vec<f64>], what: &str) -> Result<DMatrix<f64>, String> {
+pub fn matrix(rows: &[Vec<f64>], what: &str) -> Result<DMatrix<f64>> {
     let cols = rows.first().map_or(0, Vec::len);
     if let Some((i, row)) = rows.iter().enumerate().find(|(_, r)| r.len() != cols) {
         return Err(format!(
             "{what}: row {} has {} entries, row 1 has {cols}",
             i + 1,
             row.len()
-        ));
+        )
+        .into());
     }
     Ok(DMatrix::from_fn(rows.len(), cols, |i, j| rows[i][j]))
 }
@@ -132,7 +99,7 @@ pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 }
 
 /// Read a model file; errors name the file.
-pub fn from_file(path: &Path) -> Result<DesignModel, String> {
+pub fn from_file(path: &Path) -> Result<DesignModel> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let file: ModelFile =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -154,7 +121,7 @@ pub fn from_file(path: &Path) -> Result<DesignModel, String> {
 }
 
 /// Resolve `--model`: `thesis-linear`, `plant`, or a path to a model file.
-pub fn load(model: &str, overrides: &[(String, f64)]) -> Result<DesignModel, String> {
+pub fn load(model: &str, overrides: &[(String, f64)]) -> Result<DesignModel> {
     match model {
         "thesis-linear" => {
             if !overrides.is_empty() {

@@ -1,24 +1,43 @@
-//! Replaying a time record through the FMUs: the recorded command drives the plant FMU (an
-//! open-loop record, `u_cmd`) or the plant and controller FMUs in closed loop (a closed-loop
-//! record, `rate_cmd`), and the simulated signals come back at the record's sample times.
+//! A time record as an experiment to replay: the recorded command drives the plant FMU (an
+//! open-loop record, `u_cmd`) or the closed loop of both FMUs (a closed-loop record,
+//! `rate_cmd`), and the simulated signals come back at the record's sample times.
 
 use std::path::{Path, PathBuf};
 
 use identify::record::TimeRecord;
 
-use crate::master::{Fmu, Slave};
+use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
+use crate::error::Result;
 
 /// Plant outputs a record may hold.
 pub const PLANT_SIGNALS: &[&str] = &["theta", "theta_meas", "omega", "omega_meas", "current"];
 
-/// How the record was taken.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How a record was taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Loop {
     /// `u_cmd` drove the plant.
     Open,
     /// `rate_cmd` drove the controller, whose `u_cmd` drove the plant.
     Closed,
 }
+
+impl Loop {
+    /// "open" or "closed".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Loop::Open => "open",
+            Loop::Closed => "closed",
+        }
+    }
+}
+
+/// The coupling of a replayed closed loop: Gauss-Seidel at every controller sample, the DSP's
+/// own timing, whatever the record's sampling.
+const REPLAY: Coupling = Coupling {
+    order: Order::GaussSeidel,
+    exchange: Exchange::AtSamples,
+};
 
 /// One record and how to replay it.
 pub struct Experiment {
@@ -37,20 +56,10 @@ pub struct Experiment {
     noise: Vec<(f64, f64)>,
 }
 
-/// The FMUs a replay uses and the controller that ran.
-pub struct Rig<'a> {
-    /// The plant FMU.
-    pub plant: &'a Fmu,
-    /// The controller FMU (closed-loop records only).
-    pub controller: Option<&'a Fmu>,
-    /// The controller's settings: law, filterset and other parameters.
-    pub controller_settings: &'a [(String, f64)],
-}
-
 impl Experiment {
     /// Read `path` and work out what it is: a `rate_cmd` column makes it closed loop (its
     /// `u_cmd`, if any, is then a measured signal), else it needs `u_cmd`.
-    pub fn read(path: &Path) -> Result<Self, String> {
+    pub fn read(path: &Path) -> Result<Self> {
         let record = TimeRecord::read(path).map_err(|e| e.to_string())?;
         let (kind, command) = match (record.column("rate_cmd"), record.column("u_cmd")) {
             (Some(r), _) => (Loop::Closed, r.to_vec()),
@@ -59,7 +68,8 @@ impl Experiment {
                 return Err(format!(
                 "{}: no input column: an open-loop record needs u_cmd, a closed-loop one rate_cmd",
                 path.display()
-            ))
+            )
+                .into())
             }
         };
         let mut signals: Vec<&'static str> = PLANT_SIGNALS
@@ -76,7 +86,8 @@ impl Experiment {
                 path.display(),
                 PLANT_SIGNALS.join(", "),
                 if kind == Loop::Closed { ", u_cmd" } else { "" }
-            ));
+            )
+            .into());
         }
         let noise = signals
             .iter()
@@ -108,112 +119,34 @@ impl Experiment {
     }
 
     /// The simulated signals (in the order of [`Experiment::signals`]) with the plant
-    /// parameters `plant_assignments`.
+    /// parameters `plant`, the controller that ran taking `controller`.
     pub fn replay(
         &self,
-        rig: &Rig,
-        plant_assignments: &[(String, f64)],
-    ) -> Result<Vec<Vec<f64>>, String> {
+        fmus: &Fmus,
+        controller: &[(String, f64)],
+        plant: &[(String, f64)],
+    ) -> Result<Vec<Vec<f64>>> {
         let t = &self.record.time;
-        let mut plant = Slave::new(rig.plant, "replay")?;
-        plant.enter_initialization(t[0])?;
-        for (name, value) in plant_assignments {
-            plant.set(name, *value)?;
-        }
-        plant.exit_initialization()?;
-        let mut out: Vec<Vec<f64>> = vec![Vec::with_capacity(t.len()); self.signals.len()];
-        match self.kind {
-            Loop::Open => {
-                // The command at a sample is applied from that sample on, and an output that
-                // feeds through (the current) is read with it applied.
-                for k in 0..t.len() {
-                    plant.set("u_cmd", self.command[k])?;
-                    self.sample(&mut out, &plant, None)?;
-                    if let Some(&next) = t.get(k + 1) {
-                        plant.do_step(t[k], next - t[k])?;
-                    }
-                }
-            }
-            Loop::Closed => self.replay_closed(rig, &mut plant, &mut out)?,
-        }
-        Ok(out)
-    }
-
-    /// Closed loop, Gauss-Seidel as `gimbal simulate`: at every controller sample instant and
-    /// every record time the controller steps first, then the plant with its new command. The
-    /// simulated `u_cmd` at a sample time is the command the controller computed there.
-    fn replay_closed(
-        &self,
-        rig: &Rig,
-        plant: &mut Slave,
-        out: &mut [Vec<f64>],
-    ) -> Result<(), String> {
-        let fmu = rig.controller.ok_or_else(|| {
-            format!(
-                "{}: a closed-loop record needs the controller FMU",
-                self.path.display()
-            )
-        })?;
-        let t = &self.record.time;
-        let mut ctl = Slave::new(fmu, "replayed controller")?;
-        ctl.enter_initialization(t[0])?;
-        for (name, value) in rig.controller_settings {
-            ctl.set(name, *value)?;
-        }
-        ctl.exit_initialization()?;
-        let sample_time = ctl.get("sample_time")?;
-        let u_index = self.signals.iter().position(|s| *s == "u_cmd");
-        let tiny = 1e-9 * sample_time;
-        for k in 0..t.len() {
-            self.sample(out, plant, u_index)?;
-            ctl.set("rate_cmd", self.command[k])?;
-            ctl.set("omega_meas", plant.get("omega_meas")?)?;
-            let Some(&end) = t.get(k + 1) else {
-                // The last sample's command: one more controller step, the plant stays.
-                ctl.do_step(t[k], t[k] - t[k - 1])?;
-                if let Some(i) = u_index {
-                    out[i].push(ctl.get("u_cmd")?);
-                }
-                break;
-            };
-            let mut a = t[k];
-            let mut first = true;
-            while a < end - tiny {
-                let next_sample =
-                    t[0] + (((a - t[0]) / sample_time + 1e-9).floor() + 1.0) * sample_time;
-                let b = next_sample.min(end);
-                if !first {
-                    ctl.set("omega_meas", plant.get("omega_meas")?)?;
-                }
-                ctl.do_step(a, b - a)?;
-                let u = ctl.get("u_cmd")?;
-                if first {
-                    if let Some(i) = u_index {
-                        out[i].push(u);
-                    }
-                    first = false;
-                }
-                plant.set("u_cmd", u)?;
-                plant.do_step(a, b - a)?;
-                a = b;
-            }
-        }
-        Ok(())
-    }
-
-    /// Push the plant's signals now (all but `skip`, the controller's command).
-    fn sample(
-        &self,
-        out: &mut [Vec<f64>],
-        plant: &Slave,
-        skip: Option<usize>,
-    ) -> Result<(), String> {
-        for (i, (series, name)) in out.iter_mut().zip(&self.signals).enumerate() {
-            if Some(i) != skip {
-                series.push(plant.get(name)?);
-            }
-        }
-        Ok(())
+        let mut rig = match self.kind {
+            Loop::Open => Rig::open_loop(fmus, plant, t[0])?,
+            Loop::Closed => Rig::closed_loop(fmus, plant, controller, REPLAY, t[0])?,
+        };
+        let probes: Vec<Probe> = self
+            .signals
+            .iter()
+            .filter(|s| **s != "u_cmd")
+            .map(|s| rig.plant_real(s).map(Probe::Real))
+            .collect::<Result<_>>()?;
+        let recording = record(&mut rig, t, |k| self.command[k], &probes)?;
+        let mut columns = recording.columns.into_iter();
+        Ok(self
+            .signals
+            .iter()
+            .map(|s| match *s {
+                "u_cmd" => recording.u_cmd.clone(),
+                _ => columns.next().expect("one column per plant signal"),
+            })
+            .collect())
     }
 
     /// Weighted squared error of a replay, Σ over signals of Σ (y − ŷ)² / σ² with σ each
@@ -269,4 +202,28 @@ fn variance(y: &[f64]) -> f64 {
     let n = y.len() as f64;
     let mean = y.iter().sum::<f64>() / n;
     (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).max(1e-300)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_noise_of_a_signal_is_estimated_from_its_roughness_alone() {
+        // A smooth ramp plus alternating ±σ: the third difference sees only the noise.
+        let sigma = 0.01;
+        let y: Vec<f64> = (0..2000)
+            .map(|k| 0.5 * k as f64 * 1e-3 + if k % 2 == 0 { sigma } else { -sigma })
+            .collect();
+        let (noise, weight) = noise_variance(&y);
+        // Alternating ±σ has |Δ³| = 8σ: the estimate is (1.4826·8/√20)² σ².
+        let expected = (1.4826 * 8.0 / 20f64.sqrt() * sigma).powi(2);
+        assert!(
+            (noise / expected - 1.0).abs() < 1e-9,
+            "{noise} vs {expected}"
+        );
+        assert_eq!(weight, noise);
+        let (_, floor) = noise_variance(&(0..100).map(|k| k as f64).collect::<Vec<_>>());
+        assert!(floor > 0.0, "a noise-free signal is weighted by a floor");
+    }
 }

@@ -1,0 +1,145 @@
+//! The report and the plot of a time-record diagnosis.
+
+use std::path::Path;
+
+use gimbal_sim::records::{Gain, RecordDiagnosis, RecordFinding, RecordReport, Replayed};
+
+use crate::plot::{self, Panel, Series};
+
+/// The human-readable report.
+pub fn report(d: &RecordDiagnosis) -> String {
+    let mut out = String::new();
+    for r in &d.records {
+        out += &record_report(r, false);
+    }
+    if let Some(v) = &d.validation {
+        out += &record_report(v, true);
+    }
+    if d.findings.is_empty() {
+        out += "  findings: none, the model explains the records to their noise\n";
+    }
+    for f in &d.findings {
+        out += &match f {
+            RecordFinding::Parameter(p) => format!(
+                "  finding: {} = {:.5} (baseline {:.5}): {}\n",
+                p.name, p.value, p.baseline, p.cause
+            ),
+            RecordFinding::Structural(s) => format!(
+                "  finding: {} {}: {}\n",
+                s.effect,
+                serde_json::to_string(&s.params).expect("numbers serialise"),
+                s.cause
+            ),
+        };
+    }
+    let gain = |g: &Gain, what: &str| {
+        format!(
+            "  gain {what}: mean fit {:.1} % -> {:.1} % ({:+.1} points)\n",
+            g.baseline_fit_percent, g.extended_fit_percent, g.gain_points
+        )
+    };
+    out += &gain(&d.gain.in_sample, "in-sample ");
+    if let Some(held_out) = &d.gain.held_out {
+        out += &gain(held_out, "held-out  ");
+    }
+    out
+}
+
+fn record_report(r: &RecordReport, held_out: bool) -> String {
+    let mut out = format!(
+        "{} ({}-loop time record{}, {} samples, {:.2} s), replayed through the FMUs\n",
+        r.file,
+        r.kind.as_str(),
+        if held_out {
+            ", held out of the fit"
+        } else {
+            ""
+        },
+        r.points,
+        r.duration_s
+    );
+    for (name, s) in &r.signals {
+        out += &format!(
+            "  {name:11} fit {:6.1} % -> {:6.1} % extended   (baseline NRMSE {:.3}, worst at {:.3} s, 80 % of the error in [{:.3}, {:.3}] s)\n",
+            s.fit_percent,
+            r.extended[name].fit_percent,
+            s.nrmse,
+            s.worst_time_s,
+            s.error_window_s[0],
+            s.error_window_s[1],
+        );
+    }
+    for g in &r.gaps {
+        out += &format!(
+            "  gap: no samples from {:.3} s to {:.3} s (line {}), the command held across it\n",
+            g.from_s, g.to_s, g.line
+        );
+    }
+    if let Some(b) = &r.breakaway {
+        for (label, x) in [("measured", Some(&b.measured)), ("model", b.model.as_ref())] {
+            let Some(x) = x else { continue };
+            out += &format!(
+                "  breakaway ({label:8}) commanded I_pos {:+.3} A, I_neg {:+.3} A: I_c {:.3} A, bias {:+.3} A, static torque {:.4} N.m\n",
+                x.current_positive_a,
+                x.current_negative_a,
+                x.breakaway_current_a,
+                x.bias_a,
+                x.static_torque_n_m,
+            );
+        }
+    }
+    out
+}
+
+/// Measured, baseline and extended responses, a panel per signal and record.
+pub fn draw(path: &Path, replayed: &[Replayed]) -> Result<(), String> {
+    let labels: Vec<String> = replayed
+        .iter()
+        .flat_map(|s| {
+            let file = s
+                .experiment
+                .path
+                .file_name()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+            let held = if s.held_out { ", held out" } else { "" };
+            s.experiment
+                .signals
+                .iter()
+                .map(move |name| format!("{name} ({file}{held})"))
+        })
+        .collect();
+    let mut panels = Vec::new();
+    let mut label = labels.iter();
+    for s in replayed {
+        let e = &s.experiment;
+        let pts = |y: &[f64]| {
+            e.record
+                .time
+                .iter()
+                .copied()
+                .zip(y.iter().copied())
+                .collect()
+        };
+        for (k, name) in e.signals.iter().enumerate() {
+            panels.push(Panel {
+                y_label: label.next().expect("one per signal"),
+                series: vec![
+                    Series {
+                        label: "baseline model",
+                        points: pts(&s.baseline[k]),
+                    },
+                    Series {
+                        label: "extended model",
+                        points: pts(&s.extended[k]),
+                    },
+                    Series {
+                        label: "measured",
+                        points: pts(e.measured(name)),
+                    },
+                ],
+                log_x: false,
+            });
+        }
+    }
+    plot::panels(path, "Measured against the model", "time (s)", &panels)
+}

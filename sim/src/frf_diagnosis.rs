@@ -1,0 +1,201 @@
+//! Diagnosis of a measured frequency response against the plant model: what the simulation
+//! gets wrong, the named causes, the extended model (the plant FMU's own parameters where they
+//! can hold an effect) and the gain, optionally measured on the FMU itself by stepped sines.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use control_design::Complex;
+use identify::diagnose::{search, Errors, Residual};
+use identify::effects::Effect as FrfEffect;
+use identify::frf::Frf;
+use serde::Serialize;
+
+use crate::cosim::Fmus;
+use crate::effects::Effect;
+use crate::error::Result;
+use crate::frf::{analytic, output_index, stepped_sine};
+use crate::parameters::{plant_params, Assignments};
+
+/// RMS errors of a response against a measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ErrorReport {
+    /// RMS of the gain error (dB).
+    pub mag_rms_db: f64,
+    /// RMS of the phase error (deg).
+    pub phase_rms_deg: f64,
+    /// Frequency of the largest gain error (Hz).
+    pub worst_hz: f64,
+    /// Band holding the central 80 % of the squared error (Hz).
+    pub band_hz: [f64; 2],
+}
+
+impl From<Errors> for ErrorReport {
+    fn from(e: Errors) -> Self {
+        Self {
+            mag_rms_db: e.mag_rms_db,
+            phase_rms_deg: e.phase_rms_deg,
+            worst_hz: e.worst_hz,
+            band_hz: [e.band_hz.0, e.band_hz.1],
+        }
+    }
+}
+
+/// One named effect.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrfFinding {
+    /// Its name in the vocabulary.
+    pub effect: &'static str,
+    /// Its parameters.
+    pub params: BTreeMap<&'static str, f64>,
+    /// What it means physically.
+    pub cause: String,
+    /// The plant FMU parameters that model it (empty when it stays outside the FMU).
+    pub plant_parameters: BTreeMap<String, f64>,
+    /// RMS gain error left once it is applied (dB).
+    pub mag_rms_db_after: f64,
+    /// RMS phase error left (deg).
+    pub phase_rms_deg_after: f64,
+    /// The BIC change when it was kept.
+    pub delta_bic: f64,
+}
+
+/// The diagnosis of a frequency response, as `gimbal diagnose --json` prints it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrfDiagnosis {
+    /// The measurement file.
+    pub file: String,
+    /// The measured output.
+    pub output: String,
+    /// Frequency points.
+    pub points: usize,
+    /// The baseline model's errors.
+    pub baseline: ErrorReport,
+    /// The effects named.
+    pub findings: Vec<FrfFinding>,
+    /// The extended model's errors.
+    pub extended: ErrorReport,
+    /// The calibrated plant FMU's errors, measured by stepped sines (when asked for).
+    pub extended_fmu: Option<ErrorReport>,
+    /// The plant FMU parameters of the extension.
+    pub extended_parameters: BTreeMap<String, f64>,
+    /// Effects applied as factors on the response because the plant has no place for them.
+    pub extension_effects: Vec<&'static str>,
+}
+
+/// The diagnosis with what its plot shows and the calibrated parameters.
+pub struct FrfOutcome {
+    /// The report.
+    pub diagnosis: FrfDiagnosis,
+    /// The measurement.
+    pub measured: Frf,
+    /// The baseline model's response at the measured frequencies.
+    pub model: Vec<Complex<f64>>,
+    /// The extended model's response.
+    pub extended_model: Vec<Complex<f64>>,
+    /// The plant FMU parameters of the extension (to write as `.ssv`).
+    pub calibrated: Assignments,
+}
+
+/// Diagnose the response in `path` against the plant with parameters `plant`; with `rerun`,
+/// also measure the calibrated plant FMU in that folder by stepped sines (`progress` hears of
+/// each point).
+pub fn diagnose_frf(
+    path: &Path,
+    plant: &[(String, f64)],
+    rerun: Option<&Path>,
+    progress: &dyn Fn(usize, usize, f64),
+) -> Result<FrfOutcome> {
+    let measured = Frf::read(path).map_err(|e| e.to_string())?;
+    if measured.input != "u_cmd" {
+        return Err(format!(
+            "{}: input {:?}: only u_cmd is modelled",
+            path.display(),
+            measured.input
+        )
+        .into());
+    }
+    let output = output_index(&measured.output).map_err(|e| format!("{}: {e}", path.display()))?;
+    let base = plant_params(plant)?;
+    let model = analytic(&base, output, &measured.freq_hz)?;
+    let residual = Residual::new(&measured, &model);
+    let baseline = residual.errors();
+
+    let mut extended = base;
+    let mut unmapped: Vec<FrfEffect> = Vec::new();
+    let mut calibrated = BTreeMap::new();
+    let mut findings = Vec::new();
+    for f in &search(&residual) {
+        let effect = Effect::from_frf(&f.effect);
+        let parameters = effect.plant_parameters(&base).unwrap_or_default();
+        if parameters.is_empty() {
+            unmapped.push(f.effect.clone());
+        }
+        for (name, value) in &parameters {
+            extended.set(name, *value).map_err(|e| e.to_string())?;
+            calibrated.insert(name.to_string(), *value);
+        }
+        findings.push(FrfFinding {
+            effect: effect.name(),
+            params: effect.params(),
+            cause: effect.cause(&base),
+            plant_parameters: parameters
+                .iter()
+                .map(|(n, v)| (n.to_string(), *v))
+                .collect(),
+            mag_rms_db_after: f.after.mag_rms_db,
+            phase_rms_deg_after: f.after.phase_rms_deg,
+            delta_bic: f.delta_bic,
+        });
+    }
+    let with_unmapped =
+        |h: Complex<f64>, f: f64| unmapped.iter().fold(h, |acc, e| acc * e.response(f));
+    let extended_model: Vec<Complex<f64>> = analytic(&extended, output, &measured.freq_hz)?
+        .iter()
+        .zip(&measured.freq_hz)
+        .map(|(h, &f)| with_unmapped(*h, f))
+        .collect();
+    let after = Residual::new(&measured, &extended_model).errors();
+    let extended_fmu = match rerun {
+        Some(dir) => {
+            let mut assignments = plant.to_vec();
+            assignments.extend(calibrated.iter().map(|(n, v)| (n.clone(), *v)));
+            // A linear test: friction's nonlinear part off, as the measured response is small-signal.
+            assignments.push(("friction.static".into(), 0.0));
+            assignments.push(("friction.coulomb".into(), 0.0));
+            let fmus = Fmus::load(dir, false)?;
+            let h = stepped_sine(
+                &fmus,
+                &assignments,
+                &measured.output,
+                &measured.freq_hz,
+                progress,
+            )?;
+            let h: Vec<Complex<f64>> = h
+                .iter()
+                .zip(&measured.freq_hz)
+                .map(|(h, &f)| with_unmapped(*h, f))
+                .collect();
+            Some(Residual::new(&measured, &h).errors().into())
+        }
+        None => None,
+    };
+    let diagnosis = FrfDiagnosis {
+        file: path.display().to_string(),
+        output: measured.output.clone(),
+        points: measured.freq_hz.len(),
+        baseline: baseline.into(),
+        findings,
+        extended: after.into(),
+        extended_fmu,
+        extension_effects: unmapped.iter().map(|e| e.kind.name()).collect(),
+        extended_parameters: calibrated.clone(),
+    };
+    Ok(FrfOutcome {
+        diagnosis,
+        measured,
+        model,
+        extended_model,
+        calibrated: calibrated.into_iter().collect(),
+    })
+}

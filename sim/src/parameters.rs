@@ -1,0 +1,75 @@
+//! Parameter assignments `NAME = VALUE`: read from SSP parameter-value files, checked against
+//! the plant's physics, and split between the plant and the controller.
+
+use std::path::Path;
+
+use gimbal_physics::DriveParams;
+
+use crate::error::Result;
+
+/// Parameter assignments by name, applied in order (a later one wins).
+pub type Assignments = Vec<(String, f64)>;
+
+/// Parameters from an optional `.ssv` file followed by the `set` overrides.
+pub fn with_file(file: Option<&Path>, set: &[(String, f64)]) -> Result<Assignments> {
+    let mut all = match file {
+        Some(path) => crate::ssp::read_ssv(path)?,
+        None => Vec::new(),
+    };
+    all.extend(set.iter().cloned());
+    Ok(all)
+}
+
+/// The plant's parameters with `overrides` applied and checked.
+pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams> {
+    let mut params = DriveParams::default();
+    for (name, value) in overrides {
+        params
+            .set(name, *value)
+            .map_err(|e| format!("--set: {e}"))?;
+    }
+    params.validate().map_err(|e| format!("--set: {e}"))?;
+    Ok(params)
+}
+
+/// Plant parameters, and the rest: parameters of the controller (its FMU refuses, by name,
+/// what it does not have).
+pub fn split_plant_controller(all: &[(String, f64)]) -> (Assignments, Assignments) {
+    all.iter()
+        .cloned()
+        .partition(|(name, _)| DriveParams::NAMES.contains(&name.as_str()))
+}
+
+/// Assignments with each name once, at its first place, with its last value (a refined
+/// finding replaces the value it was seeded with).
+pub fn last_wins(assignments: Assignments) -> Assignments {
+    let mut out: Assignments = Vec::with_capacity(assignments.len());
+    for (name, value) in assignments {
+        match out.iter_mut().find(|(n, _)| *n == name) {
+            Some(slot) => slot.1 = value,
+            None => out.push((name, value)),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_last_value_of_a_name_wins_at_its_first_place() {
+        let a = vec![("a".into(), 1.0), ("b".into(), 2.0), ("a".into(), 3.0)];
+        assert_eq!(last_wins(a), vec![("a".into(), 3.0), ("b".into(), 2.0)]);
+    }
+
+    #[test]
+    fn plant_and_controller_parameters_are_told_apart() {
+        let all = vec![("load.inertia".into(), 1.0), ("sample_time".into(), 1e-3)];
+        let (plant, controller) = split_plant_controller(&all);
+        assert_eq!(plant, vec![("load.inertia".to_string(), 1.0)]);
+        assert_eq!(controller, vec![("sample_time".to_string(), 1e-3)]);
+        let e = plant_params(&[("motor.resistance".into(), -1.0)]).unwrap_err();
+        assert!(e.to_string().contains("motor.resistance"), "{e}");
+    }
+}

@@ -1,0 +1,575 @@
+//! Diagnosis from time records: replay the recorded input through the FMUs, measure what the
+//! simulation gets wrong per signal (NRMSE, fit %, where in time), analyse a breakaway ramp the
+//! thesis's way (Fig. 2.11, eq. 2.2–2.3), name the effects by fitting the FMU to the records,
+//! and measure the gain in-sample and on a record the fit never saw.
+
+pub mod experiment;
+pub mod vocabulary;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use gimbal_physics::DriveParams;
+use identify::diagnose::central_band;
+use identify::record::{breakaway, nrmse, Breakaway};
+use identify::timefit::{self, Settings};
+use serde::Serialize;
+
+use crate::cosim::Fmus;
+use crate::error::Result;
+use crate::parameters::{last_wins, plant_params, Assignments};
+use experiment::{Experiment, Loop};
+use vocabulary::{vocabulary, Meaning, BIAS_CAUSE};
+
+/// A breakaway ramp changes the command slowly: at most this (V/s), 1.2 A/s of commanded current.
+const MAX_RAMP_RATE: f64 = 0.33;
+/// Angle a breakaway must exceed to count as motion (rad): about 20 counts of a 2^16 encoder.
+const MOTION_THRESHOLD: f64 = 2e-3;
+
+/// What to diagnose.
+pub struct RecordJob<'a> {
+    /// The records the fit calibrates on.
+    pub records: &'a [PathBuf],
+    /// A record held out of the fit, to measure the gain on.
+    pub validate: Option<&'a Path>,
+    /// Baseline plant parameters.
+    pub plant: &'a [(String, f64)],
+    /// The controller that ran the closed-loop records: law, filterset, parameters.
+    pub controller: &'a [(String, f64)],
+    /// Folder with the FMUs.
+    pub fmu_dir: &'a Path,
+}
+
+/// How well a replay fits one measured signal.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SignalFit {
+    /// Normalised RMS error (1).
+    pub nrmse: f64,
+    /// Matlab `compare`'s fit, 100 (1 − NRMSE) (%).
+    pub fit_percent: f64,
+    /// Time of the largest error (s).
+    pub worst_time_s: f64,
+    /// The window holding the central 80 % of the squared error (s).
+    pub error_window_s: [f64; 2],
+}
+
+/// A hole in a record.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct GapReport {
+    /// File line of the sample after it.
+    pub line: usize,
+    /// Time of the sample before (s).
+    pub from_s: f64,
+    /// Time of the sample after (s).
+    pub to_s: f64,
+}
+
+/// The breakaway currents of a ramp (thesis eq. 2.2–2.3), commanded current.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BreakawayCurrents {
+    /// Current at which motion starts forward (A).
+    pub current_positive_a: f64,
+    /// Current at which motion starts backward (A).
+    pub current_negative_a: f64,
+    /// I_c = |I_pos − I_neg| / 2 (A).
+    pub breakaway_current_a: f64,
+    /// The current-loop bias: minus the midpoint of the two (A).
+    pub bias_a: f64,
+    /// Static friction torque Kt·I_c (N·m).
+    pub static_torque_n_m: f64,
+}
+
+/// The breakaway analysis of a slow open-loop ramp, measured and modelled.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BreakawayReport {
+    /// The angle signal analysed.
+    pub signal: &'static str,
+    /// From the record.
+    pub measured: BreakawayCurrents,
+    /// From the baseline model's replay (`None` when it never moves).
+    pub model: Option<BreakawayCurrents>,
+}
+
+/// One record: what it is, and how the baseline and the extended model fit it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RecordReport {
+    /// The file.
+    pub file: String,
+    /// Open or closed loop.
+    #[serde(rename = "loop")]
+    pub kind: Loop,
+    /// Samples.
+    pub points: usize,
+    /// Time from the first to the last sample (s).
+    pub duration_s: f64,
+    /// Holes in the sampling.
+    pub gaps: Vec<GapReport>,
+    /// Fit of the baseline model per signal.
+    pub signals: BTreeMap<String, SignalFit>,
+    /// Fit of the extended model per signal.
+    pub extended: BTreeMap<String, SignalFit>,
+    /// The breakaway analysis, for a slow ramp both ways.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breakaway: Option<BreakawayReport>,
+}
+
+/// A named effect.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum RecordFinding {
+    /// A plant parameter off its baseline.
+    Parameter(ParameterFinding),
+    /// A structural effect the baseline lacks.
+    Structural(StructuralFinding),
+}
+
+/// A plant parameter that is off.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParameterFinding {
+    /// Always "parameter".
+    pub effect: &'static str,
+    /// The parameter.
+    pub name: &'static str,
+    /// Its value as found (SI).
+    pub value: f64,
+    /// Its baseline value (SI).
+    pub baseline: f64,
+    /// What it means.
+    pub cause: &'static str,
+    /// The BIC change when it was kept (absent for an analysis that is not a fit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delta_bic: Option<f64>,
+    /// "fit", or the analysis that found it.
+    pub source: &'static str,
+}
+
+/// A structural effect, in the frequency vocabulary's shape.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StructuralFinding {
+    /// Its name in the vocabulary.
+    pub effect: &'static str,
+    /// Its parameters.
+    pub params: BTreeMap<&'static str, f64>,
+    /// The plant FMU parameters that model it.
+    pub plant_parameters: BTreeMap<String, f64>,
+    /// What it means.
+    pub cause: String,
+    /// The BIC change when it was kept.
+    pub delta_bic: f64,
+    /// Always "fit".
+    pub source: &'static str,
+}
+
+/// Mean fit before and after the extension.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Gain {
+    /// Mean fit % of the baseline model over the records' signals.
+    pub baseline_fit_percent: f64,
+    /// Mean fit % of the extended model.
+    pub extended_fit_percent: f64,
+    /// The difference (points).
+    pub gain_points: f64,
+}
+
+/// The gain in-sample and, with a held-out record, on it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Gains {
+    /// On the records the fit saw.
+    pub in_sample: Gain,
+    /// On the held-out record.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_out: Option<Gain>,
+}
+
+/// Chi-square costs of the fit.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Costs {
+    /// Of the baseline (with a seeded bias).
+    pub baseline: f64,
+    /// With every finding.
+    pub extended: f64,
+}
+
+/// The diagnosis of time records, as `gimbal diagnose --json` prints it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RecordDiagnosis {
+    /// Every record the fit saw.
+    pub records: Vec<RecordReport>,
+    /// The effects named.
+    pub findings: Vec<RecordFinding>,
+    /// The plant parameters of the extended model.
+    pub calibrated_parameters: BTreeMap<String, f64>,
+    /// The gain.
+    pub gain: Gains,
+    /// The held-out record.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation: Option<RecordReport>,
+    /// The cost a perfect model would leave.
+    pub noise_floor_cost: f64,
+    /// Replays the fit ran.
+    pub fit_replays: usize,
+    /// The costs.
+    pub cost: Costs,
+}
+
+/// A record with its baseline and extended replays, for plots.
+pub struct Replayed {
+    /// The record.
+    pub experiment: Experiment,
+    /// The baseline model's signals.
+    pub baseline: Vec<Vec<f64>>,
+    /// The extended model's signals.
+    pub extended: Vec<Vec<f64>>,
+    /// Whether the fit never saw it.
+    pub held_out: bool,
+}
+
+/// The diagnosis, the replays behind it and the calibrated plant.
+pub struct RecordOutcome {
+    /// The report.
+    pub diagnosis: RecordDiagnosis,
+    /// Every record, the held-out one last.
+    pub replayed: Vec<Replayed>,
+    /// The plant parameters of the extended model, in the order found.
+    pub calibrated: Assignments,
+}
+
+/// Time of the largest error and the window holding the central 80 % of the squared error.
+fn where_in_time(time: &[f64], measured: &[f64], simulated: &[f64]) -> (f64, [f64; 2]) {
+    let e: Vec<f64> = measured
+        .iter()
+        .zip(simulated)
+        .map(|(y, s)| (y - s).powi(2))
+        .collect();
+    let worst = e
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(k, _)| k);
+    let (lo, hi) = central_band(&e);
+    (time[worst], [time[lo], time[hi]])
+}
+
+/// Per-signal fit of a replay.
+fn signal_fits(e: &Experiment, simulated: &[Vec<f64>]) -> BTreeMap<String, SignalFit> {
+    e.signals
+        .iter()
+        .zip(simulated)
+        .map(|(name, sim)| {
+            let measured = e.measured(name);
+            let (nrmse, fit_percent) = nrmse(measured, sim);
+            let (worst_time_s, error_window_s) = where_in_time(&e.record.time, measured, sim);
+            let fit = SignalFit {
+                nrmse,
+                fit_percent,
+                worst_time_s,
+                error_window_s,
+            };
+            (name.to_string(), fit)
+        })
+        .collect()
+}
+
+/// Mean fit % over signals.
+fn mean_fit(signals: &BTreeMap<String, SignalFit>) -> f64 {
+    signals.values().map(|s| s.fit_percent).sum::<f64>() / signals.len().max(1) as f64
+}
+
+/// The thesis's breakaway analysis of an open-loop ramp, on the commanded current (u_cmd·Ka/R):
+/// a current-loop bias shifts the command at which the load moves, both ways alike.
+fn breakaway_report(
+    e: &Experiment,
+    simulated: &[Vec<f64>],
+    params: &DriveParams,
+) -> Option<BreakawayReport> {
+    let u = e.command();
+    let both_ways = u.iter().any(|v| *v > 0.0) && u.iter().any(|v| *v < 0.0);
+    let slope = e
+        .record
+        .time
+        .windows(2)
+        .zip(u.windows(2))
+        .map(|(t, v)| ((v[1] - v[0]) / (t[1] - t[0])).abs())
+        .fold(0.0, f64::max);
+    let signal = ["theta", "theta_meas"]
+        .into_iter()
+        .find(|s| e.signals.contains(s))?;
+    if e.kind != Loop::Open || !both_ways || slope >= MAX_RAMP_RATE {
+        return None;
+    }
+    let commanded: Vec<f64> = u
+        .iter()
+        .map(|v| v * params.amp_gain / params.resistance)
+        .collect();
+    let analyse = |th: &[f64]| {
+        breakaway(th, &commanded, MOTION_THRESHOLD).map(|b: Breakaway| BreakawayCurrents {
+            current_positive_a: b.current_positive,
+            current_negative_a: b.current_negative,
+            breakaway_current_a: b.current,
+            bias_a: -b.offset,
+            static_torque_n_m: params.kt * b.current,
+        })
+    };
+    let index = e.signals.iter().position(|s| *s == signal)?;
+    Some(BreakawayReport {
+        signal,
+        measured: analyse(e.measured(signal))?,
+        model: analyse(&simulated[index]),
+    })
+}
+
+/// A clear bias in a breakaway (thesis eq. 2.2) seeds the fit, which then looks for what else is
+/// off; returns the seeded bias (A).
+fn seeded_bias(breakaway: &BreakawayReport, params: &DriveParams) -> Option<f64> {
+    let model = breakaway.model?;
+    let bias = breakaway.measured.bias_a - model.bias_a;
+    let i_c = breakaway.measured.breakaway_current_a;
+    (bias.abs() > 0.02 && bias.abs() > 0.05 * i_c).then_some(params.current_bias + bias)
+}
+
+/// Replays of every experiment with `assignments`.
+fn replay_all(
+    experiments: &[Experiment],
+    fmus: &Fmus,
+    controller: &[(String, f64)],
+    assignments: &[(String, f64)],
+) -> Result<Vec<Vec<Vec<f64>>>> {
+    experiments
+        .iter()
+        .map(|e| e.replay(fmus, controller, assignments))
+        .collect()
+}
+
+fn record_report(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -> RecordReport {
+    let t = &e.record.time;
+    RecordReport {
+        file: e.path.display().to_string(),
+        kind: e.kind,
+        points: t.len(),
+        duration_s: t[t.len() - 1] - t[0],
+        gaps: e
+            .record
+            .gaps()
+            .iter()
+            .map(|g| GapReport {
+                line: g.line,
+                from_s: g.from,
+                to_s: g.to,
+            })
+            .collect(),
+        signals: signal_fits(e, baseline),
+        extended: signal_fits(e, extended),
+        breakaway: None,
+    }
+}
+
+/// Mean fit % over the records' signals, baseline and extended, and the difference.
+fn gain(records: &[&RecordReport]) -> Gain {
+    let mean = |of: &dyn Fn(&RecordReport) -> f64| {
+        records.iter().map(|r| of(r)).sum::<f64>() / records.len().max(1) as f64
+    };
+    let before = mean(&|r| mean_fit(&r.signals));
+    let after = mean(&|r| mean_fit(&r.extended));
+    Gain {
+        baseline_fit_percent: before,
+        extended_fit_percent: after,
+        gain_points: after - before,
+    }
+}
+
+/// Read the records; gaps are reported on stderr as they are found.
+fn read_all(paths: impl Iterator<Item = impl AsRef<Path>>) -> Result<Vec<Experiment>> {
+    paths
+        .map(|p| {
+            let e = Experiment::read(p.as_ref())?;
+            for g in e.record.gaps() {
+                eprintln!(
+                    "{}: line {}: no samples from {} s to {} s; the replay holds the command across the gap",
+                    e.path.display(),
+                    g.line,
+                    g.from,
+                    g.to
+                );
+            }
+            Ok(e)
+        })
+        .collect()
+}
+
+/// The finding of a fitted candidate.
+fn finding(meaning: Meaning, f: &timefit::Finding, base: &DriveParams) -> RecordFinding {
+    match meaning {
+        Meaning::Parameter(name, cause) => RecordFinding::Parameter(ParameterFinding {
+            effect: "parameter",
+            name,
+            value: f
+                .assignments
+                .iter()
+                .find(|(n, _)| n == name)
+                .map_or(f64::NAN, |(_, v)| *v),
+            baseline: base.get(name).expect("a plant parameter"),
+            cause,
+            delta_bic: Some(f.delta_bic),
+            source: "fit",
+        }),
+        Meaning::Structural(effect) => {
+            let e = effect(&f.x);
+            RecordFinding::Structural(StructuralFinding {
+                effect: e.name(),
+                params: e.params(),
+                plant_parameters: f.assignments.iter().cloned().collect(),
+                cause: e.cause(base),
+                delta_bic: f.delta_bic,
+                source: "fit",
+            })
+        }
+    }
+}
+
+/// Diagnose time records.
+pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
+    let params = plant_params(job.plant)?;
+    let experiments = read_all(job.records.iter())?;
+    let held_out = read_all(job.validate.into_iter())?.pop();
+    let closed = experiments
+        .iter()
+        .chain(held_out.iter())
+        .any(|e| e.kind == Loop::Closed);
+    let fmus = Fmus::load(job.fmu_dir, closed)?;
+    let controller = job.controller;
+    let baseline = replay_all(&experiments, &fmus, controller, job.plant)?;
+    let breakaways: Vec<Option<BreakawayReport>> = experiments
+        .iter()
+        .zip(&baseline)
+        .map(|(e, sim)| breakaway_report(e, sim, &params))
+        .collect();
+
+    let mut base = job.plant.to_vec();
+    let mut seeded_params = params;
+    let seed = breakaways
+        .iter()
+        .flatten()
+        .find_map(|b| seeded_bias(b, &params));
+    if let Some(bias) = seed {
+        base.push(("current.bias".to_string(), bias));
+        seeded_params.current_bias = bias;
+    }
+    let seeded: &[&str] = if seed.is_some() {
+        &["current.bias"]
+    } else {
+        &[]
+    };
+    let vocabulary = vocabulary(&seeded_params, &experiments, seeded);
+    let replays = AtomicUsize::new(0);
+    let cost = |extra: &[(String, f64)]| -> std::result::Result<f64, String> {
+        replays.fetch_add(1, Ordering::Relaxed);
+        let mut a = base.clone();
+        a.extend_from_slice(extra);
+        experiments
+            .iter()
+            .map(|e| {
+                e.replay(&fmus, controller, &a)
+                    .map(|sim| e.cost(&sim))
+                    .map_err(|e| e.to_string())
+            })
+            .sum()
+    };
+    let samples: usize = experiments.iter().map(Experiment::residuals).sum();
+    let noise: f64 = experiments.iter().map(Experiment::noise_floor).sum();
+    eprintln!(
+        "fitting the plant FMU to {} record(s): {} candidate effects, repeated replays on {} threads...",
+        experiments.len(),
+        vocabulary.candidates.len(),
+        rayon::current_num_threads()
+    );
+    let fit = timefit::search(
+        &vocabulary.candidates,
+        &cost,
+        samples,
+        noise,
+        &Settings::default(),
+    )?;
+    let mut extended_assignments = base.clone();
+    extended_assignments.extend(fit.assignments());
+    let calibrated = last_wins(extended_assignments);
+    let extended = replay_all(&experiments, &fmus, controller, &calibrated)?;
+
+    let refined_bias = fit.assignments().iter().any(|(n, _)| n == "current.bias");
+    let mut findings: Vec<RecordFinding> = Vec::new();
+    if let (Some(bias), false) = (seed, refined_bias) {
+        findings.push(RecordFinding::Parameter(ParameterFinding {
+            effect: "parameter",
+            name: "current.bias",
+            value: bias,
+            baseline: params.current_bias,
+            cause: BIAS_CAUSE,
+            delta_bic: None,
+            source: "breakaway analysis (thesis eq. 2.2)",
+        }));
+    }
+    findings.extend(
+        fit.findings
+            .iter()
+            .map(|f| finding(vocabulary.meanings[f.candidate], f, &params)),
+    );
+
+    let records: Vec<RecordReport> = experiments
+        .iter()
+        .zip(&baseline)
+        .zip(&extended)
+        .zip(&breakaways)
+        .map(|(((e, b), x), brk)| RecordReport {
+            breakaway: *brk,
+            ..record_report(e, b, x)
+        })
+        .collect();
+    let in_sample = gain(&records.iter().collect::<Vec<_>>());
+    let mut replayed: Vec<Replayed> = experiments
+        .into_iter()
+        .zip(baseline)
+        .zip(extended)
+        .map(|((experiment, baseline), extended)| Replayed {
+            experiment,
+            baseline,
+            extended,
+            held_out: false,
+        })
+        .collect();
+    let validation = match held_out {
+        Some(experiment) => {
+            let baseline = experiment.replay(&fmus, controller, job.plant)?;
+            let extended = experiment.replay(&fmus, controller, &calibrated)?;
+            let report = record_report(&experiment, &baseline, &extended);
+            replayed.push(Replayed {
+                experiment,
+                baseline,
+                extended,
+                held_out: true,
+            });
+            Some(report)
+        }
+        None => None,
+    };
+    let diagnosis = RecordDiagnosis {
+        records,
+        findings,
+        calibrated_parameters: calibrated.iter().cloned().collect(),
+        gain: Gains {
+            in_sample,
+            held_out: validation.as_ref().map(|v| gain(&[v])),
+        },
+        validation,
+        noise_floor_cost: noise,
+        fit_replays: replays.load(Ordering::Relaxed),
+        cost: Costs {
+            baseline: fit.baseline_cost,
+            extended: fit.cost,
+        },
+    };
+    Ok(RecordOutcome {
+        diagnosis,
+        replayed,
+        calibrated,
+    })
+}
