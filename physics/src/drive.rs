@@ -37,6 +37,9 @@ fn ladder_length(dt: f64, j: usize) -> f64 {
 /// Relative difference of sub-step length within which a cached propagator is reused.
 const PROPAGATOR_REUSE: f64 = 1e-9;
 
+/// Most sub-steps a communication step may have to be propagated whole (see [`WholeStep`]).
+const MAX_WHOLE_SUBSTEPS: usize = 16;
+
 /// Longest internal sub-step (s): bounds the delay in noticing a friction event or an encoder
 /// count and sets the resolution of quantisation effects.
 pub const MAX_SUBSTEP: f64 = 1e-4;
@@ -150,6 +153,32 @@ impl Propagator {
     }
 }
 
+/// The event function of one friction mode at a sub-step end, as a row on the state and the
+/// inputs at the start of the step: the applied torque (stuck) or the rate (sliding).
+#[derive(Clone, Copy, Debug)]
+struct EventRow {
+    x: Row,
+    u: InputRow,
+}
+
+/// A communication step of `substeps` equal sub-steps propagated in one product, for a friction
+/// mode: when nothing in the drive needs the sub-steps themselves (an ideal encoder, no backlash,
+/// no measurement delay) and the event function stays on its side at every sub-step end, the
+/// sub-steps compose exactly into one propagator. The event rows give the same sub-step-end
+/// checks the sub-step loop makes, so the result is that loop's to rounding.
+#[derive(Clone, Copy, Debug)]
+struct WholeMode {
+    step: Propagator,
+    events: [EventRow; MAX_WHOLE_SUBSTEPS],
+}
+
+/// [`WholeMode`] for both friction modes (stuck, sliding), for steps of `substeps` sub-steps.
+#[derive(Clone, Copy, Debug)]
+struct WholeStep {
+    substeps: usize,
+    modes: [WholeMode; 2],
+}
+
 /// Matrices that depend only on the parameters, built once at [`Drive::prepare`].
 #[derive(Clone, Copy, Debug)]
 struct Prepared {
@@ -164,6 +193,9 @@ struct Prepared {
     cached_h: f64,
     sliding_step: Propagator,
     stuck_step: Propagator,
+    /// The whole-step propagation for the cached sub-step, if a step of that many sub-steps
+    /// was asked for.
+    whole: Option<WholeStep>,
 }
 
 /// Signals the drive reports at a communication point (SI units).
@@ -308,6 +340,7 @@ impl Drive {
             cached_h: 0.0,
             sliding_step: unset,
             stuck_step: unset,
+            whole: None,
             measured_row: measured_rate_row(&self.params),
         });
         self.delay = DelayLine::new(self.params.extension.delay, MAX_SUBSTEP / 2.0);
@@ -363,8 +396,11 @@ impl Drive {
             return Err(StepError::TooLong(h));
         }
         let dt = h / substeps;
-        self.cache_propagators(dt);
+        self.cache_propagators(dt, substeps as usize);
         let v = self.winding_voltage(u_cmd);
+        if self.whole_step(v, tau_ext, substeps as usize, dt) {
+            return self.finite();
+        }
         for _ in 0..substeps as u64 {
             self.encoder_angle = self.followed_encoder_angle();
             self.substep(v, tau_ext, dt);
@@ -378,6 +414,10 @@ impl Drive {
                 self.delay.record(self.elapsed, (row * self.x)[0]);
             }
         }
+        self.finite()
+    }
+
+    fn finite(&self) -> Result<(), StepError> {
         if self.x.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
@@ -385,7 +425,7 @@ impl Drive {
         }
     }
 
-    fn cache_propagators(&mut self, dt: f64) {
+    fn cache_propagators(&mut self, dt: f64, substeps: usize) {
         let p = self.prepared.as_mut().expect("checked by step");
         // Record times carry rounding (0.004 vs 0.0040000000000001): a propagator within a part
         // in 1e9 of the step is reused, so the time simulated is off by at most that fraction.
@@ -393,7 +433,72 @@ impl Drive {
             p.sliding_step = p.sliding.propagator(dt);
             p.stuck_step = p.stuck.propagator(dt);
             p.cached_h = dt;
+            p.whole = None;
         }
+        if substeps <= MAX_WHOLE_SUBSTEPS && p.whole.as_ref().is_none_or(|w| w.substeps != substeps)
+        {
+            p.whole = Some(WholeStep {
+                substeps,
+                modes: [
+                    whole_mode(&p.stuck_step, substeps, |x, u| EventRow {
+                        x: p.applied_x * x,
+                        u: p.applied_x * u + p.applied_u,
+                    }),
+                    whole_mode(&p.sliding_step, substeps, |x, u| EventRow {
+                        x: x.row(W).into_owned(),
+                        u: u.row(W).into_owned(),
+                    }),
+                ],
+            });
+        }
+    }
+
+    /// Whether the sub-steps matter in themselves: a quantised encoder samples the angle, the
+    /// backlash is followed and the delay line records at every sub-step.
+    fn needs_substeps(&self) -> bool {
+        let p = &self.params;
+        p.encoder_counts_per_rev != 0 || p.extension.backlash != 0.0 || p.extension.delay != 0.0
+    }
+
+    /// Propagate a step of `substeps` sub-steps of `dt` in one product when the sub-steps do not
+    /// matter and no friction event falls at a sub-step end ([`WholeStep`]); `false` (nothing
+    /// changed but the mode a breakaway sets) when the sub-step loop must run instead.
+    fn whole_step(&mut self, v: f64, tau_ext: f64, substeps: usize, dt: f64) -> bool {
+        let cached = self
+            .prepared
+            .as_ref()
+            .is_some_and(|p| p.whole.as_ref().is_some_and(|w| w.substeps == substeps));
+        if self.needs_substeps() || !cached {
+            return false;
+        }
+        self.settle_mode(v, tau_ext);
+        let motion = self.motion;
+        let u = self.inputs(v, tau_ext, motion);
+        let whole = self.prepared.as_ref().and_then(|p| p.whole.as_ref());
+        let mode = &whole.expect("checked above").modes[(motion != Motion::Stuck) as usize];
+        if !self.frictionless() {
+            let breakaway = self.params.breakaway_torque();
+            for row in &mode.events[..substeps] {
+                let e = (row.x * self.x)[0] + (row.u * u)[0];
+                let event = match motion {
+                    Motion::Stuck => e.abs() >= breakaway,
+                    sliding => -sliding.sign() * e >= 0.0,
+                };
+                if event {
+                    return false;
+                }
+            }
+        }
+        let next = mode.step.apply(&self.x, &u);
+        self.x = next;
+        if motion == Motion::Stuck {
+            self.x[W] = 0.0;
+        }
+        for _ in 0..substeps {
+            self.elapsed += dt;
+        }
+        self.encoder_angle = self.x[TH];
+        true
     }
 
     fn frictionless(&self) -> bool {
@@ -445,9 +550,9 @@ impl Drive {
             let p = self.prepared.as_ref().expect("prepared");
             let end = if remaining == dt {
                 let step = if motion == Motion::Stuck {
-                    p.stuck_step
+                    &p.stuck_step
                 } else {
-                    p.sliding_step
+                    &p.sliding_step
                 };
                 step.apply(&self.x, &u)
             } else {
@@ -481,7 +586,7 @@ impl Drive {
         let p = self.prepared.as_ref().expect("prepared");
         let l = &mut self.ladder;
         if (l.h - dt).abs() > PROPAGATOR_REUSE * dt {
-            for (mode, dynamics) in [p.stuck, p.sliding].iter().enumerate() {
+            for (mode, dynamics) in [&p.stuck, &p.sliding].into_iter().enumerate() {
                 for (j, step) in l.steps[mode].iter_mut().enumerate() {
                     *step = dynamics.propagator(ladder_length(dt, j));
                 }
@@ -511,9 +616,9 @@ impl Drive {
         if left > 1e-12 * dt {
             let p = self.prepared.as_ref().expect("prepared");
             let dynamics = if motion == Motion::Stuck {
-                p.stuck
+                &p.stuck
             } else {
-                p.sliding
+                &p.sliding
             };
             x = dynamics.propagator(left).apply(&x, u);
         }
@@ -567,7 +672,17 @@ impl Drive {
         } else {
             (v - p.kb * p.drive_ratio * x[W]) / p.resistance
         };
-        let applied = applied_torque_of(p, x, v, tau_ext);
+        // The prepared rows, or the same rows built from the parameters before preparation.
+        let (applied, measured) = match &self.prepared {
+            Some(pr) => (
+                (pr.applied_x * x)[0] + (pr.applied_u * Inputs::new(v, tau_ext, 0.0, 0.0))[0],
+                (pr.measured_row * x)[0],
+            ),
+            None => (
+                applied_torque_of(p, x, v, tau_ext),
+                (measured_rate_row(p) * x)[0],
+            ),
+        };
         let stuck = self.motion == Motion::Stuck && !self.frictionless();
         let friction = if stuck {
             applied.clamp(-p.breakaway_torque(), p.breakaway_torque())
@@ -583,9 +698,7 @@ impl Drive {
             theta: x[TH],
             theta_meas: self.quantised_angle(),
             omega: x[W],
-            omega_meas: self
-                .delay
-                .value(self.elapsed, (measured_rate_row(p) * x)[0]),
+            omega_meas: self.delay.value(self.elapsed, measured),
             alpha,
             current,
             v_motor: v,
@@ -595,6 +708,31 @@ impl Drive {
             stuck,
         }
     }
+}
+
+/// The whole-step propagation of `substeps` applications of `sub`, with the event function
+/// `event(Φ_j, Γ_j)` of the state after each sub-step j (x_j = Φ_j x + Γ_j u).
+fn whole_mode(
+    sub: &Propagator,
+    substeps: usize,
+    event: impl Fn(&StateMatrix, &InputMatrix) -> EventRow,
+) -> WholeMode {
+    let mut acc = Propagator {
+        phi: StateMatrix::identity(),
+        gamma: InputMatrix::zeros(),
+    };
+    let mut events = [EventRow {
+        x: Row::zeros(),
+        u: InputRow::zeros(),
+    }; MAX_WHOLE_SUBSTEPS];
+    for row in events.iter_mut().take(substeps) {
+        acc = Propagator {
+            phi: sub.phi * acc.phi,
+            gamma: sub.phi * acc.gamma + sub.gamma,
+        };
+        *row = event(&acc.phi, &acc.gamma);
+    }
+    WholeMode { step: acc, events }
 }
 
 /// Why a step was refused.

@@ -326,22 +326,59 @@ mod counting_allocator {
 
 #[test]
 fn stepping_allocates_nothing() {
-    let mut p = DriveParams::default();
-    p.inductance = 6.197e-3;
-    p.compliance.enabled = true;
-    p.encoder_counts_per_rev = 4096;
-    p.extension.delay = 2e-3;
-    let mut d = prepared(p);
-    d.step(0.5, 0.0, 1e-3).unwrap();
-    let before = counting_allocator::count();
-    for k in 0..3000 {
-        // Breakaway, reversal and sticking, with step sizes that change the cached propagator.
-        let u = 0.6 * (k as f64 * 0.004).sin();
-        let h = if k % 7 == 0 { 2.5e-3 } else { 1e-3 };
-        d.step(u, 0.0, h).unwrap();
-        std::hint::black_box(d.outputs(u, 0.0));
+    let mut sub_stepped = DriveParams::default();
+    sub_stepped.inductance = 6.197e-3;
+    sub_stepped.compliance.enabled = true;
+    sub_stepped.encoder_counts_per_rev = 4096;
+    sub_stepped.extension.delay = 2e-3;
+    // The defaults (an ideal encoder) take whole steps between friction events.
+    for p in [sub_stepped, DriveParams::default()] {
+        let mut d = prepared(p);
+        d.step(0.5, 0.0, 1e-3).unwrap();
+        let before = counting_allocator::count();
+        for k in 0..3000 {
+            // Breakaway, reversal and sticking, with step sizes that change the cached propagator.
+            let u = 0.6 * (k as f64 * 0.004).sin();
+            let h = if k % 7 == 0 { 2.5e-3 } else { 1e-3 };
+            d.step(u, 0.0, h).unwrap();
+            std::hint::black_box(d.outputs(u, 0.0));
+        }
+        assert_eq!(counting_allocator::count() - before, 0);
     }
-    assert_eq!(counting_allocator::count() - before, 0);
+}
+
+#[test]
+fn whole_steps_follow_the_sub_step_loop_through_stick_slip() {
+    // A measurement delay makes the drive take every sub-step; it changes omega_meas only, so
+    // the load's motion must be the whole-step drive's to rounding, events included.
+    for compliance in [false, true] {
+        let mut p = DriveParams::default();
+        p.compliance.enabled = compliance;
+        let mut whole = prepared(p);
+        p.extension.delay = 1e-6;
+        let mut sub_stepped = prepared(p);
+        let (mut sticks, mut stuck) = (0, false);
+        for k in 0..6000 {
+            let u = 0.6 * (k as f64 * 2e-3).sin() + 0.05;
+            whole.step(u, 0.0, 1e-3).unwrap();
+            sub_stepped.step(u, 0.0, 1e-3).unwrap();
+            let (a, b) = (whole.outputs(u, 0.0), sub_stepped.outputs(u, 0.0));
+            for (x, y) in [
+                (a.theta, b.theta),
+                (a.omega, b.omega),
+                (a.current, b.current),
+            ] {
+                assert!(
+                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+                    "step {k}: {x} vs {y}"
+                );
+            }
+            assert_eq!(a.stuck, b.stuck, "step {k}");
+            sticks += (a.stuck && !stuck) as usize;
+            stuck = a.stuck;
+        }
+        assert!(sticks >= 3, "the command sticks and breaks away: {sticks}");
+    }
 }
 
 #[test]

@@ -1,0 +1,299 @@
+#!/usr/bin/env python3
+"""Speed benchmarks, measured side by side in one run on release builds, and written into the
+README between its `bench:start` and `bench:end` markers. A benchmark, not a test: nothing here
+asserts a time. Run by hand (about ten minutes on two cores, most of it building the baseline):
+
+    .venv/bin/python scripts/bench.py [--baseline REV] [--repeat N] [--no-readme]
+
+Measured, each the median of N interleaved repetitions:
+- the plant FMU's fmi2DoStep (1 ms) in a plain C loop (scripts/bench/fmi_loop.c) and in the
+  project's master (the gimbal-sim engine bench), with friction events (a 1 V, 1 Hz sine that
+  sticks and breaks away at every reversal) and without (friction off), reading no outputs or all
+  eleven, for this tree's FMU and the baseline's (REV, by default the commit before the output
+  cache);
+- the closed loop (both FMUs, 1 ms, recording): the engine's real-time factor, and the whole
+  `gimbal simulate --duration 60` command, this tree's against the baseline's binary and FMUs;
+- the same plant physics in scipy.integrate.solve_ivp (RK45 and LSODA, max_step 1 ms, Coulomb
+  friction smoothed with tanh since an ODE solver cannot hold stick-slip), driven by the closed
+  loop's recorded command, with its difference from the FMU driven by the same command;
+- the frequency-response diagnosis of the embedded 200-point measurement and the time-record
+  diagnosis of the three embedded calibration records.
+"""
+
+import argparse
+import csv
+import json
+import os
+import pathlib
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+
+import numpy as np
+from fmpy import read_model_description, simulate_fmu
+from scipy.integrate import solve_ivp
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BASELINE = "4dc4b24"  # the last commit before the output cache, the whole-step solver and gimbal-sim
+MARK_START, MARK_END = "<!-- bench:start -->", "<!-- bench:end -->"
+RECORDS = ["data/breakaway_ramp.csv", "data/open_loop_steps.csv", "data/closed_loop_steps.csv"]
+
+
+def run(cmd, cwd=ROOT, **kw):
+    return subprocess.run(cmd, cwd=cwd, check=True, capture_output=True, text=True, **kw)
+
+
+def build_current():
+    print("building this tree (release) ...", file=sys.stderr)
+    run(["bash", "scripts/build"])
+    return {"gimbal": ROOT / "target/release/gimbal", "fmus": ROOT / "build/fmus", "root": ROOT}
+
+
+def build_baseline(rev):
+    """Check out `rev` into a worktree beside the repository and build its FMUs and gimbal."""
+    tree = pathlib.Path(tempfile.gettempdir()) / f"gimbal-bench-{rev}"
+    if not (tree / ".git").exists():
+        run(["git", "worktree", "add", "--detach", str(tree), rev])
+    print(f"building the baseline {rev} in {tree} (release) ...", file=sys.stderr)
+    run(["cargo", "build", "--release", "--quiet", "-p", "plant-fmu", "-p", "controller-fmu", "-p", "gimbal"],
+        cwd=tree)
+    for tool, lib in [("plant-fmu-tool", "libgimbal_azimuth_plant.so"),
+                      ("controller-fmu-tool", "libgimbal_rate_controller.so")]:
+        run([f"target/release/{tool}", "package", "--library", f"target/release/{lib}", "--out", "build/fmus"],
+            cwd=tree)
+    return {"gimbal": tree / "target/release/gimbal", "fmus": tree / "build/fmus", "root": tree}
+
+
+def median_of(repeat, measure):
+    return statistics.median(measure() for _ in range(repeat))
+
+
+class CLoop:
+    """The plain C loop over one plant FMU's library."""
+
+    def __init__(self, fmu, binary, workdir):
+        self.dir = pathlib.Path(tempfile.mkdtemp(dir=workdir))
+        zipfile.ZipFile(fmu).extractall(self.dir)
+        md = read_model_description(str(fmu))
+        self.guid = md.guid
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.binary = binary
+        self.library = self.dir / "binaries/linux64/GimbalAzimuthPlant.so"
+
+    def ns_per_step(self, friction, outputs, steps=200_000):
+        reals = ["theta", "theta_meas", "omega", "omega_meas", "alpha", "current", "v_motor", "motor_torque",
+                 "friction_torque"]
+        outs = [str(self.vr[n]) for n in reals] + [f"b{self.vr['saturated']}", f"b{self.vr['stuck']}"]
+        params = [] if friction else ["--", f"{self.vr['friction.static']}:0", f"{self.vr['friction.coulomb']}:0"]
+        cmd = [str(self.binary), str(self.library), self.guid, str(steps), "0.001", "1.0", "1.0", "0.0",
+               str(self.vr["u_cmd"]), *(outs if outputs else []), *params]
+        return json.loads(run(cmd).stdout)["ns_per_step"]
+
+
+def c_loop(builds, repeat, workdir):
+    binary = pathlib.Path(workdir) / "fmi_loop"
+    run(["gcc", "-O2", "-o", str(binary), str(ROOT / "scripts/bench/fmi_loop.c"), "-ldl", "-lm"])
+    loops = {name: CLoop(b["fmus"] / "GimbalAzimuthPlant.fmu", binary, workdir) for name, b in builds.items()}
+    result = {}
+    for friction in (True, False):
+        for outputs in (False, True):
+            key = ("events" if friction else "no_events", "eleven_outputs" if outputs else "no_outputs")
+            samples = {name: [] for name in loops}
+            for _ in range(repeat):  # interleaved, so drifts of the machine hit both alike
+                for name, loop in loops.items():
+                    samples[name].append(loop.ns_per_step(friction, outputs))
+            result[key] = {name: statistics.median(v) for name, v in samples.items()}
+    return result
+
+
+def engine_bench(builds, repeat):
+    out = {}
+    for name, b in builds.items():
+        text = run(["cargo", "bench", "--quiet", "-p", "gimbal-sim", "--bench", "engine", "--",
+                    "--fmu-dir", str(b["fmus"]), "--repeat", str(repeat)]).stdout
+        out[name] = json.loads(text.strip().splitlines()[-1])
+    return out
+
+
+def wall(cmd, cwd):
+    start = time.perf_counter()
+    run(cmd, cwd=cwd)
+    return time.perf_counter() - start
+
+
+def commands(builds, repeat):
+    """Whole commands: the closed loop for 60 s, the FRF diagnosis, the 3-record diagnosis."""
+    jobs = {
+        "simulate_60s": lambda b: [str(b["gimbal"]), "simulate", "--duration", "60", "--fmu-dir", str(b["fmus"]),
+                                   "--json"],
+        "frf_diagnosis": lambda b: [str(b["gimbal"]), "diagnose", str(ROOT / "data/measured_frf.csv"), "--json"],
+        "record_diagnosis": lambda b: [str(b["gimbal"]), "diagnose", *[str(ROOT / r) for r in RECORDS], "--law",
+                                       "classical", "--filterset", "gimbal", "--fmu-dir", str(b["fmus"]), "--json"],
+    }
+    out = {}
+    for job, cmd in jobs.items():
+        times = {name: [] for name in builds}
+        for _ in range(repeat if job != "record_diagnosis" else max(1, repeat // 2)):
+            for name, b in builds.items():
+                print(f"  {job} ({name}) ...", file=sys.stderr)
+                times[name].append(wall(cmd(b), ROOT))
+        out[job] = {name: statistics.median(t) for name, t in times.items()}
+    return out
+
+
+def plant_parameters(fmu):
+    md = read_model_description(str(fmu))
+    return {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter" and v.type == "Real"}
+
+
+def scipy_plant(fmu, workdir, repeat, smoothing=0.01):
+    """The plant's physics (static motor, Coulomb and viscous friction with the Coulomb term
+    smoothed as Tc tanh(w / smoothing), encoder rate filter) under the recorded closed-loop
+    command, by RK45 and LSODA with max_step 1 ms; compared with the FMU under the same command."""
+    trace = pathlib.Path(workdir) / "closed_loop.csv"
+    run([str(ROOT / "target/release/gimbal"), "simulate", "--duration", "10", "-o", str(trace)])
+    rows = list(csv.DictReader(open(trace)))
+    t_rec = np.array([float(r["time"]) for r in rows])
+    u_rec = np.array([float(r["u_cmd"]) for r in rows])  # applied from each row on
+    p = plant_parameters(fmu)
+    ka, vbus, kt, kb, r = p["amp.gain"], p["amp.bus_voltage"], p["motor.kt"], p["motor.kb"], p["motor.resistance"]
+    n, j, tc, b = p["drive.ratio"], p["load.inertia"], p["friction.coulomb"], p["friction.viscous"]
+    wc, zeta = 2 * np.pi * p["encoder.filter_freq"], p["encoder.filter_damping"]
+    h = t_rec[1] - t_rec[0]
+
+    def rhs(t, x):
+        w, th, z1, z2 = x
+        u = u_rec[min(int(t / h + 1e-9), len(u_rec) - 1)]
+        v = min(max(ka * u, -vbus), vbus)
+        i = (v - kb * n * w) / r
+        torque = n * kt * i - tc * np.tanh(w / smoothing) - b * w
+        return [torque / j, w, z2, wc * wc * (th - z1) - 2 * zeta * wc * z2]
+
+    duration = t_rec[-1]
+    out = {}
+    for method in ("RK45", "LSODA"):
+        solution = {}
+
+        def solve():
+            start = time.perf_counter()
+            solution["s"] = solve_ivp(rhs, (0.0, duration), [0.0, 0.0, 0.0, 0.0], method=method, max_step=h,
+                                      t_eval=t_rec, rtol=1e-6, atol=1e-9)
+            return time.perf_counter() - start
+        seconds = median_of(max(1, repeat // 3), solve)
+        out[method] = {"real_time_factor": duration / seconds, "omega": solution["s"].y[0]}
+    # The FMU under the same command (fmpy, for the values only).
+    fmu_run = simulate_fmu(str(fmu), stop_time=duration, output_interval=h, step_size=h,
+                           input=np.array(list(zip(t_rec, u_rec)), dtype=[("time", float), ("u_cmd", float)]),
+                           output=["omega"])
+    omega_fmu = np.interp(t_rec, fmu_run["time"], fmu_run["omega"])
+    for method in out:
+        out[method]["max_omega_difference"] = float(np.max(np.abs(out[method].pop("omega") - omega_fmu)))
+    out["duration_s"] = float(duration)
+    return out
+
+
+def machine():
+    model = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    return f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+
+
+def table(results):
+    c, e, cmd, sp = results["c_loop"], results["engine"], results["commands"], results["scipy"]
+    new, old = "current", "baseline"
+    ratio = lambda a, b: f"{b / a:.1f}×"
+
+    def step_rows():
+        rows = []
+        for key, label in [(("events", "no_outputs"), "friction events, no outputs read"),
+                           (("events", "eleven_outputs"), "friction events, 11 outputs read"),
+                           (("no_events", "no_outputs"), "no events (friction off), no outputs read"),
+                           (("no_events", "eleven_outputs"), "no events, 11 outputs read")]:
+            eng = {name: e[name]["plant_step_ns"][key[0]][key[1]] for name in e}
+            rows.append(f"| {label} | {c[key][new]:.0f} ns | {c[key][old]:.0f} ns | {ratio(c[key][new], c[key][old])} "
+                        f"| {eng[new]:.0f} ns | {eng[old]:.0f} ns |")
+        return rows
+
+    rt_new, rt_old = e[new]["closed_loop_real_time_factor"], e[old]["closed_loop_real_time_factor"]
+    sim_new, sim_old = 60 / cmd["simulate_60s"][new], 60 / cmd["simulate_60s"][old]
+    plant_rt = 1e6 / e[new]["plant_step_ns"]["events"]["eleven_outputs"]
+    lines = [
+        MARK_START,
+        f"Measured by `.venv/bin/python scripts/bench.py` ({results['repeat']} interleaved repetitions, medians) on "
+        f"{results['machine']}, on {results['date']}; baseline: commit `{results['baseline']}` (before the output "
+        "cache, the whole-step solver and gimbal-sim), built and run side by side.",
+        "",
+        "Plant `fmi2DoStep` of 1 ms (a 1 V, 1 Hz sine; with friction it sticks and breaks away at every reversal):",
+        "",
+        "| | plain C loop, now | C, baseline | gain | project's master, now | master, baseline FMU |",
+        "|---|---|---|---|---|---|",
+        *step_rows(),
+        "",
+        "Closed loop (both FMUs, 1 ms, classical law, recording):",
+        "",
+        "| | now | baseline | gain |",
+        "|---|---|---|---|",
+        f"| engine (gimbal-sim), real-time factor | {rt_new:.0f}× | {rt_old:.0f}× (baseline FMUs) | {rt_new / rt_old:.1f}× |",
+        f"| `gimbal simulate --duration 60` (whole command: start, unzip, run), real-time factor | {sim_new:.0f}× "
+        f"| {sim_old:.0f}× | {sim_new / sim_old:.1f}× |",
+        "",
+        f"The same plant physics in `scipy.integrate.solve_ivp` ({sp['duration_s']:.0f} s of the closed loop's recorded "
+        "command, max_step 1 ms, Coulomb friction smoothed as Tc·tanh(ω / 0.01 rad/s)):",
+        "",
+        "| plant alone | real-time factor | largest rate difference from the FMU |",
+        "|---|---|---|",
+        f"| plant FMU, project's master (friction events, 11 outputs) | {plant_rt:.0f}× | (the reference) |",
+        f"| scipy RK45 | {sp['RK45']['real_time_factor']:.1f}× | {sp['RK45']['max_omega_difference']:.2e} rad/s |",
+        f"| scipy LSODA | {sp['LSODA']['real_time_factor']:.1f}× | {sp['LSODA']['max_omega_difference']:.2e} rad/s |",
+        "",
+        "Diagnoses (whole commands):",
+        "",
+        "| | now | baseline | gain |",
+        "|---|---|---|---|",
+        f"| `gimbal diagnose data/measured_frf.csv` (200 points) | {cmd['frf_diagnosis'][new]:.2f} s "
+        f"| {cmd['frf_diagnosis'][old]:.2f} s | {cmd['frf_diagnosis'][old] / cmd['frf_diagnosis'][new]:.1f}× |",
+        f"| `gimbal diagnose` of the three calibration records | {cmd['record_diagnosis'][new]:.1f} s "
+        f"| {cmd['record_diagnosis'][old]:.1f} s | {cmd['record_diagnosis'][old] / cmd['record_diagnosis'][new]:.1f}× |",
+        MARK_END,
+    ]
+    return "\n".join(lines)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--baseline", default=BASELINE, help="git revision to compare with")
+    parser.add_argument("--repeat", type=int, default=7, help="repetitions per measurement")
+    parser.add_argument("--no-readme", action="store_true", help="print the table, do not edit README.md")
+    args = parser.parse_args()
+    builds = {"current": build_current(), "baseline": build_baseline(args.baseline)}
+    with tempfile.TemporaryDirectory(prefix="gimbal-bench") as work:
+        print("plain C loop ...", file=sys.stderr)
+        c = c_loop(builds, args.repeat, work)
+        print("engine bench ...", file=sys.stderr)
+        e = engine_bench(builds, args.repeat)
+        print("whole commands ...", file=sys.stderr)
+        cmd = commands(builds, args.repeat)
+        print("scipy ...", file=sys.stderr)
+        sp = scipy_plant(builds["current"]["fmus"] / "GimbalAzimuthPlant.fmu", work, args.repeat)
+    results = {"c_loop": c, "engine": e, "commands": cmd, "scipy": sp, "repeat": args.repeat,
+               "baseline": args.baseline, "machine": machine(), "date": time.strftime("%Y-%m-%d")}
+    text = table(results)
+    print(text)
+    json.dump({k: (v if k != "c_loop" else {"/".join(kk): vv for kk, vv in v.items()}) for k, v in results.items()},
+              open(ROOT / "build/bench.json", "w"), indent=2)
+    if not args.no_readme:
+        readme = ROOT / "README.md"
+        content = readme.read_text()
+        pattern = re.compile(re.escape(MARK_START) + ".*?" + re.escape(MARK_END), re.S)
+        if not pattern.search(content):
+            sys.exit(f"README.md has no {MARK_START} ... {MARK_END} section to fill")
+        readme.write_text(pattern.sub(lambda _: text, content))
+        print("wrote the figures into README.md", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
