@@ -12,7 +12,8 @@ Measured, each the median of N interleaved repetitions:
   eleven, for this tree's FMU and the baseline's (REV, by default the commit before the output
   cache);
 - the closed loop (both FMUs, 1 ms, recording): the engine's real-time factor, and the whole
-  `gimbal simulate --duration 60` command, this tree's against the baseline's binary and FMUs;
+  `gimbal simulate --duration 300` command and its start-up, this tree's against the baseline's
+  binary and FMUs;
 - the same plant physics in scipy.integrate.solve_ivp (RK45 and LSODA, max_step 1 ms, Coulomb
   friction smoothed with tanh since an ODE solver cannot hold stick-slip), driven by the closed
   loop's recorded command, with its difference from the FMU driven by the same command;
@@ -127,10 +128,13 @@ def wall(cmd, cwd):
 
 
 def commands(builds, repeat):
-    """Whole commands: the closed loop for 60 s, the FRF diagnosis, the 3-record diagnosis."""
+    """Whole commands: the closed loop's start-up (0.01 s simulated) and 300 s of it, the FRF
+    diagnosis, the 3-record diagnosis."""
     jobs = {
-        "simulate_60s": lambda b: [str(b["gimbal"]), "simulate", "--duration", "60", "--fmu-dir", str(b["fmus"]),
-                                   "--json"],
+        "simulate_startup": lambda b: [str(b["gimbal"]), "simulate", "--duration", "0.01", "--fmu-dir",
+                                       str(b["fmus"]), "--json"],
+        "simulate_300s": lambda b: [str(b["gimbal"]), "simulate", "--duration", "300", "--fmu-dir", str(b["fmus"]),
+                                    "--json"],
         "frf_diagnosis": lambda b: [str(b["gimbal"]), "diagnose", str(ROOT / "data/measured_frf.csv"), "--json"],
         "record_diagnosis": lambda b: [str(b["gimbal"]), "diagnose", *[str(ROOT / r) for r in RECORDS], "--law",
                                        "classical", "--filterset", "gimbal", "--fmu-dir", str(b["fmus"]), "--json"],
@@ -219,7 +223,8 @@ def table(results):
         return rows
 
     rt_new, rt_old = e[new]["closed_loop_real_time_factor"], e[old]["closed_loop_real_time_factor"]
-    sim_new, sim_old = 60 / cmd["simulate_60s"][new], 60 / cmd["simulate_60s"][old]
+    sim_new, sim_old = 300 / cmd["simulate_300s"][new], 300 / cmd["simulate_300s"][old]
+    up_new, up_old = 1e3 * cmd["simulate_startup"][new], 1e3 * cmd["simulate_startup"][old]
     plant_rt = 1e6 / e[new]["plant_step_ns"]["events"]["eleven_outputs"]
     lines = [
         MARK_START,
@@ -238,8 +243,10 @@ def table(results):
         "| | now | baseline | gain |",
         "|---|---|---|---|",
         f"| engine (gimbal-sim), real-time factor | {rt_new:.0f}× | {rt_old:.0f}× (baseline FMUs) | {rt_new / rt_old:.1f}× |",
-        f"| `gimbal simulate --duration 60` (whole command: start, unzip, run), real-time factor | {sim_new:.0f}× "
-        f"| {sim_old:.0f}× | {sim_new / sim_old:.1f}× |",
+        f"| `gimbal simulate --duration 300` (the whole command: start, unpack, run), real-time factor "
+        f"| {sim_new:.0f}× | {sim_old:.0f}× | {sim_new / sim_old:.1f}× |",
+        f"| its start-up alone (`--duration 0.01`: process, unpacking and loading both FMUs) | {up_new:.1f} ms "
+        f"| {up_old:.1f} ms | |",
         "",
         f"The same plant physics in `scipy.integrate.solve_ivp` ({sp['duration_s']:.0f} s of the closed loop's recorded "
         "command, max_step 1 ms, Coulomb friction smoothed as Tc·tanh(ω / 0.01 rad/s)):",
