@@ -238,6 +238,11 @@ def table(results):
         "|---|---|---|---|---|---|",
         *step_rows(),
         "",
+        "Reading the eleven outputs after a step costs "
+        f"{c[('events', 'eleven_outputs')][new] - c[('events', 'no_outputs')][new]:.0f} ns now against "
+        f"{c[('events', 'eleven_outputs')][old] - c[('events', 'no_outputs')][old]:.0f} ns in the baseline "
+        "(plain C loop, friction events): the output cache evaluates the drive once instead of eleven times.",
+        "",
         "Closed loop (both FMUs, 1 ms, classical law, recording):",
         "",
         "| | now | baseline | gain |",
