@@ -2,7 +2,8 @@
 hidden in an open-loop and a closed-loop record made through the FMUs with noise
 (tests/recordgen.py). `gimbal diagnose` sees only the CSV files; the label stays here. Every case
 must name exactly its effect (nothing for "none": never anything else) and recover its size,
-parameters within 10 %, latency and backlash within 20 %.
+parameters within 10 %, latency and backlash within 20 %, and then leave only noise in every
+signal (issue 10: `unexplained` null).
 
 Seeds 0-19 take every class twice; scripts/bench_records.py runs the same draws over 200 seeds.
 """
@@ -23,7 +24,10 @@ def test_a_hidden_effect_is_named_and_recovered(plant_fmu, controller_fmu, tmp_p
     paths, kind, size = recordgen.blind_records(plant_fmu, controller_fmu, seed, tmp_path)
     out = subprocess.run([str(GIMBAL), "diagnose", *paths, "--json"], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr
-    named = recordgen.found(json.loads(out.stdout))
+    result = json.loads(out.stdout)
+    named = recordgen.found(result)
+    for record in result["records"]:
+        assert record["unexplained"] is None, (kind, size, record["file"], record["unexplained"])
     if kind == "none":
         assert named == {}, named
         return

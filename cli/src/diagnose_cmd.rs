@@ -231,15 +231,20 @@ fn json_of<T: serde::Serialize>(value: &T) -> String {
 /// The human-readable report.
 pub fn report(d: &FrfDiagnosis) -> String {
     let mut out = format!(
-        "{} ({} points, u_cmd -> {})\n  baseline model error   {} (worst at {:.2} Hz)\n",
+        "{} ({} points, u_cmd -> {})\n  measurement noise      {:.3} dB, {:.2} deg (from the roughness of the data)\n  baseline model error   {} (worst at {:.2} Hz)\n",
         d.file,
         d.points,
         d.output,
+        d.noise.mag_db,
+        d.noise.phase_deg,
         errors(&d.baseline),
         d.baseline.worst_hz
     );
     if d.findings.is_empty() {
-        out += "  findings               none: the residual is noise\n";
+        out += match d.unexplained {
+            None => "  findings               none: the residual is noise\n",
+            Some(_) => "  findings               none of the vocabulary\n",
+        };
     }
     for f in &d.findings {
         out += &format!(
@@ -252,6 +257,13 @@ pub fn report(d: &FrfDiagnosis) -> String {
         );
     }
     out += &format!("  extended model error   {}\n", errors(&d.extended));
+    out += &match &d.unexplained {
+        None => "  what remains is noise\n".to_string(),
+        Some(u) => format!(
+            "  not explained by any effect: {:.2} dB, {:.1} deg RMS, mostly between {:.3} and {:.1} Hz (worst at {:.2} Hz)\n",
+            u.mag_rms_db, u.phase_rms_deg, u.band_hz[0], u.band_hz[1], u.worst_hz
+        ),
+    };
     if let Some(fmu) = &d.extended_fmu {
         out += &format!("  rerun FMU error        {}\n", errors(fmu));
     }

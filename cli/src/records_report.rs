@@ -15,8 +15,17 @@ pub fn report(d: &RecordDiagnosis) -> String {
     if let Some(v) = &d.validation {
         out += &record_report(v, true);
     }
+    let all_explained = d
+        .records
+        .iter()
+        .chain(&d.validation)
+        .all(|r| r.unexplained.is_none());
     if d.findings.is_empty() {
-        out += "  findings: none, the model explains the records to their noise\n";
+        out += if all_explained {
+            "  findings: none, the model explains the records to their noise\n"
+        } else {
+            "  findings: none of the vocabulary\n"
+        };
     }
     for f in &d.findings {
         out += &match f {
@@ -67,6 +76,12 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
             s.worst_time_s,
             s.error_window_s[0],
             s.error_window_s[1],
+        );
+    }
+    for (name, u) in r.unexplained.iter().flatten() {
+        out += &format!(
+            "  not explained by any effect: {name} {:.3e} RMS against a noise of {:.3e}, mostly in [{:.3}, {:.3}] s (worst at {:.3} s)\n",
+            u.rms, u.noise, u.window_s[0], u.window_s[1], u.worst_time_s
         );
     }
     for g in &r.gaps {

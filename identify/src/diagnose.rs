@@ -41,6 +41,47 @@ pub struct Errors {
     pub band_hz: (f64, f64),
 }
 
+/// The residual is taken for noise while its weighted mean square stays within this many times
+/// the noise's: an RMS within 1.5× the noise. A chi-square test on the mean square with a wide
+/// margin, since real spectral estimates have errors correlated between neighbouring points.
+pub const NOISE_RATIO: f64 = 2.25;
+/// No response is trusted closer than this: noise deviations are at least this (Np, rad), about
+/// 0.001 dB and 0.006°.
+pub const NOISE_FLOOR: f64 = 1e-4;
+
+/// The measurement noise of a response at unit weight: standard deviations of the log gain (Np)
+/// and of the phase (rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Noise {
+    /// Of ln |H| (Np).
+    pub log_gain: f64,
+    /// Of arg H (rad).
+    pub phase: f64,
+}
+
+impl Noise {
+    /// The gain noise in dB.
+    pub fn mag_db(&self) -> f64 {
+        self.log_gain * NEPER_TO_DB
+    }
+
+    /// The phase noise in degrees.
+    pub fn phase_deg(&self) -> f64 {
+        self.phase.to_degrees()
+    }
+}
+
+/// 1.4826 × the median absolute value: the standard deviation of Gaussian samples, robust to a
+/// few outliers.
+fn robust_deviation(values: impl Iterator<Item = f64>) -> f64 {
+    let mut a: Vec<f64> = values.map(f64::abs).collect();
+    if a.is_empty() {
+        return 0.0;
+    }
+    a.sort_by(f64::total_cmp);
+    1.4826 * a[a.len() / 2]
+}
+
 /// First and last index of the stretch holding the central 80 % of `energy` (10 % of the total
 /// before it, 10 % after): where an error sits, in frequency or in time.
 pub fn central_band(energy: &[f64]) -> (usize, usize) {
@@ -130,6 +171,48 @@ impl Residual {
             worst_hz: self.freq_hz[worst],
             band_hz: (self.freq_hz[lo], self.freq_hz[hi]),
         }
+    }
+
+    /// The measurement noise, from the roughness of the residual along the frequency list: for
+    /// white noise of deviation σ the second difference of neighbouring points has deviation
+    /// √6 σ, while the smooth part (the model's error, an effect) hardly moves it, and the median
+    /// ignores the few points at a sharp resonance. The coherence weights give how the noise
+    /// varies along the list; the roughness gives its level.
+    pub fn noise(&self) -> Noise {
+        let weighted: Vec<Complex<f64>> = self
+            .log
+            .iter()
+            .zip(&self.weight)
+            .map(|(z, w)| z * *w)
+            .collect();
+        let second = |part: fn(&Complex<f64>) -> f64| {
+            robust_deviation(
+                weighted
+                    .windows(3)
+                    .map(|w| part(&w[2]) - 2.0 * part(&w[1]) + part(&w[0])),
+            ) / 6f64.sqrt()
+        };
+        Noise {
+            log_gain: second(|z| z.re).max(NOISE_FLOOR),
+            phase: second(|z| z.im).max(NOISE_FLOOR),
+        }
+    }
+
+    /// Weighted mean square of the residual in units of `noise`, gain and phase alike: about 1
+    /// when what remains is noise.
+    pub fn noise_ratio(&self, noise: &Noise) -> f64 {
+        let sum: f64 = self
+            .log
+            .iter()
+            .zip(&self.weight)
+            .map(|(z, w)| (w * z.re / noise.log_gain).powi(2) + (w * z.im / noise.phase).powi(2))
+            .sum();
+        sum / (2 * self.log.len()).max(1) as f64
+    }
+
+    /// Whether what remains is consistent with `noise` ([`NOISE_RATIO`]).
+    pub fn is_noise(&self, noise: &Noise) -> bool {
+        self.noise_ratio(noise) <= NOISE_RATIO
     }
 
     /// Weighted sum of squares.
@@ -484,6 +567,51 @@ mod tests {
             })
             .collect();
         (Frf::from_complex(f, &h, "u_cmd", "omega_meas"), model)
+    }
+
+    #[test]
+    fn the_noise_is_read_from_the_roughness_and_a_smooth_error_is_not_noise() {
+        // Uniform pseudo-noise in ±a has deviation a/√3.
+        let (data, model) = measured(&[], 0.1);
+        let residual = Residual::new(&data, &model);
+        let noise = residual.noise();
+        let (db, deg) = (0.1 / 3f64.sqrt(), 0.66 / 3f64.sqrt());
+        assert!(
+            (noise.mag_db() / db - 1.0).abs() < 0.2,
+            "{} dB",
+            noise.mag_db()
+        );
+        assert!(
+            (noise.phase_deg() / deg - 1.0).abs() < 0.2,
+            "{} deg",
+            noise.phase_deg()
+        );
+        assert!(residual.is_noise(&noise));
+        // A washout at 0.8 Hz, s/(s + w), outside the vocabulary: smooth, so the noise estimate
+        // stays, and far above it.
+        let (washed, model) = measured(&[], 0.1);
+        let h: Vec<Complex<f64>> = washed
+            .complex()
+            .iter()
+            .zip(&washed.freq_hz)
+            .map(|(h, &f)| {
+                let s = Complex::new(0.0, f / 0.8);
+                h * s / (s + 1.0)
+            })
+            .collect();
+        let washed = Frf::from_complex(washed.freq_hz.clone(), &h, "u_cmd", "omega_meas");
+        let residual = Residual::new(&washed, &model);
+        let noise = residual.noise();
+        assert!(
+            (noise.mag_db() / db - 1.0).abs() < 0.3,
+            "{} dB",
+            noise.mag_db()
+        );
+        assert!(
+            !residual.is_noise(&noise),
+            "ratio {}",
+            residual.noise_ratio(&noise)
+        );
     }
 
     #[test]

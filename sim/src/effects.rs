@@ -53,6 +53,23 @@ pub enum Effect {
     },
 }
 
+/// A resonance within this factor of its anti-resonance cannot be told from a notch at one
+/// frequency: such a pair gets no two-mass reading (it would be a motor side of more than 96 % of
+/// the inertia on a spring the data cannot resolve).
+const MIN_TWO_MASS_SEPARATION: f64 = 1.02;
+
+/// The two-mass reading of a compliance pair (thesis eq. 2.1): a motor-side and a load-side
+/// inertia on a torsional spring, whose total is the drive's inertia.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TwoMass {
+    /// Motor-side inertia (kg·m²).
+    pub inertia_motor_kgm2: f64,
+    /// Load-side inertia (kg·m²).
+    pub inertia_load_kgm2: f64,
+    /// Torsional stiffness between them (N·m/rad).
+    pub stiffness_nm_per_rad: f64,
+}
+
 impl Effect {
     /// The effect a frequency-response fit found.
     pub fn from_frf(e: &FrfEffect) -> Self {
@@ -111,6 +128,46 @@ impl Effect {
         named.into_iter().collect()
     }
 
+    /// The frequencies that characterise the effect (Hz); none for a delay, a gain or backlash.
+    pub fn frequencies(&self) -> Vec<f64> {
+        match *self {
+            Effect::ResonancePair {
+                zero_hz, pole_hz, ..
+            } => vec![zero_hz, pole_hz],
+            Effect::ComplexPole { pole_hz, .. } | Effect::RealPole { pole_hz } => vec![pole_hz],
+            Effect::TimeDelay { .. } | Effect::Gain { .. } | Effect::Backlash { .. } => Vec::new(),
+        }
+    }
+
+    /// Whether the data's band `[lo, hi]` (Hz) holds every frequency of the effect: only then is
+    /// it identified; outside, the data bound it without determining it.
+    pub fn within_band(&self, (lo, hi): (f64, f64)) -> bool {
+        self.frequencies().iter().all(|f| (lo..=hi).contains(f))
+    }
+
+    /// The two-mass reading of a resonance pair, when there is a physical one: the
+    /// anti-resonance clearly below the resonance ([`MIN_TWO_MASS_SEPARATION`]), so that both
+    /// inertias and the stiffness are positive.
+    pub fn two_mass(&self, base: &DriveParams) -> Option<TwoMass> {
+        let Effect::ResonancePair {
+            zero_hz, pole_hz, ..
+        } = *self
+        else {
+            return None;
+        };
+        if !(zero_hz > 0.0 && pole_hz > MIN_TWO_MASS_SEPARATION * zero_hz) {
+            return None;
+        }
+        let ratio = (pole_hz / zero_hz).powi(2);
+        let motor = base.inertia / ratio;
+        let load = base.inertia - motor;
+        Some(TwoMass {
+            inertia_motor_kgm2: motor,
+            inertia_load_kgm2: load,
+            stiffness_nm_per_rad: (TAU * zero_hz).powi(2) * load,
+        })
+    }
+
     /// Whether a first-order lag at `pole_hz` reads as the motor's electrical pole: the
     /// baseline has no winding inductance and the corner is where a winding's would be.
     fn is_electrical_pole(pole_hz: f64, base: &DriveParams) -> bool {
@@ -166,21 +223,39 @@ impl Effect {
         }
     }
 
+    /// [`Effect::cause`] as data over `band` (Hz) support it: said as bounded, not identified,
+    /// when the effect's frequencies lie outside the band.
+    pub fn cause_within(&self, base: &DriveParams, band: (f64, f64)) -> String {
+        let cause = self.cause(base);
+        if self.within_band(band) {
+            cause
+        } else {
+            format!(
+                "outside the measured band ({:.3} to {:.1} Hz), so bounded, not identified: {cause}",
+                band.0, band.1
+            )
+        }
+    }
+
     /// What the effect means physically, for a drive whose baseline is `base`.
     pub fn cause(&self, base: &DriveParams) -> String {
         match *self {
             Effect::ResonancePair {
                 zero_hz, pole_hz, ..
-            } => {
-                let ratio = (pole_hz / zero_hz).powi(2);
-                let j_motor = base.inertia / ratio;
-                let j_load = base.inertia - j_motor;
-                let stiffness = (TAU * zero_hz).powi(2) * j_load;
-                format!(
-                    "drive or structure compliance: a two-mass drive with total/motor-side inertia ratio {ratio:.1} \
-                     ({j_motor:.4} + {j_load:.4} kg.m2) and torsional stiffness {stiffness:.0} N.m/rad"
-                )
-            }
+            } => match self.two_mass(base) {
+                Some(m) => format!(
+                    "drive or structure compliance: a two-mass drive with total/motor-side inertia ratio {:.1} \
+                     ({:.4} + {:.4} kg.m2) and torsional stiffness {:.0} N.m/rad",
+                    (pole_hz / zero_hz).powi(2),
+                    m.inertia_motor_kgm2,
+                    m.inertia_load_kgm2,
+                    m.stiffness_nm_per_rad
+                ),
+                None => format!(
+                    "a notch: the anti-resonance at {zero_hz:.1} Hz is not clearly below the resonance at {pole_hz:.1} Hz, \
+                     as a two-mass drive's is; a notch filter, or a sensor-side or non-collocated mode"
+                ),
+            },
             Effect::RealPole { pole_hz } if Self::is_electrical_pole(pole_hz, base) => format!(
                 "the motor's electrical pole R/(2 pi L) at {pole_hz:.1} Hz: winding inductance {:.3} mH",
                 base.resistance / (TAU * pole_hz) * 1e3
@@ -236,6 +311,38 @@ mod tests {
             assert!(e.plant_parameters(&base).is_some(), "{kind:?}");
             assert!(!e.cause(&base).is_empty());
         }
+    }
+
+    #[test]
+    fn only_a_physical_pair_is_read_as_a_two_mass_drive() {
+        let base = DriveParams::default();
+        let pair = |zero_hz, pole_hz| Effect::ResonancePair {
+            zero_hz,
+            zero_zeta: 0.1,
+            pole_hz,
+            pole_zeta: 0.1,
+        };
+        let m = pair(8.0, 60.0).two_mass(&base).unwrap();
+        assert!(
+            m.inertia_motor_kgm2 > 0.0 && m.inertia_load_kgm2 > 0.0 && m.stiffness_nm_per_rad > 0.0
+        );
+        assert!((m.inertia_motor_kgm2 + m.inertia_load_kgm2 - base.inertia).abs() < 1e-12);
+        for notch in [pair(25.0, 25.0), pair(25.0, 25.0004), pair(30.0, 20.0)] {
+            assert_eq!(notch.two_mass(&base), None);
+            let cause = notch.cause(&base);
+            assert!(
+                cause.contains("notch") && !cause.contains("kg.m2"),
+                "{cause}"
+            );
+            let negative = cause
+                .as_bytes()
+                .windows(2)
+                .any(|w| w[0] == b'-' && w[1].is_ascii_digit());
+            assert!(!negative, "no negative value: {cause}");
+        }
+        assert!(pair(8.0, 60.0).within_band((0.5, 150.0)));
+        assert!(!pair(126.0, 181.0).within_band((0.5, 150.0)));
+        assert!(Effect::TimeDelay { delay_s: 4e-3 }.within_band((0.5, 150.0)));
     }
 
     #[test]

@@ -6,13 +6,13 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use control_design::Complex;
-use identify::diagnose::{search, Errors, Residual};
+use identify::diagnose::{search, Errors, Noise, Residual};
 use identify::effects::Effect as FrfEffect;
 use identify::frf::Frf;
 use serde::Serialize;
 
 use crate::cosim::Fmus;
-use crate::effects::Effect;
+use crate::effects::{Effect, TwoMass};
 use crate::error::Result;
 use crate::frf::{analytic, output_index, stepped_sine};
 use crate::parameters::{plant_params, Assignments};
@@ -41,6 +41,24 @@ impl From<Errors> for ErrorReport {
     }
 }
 
+/// The measurement noise of a response, as estimated from the data.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct NoiseReport {
+    /// Standard deviation of the gain (dB).
+    pub mag_db: f64,
+    /// Standard deviation of the phase (deg).
+    pub phase_deg: f64,
+}
+
+impl From<Noise> for NoiseReport {
+    fn from(n: Noise) -> Self {
+        Self {
+            mag_db: n.mag_db(),
+            phase_deg: n.phase_deg(),
+        }
+    }
+}
+
 /// One named effect.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrfFinding {
@@ -48,8 +66,12 @@ pub struct FrfFinding {
     pub effect: &'static str,
     /// Its parameters.
     pub params: BTreeMap<&'static str, f64>,
-    /// What it means physically.
+    /// What it means physically (for an effect outside the band: what the data bound).
     pub cause: String,
+    /// Whether its frequencies lie inside the measured band: identified, not only bounded.
+    pub within_band: bool,
+    /// The two-mass reading of a compliance pair, when it has a physical one.
+    pub physical: Option<TwoMass>,
     /// The plant FMU parameters that model it (empty when it stays outside the FMU).
     pub plant_parameters: BTreeMap<String, f64>,
     /// RMS gain error left once it is applied (dB).
@@ -69,12 +91,16 @@ pub struct FrfDiagnosis {
     pub output: String,
     /// Frequency points.
     pub points: usize,
+    /// The measurement noise.
+    pub noise: NoiseReport,
     /// The baseline model's errors.
     pub baseline: ErrorReport,
     /// The effects named.
     pub findings: Vec<FrfFinding>,
     /// The extended model's errors.
     pub extended: ErrorReport,
+    /// What the extended model leaves above the noise (`None` when the rest is noise).
+    pub unexplained: Option<ErrorReport>,
     /// The calibrated plant FMU's errors, measured by stepped sines (when asked for).
     pub extended_fmu: Option<ErrorReport>,
     /// The plant FMU parameters of the extension.
@@ -120,6 +146,11 @@ pub fn diagnose_frf(
     let model = analytic(&base, output, &measured.freq_hz)?;
     let residual = Residual::new(&measured, &model);
     let baseline = residual.errors();
+    let noise = residual.noise();
+    let band = (
+        measured.freq_hz[0],
+        *measured.freq_hz.last().expect("a response has points"),
+    );
 
     let mut extended = base;
     let mut unmapped: Vec<FrfEffect> = Vec::new();
@@ -138,7 +169,9 @@ pub fn diagnose_frf(
         findings.push(FrfFinding {
             effect: effect.name(),
             params: effect.params(),
-            cause: effect.cause(&base),
+            cause: effect.cause_within(&base, band),
+            within_band: effect.within_band(band),
+            physical: effect.two_mass(&base),
             plant_parameters: parameters
                 .iter()
                 .map(|(n, v)| (n.to_string(), *v))
@@ -155,7 +188,9 @@ pub fn diagnose_frf(
         .zip(&measured.freq_hz)
         .map(|(h, &f)| with_unmapped(*h, f))
         .collect();
-    let after = Residual::new(&measured, &extended_model).errors();
+    let left = Residual::new(&measured, &extended_model);
+    let after = left.errors();
+    let unexplained = (!left.is_noise(&noise)).then(|| after.into());
     let extended_fmu = match rerun {
         Some(dir) => {
             let mut assignments = plant.to_vec();
@@ -184,9 +219,11 @@ pub fn diagnose_frf(
         file: path.display().to_string(),
         output: measured.output.clone(),
         points: measured.freq_hz.len(),
+        noise: noise.into(),
         baseline: baseline.into(),
         findings,
         extended: after.into(),
+        unexplained,
         extended_fmu,
         extension_effects: unmapped.iter().map(|e| e.kind.name()).collect(),
         extended_parameters: calibrated.clone(),

@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use identify::diagnose::{central_band, NOISE_RATIO};
 use identify::record::TimeRecord;
 
 use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
@@ -173,6 +174,77 @@ impl Experiment {
     }
 }
 
+/// What a replay leaves of a signal above its noise.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Unexplained {
+    /// RMS of what is left (the signal's SI unit).
+    pub rms: f64,
+    /// The noise it is compared with: the estimated noise, at least [`PRACTICAL_SPREAD`] of the
+    /// signal's spread.
+    pub noise: f64,
+    /// Time of the largest error (s).
+    pub worst_time_s: f64,
+    /// The window holding the central 80 % of the squared error (s).
+    pub window_s: [f64; 2],
+}
+
+/// A signal is explained to within this fraction of its spread, whatever its noise: a logged
+/// command has none, and no model matches a measurement to its last digit.
+pub const PRACTICAL_SPREAD: f64 = 1e-3;
+
+impl Experiment {
+    /// Each signal's noise deviation as estimated from the record (SI units), by name.
+    pub fn noise(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        self.signals
+            .iter()
+            .zip(&self.noise)
+            .map(|(name, (variance, _))| (*name, variance.sqrt()))
+    }
+
+    /// The signals a replay leaves above their noise: each one whose error's mean square exceeds
+    /// [`NOISE_RATIO`] times the noise's (an RMS over 1.5× the noise), the noise taken at least
+    /// [`PRACTICAL_SPREAD`] of the signal's spread.
+    pub fn unexplained(&self, simulated: &[Vec<f64>]) -> Vec<(&'static str, Unexplained)> {
+        self.signals
+            .iter()
+            .zip(simulated)
+            .zip(&self.noise)
+            .filter_map(|((name, sim), (variance, _))| {
+                let y = self.measured(name);
+                let noise = variance
+                    .sqrt()
+                    .max(PRACTICAL_SPREAD * variance_of(y).sqrt());
+                let squares: Vec<f64> = y.iter().zip(sim).map(|(a, b)| (a - b).powi(2)).collect();
+                let mean_square = squares.iter().sum::<f64>() / squares.len() as f64;
+                if mean_square <= NOISE_RATIO * noise * noise {
+                    return None;
+                }
+                let (worst, window) = where_in_time(&self.record.time, &squares);
+                Some((
+                    *name,
+                    Unexplained {
+                        rms: mean_square.sqrt(),
+                        noise,
+                        worst_time_s: worst,
+                        window_s: window,
+                    },
+                ))
+            })
+            .collect()
+    }
+}
+
+/// Time of the largest of `squares` and the window holding their central 80 %.
+pub fn where_in_time(time: &[f64], squares: &[f64]) -> (f64, [f64; 2]) {
+    let worst = squares
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(k, _)| k);
+    let (lo, hi) = central_band(squares);
+    (time[worst], [time[lo], time[hi]])
+}
+
 /// White-noise variance of a sampled signal, from the median absolute third difference (for
 /// noise of deviation σ, Δ³y has deviation √20·σ; a smooth signal's third difference is
 /// negligible and the median ignores steps and kinks), and the variance to weight its errors by:
@@ -190,7 +262,7 @@ fn noise_variance(y: &[f64]) -> (f64, f64) {
     (
         noise,
         noise
-            .max(TRUSTED_SPREAD * TRUSTED_SPREAD * variance(y))
+            .max(TRUSTED_SPREAD * TRUSTED_SPREAD * variance_of(y))
             .max(1e-300),
     )
 }
@@ -198,7 +270,7 @@ fn noise_variance(y: &[f64]) -> (f64, f64) {
 /// No signal is trusted closer than this fraction of its standard deviation.
 const TRUSTED_SPREAD: f64 = 1e-4;
 
-fn variance(y: &[f64]) -> f64 {
+fn variance_of(y: &[f64]) -> f64 {
     let n = y.len() as f64;
     let mean = y.iter().sum::<f64>() / n;
     (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).max(1e-300)

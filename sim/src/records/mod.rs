@@ -11,15 +11,15 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gimbal_physics::DriveParams;
-use identify::diagnose::central_band;
 use identify::record::{breakaway, nrmse, Breakaway};
 use identify::timefit::{self, Settings};
 use serde::Serialize;
 
 use crate::cosim::Fmus;
+use crate::effects::TwoMass;
 use crate::error::Result;
 use crate::parameters::{last_wins, plant_params, Assignments};
-use experiment::{Experiment, Loop};
+use experiment::{where_in_time, Experiment, Loop, Unexplained};
 use vocabulary::{vocabulary, Meaning, BIAS_CAUSE};
 
 /// A breakaway ramp changes the command slowly: at most this (V/s), 1.2 A/s of commanded current.
@@ -109,6 +109,10 @@ pub struct RecordReport {
     pub signals: BTreeMap<String, SignalFit>,
     /// Fit of the extended model per signal.
     pub extended: BTreeMap<String, SignalFit>,
+    /// Each signal's measurement noise as estimated from the record (its SI unit).
+    pub noise: BTreeMap<String, f64>,
+    /// The signals the extended model leaves above their noise (`None` when it leaves noise).
+    pub unexplained: Option<BTreeMap<String, Unexplained>>,
     /// The breakaway analysis, for a slow ramp both ways.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub breakaway: Option<BreakawayReport>,
@@ -137,6 +141,8 @@ pub struct ParameterFinding {
     pub baseline: f64,
     /// What it means.
     pub cause: &'static str,
+    /// Always true: a parameter has no frequency to fall outside the records' band.
+    pub within_band: bool,
     /// The BIC change when it was kept (absent for an analysis that is not a fit).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub delta_bic: Option<f64>,
@@ -153,8 +159,13 @@ pub struct StructuralFinding {
     pub params: BTreeMap<&'static str, f64>,
     /// The plant FMU parameters that model it.
     pub plant_parameters: BTreeMap<String, f64>,
-    /// What it means.
+    /// What it means (for an effect outside the records' band: what they bound).
     pub cause: String,
+    /// Whether its frequencies lie inside the records' band (from the longest record's
+    /// duration to the finest sampling's Nyquist frequency).
+    pub within_band: bool,
+    /// The two-mass reading of a compliance pair, when it has a physical one.
+    pub physical: Option<TwoMass>,
     /// The BIC change when it was kept.
     pub delta_bic: f64,
     /// Always "fit".
@@ -235,22 +246,6 @@ pub struct RecordOutcome {
     pub calibrated: Assignments,
 }
 
-/// Time of the largest error and the window holding the central 80 % of the squared error.
-fn where_in_time(time: &[f64], measured: &[f64], simulated: &[f64]) -> (f64, [f64; 2]) {
-    let e: Vec<f64> = measured
-        .iter()
-        .zip(simulated)
-        .map(|(y, s)| (y - s).powi(2))
-        .collect();
-    let worst = e
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .map_or(0, |(k, _)| k);
-    let (lo, hi) = central_band(&e);
-    (time[worst], [time[lo], time[hi]])
-}
-
 /// Per-signal fit of a replay.
 fn signal_fits(e: &Experiment, simulated: &[Vec<f64>]) -> BTreeMap<String, SignalFit> {
     e.signals
@@ -259,7 +254,12 @@ fn signal_fits(e: &Experiment, simulated: &[Vec<f64>]) -> BTreeMap<String, Signa
         .map(|(name, sim)| {
             let measured = e.measured(name);
             let (nrmse, fit_percent) = nrmse(measured, sim);
-            let (worst_time_s, error_window_s) = where_in_time(&e.record.time, measured, sim);
+            let squares: Vec<f64> = measured
+                .iter()
+                .zip(sim)
+                .map(|(y, s)| (y - s).powi(2))
+                .collect();
+            let (worst_time_s, error_window_s) = where_in_time(&e.record.time, &squares);
             let fit = SignalFit {
                 nrmse,
                 fit_percent,
@@ -328,6 +328,24 @@ fn seeded_bias(breakaway: &BreakawayReport, params: &DriveParams) -> Option<f64>
     (bias.abs() > 0.02 && bias.abs() > 0.05 * i_c).then_some(params.current_bias + bias)
 }
 
+/// The band records see (Hz): from one over the longest record to the Nyquist frequency of the
+/// finest median sampling.
+fn band(experiments: &[Experiment]) -> (f64, f64) {
+    let longest = experiments
+        .iter()
+        .map(|e| e.record.time[e.record.time.len() - 1] - e.record.time[0])
+        .fold(0.0, f64::max);
+    let finest = experiments
+        .iter()
+        .map(|e| {
+            let mut dt: Vec<f64> = e.record.time.windows(2).map(|w| w[1] - w[0]).collect();
+            dt.sort_by(f64::total_cmp);
+            dt[dt.len() / 2]
+        })
+        .fold(f64::INFINITY, f64::min);
+    (1.0 / longest, 0.5 / finest)
+}
+
 /// Replays of every experiment with `assignments`.
 fn replay_all(
     experiments: &[Experiment],
@@ -360,6 +378,10 @@ fn record_report(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -
             .collect(),
         signals: signal_fits(e, baseline),
         extended: signal_fits(e, extended),
+        noise: e.noise().map(|(n, v)| (n.to_string(), v)).collect(),
+        unexplained: Some(e.unexplained(extended))
+            .filter(|u| !u.is_empty())
+            .map(|u| u.into_iter().map(|(n, v)| (n.to_string(), v)).collect()),
         breakaway: None,
     }
 }
@@ -398,7 +420,12 @@ fn read_all(paths: impl Iterator<Item = impl AsRef<Path>>) -> Result<Vec<Experim
 }
 
 /// The finding of a fitted candidate.
-fn finding(meaning: Meaning, f: &timefit::Finding, base: &DriveParams) -> RecordFinding {
+fn finding(
+    meaning: Meaning,
+    f: &timefit::Finding,
+    base: &DriveParams,
+    band: (f64, f64),
+) -> RecordFinding {
     match meaning {
         Meaning::Parameter(name, cause) => RecordFinding::Parameter(ParameterFinding {
             effect: "parameter",
@@ -410,6 +437,7 @@ fn finding(meaning: Meaning, f: &timefit::Finding, base: &DriveParams) -> Record
                 .map_or(f64::NAN, |(_, v)| *v),
             baseline: base.get(name).expect("a plant parameter"),
             cause,
+            within_band: true,
             delta_bic: Some(f.delta_bic),
             source: "fit",
         }),
@@ -419,7 +447,9 @@ fn finding(meaning: Meaning, f: &timefit::Finding, base: &DriveParams) -> Record
                 effect: e.name(),
                 params: e.params(),
                 plant_parameters: f.assignments.iter().cloned().collect(),
-                cause: e.cause(base),
+                cause: e.cause_within(base, band),
+                within_band: e.within_band(band),
+                physical: e.two_mass(base),
                 delta_bic: f.delta_bic,
                 source: "fit",
             })
@@ -504,15 +534,19 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
             value: bias,
             baseline: params.current_bias,
             cause: BIAS_CAUSE,
+            within_band: true,
             delta_bic: None,
             source: "breakaway analysis (thesis eq. 2.2)",
         }));
     }
-    findings.extend(
-        fit.findings
-            .iter()
-            .map(|f| finding(vocabulary.meanings[f.candidate], f, &params)),
-    );
+    findings.extend(fit.findings.iter().map(|f| {
+        finding(
+            vocabulary.meanings[f.candidate],
+            f,
+            &params,
+            band(&experiments),
+        )
+    }));
 
     let records: Vec<RecordReport> = experiments
         .iter()
