@@ -206,3 +206,70 @@ def found(result):
 def tolerance(kind):
     """How close a recovered size must be: parameters 10 %, latency and backlash 20 %."""
     return 0.2 if kind in ("time_delay", "backlash") else 0.1
+
+
+# Faults of the logging, for the data checks (issue 10): injected into a record after it is made,
+# their labels kept by the caller.
+FAULTS = ["late_command", "late_rate_command", "late_logged_command", "clipped_current", "quantized_encoder",
+          "gap"]
+
+
+def logged_late(values, samples):
+    """A column logged `samples` late: at k it holds what was applied at k - samples."""
+    return np.concatenate([np.full(samples, values[0]), values[:-samples]])
+
+
+def with_gap(record, start, length):
+    """The record with `length` samples from `start` on missing."""
+    keep = np.r_[0:start, start + length:len(record["time"])]
+    return {name: values[keep] for name, values in record.items()}
+
+
+def faulty_records(plant_fmu, controller_fmu, seed, directory):
+    """Case `seed`: a hidden effect as in `blind_records` (never "none", so that there is a size to
+    recover) and one fault of the logging in one of its records. Returns (paths, class, size,
+    fault, fault size); the files hold data only."""
+    rng = np.random.default_rng(7000 + seed)
+    kind, truth, size = draw(plant_fmu, 1 + seed % (len(CLASSES) - 1) + (len(CLASSES)) * (seed // 9))
+    fault = FAULTS[seed % len(FAULTS)]
+    if fault == "quantized_encoder":
+        counts = int(rng.choice([4096, 16384, 65536]))
+        truth = {**truth, "encoder.counts_per_rev": counts}
+    ol = open_loop(plant_fmu, [0.0, 1.3, 3.9, 5.2, 5.2, 6.7, 6.7, 7.7, 7.7, 8.7],
+                   [0.0, 1.3, -1.3, 0.0, 1.2, 1.2, -4.6, -4.6, 0.0, 0.0], 8.7, truth=truth,
+                   outputs=("theta_meas", "omega_meas", "current"))
+    cl = closed_loop(plant_fmu, controller_fmu, [0.0, 0.1, 0.1, 1.5, 1.5, 2.5, 2.5, 3.5],
+                     [0.0, 0.0, 1.0, 1.0, 0.3, 0.3, 0.6, 0.6], 3.5, truth=truth, controller=BLIND_CONTROLLER,
+                     outputs=("theta_meas", "omega_meas", "current"))
+    ol, cl = with_noise(ol, 2 * seed), with_noise(cl, 2 * seed + 1)
+    if fault == "late_command":
+        fault_size = int(rng.integers(1, 6))
+        ol["u_cmd"] = logged_late(ol["u_cmd"], fault_size)
+    elif fault == "late_rate_command":
+        fault_size = int(rng.integers(1, 6))
+        cl["rate_cmd"] = logged_late(cl["rate_cmd"], fault_size)
+    elif fault == "late_logged_command":
+        fault_size = int(rng.integers(1, 6))
+        cl["u_cmd"] = logged_late(cl["u_cmd"], fault_size)
+    elif fault == "clipped_current":
+        fault_size = float(rng.uniform(0.5, 0.8) * np.max(np.abs(ol["current"])))
+        ol["current"] = np.clip(ol["current"], -fault_size, fault_size)
+    elif fault == "quantized_encoder":
+        fault_size = 2 * np.pi / truth["encoder.counts_per_rev"]
+        # A digital encoder's reading carries no analog noise: the clean, quantised angle.
+        clean = open_loop(plant_fmu, [0.0, 1.3, 3.9, 5.2, 5.2, 6.7, 6.7, 7.7, 7.7, 8.7],
+                          [0.0, 1.3, -1.3, 0.0, 1.2, 1.2, -4.6, -4.6, 0.0, 0.0], 8.7, truth=truth,
+                          outputs=("theta_meas",))
+        ol["theta_meas"] = clean["theta_meas"]
+    else:
+        # A logger dropout while the command is on one ramp or hold, which a straight line
+        # across the gap restores (a gap over a step hides what no replay can know).
+        fault_size = int(rng.integers(30, 120))
+        smooth = [(0.2, 1.2), (1.5, 3.7), (4.0, 5.0), (5.4, 6.5), (6.9, 7.5)]
+        lo, hi = smooth[int(rng.integers(len(smooth)))]
+        start = rng.uniform(lo, hi - fault_size * 4e-3)
+        ol = with_gap(ol, int(round(start / 4e-3)), fault_size)
+    paths = [f"{directory}/case{seed}_open.csv", f"{directory}/case{seed}_closed.csv"]
+    write(paths[0], ol, "blind case with a data fault, open loop")
+    write(paths[1], cl, "blind case with a data fault, closed loop")
+    return paths, kind, size, fault, fault_size

@@ -148,3 +148,24 @@ def test_the_embedded_measurement_is_explained_to_its_noise():
     assert abs(result["noise"]["mag_db"] / 0.15 - 1) < 0.3 and abs(result["noise"]["phase_deg"] - 1) < 0.3
     pair = next(x for x in result["findings"] if x["effect"] == "resonance_pair")
     assert pair["physical"]["inertia_load_kgm2"] > 0 and pair["physical"]["stiffness_nm_per_rad"] > 0
+
+
+def test_low_coherence_bands_are_reported_and_a_clean_file_has_none(baseline, tmp_path):
+    f, h0 = baseline
+    rng = np.random.default_rng(6002)
+    coherence = np.full(f.size, 0.99)
+    coherence[120:130] = 0.3  # a disturbance the analyser flagged
+    path = tmp_path / "coherence.csv"
+    mag = 20 * np.log10(np.abs(h0)) + rng.normal(0, NOISE_DB, f.size)
+    phase = np.degrees(np.unwrap(np.angle(h0))) + rng.normal(0, NOISE_DEG, f.size)
+    with open(path, "w") as out:
+        out.write("freq_hz,mag_db,phase_deg,coherence\n")
+        for row in zip(f, mag, phase, coherence):
+            out.write(",".join(repr(float(v)) for v in row) + "\n")
+    [low] = json.loads(run("diagnose", path, "--json").stdout)["data_findings"]
+    assert low == {"kind": "low_coherence", "signal": "coherence", "band_hz": [f[120], f[129]],
+                   "min_coherence": 0.3, "points": 10}
+    assert "low coherence" in run("diagnose", path).stdout
+    clean = tmp_path / "clean.csv"
+    write_measured(clean, f, h0, rng)
+    assert json.loads(run("diagnose", clean, "--json").stdout)["data_findings"] == []

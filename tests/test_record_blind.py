@@ -3,7 +3,7 @@ hidden in an open-loop and a closed-loop record made through the FMUs with noise
 (tests/recordgen.py). `gimbal diagnose` sees only the CSV files; the label stays here. Every case
 must name exactly its effect (nothing for "none": never anything else) and recover its size,
 parameters within 10 %, latency and backlash within 20 %, and then leave only noise in every
-signal (issue 10: `unexplained` null).
+signal (issue 10: `unexplained` null), with clean data (no `data_findings`).
 
 Seeds 0-19 take every class twice; scripts/bench_records.py runs the same draws over 200 seeds.
 """
@@ -28,6 +28,7 @@ def test_a_hidden_effect_is_named_and_recovered(plant_fmu, controller_fmu, tmp_p
     named = recordgen.found(result)
     for record in result["records"]:
         assert record["unexplained"] is None, (kind, size, record["file"], record["unexplained"])
+        assert record["data_findings"] == [], (kind, size, record["file"], record["data_findings"])
     if kind == "none":
         assert named == {}, named
         return

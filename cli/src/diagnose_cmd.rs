@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use control_design::Complex;
-use gimbal_sim::frf_diagnosis::{diagnose_frf, ErrorReport, FrfDiagnosis};
+use gimbal_sim::frf_diagnosis::{diagnose_frf, ErrorReport, FrfDataFinding, FrfDiagnosis};
 use gimbal_sim::parameters::{split_plant_controller, with_file};
 use gimbal_sim::records::{diagnose_records, RecordJob};
 use gimbal_sim::simulate::{controller_settings, Filterset, Law};
@@ -266,6 +266,18 @@ pub fn report(d: &FrfDiagnosis) -> String {
     };
     if let Some(fmu) = &d.extended_fmu {
         out += &format!("  rerun FMU error        {}\n", errors(fmu));
+    }
+    for f in &d.data_findings {
+        let FrfDataFinding::LowCoherence {
+            band_hz,
+            min_coherence,
+            points,
+            ..
+        } = f;
+        out += &format!(
+            "  data: low coherence ({min_coherence:.2} at worst) at {points} point(s) from {:.3} to {:.3} Hz, weighted down\n",
+            band_hz[0], band_hz[1]
+        );
     }
     out += &format!(
         "  calibrated parameters  {}\n",

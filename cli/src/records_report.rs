@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use gimbal_sim::records::data::DataFinding;
 use gimbal_sim::records::{Gain, RecordDiagnosis, RecordFinding, RecordReport, Replayed};
 
 use crate::plot::{self, Panel, Series};
@@ -84,9 +85,42 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
             u.rms, u.noise, u.window_s[0], u.window_s[1], u.worst_time_s
         );
     }
+    for f in &r.data_findings {
+        out += &match f {
+            DataFinding::Misaligned {
+                signal,
+                lag_s,
+                samples,
+            } => format!(
+                "  data: {signal} logged {samples} sample(s) ({:.3} ms) late, the response leading it: shifted back before the fit\n",
+                lag_s * 1e3
+            ),
+            DataFinding::Clipped {
+                signal,
+                limit,
+                limits,
+                samples,
+            } => {
+                let at = match (limit, limits) {
+                    (Some(l), _) => format!("+/-{l:.4}"),
+                    (None, Some([lo, hi])) => format!(
+                        "[{}, {}]",
+                        lo.map_or("-".into(), |v| format!("{v:.4}")),
+                        hi.map_or("-".into(), |v| format!("{v:.4}"))
+                    ),
+                    (None, None) => String::new(),
+                };
+                format!("  data: {signal} clipped at {at}: {samples} samples left out of the fit\n")
+            }
+            DataFinding::Quantized { signal, step } => {
+                format!("  data: {signal} quantized in steps of {step:.4e}\n")
+            }
+            DataFinding::Gap { .. } => String::new(),
+        };
+    }
     for g in &r.gaps {
         out += &format!(
-            "  gap: no samples from {:.3} s to {:.3} s (line {}), the command held across it\n",
+            "  gap: no samples from {:.3} s to {:.3} s (line {}), the command bridged by a straight line\n",
             g.from_s, g.to_s, g.line
         );
     }

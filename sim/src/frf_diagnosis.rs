@@ -59,6 +59,53 @@ impl From<Noise> for NoiseReport {
     }
 }
 
+/// A fault of a measured response the diagnosis can see.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum FrfDataFinding {
+    /// A band where the analyser's coherence is low: the response there is mostly noise or a
+    /// disturbance (the fit already weights those points down).
+    LowCoherence {
+        /// Always "coherence".
+        signal: &'static str,
+        /// The band (Hz).
+        band_hz: [f64; 2],
+        /// The lowest coherence in it.
+        min_coherence: f64,
+        /// Points in it.
+        points: usize,
+    },
+}
+
+/// Coherence below this marks a point as unreliable.
+const LOW_COHERENCE: f64 = 0.8;
+
+/// The bands of `frf` with low coherence.
+fn low_coherence(frf: &Frf) -> Vec<FrfDataFinding> {
+    let Some(coherence) = &frf.coherence else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < coherence.len() {
+        if coherence[k] >= LOW_COHERENCE {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < coherence.len() && coherence[k] < LOW_COHERENCE {
+            k += 1;
+        }
+        out.push(FrfDataFinding::LowCoherence {
+            signal: "coherence",
+            band_hz: [frf.freq_hz[start], frf.freq_hz[k - 1]],
+            min_coherence: coherence[start..k].iter().copied().fold(1.0, f64::min),
+            points: k - start,
+        });
+    }
+    out
+}
+
 /// One named effect.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrfFinding {
@@ -107,6 +154,8 @@ pub struct FrfDiagnosis {
     pub extended_parameters: BTreeMap<String, f64>,
     /// Effects applied as factors on the response because the plant has no place for them.
     pub extension_effects: Vec<&'static str>,
+    /// Faults of the measurement itself (empty when clean).
+    pub data_findings: Vec<FrfDataFinding>,
 }
 
 /// The diagnosis with what its plot shows and the calibrated parameters.
@@ -227,6 +276,7 @@ pub fn diagnose_frf(
         extended_fmu,
         extension_effects: unmapped.iter().map(|e| e.kind.name()).collect(),
         extended_parameters: calibrated.clone(),
+        data_findings: low_coherence(&measured),
     };
     Ok(FrfOutcome {
         diagnosis,

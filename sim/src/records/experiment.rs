@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use identify::diagnose::{central_band, NOISE_RATIO};
 use identify::record::TimeRecord;
 
+use super::data::{self, DataFinding};
 use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
 use crate::error::Result;
 
@@ -55,13 +56,40 @@ pub struct Experiment {
     /// Each measured signal's noise variance as estimated from the record, and the variance its
     /// errors are divided by (the noise's, or a floor for a noise-free record).
     noise: Vec<(f64, f64)>,
+    /// Per signal, the samples the fit uses (a clipped sensor's samples at its limit are not).
+    included: Vec<Vec<bool>>,
+    /// The first sample after each gap: what the command did in a gap is unknown, so an angle's
+    /// error after it carries an unknown constant.
+    after_gaps: Vec<usize>,
+    /// The times the replay runs through: the record's, and in each gap points at the median
+    /// spacing, where the command is the straight line between the gap's ends.
+    replay_times: Vec<f64>,
+    /// The command at those times, and which of them are the record's samples.
+    replay_command: Vec<f64>,
+    recorded: Vec<usize>,
+    /// Faults of the data found in the record, compensated.
+    pub data_findings: Vec<DataFinding>,
 }
+
+/// Signals a sensor measures, which may clip (the logged DSP command saturates at its own
+/// modelled limit).
+const SENSORS: &[&str] = PLANT_SIGNALS;
+
+/// Signals that integrate the rate: an error in them does not die out.
+const ANGLES: &[&str] = &["theta", "theta_meas"];
 
 impl Experiment {
     /// Read `path` and work out what it is: a `rate_cmd` column makes it closed loop (its
     /// `u_cmd`, if any, is then a measured signal), else it needs `u_cmd`.
     pub fn read(path: &Path) -> Result<Self> {
-        let record = TimeRecord::read(path).map_err(|e| e.to_string())?;
+        let mut record = TimeRecord::read(path).map_err(|e| e.to_string())?;
+        let mut data_findings = align(&mut record);
+        data_findings.extend(record.gaps().iter().map(|g| DataFinding::Gap {
+            signal: "time",
+            line: g.line,
+            from_s: g.from,
+            to_s: g.to,
+        }));
         let (kind, command) = match (record.column("rate_cmd"), record.column("u_cmd")) {
             (Some(r), _) => (Loop::Closed, r.to_vec()),
             (None, Some(u)) => (Loop::Open, u.to_vec()),
@@ -92,8 +120,30 @@ impl Experiment {
         }
         let noise = signals
             .iter()
-            .map(|s| noise_variance(record.column(s).expect("listed")))
+            .map(|s| {
+                let y = record.column(s).expect("listed");
+                let (noise, weight) = noise_variance(y, &vec![true; y.len()]);
+                match data::quantum(y).filter(|_| SENSORS.contains(s)) {
+                    // The quantisation's own noise, q²/12, at least.
+                    Some(step) => {
+                        data_findings.push(DataFinding::Quantized {
+                            signal: s.to_string(),
+                            step,
+                        });
+                        let q = step * step / 12.0;
+                        (noise.max(q), weight.max(q))
+                    }
+                    None => (noise, weight),
+                }
+            })
             .collect();
+        let included = vec![vec![true; record.time.len()]; signals.len()];
+        let after_gaps: Vec<usize> = record
+            .gaps()
+            .iter()
+            .map(|g| record.time.partition_point(|t| *t < g.to))
+            .collect();
+        let (replay_times, replay_command, recorded) = bridged(&record.time, &command, &after_gaps);
         Ok(Self {
             path: path.to_path_buf(),
             record,
@@ -101,7 +151,55 @@ impl Experiment {
             command,
             signals,
             noise,
+            included,
+            after_gaps,
+            replay_times,
+            replay_command,
+            recorded,
+            data_findings,
         })
+    }
+
+    /// Leave out of the fit every sensor signal's samples flat at a limit the baseline model's
+    /// replay `baseline` crosses (a clipping sensor), and report them.
+    pub fn exclude_clipping(&mut self, baseline: &[Vec<f64>]) {
+        for (i, name) in self.signals.iter().enumerate() {
+            if !SENSORS.contains(name) {
+                continue;
+            }
+            let y = self.record.column(name).expect("a listed signal");
+            // A quantised signal repeats its values by nature: only the model can tell a clip.
+            let quantized = self
+                .data_findings
+                .iter()
+                .any(|f| matches!(f, DataFinding::Quantized { signal, .. } if signal == name));
+            let noisy = !quantized && self.noise[i].0.sqrt() > 1e-6 * variance_of(y).sqrt();
+            if let Some((finding, samples)) = data::clipping(name, y, &baseline[i], noisy) {
+                for k in samples {
+                    self.included[i][k] = false;
+                }
+                // The flat stretches would make the signal look quieter than it is.
+                self.noise[i] = noise_variance(y, &self.included[i]);
+                self.data_findings.push(finding);
+            }
+        }
+    }
+
+    /// The encoder's counts per revolution, when the record's encoder angle sits on a grid of a
+    /// whole number of counts.
+    pub fn encoder_counts(&self) -> Option<f64> {
+        self.data_findings.iter().find_map(|f| match f {
+            DataFinding::Quantized { signal, step } if signal == "theta_meas" => {
+                let counts = std::f64::consts::TAU / step;
+                ((counts - counts.round()).abs() < 1e-6 * counts).then(|| counts.round())
+            }
+            _ => None,
+        })
+    }
+
+    /// The samples of signal `i` the fit uses.
+    pub fn included(&self, i: usize) -> &[bool] {
+        &self.included[i]
     }
 
     /// The recorded command.
@@ -116,7 +214,7 @@ impl Experiment {
 
     /// Number of residuals behind [`Experiment::cost`].
     pub fn residuals(&self) -> usize {
-        self.record.time.len() * self.signals.len()
+        self.included.iter().flatten().filter(|k| **k).count()
     }
 
     /// The simulated signals (in the order of [`Experiment::signals`]) with the plant
@@ -127,7 +225,7 @@ impl Experiment {
         controller: &[(String, f64)],
         plant: &[(String, f64)],
     ) -> Result<Vec<Vec<f64>>> {
-        let t = &self.record.time;
+        let t = &self.replay_times;
         let mut rig = match self.kind {
             Loop::Open => Rig::open_loop(fmus, plant, t[0])?,
             Loop::Closed => Rig::closed_loop(fmus, plant, controller, REPLAY, t[0])?,
@@ -138,28 +236,61 @@ impl Experiment {
             .filter(|s| **s != "u_cmd")
             .map(|s| rig.plant_real(s).map(Probe::Real))
             .collect::<Result<_>>()?;
-        let recording = record(&mut rig, t, |k| self.command[k], &probes)?;
-        let mut columns = recording.columns.into_iter();
+        let recording = record(&mut rig, t, |k| self.replay_command[k], &probes)?;
+        let at_samples =
+            |column: &[f64]| -> Vec<f64> { self.recorded.iter().map(|&k| column[k]).collect() };
+        let mut columns = recording.columns.iter();
         Ok(self
             .signals
             .iter()
             .map(|s| match *s {
-                "u_cmd" => recording.u_cmd.clone(),
-                _ => columns.next().expect("one column per plant signal"),
+                "u_cmd" => at_samples(&recording.u_cmd),
+                _ => at_samples(columns.next().expect("one column per plant signal")),
             })
             .collect())
+    }
+
+    /// The error y − ŷ of signal `i` of a replay whose signal is `simulated`, 0 at the samples
+    /// the fit leaves out; an angle's is taken less its mean on every stretch after a gap.
+    pub fn error(&self, i: usize, simulated: &[f64]) -> Vec<f64> {
+        let name = self.signals[i];
+        let included = &self.included[i];
+        let mut e: Vec<f64> = self
+            .measured(name)
+            .iter()
+            .zip(simulated)
+            .zip(included)
+            .map(|((y, s), keep)| if *keep { y - s } else { 0.0 })
+            .collect();
+        if ANGLES.contains(&name) {
+            let ends = self.after_gaps.iter().skip(1).copied().chain([e.len()]);
+            for (start, end) in self.after_gaps.iter().copied().zip(ends) {
+                let used = included[start..end].iter().filter(|k| **k).count().max(1);
+                let offset = e[start..end].iter().sum::<f64>() / used as f64;
+                for (v, keep) in e[start..end].iter_mut().zip(&included[start..end]) {
+                    if *keep {
+                        *v -= offset;
+                    }
+                }
+            }
+        }
+        e
+    }
+
+    /// Number of samples of signal `i` the fit uses.
+    pub fn used(&self, i: usize) -> usize {
+        self.included[i].iter().filter(|k| **k).count()
     }
 
     /// Weighted squared error of a replay, Σ over signals of Σ (y − ŷ)² / σ² with σ each
     /// signal's noise: a chi-square, about one per sample for a model that is right.
     pub fn cost(&self, simulated: &[Vec<f64>]) -> f64 {
-        self.signals
+        simulated
             .iter()
-            .zip(simulated)
             .zip(&self.noise)
-            .map(|((name, sim), (_, weight_var))| {
-                let y = self.measured(name);
-                y.iter().zip(sim).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / weight_var
+            .enumerate()
+            .map(|(i, (sim, (_, weight_var)))| {
+                self.error(i, sim).iter().map(|e| e * e).sum::<f64>() / weight_var
             })
             .sum()
     }
@@ -169,9 +300,66 @@ impl Experiment {
     pub fn noise_floor(&self) -> f64 {
         self.noise
             .iter()
-            .map(|(noise, weight_var)| self.record.time.len() as f64 * noise / weight_var)
+            .zip(&self.included)
+            .map(|((noise, weight_var), included)| {
+                included.iter().filter(|k| **k).count() as f64 * noise / weight_var
+            })
             .sum()
     }
+}
+
+/// The replay's times and commands for a record sampled at `time` with `command`, whose gaps
+/// end at the samples `after_gaps`: in each gap, points at the median spacing with the command
+/// on the straight line between the gap's ends; and the indices of the record's own samples.
+fn bridged(
+    time: &[f64],
+    command: &[f64],
+    after_gaps: &[usize],
+) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
+    let mut dt: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
+    dt.sort_by(f64::total_cmp);
+    let spacing = dt[dt.len() / 2];
+    let (mut times, mut commands, mut recorded) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..time.len() {
+        if after_gaps.contains(&k) {
+            let (a, b) = (time[k - 1], time[k]);
+            let points = ((b - a) / spacing).round() as usize;
+            for j in 1..points {
+                let x = j as f64 / points as f64;
+                times.push(a + x * (b - a));
+                commands.push(command[k - 1] + x * (command[k] - command[k - 1]));
+            }
+        }
+        recorded.push(times.len());
+        times.push(time[k]);
+        commands.push(command[k]);
+    }
+    (times, commands, recorded)
+}
+
+/// Shift every command column the record shows to be logged late back into place; returns
+/// what was found.
+fn align(record: &mut TimeRecord) -> Vec<DataFinding> {
+    let closed = record.column("rate_cmd").is_some();
+    let mut dt: Vec<f64> = record.time.windows(2).map(|w| w[1] - w[0]).collect();
+    dt.sort_by(f64::total_cmp);
+    let median_dt = dt[dt.len() / 2];
+    data::late_columns(record, closed)
+        .into_iter()
+        .map(|(name, samples)| {
+            let column = record
+                .columns
+                .iter_mut()
+                .find(|(n, _)| n == name)
+                .expect("a column it checked");
+            column.1 = data::shifted_back(&column.1, samples);
+            DataFinding::Misaligned {
+                signal: name.to_string(),
+                lag_s: samples as f64 * median_dt,
+                samples,
+            }
+        })
+        .collect()
 }
 
 /// What a replay leaves of a signal above its noise.
@@ -189,8 +377,9 @@ pub struct Unexplained {
 }
 
 /// A signal is explained to within this fraction of its spread, whatever its noise: a logged
-/// command has none, and no model matches a measurement to its last digit.
-pub const PRACTICAL_SPREAD: f64 = 1e-3;
+/// command has none, and a model whose parameters the noisy signals fix to a part in a thousand
+/// cannot match it to its last digit.
+pub const PRACTICAL_SPREAD: f64 = 1e-2;
 
 impl Experiment {
     /// Each signal's noise deviation as estimated from the record (SI units), by name.
@@ -209,13 +398,14 @@ impl Experiment {
             .iter()
             .zip(simulated)
             .zip(&self.noise)
-            .filter_map(|((name, sim), (variance, _))| {
+            .enumerate()
+            .filter_map(|(i, ((name, sim), (variance, _)))| {
                 let y = self.measured(name);
                 let noise = variance
                     .sqrt()
                     .max(PRACTICAL_SPREAD * variance_of(y).sqrt());
-                let squares: Vec<f64> = y.iter().zip(sim).map(|(a, b)| (a - b).powi(2)).collect();
-                let mean_square = squares.iter().sum::<f64>() / squares.len() as f64;
+                let squares: Vec<f64> = self.error(i, sim).iter().map(|e| e * e).collect();
+                let mean_square = squares.iter().sum::<f64>() / self.used(i).max(1) as f64;
                 if mean_square <= NOISE_RATIO * noise * noise {
                     return None;
                 }
@@ -251,18 +441,29 @@ pub fn where_in_time(time: &[f64], squares: &[f64]) -> (f64, [f64; 2]) {
 /// the same, but at least [`TRUSTED_SPREAD`]² of the signal's own variance. A noise-free signal
 /// (a logged controller command, a synthetic record) would otherwise weigh without bound and
 /// make the cost too sharp to search.
-fn noise_variance(y: &[f64]) -> (f64, f64) {
+fn noise_variance(y: &[f64], included: &[bool]) -> (f64, f64) {
     let mut third: Vec<f64> = y
         .windows(4)
-        .map(|w| (w[3] - 3.0 * w[2] + 3.0 * w[1] - w[0]).abs())
+        .zip(included.windows(4))
+        .filter(|(_, keep)| keep.iter().all(|k| *k))
+        .map(|(w, _)| (w[3] - 3.0 * w[2] + 3.0 * w[1] - w[0]).abs())
         .collect();
+    if third.is_empty() {
+        return (0.0, 1e-300);
+    }
     third.sort_by(f64::total_cmp);
     let sigma = 1.4826 * third[third.len() / 2] / 20f64.sqrt();
     let noise = sigma * sigma;
+    let kept: Vec<f64> = y
+        .iter()
+        .zip(included)
+        .filter(|(_, keep)| **keep)
+        .map(|(v, _)| *v)
+        .collect();
     (
         noise,
         noise
-            .max(TRUSTED_SPREAD * TRUSTED_SPREAD * variance_of(y))
+            .max(TRUSTED_SPREAD * TRUSTED_SPREAD * variance_of(&kept))
             .max(1e-300),
     )
 }
@@ -287,7 +488,7 @@ mod tests {
         let y: Vec<f64> = (0..2000)
             .map(|k| 0.5 * k as f64 * 1e-3 + if k % 2 == 0 { sigma } else { -sigma })
             .collect();
-        let (noise, weight) = noise_variance(&y);
+        let (noise, weight) = noise_variance(&y, &vec![true; y.len()]);
         // Alternating ±σ has |Δ³| = 8σ: the estimate is (1.4826·8/√20)² σ².
         let expected = (1.4826 * 8.0 / 20f64.sqrt() * sigma).powi(2);
         assert!(
@@ -295,7 +496,8 @@ mod tests {
             "{noise} vs {expected}"
         );
         assert_eq!(weight, noise);
-        let (_, floor) = noise_variance(&(0..100).map(|k| k as f64).collect::<Vec<_>>());
+        let ramp: Vec<f64> = (0..100).map(|k| k as f64).collect();
+        let (_, floor) = noise_variance(&ramp, &[true; 100]);
         assert!(floor > 0.0, "a noise-free signal is weighted by a floor");
     }
 }

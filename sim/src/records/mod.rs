@@ -3,6 +3,7 @@
 //! thesis's way (Fig. 2.11, eq. 2.2–2.3), name the effects by fitting the FMU to the records,
 //! and measure the gain in-sample and on a record the fit never saw.
 
+pub mod data;
 pub mod experiment;
 pub mod vocabulary;
 
@@ -19,6 +20,7 @@ use crate::cosim::Fmus;
 use crate::effects::TwoMass;
 use crate::error::Result;
 use crate::parameters::{last_wins, plant_params, Assignments};
+use data::DataFinding;
 use experiment::{where_in_time, Experiment, Loop, Unexplained};
 use vocabulary::{vocabulary, Meaning, BIAS_CAUSE};
 
@@ -113,6 +115,8 @@ pub struct RecordReport {
     pub noise: BTreeMap<String, f64>,
     /// The signals the extended model leaves above their noise (`None` when it leaves noise).
     pub unexplained: Option<BTreeMap<String, Unexplained>>,
+    /// Faults of the data itself, found before the fit and compensated (empty when clean).
+    pub data_findings: Vec<DataFinding>,
     /// The breakaway analysis, for a slow ramp both ways.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub breakaway: Option<BreakawayReport>,
@@ -246,20 +250,29 @@ pub struct RecordOutcome {
     pub calibrated: Assignments,
 }
 
-/// Per-signal fit of a replay.
+/// Per-signal fit of a replay, on the samples the fit uses.
 fn signal_fits(e: &Experiment, simulated: &[Vec<f64>]) -> BTreeMap<String, SignalFit> {
     e.signals
         .iter()
         .zip(simulated)
-        .map(|(name, sim)| {
-            let measured = e.measured(name);
-            let (nrmse, fit_percent) = nrmse(measured, sim);
-            let squares: Vec<f64> = measured
+        .enumerate()
+        .map(|(i, (name, sim))| {
+            let error = e.error(i, sim);
+            let kept: Vec<(f64, f64, f64)> = e
+                .measured(name)
                 .iter()
-                .zip(sim)
-                .map(|(y, s)| (y - s).powi(2))
+                .zip(&error)
+                .zip(&e.record.time)
+                .zip(e.included(i))
+                .filter(|(_, keep)| **keep)
+                .map(|(((y, err), t), _)| (*y, *err, *t))
                 .collect();
-            let (worst_time_s, error_window_s) = where_in_time(&e.record.time, &squares);
+            let measured: Vec<f64> = kept.iter().map(|k| k.0).collect();
+            let fitted: Vec<f64> = kept.iter().map(|k| k.0 - k.1).collect();
+            let (nrmse, fit_percent) = nrmse(&measured, &fitted);
+            let squares: Vec<f64> = kept.iter().map(|k| k.1 * k.1).collect();
+            let time: Vec<f64> = kept.iter().map(|k| k.2).collect();
+            let (worst_time_s, error_window_s) = where_in_time(&time, &squares);
             let fit = SignalFit {
                 nrmse,
                 fit_percent,
@@ -382,6 +395,7 @@ fn record_report(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -
         unexplained: Some(e.unexplained(extended))
             .filter(|u| !u.is_empty())
             .map(|u| u.into_iter().map(|(n, v)| (n.to_string(), v)).collect()),
+        data_findings: e.data_findings.clone(),
         breakaway: None,
     }
 }
@@ -407,7 +421,7 @@ fn read_all(paths: impl Iterator<Item = impl AsRef<Path>>) -> Result<Vec<Experim
             let e = Experiment::read(p.as_ref())?;
             for g in e.record.gaps() {
                 eprintln!(
-                    "{}: line {}: no samples from {} s to {} s; the replay holds the command across the gap",
+                    "{}: line {}: no samples from {} s to {} s; the replay takes the command on a straight line across the gap",
                     e.path.display(),
                     g.line,
                     g.from,
@@ -417,6 +431,21 @@ fn read_all(paths: impl Iterator<Item = impl AsRef<Path>>) -> Result<Vec<Experim
             Ok(e)
         })
         .collect()
+}
+
+/// The baseline plant `plant` replayed with the records' own encoder: when an encoder angle sits
+/// on a grid of whole counts and the baseline has an ideal encoder, with that many counts.
+fn with_the_records_encoder<'a>(
+    plant: &[(String, f64)],
+    mut experiments: impl Iterator<Item = &'a Experiment>,
+) -> Result<Assignments> {
+    let mut plant = plant.to_vec();
+    if plant_params(&plant)?.encoder_counts_per_rev == 0 {
+        if let Some(counts) = experiments.find_map(Experiment::encoder_counts) {
+            plant.push(("encoder.counts_per_rev".to_string(), counts));
+        }
+    }
+    Ok(plant)
 }
 
 /// The finding of a fitted candidate.
@@ -459,23 +488,27 @@ fn finding(
 
 /// Diagnose time records.
 pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
-    let params = plant_params(job.plant)?;
-    let experiments = read_all(job.records.iter())?;
+    let mut experiments = read_all(job.records.iter())?;
     let held_out = read_all(job.validate.into_iter())?.pop();
+    let plant = with_the_records_encoder(job.plant, experiments.iter().chain(held_out.iter()))?;
+    let params = plant_params(&plant)?;
     let closed = experiments
         .iter()
         .chain(held_out.iter())
         .any(|e| e.kind == Loop::Closed);
     let fmus = Fmus::load(job.fmu_dir, closed)?;
     let controller = job.controller;
-    let baseline = replay_all(&experiments, &fmus, controller, job.plant)?;
+    let baseline = replay_all(&experiments, &fmus, controller, &plant)?;
+    for (e, sim) in experiments.iter_mut().zip(&baseline) {
+        e.exclude_clipping(sim);
+    }
     let breakaways: Vec<Option<BreakawayReport>> = experiments
         .iter()
         .zip(&baseline)
         .map(|(e, sim)| breakaway_report(e, sim, &params))
         .collect();
 
-    let mut base = job.plant.to_vec();
+    let mut base = plant.clone();
     let mut seeded_params = params;
     let seed = breakaways
         .iter()
@@ -571,8 +604,9 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
         })
         .collect();
     let validation = match held_out {
-        Some(experiment) => {
-            let baseline = experiment.replay(&fmus, controller, job.plant)?;
+        Some(mut experiment) => {
+            let baseline = experiment.replay(&fmus, controller, &plant)?;
+            experiment.exclude_clipping(&baseline);
             let extended = experiment.replay(&fmus, controller, &calibrated)?;
             let report = record_report(&experiment, &baseline, &extended);
             replayed.push(Replayed {
