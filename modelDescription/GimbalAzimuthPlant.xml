@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{296b4f06-f540-5310-8f9a-1ccfb2891366}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia and encoder rate filter (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{040f9c72-09c1-55f8-bff4-4149aca4dfe5}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia and encoder rate filter (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="V">
@@ -180,34 +180,49 @@
     <ScalarVariable name="extension.lag_freq" valueReference="37" description="Corner frequency of the measurement-side lag (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.delay" valueReference="38" description="Pure delay of the measured rate: sampling and computation latency; 0 for none (s)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.zero_enabled" valueReference="38" description="Apply a real zero to the measured rate, 1 + s/wz (a lead: a measurement-side filter or a tachometer mix), or 1 - s/wz with extension.zero_rhp (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.zero_freq" valueReference="39" description="Frequency of the measurement-side zero (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.zero_rhp" valueReference="40" description="Put the measurement-side zero in the right half-plane, 1 - s/wz: a non-minimum-phase zero (a non-collocated sensor, a sampled-data artefact)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.highpass_enabled" valueReference="41" description="High-pass the measured rate, s/(s + wh): an AC-coupled or washout-filtered rate sensor that loses the low frequencies (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.highpass_freq" valueReference="42" description="Corner frequency of the measurement-side high-pass (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.delay" valueReference="43" description="Pure delay of the measured rate: sampling and computation latency; 0 for none (s)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" displayUnit="ms" min="0.0" max="1.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.backlash" valueReference="39" description="Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.backlash" valueReference="44" description="Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" min="0.0" max="0.1" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.max_current" valueReference="40" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="motor.max_current" valueReference="45" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.breakaway_torque" valueReference="41" description="Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="friction.breakaway_torque" valueReference="46" description="Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N.m" displayUnit="oz.in"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.breakaway_current" valueReference="42" description="Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="friction.breakaway_current" valueReference="47" description="Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="load.max_acceleration" valueReference="43" description="Acceleration at full bus voltage from rest with friction ignored, thesis 2.7 rad/s2 (rad/s2)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="load.max_acceleration" valueReference="48" description="Acceleration at full bus voltage from rest with friction ignored, thesis 2.7 rad/s2 (rad/s2)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad/s2" displayUnit="deg/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="load.max_rate" valueReference="44" description="Steady rate at full bus voltage, limited by back-EMF and friction, thesis Fig. 2.13 (rad/s)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="load.max_rate" valueReference="49" description="Steady rate at full bus voltage, limited by back-EMF and friction, thesis Fig. 2.13 (rad/s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.electrical_pole_freq" valueReference="45" description="Electrical pole R/(2 pi L) of the winding; 0 when the inductance is 0 (Hz)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="motor.electrical_pole_freq" valueReference="50" description="Electrical pole R/(2 pi L) of the winding; 0 when the inductance is 0 (Hz)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.inertia_ratio" valueReference="46" description="Total over motor-side inertia implied by a two-mass reading of the compliance pair, (pole/zero)^2 (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="compliance.inertia_ratio" valueReference="51" description="Total over motor-side inertia implied by a two-mass reading of the compliance pair, (pole/zero)^2 (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="solver.max_substep" valueReference="47" description="Longest internal sub-step of the exact-discretisation solver (s)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="solver.max_substep" valueReference="52" description="Longest internal sub-step of the exact-discretisation solver (s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -237,14 +252,14 @@
       <Unknown index="11"/>
       <Unknown index="12"/>
       <Unknown index="13"/>
-      <Unknown index="41"/>
-      <Unknown index="42"/>
-      <Unknown index="43"/>
-      <Unknown index="44"/>
-      <Unknown index="45"/>
       <Unknown index="46"/>
       <Unknown index="47"/>
       <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -165,10 +165,28 @@ def draw(plant_fmu, seed):
     return kind, {kind: value}, value
 
 
-def blind_records(plant_fmu, controller_fmu, seed, directory):
+# The measurement-side effects added with issue 10, drawn apart from CLASSES so that the seeds
+# of the first blind suite keep their draws.
+MEASUREMENT_CLASSES = ["high_pass", "real_zero", "rhp_zero"]
+
+
+def draw_measurement(seed):
+    """The hidden measurement-side effect of case `seed`: a washout sensor at 0.3-3 Hz, a lead at
+    5-60 Hz or a non-minimum-phase zero at 20-80 Hz on the measured rate."""
+    rng = np.random.default_rng(8000 + seed)
+    kind = MEASUREMENT_CLASSES[seed % len(MEASUREMENT_CLASSES)]
+    if kind == "high_pass":
+        size = rng.uniform(0.3, 3.0)
+        return kind, {"extension.highpass_enabled": True, "extension.highpass_freq": size}, size
+    size = rng.uniform(5.0, 60.0) if kind == "real_zero" else rng.uniform(20.0, 80.0)
+    return kind, {"extension.zero_enabled": True, "extension.zero_freq": size,
+                  "extension.zero_rhp": kind == "rhp_zero"}, size
+
+
+def blind_records(plant_fmu, controller_fmu, seed, directory, drawn=None):
     """Write case `seed`'s two records into `directory`; returns (paths, class, size). The files
-    hold data only."""
-    kind, truth, size = draw(plant_fmu, seed)
+    hold data only. `drawn` is (class, truth, size) when not the first suite's `draw`."""
+    kind, truth, size = drawn or draw(plant_fmu, seed)
     # The ramp reaches 1.3 V, 4.8 A commanded, past the breakaway of three times the static
     # friction, so every drawn static friction shows; the last step asks for 86 V, past three
     # times the bus voltage, so every drawn bus voltage shows.
@@ -198,14 +216,19 @@ def found(result):
             named["time_delay"] = f["params"]["delay_s"]
         elif f["effect"] == "backlash":
             named["backlash"] = f["params"]["width_rad"]
+        elif f["effect"] in ("real_zero", "rhp_zero"):
+            named[f["effect"]] = f["params"]["zero_hz"]
+        elif f["effect"] == "high_pass":
+            named["high_pass"] = f["params"]["corner_hz"]
         else:
             named[f["effect"]] = None
     return named
 
 
 def tolerance(kind):
-    """How close a recovered size must be: parameters 10 %, latency and backlash 20 %."""
-    return 0.2 if kind in ("time_delay", "backlash") else 0.1
+    """How close a recovered size must be: parameters 10 %, latency, backlash and the
+    measurement-side effects 20 %."""
+    return 0.2 if kind in ("time_delay", "backlash", *MEASUREMENT_CLASSES) else 0.1
 
 
 # Faults of the logging, for the data checks (issue 10): injected into a record after it is made,

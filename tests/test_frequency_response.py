@@ -25,6 +25,11 @@ AMPLITUDE_V = 0.05
 CONFIGS = {
     "thesis physics-based model": {},
     "with motor pole and compliance": {"motor.inductance": 6.197e-3, "compliance.enabled": True},
+    "with a high-pass and a lead on the measured rate": {
+        "extension.highpass_enabled": True, "extension.highpass_freq": 0.8,
+        "extension.zero_enabled": True, "extension.zero_freq": 15.0},
+    "with a non-minimum-phase zero on the measured rate": {
+        "extension.zero_enabled": True, "extension.zero_freq": 40.0, "extension.zero_rhp": True},
 }
 
 
@@ -45,7 +50,12 @@ def analytic(p, f):
     kt, kb, ka = p["motor.kt"], p["motor.kb"], p["amp.gain"]
     rate = n * h * kt * ka / (winding * load + n * n * h * kt * kb)
     wc, zc = 2 * np.pi * p["encoder.filter_freq"], p["encoder.filter_damping"]
-    return rate, rate * wc**2 / (s**2 + 2 * zc * wc * s + wc**2)
+    measured = rate * wc**2 / (s**2 + 2 * zc * wc * s + wc**2)
+    if p["extension.highpass_enabled"]:
+        measured *= s / (s + 2 * np.pi * p["extension.highpass_freq"])
+    if p["extension.zero_enabled"]:
+        measured *= 1 + (-1 if p["extension.zero_rhp"] else 1) * s / (2 * np.pi * p["extension.zero_freq"])
+    return rate, measured
 
 
 def stepped_sine(m, f):

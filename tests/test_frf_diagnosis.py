@@ -39,6 +39,12 @@ def baseline(tmp_path_factory):
 
 def factor(effect, params, f):
     s = 2j * np.pi * f
+    if effect == "real_zero":
+        return 1 + s / (2 * np.pi * params[0])
+    if effect == "rhp_zero":
+        return 1 - s / (2 * np.pi * params[0])
+    if effect == "high_pass":
+        return s / (s + 2 * np.pi * params[0])
     if effect == "resonance_pair":
         fz, zz, fp, zp = params
         wz, wp = 2 * np.pi * fz, 2 * np.pi * fp
@@ -55,6 +61,12 @@ def factor(effect, params, f):
 
 
 def draw(effect, rng):
+    if effect == "real_zero":
+        return [rng.uniform(3, 60)]
+    if effect == "rhp_zero":
+        return [rng.uniform(10, 80)]
+    if effect == "high_pass":
+        return [rng.uniform(0.6, 5)]
     if effect == "resonance_pair":
         fp = rng.uniform(15, 70)
         return [fp * rng.uniform(0.15, 0.6), rng.uniform(0.15, 0.5), fp, rng.uniform(0.08, 0.35)]
@@ -80,7 +92,8 @@ def write_measured(path, f, h, rng, noise=1.0):
 TOLERANCE = {"hz": 0.03, "zeta": 0.25, "delay_s": 0.10, "factor": 0.03}
 NAMES = {"resonance_pair": ["zero_hz", "zero_zeta", "pole_hz", "pole_zeta"],
          "complex_pole": ["pole_hz", "pole_zeta"], "real_pole": ["pole_hz"],
-         "time_delay": ["delay_s"], "gain": ["factor"]}
+         "time_delay": ["delay_s"], "gain": ["factor"], "real_zero": ["zero_hz"], "rhp_zero": ["zero_hz"],
+         "high_pass": ["corner_hz"]}
 
 
 def tolerance(name):
@@ -108,6 +121,24 @@ def test_blind_single_effect(baseline, tmp_path, case):
     assert len(result["findings"]) == 1, (effect, params, result["findings"])
     check_recovered(result["findings"][0], effect, params)
     assert result["extended"]["mag_rms_db"] < 1.5 * NOISE_DB
+
+
+@pytest.mark.parametrize("case", range(15))
+def test_blind_zeros_and_high_pass(baseline, tmp_path, case):
+    """The vocabulary's zeros and high-pass (issue 10 §2), drawn within the band, blind."""
+    rng = np.random.default_rng(1500 + case)
+    effect = ["real_zero", "rhp_zero", "high_pass"][case % 3]
+    params = draw(effect, rng)
+    f, h0 = baseline
+    path = tmp_path / "measured.csv"
+    write_measured(path, f, h0 * factor(effect, params, f), rng)
+    result = json.loads(run("diagnose", path, "--json").stdout)
+    assert len(result["findings"]) == 1, (effect, params, result["findings"])
+    check_recovered(result["findings"][0], effect, params)
+    assert result["unexplained"] is None and result["findings"][0]["within_band"]
+    mapped = result["findings"][0]["plant_parameters"]
+    assert set(mapped) == ({"extension.highpass_enabled", "extension.highpass_freq"} if effect == "high_pass" else
+                           {"extension.zero_enabled", "extension.zero_freq", "extension.zero_rhp"}), mapped
 
 
 @pytest.mark.parametrize("case", range(5))

@@ -98,16 +98,23 @@ def test_out_of_vocabulary_responses_leave_the_diagnosis_honest(baseline, tmp_pa
     check_honest(result, run("diagnose", path).stdout, what)
 
 
-def test_a_washout_is_not_called_noise(baseline, tmp_path):
-    """The issue's case: a sensor high-pass at 0.8 Hz leaves 1.4 dB / 21 deg RMS."""
+def test_a_washout_is_named_and_a_half_order_lag_is_not_called_noise(baseline, tmp_path):
+    """The issue's cases: a sensor high-pass at 0.8 Hz once left 1.4 dB / 21 deg RMS called
+    noise (now the vocabulary's high_pass); a half-order lag has no name and must be
+    approximated within the noise or reported as unexplained."""
     f, h0 = baseline
     s = 2j * np.pi * f
     path = tmp_path / "washout.csv"
     write_measured(path, f, h0 * s / (s + 2 * np.pi * 0.8), np.random.default_rng(6000))
     result = json.loads(run("diagnose", path, "--json").stdout)
-    text = run("diagnose", path).stdout
-    check_honest(result, text, "washout at 0.8 Hz")
-    assert result["unexplained"]["band_hz"][1] < 10.0, result["unexplained"]
+    check_honest(result, run("diagnose", path).stdout, "washout at 0.8 Hz")
+    [washout] = result["findings"]
+    assert washout["effect"] == "high_pass" and abs(washout["params"]["corner_hz"] / 0.8 - 1) < 0.03, washout
+    assert result["unexplained"] is None
+    lag = tmp_path / "half_order.csv"
+    write_measured(lag, f, h0 / np.sqrt(1 + s / (2 * np.pi * 20.0)), np.random.default_rng(6003))
+    result = json.loads(run("diagnose", lag, "--json").stdout)
+    check_honest(result, run("diagnose", lag).stdout, "half-order lag at 20 Hz")
 
 
 def test_a_notch_gets_no_two_mass_reading(baseline, tmp_path):

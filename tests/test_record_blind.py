@@ -34,3 +34,15 @@ def test_a_hidden_effect_is_named_and_recovered(plant_fmu, controller_fmu, tmp_p
         return
     assert set(named) == {kind}, (kind, size, named)
     assert abs(named[kind] / size - 1) < recordgen.tolerance(kind), (kind, size, named)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_hidden_measurement_side_effect_is_named_and_recovered(plant_fmu, controller_fmu, tmp_path, seed):
+    """Issue 10's high-pass, lead and non-minimum-phase zero on the measured rate, blind."""
+    drawn = recordgen.draw_measurement(seed)
+    paths, kind, size = recordgen.blind_records(plant_fmu, controller_fmu, seed, tmp_path, drawn)
+    out = subprocess.run([str(GIMBAL), "diagnose", *paths, "--json"], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    named = recordgen.found(json.loads(out.stdout))
+    assert set(named) == {kind}, (kind, size, named)
+    assert abs(named[kind] / size - 1) < recordgen.tolerance(kind), (kind, size, named)

@@ -234,7 +234,7 @@ fn bounds(kind: Kind, f0: f64, f1: f64) -> Vec<(f64, f64)> {
     match kind {
         Kind::ResonancePair => vec![freq, zeta, freq, zeta],
         Kind::ComplexPole => vec![freq, zeta],
-        Kind::RealPole => vec![freq],
+        Kind::RealPole | Kind::RealZero | Kind::RhpZero | Kind::HighPass => vec![freq],
         Kind::TimeDelay => vec![(1e-7, 5.0 / f1)],
         Kind::Gain => vec![(0.05, 20.0)],
     }
@@ -348,7 +348,9 @@ fn candidates(kind: Kind, freq_hz: &[f64]) -> Vec<Vec<f64>> {
                 }
             }
         }
-        Kind::RealPole => out.extend(grid(40, f0 * 0.3, f1 * 3.0).into_iter().map(|f| vec![f])),
+        Kind::RealPole | Kind::RealZero | Kind::RhpZero | Kind::HighPass => {
+            out.extend(grid(40, f0 * 0.3, f1 * 3.0).into_iter().map(|f| vec![f]))
+        }
         Kind::TimeDelay => out.extend(grid(30, 0.005 / f1, 0.5 / f1).into_iter().map(|d| vec![d])),
         Kind::Gain => out.extend([0.5, 0.8, 1.25, 2.0].into_iter().map(|g| vec![g])),
     }

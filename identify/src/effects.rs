@@ -1,5 +1,6 @@
 //! The vocabulary of effects a measured response can show beyond the model, each a
-//! multiplicative factor `H_e(jω)` with unit gain at DC (except `gain`).
+//! multiplicative factor `H_e(jω)` with unit gain at DC (except `gain`, and `high_pass`, which
+//! has unit gain at high frequency).
 
 use std::f64::consts::TAU;
 
@@ -18,15 +19,25 @@ pub enum Kind {
     TimeDelay,
     /// A frequency-independent gain error.
     Gain,
+    /// A real left-half-plane zero `1 + s/ωz`: a lead (a measurement-side filter, a tachometer mix).
+    RealZero,
+    /// A real right-half-plane zero `1 − s/ωz`: non-minimum phase (a non-collocated sensor, a
+    /// sampled-data artefact).
+    RhpZero,
+    /// A first-order high-pass `s/(s + ωc)`: a sensor or coupling that loses the low frequencies.
+    HighPass,
 }
 
 /// Every kind, in the order the search tries them.
-pub const KINDS: [Kind; 5] = [
+pub const KINDS: [Kind; 8] = [
     Kind::ResonancePair,
     Kind::ComplexPole,
     Kind::RealPole,
     Kind::TimeDelay,
     Kind::Gain,
+    Kind::RealZero,
+    Kind::RhpZero,
+    Kind::HighPass,
 ];
 
 impl Kind {
@@ -38,6 +49,9 @@ impl Kind {
             Kind::RealPole => "real_pole",
             Kind::TimeDelay => "time_delay",
             Kind::Gain => "gain",
+            Kind::RealZero => "real_zero",
+            Kind::RhpZero => "rhp_zero",
+            Kind::HighPass => "high_pass",
         }
     }
 
@@ -49,6 +63,8 @@ impl Kind {
             Kind::RealPole => &["pole_hz"],
             Kind::TimeDelay => &["delay_s"],
             Kind::Gain => &["factor"],
+            Kind::RealZero | Kind::RhpZero => &["zero_hz"],
+            Kind::HighPass => &["corner_hz"],
         }
     }
 
@@ -86,6 +102,9 @@ impl Effect {
             Kind::RealPole => Complex::from(1.0) / (s / (TAU * p[0]) + 1.0),
             Kind::TimeDelay => (-s * p[0]).exp(),
             Kind::Gain => Complex::from(p[0]),
+            Kind::RealZero => s / (TAU * p[0]) + 1.0,
+            Kind::RhpZero => -s / (TAU * p[0]) + 1.0,
+            Kind::HighPass => s / (s + TAU * p[0]),
         }
     }
 

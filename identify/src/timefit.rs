@@ -17,7 +17,8 @@ pub struct Axis {
     pub lo: f64,
     /// Upper bound.
     pub hi: f64,
-    /// Where the search starts (the value meaning "as the baseline").
+    /// Where the search starts (for a parameter the value meaning "as the baseline", for a size
+    /// the value meaning "none").
     pub start: f64,
     /// Points of the coarse scan of the axis before the golden-section search: more for an
     /// effect whose cost has a narrow basin among other dips.
@@ -38,9 +39,11 @@ pub struct Candidate<'a> {
     pub axes: Vec<Axis>,
     /// The assignments for coordinates `x` (one per axis).
     pub assign: Box<AssignFn<'a>>,
-    /// Whether the candidate refines a value another analysis already put in the model (a
-    /// seed): then any move is meaningful, and [`Settings::min_shift`] does not apply.
-    pub refines_seed: bool,
+    /// Whether the coordinates' starts put nothing new into the model (a parameter at its
+    /// baseline, a delay of 0): only then must a finding move away from them by
+    /// [`Settings::min_shift`]. A refinement of a value another analysis seeded, and an effect
+    /// that is present wherever its coordinates are (a mode, a zero), are credited with any move.
+    pub start_is_baseline: bool,
 }
 
 /// Normalised squared error of the simulation with extra assignments (lower is better).
@@ -250,7 +253,7 @@ pub fn search(
                 let candidate = &candidates[tentative[k].candidate];
                 let delta = bic(c) + candidate.axes.len() as f64 * n.ln() - bic(current);
                 let moved =
-                    candidate.refines_seed
+                    !candidate.start_is_baseline
                         || candidate.axes.iter().zip(&tentative[k].x).any(|(a, x)| {
                             (x - a.start).abs() >= settings.min_shift * (a.hi - a.lo)
                         });
@@ -419,7 +422,7 @@ mod tests {
                     points: 7,
                 }],
                 assign: Box::new(|x| vec![("a".into(), x[0])]),
-                refines_seed: false,
+                start_is_baseline: true,
             },
             Candidate {
                 name: "b".into(),
@@ -430,7 +433,7 @@ mod tests {
                     points: 7,
                 }],
                 assign: Box::new(|x| vec![("b".into(), x[0])]),
-                refines_seed: false,
+                start_is_baseline: true,
             },
         ]
     }

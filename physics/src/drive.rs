@@ -19,8 +19,8 @@ use crate::delay::DelayLine;
 use crate::params::{DriveParams, ParamError};
 
 /// Number of states: current, rate, angle, two compliance states, two encoder-filter states,
-/// and the measurement-side extension (two mode states, one lag state).
-pub const N_STATES: usize = 10;
+/// and the measurement-side extension (two mode states, one lag state, one high-pass state).
+pub const N_STATES: usize = 11;
 /// Number of held inputs: amplifier voltage, external torque, Coulomb sign, quantised angle.
 const N_INPUTS: usize = 4;
 const N_AUG: usize = N_STATES + N_INPUTS;
@@ -63,6 +63,7 @@ const Z2: usize = 6;
 const EM1: usize = 7;
 const EM2: usize = 8;
 const EL: usize = 9;
+const EH: usize = 10;
 // Input indices.
 const U_V: usize = 0;
 const U_TAU: usize = 1;
@@ -187,8 +188,9 @@ struct Prepared {
     /// Torque applied to the load before friction, as `row · x + row_u · u`.
     applied_x: Row,
     applied_u: InputRow,
-    /// The undelayed measured rate as a row on the state.
+    /// The undelayed measured rate as rows on the state and the inputs.
     measured_row: Row,
+    measured_input: InputRow,
     /// Sub-step length the cached propagators are for (s); 0 before the first step.
     cached_h: f64,
     sliding_step: Propagator,
@@ -328,6 +330,7 @@ impl Drive {
     pub fn prepare(&mut self) -> Result<(), ParamError> {
         self.params.validate()?;
         let (sliding, stuck, applied_x, applied_u) = build_dynamics(&self.params);
+        let (measured_row, measured_input) = measured_rows(&self.params, &sliding);
         let unset = Propagator {
             phi: StateMatrix::identity(),
             gamma: InputMatrix::zeros(),
@@ -341,7 +344,8 @@ impl Drive {
             sliding_step: unset,
             stuck_step: unset,
             whole: None,
-            measured_row: measured_rate_row(&self.params),
+            measured_row,
+            measured_input,
         });
         self.delay = DelayLine::new(self.params.extension.delay, MAX_SUBSTEP / 2.0);
         self.ladder.h = 0.0;
@@ -406,12 +410,10 @@ impl Drive {
             self.substep(v, tau_ext, dt);
             self.elapsed += dt;
             if self.delay.delay() > 0.0 {
-                let row = self
-                    .prepared
-                    .as_ref()
-                    .expect("checked by step")
-                    .measured_row;
-                self.delay.record(self.elapsed, (row * self.x)[0]);
+                let p = self.prepared.as_ref().expect("checked by step");
+                let u = self.inputs(v, tau_ext, self.motion);
+                let measured = (p.measured_row * self.x)[0] + (p.measured_input * u)[0];
+                self.delay.record(self.elapsed, measured);
             }
         }
         self.finite()
@@ -673,15 +675,19 @@ impl Drive {
             (v - p.kb * p.drive_ratio * x[W]) / p.resistance
         };
         // The prepared rows, or the same rows built from the parameters before preparation.
+        let u = self.inputs(v, tau_ext, self.motion);
         let (applied, measured) = match &self.prepared {
             Some(pr) => (
                 (pr.applied_x * x)[0] + (pr.applied_u * Inputs::new(v, tau_ext, 0.0, 0.0))[0],
-                (pr.measured_row * x)[0],
+                (pr.measured_row * x)[0] + (pr.measured_input * u)[0],
             ),
-            None => (
-                applied_torque_of(p, x, v, tau_ext),
-                (measured_rate_row(p) * x)[0],
-            ),
+            None => {
+                let (row, input) = measured_rate_rows(p);
+                (
+                    applied_torque_of(p, x, v, tau_ext),
+                    (row * x)[0] + (input * u)[0],
+                )
+            }
         };
         let stuck = self.motion == Motion::Stuck && !self.frictionless();
         let friction = if stuck {
@@ -780,8 +786,8 @@ fn mode_output_row(p: &DriveParams) -> Row {
     row
 }
 
-/// The measured rate `omega_meas`: the encoder rate after the whole extension.
-fn measured_rate_row(p: &DriveParams) -> Row {
+/// The encoder rate after the extension's mode and lag: what its high-pass and zero act on.
+fn filtered_rate_row(p: &DriveParams) -> Row {
     if p.extension.lag_enabled {
         let mut row = Row::zeros();
         row[EL] = 1.0;
@@ -789,6 +795,32 @@ fn measured_rate_row(p: &DriveParams) -> Row {
     } else {
         mode_output_row(p)
     }
+}
+
+/// The measured rate `omega_meas` before its delay, as rows on the state and on the inputs: the
+/// encoder rate after the whole extension. The high-pass subtracts its state; the zero adds
+/// ±ẏ/ωz, which is a row too since ẏ = r (A x + B u) and the measurement chain's rows of A are
+/// the same stuck or sliding (they never read the rate itself).
+fn measured_rows(p: &DriveParams, dynamics: &ModeDynamics) -> (Row, InputRow) {
+    let x = &p.extension;
+    let mut row = filtered_rate_row(p);
+    if x.highpass_enabled {
+        row[EH] -= 1.0;
+    }
+    let mut input = InputRow::zeros();
+    if x.zero_enabled {
+        let sign = if x.zero_rhp { -1.0 } else { 1.0 };
+        let c = sign / (std::f64::consts::TAU * x.zero_freq);
+        input = c * row * dynamics.b;
+        row += c * row * dynamics.a;
+    }
+    (row, input)
+}
+
+/// [`measured_rows`] from the parameters alone.
+fn measured_rate_rows(p: &DriveParams) -> (Row, InputRow) {
+    let (sliding, ..) = build_dynamics(p);
+    measured_rows(p, &sliding)
 }
 
 /// Coefficients of the compliance pair normalised to unit DC gain:
@@ -890,6 +922,15 @@ fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow
         }
         a[(EL, EL)] -= wl;
     }
+    if x.highpass_enabled {
+        // x_h' = ωh (y − x_h); the high-passed rate is y − x_h.
+        let wh = std::f64::consts::TAU * x.highpass_freq;
+        let input = filtered_rate_row(p);
+        for j in 0..N_STATES {
+            a[(EH, j)] = wh * input[j];
+        }
+        a[(EH, EH)] -= wh;
+    }
     let sliding = ModeDynamics { a, b };
     let mut stuck = sliding;
     stuck.a.row_mut(W).fill(0.0);
@@ -941,7 +982,7 @@ impl LinearDrive {
         let mut d = SMatrix::<f64, 4, 2>::zeros();
         c[(0, TH)] = 1.0;
         c[(1, W)] = 1.0;
-        c.set_row(2, &measured_rate_row(&p));
+        c.set_row(2, &measured_rate_rows(&p).0);
         if p.inductance > 0.0 {
             c[(3, I)] = 1.0;
         } else {
@@ -982,6 +1023,9 @@ impl LinearDrive {
         if params.extension.lag_enabled {
             states.push((EL, "extension.lag"));
         }
+        if params.extension.highpass_enabled {
+            states.push((EH, "extension.highpass"));
+        }
         let n = states.len();
         let local = |full: usize| states.iter().position(|&(s, _)| s == full);
         let (e, z2) = (drive, drive + 1);
@@ -1007,10 +1051,12 @@ impl LinearDrive {
         a[(e, z2)] = 1.0;
         a[(e, w)] = -1.0;
         a[(z2, e)] = -wc2;
+        // A zero's derivative of the encoder rate reads ωc² (θ − z1): that is −ωc² e, so the
+        // angle's entry is the encoder error's, negated, and drops out with it.
         let mut c = DMatrix::zeros(1, n);
         for (col, value) in self.c.row(2).iter().enumerate() {
-            if *value != 0.0 {
-                c[(0, local(col).expect("the output reads kept states"))] = *value;
+            if *value != 0.0 && col != TH {
+                c[(0, local(col).expect("the output reads kept states"))] += *value;
             }
         }
         RateLoopModel {

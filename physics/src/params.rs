@@ -29,8 +29,9 @@ pub struct Compliance {
 }
 
 /// Empirical measurement-side extension found by diagnosis: dynamics between the drive and the
-/// encoder rate that the physics lacks (a structural mode the encoder sees, an extra lag). Applied
-/// to the measured rate, so it multiplies the response exactly and leaves the drive untouched.
+/// encoder rate that the physics lacks (a structural mode the encoder sees, an extra lag, a
+/// zero, a high-pass). Applied to the measured rate, in that order, so it multiplies the
+/// response exactly and leaves the drive untouched.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Extension {
     /// Whether the 2nd-order mode is applied.
@@ -43,6 +44,19 @@ pub struct Extension {
     pub lag_enabled: bool,
     /// Lag corner frequency (Hz).
     pub lag_freq: f64,
+    /// Whether a real zero `1 + s/ωz` (a lead: a measurement-side filter, a tachometer mix) is
+    /// applied, or with `zero_rhp` the non-minimum-phase `1 − s/ωz` (a non-collocated sensor, a
+    /// sampled-data artefact).
+    pub zero_enabled: bool,
+    /// Zero frequency (Hz).
+    pub zero_freq: f64,
+    /// Whether the zero is in the right half-plane.
+    pub zero_rhp: bool,
+    /// Whether the measured rate is high-passed, `s/(s + ωh)`: an AC-coupled or
+    /// washout-filtered rate sensor that loses the low frequencies.
+    pub highpass_enabled: bool,
+    /// High-pass corner frequency (Hz).
+    pub highpass_freq: f64,
     /// Pure delay of the measured rate (s); 0 for none.
     pub delay: f64,
     /// Full width of the play between the load and the encoder (rad); 0 for none. The encoder
@@ -121,6 +135,11 @@ impl Default for DriveParams {
                 mode_damping: 0.05,
                 lag_enabled: false,
                 lag_freq: 100.0,
+                zero_enabled: false,
+                zero_freq: 20.0,
+                zero_rhp: false,
+                highpass_enabled: false,
+                highpass_freq: 1.0,
                 delay: 0.0,
                 backlash: 0.0,
             },
@@ -213,6 +232,11 @@ impl DriveParams {
         "extension.mode_damping",
         "extension.lag_enabled",
         "extension.lag_freq",
+        "extension.zero_enabled",
+        "extension.zero_freq",
+        "extension.zero_rhp",
+        "extension.highpass_enabled",
+        "extension.highpass_freq",
         "extension.delay",
         "extension.backlash",
     ];
@@ -242,43 +266,58 @@ impl DriveParams {
             "extension.mode_freq" => &mut self.extension.mode_freq,
             "extension.mode_damping" => &mut self.extension.mode_damping,
             "extension.lag_freq" => &mut self.extension.lag_freq,
+            "extension.zero_freq" => &mut self.extension.zero_freq,
+            "extension.highpass_freq" => &mut self.extension.highpass_freq,
             "extension.delay" => &mut self.extension.delay,
             "extension.backlash" => &mut self.extension.backlash,
             _ => return None,
         })
     }
 
-    /// Set a parameter by its dotted name (booleans: non-zero is true; counts are rounded).
+    /// The on/off parameter called `name`.
+    fn switch(&mut self, name: &str) -> Option<&mut bool> {
+        let x = &mut self.extension;
+        Some(match name {
+            "compliance.enabled" => &mut self.compliance.enabled,
+            "extension.mode_enabled" => &mut x.mode_enabled,
+            "extension.lag_enabled" => &mut x.lag_enabled,
+            "extension.zero_enabled" => &mut x.zero_enabled,
+            "extension.zero_rhp" => &mut x.zero_rhp,
+            "extension.highpass_enabled" => &mut x.highpass_enabled,
+            _ => return None,
+        })
+    }
+
+    /// Whether the parameter called `name` is on/off (a Boolean of the plant FMU).
+    pub fn is_switch(name: &str) -> bool {
+        DriveParams::default().switch(name).is_some()
+    }
+
+    /// Set a parameter by its dotted name (switches: non-zero is on; counts are rounded).
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
-        match name {
-            "compliance.enabled" => self.compliance.enabled = value != 0.0,
-            "extension.mode_enabled" => self.extension.mode_enabled = value != 0.0,
-            "extension.lag_enabled" => self.extension.lag_enabled = value != 0.0,
-            "encoder.counts_per_rev" => {
-                self.encoder_counts_per_rev =
-                    value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
-            }
-            _ => {
-                *self
-                    .real_field(name)
-                    .ok_or_else(|| UnknownParameter(name.to_string()))? = value
-            }
+        if let Some(switch) = self.switch(name) {
+            *switch = value != 0.0;
+        } else if name == "encoder.counts_per_rev" {
+            self.encoder_counts_per_rev =
+                value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
+        } else {
+            *self
+                .real_field(name)
+                .ok_or_else(|| UnknownParameter(name.to_string()))? = value
         }
         Ok(())
     }
 
-    /// A parameter by its dotted name (booleans as 0 or 1); `None` for an unknown name.
+    /// A parameter by its dotted name (switches as 0 or 1); `None` for an unknown name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        match name {
-            "compliance.enabled" => Some(self.compliance.enabled as u8 as f64),
-            "extension.mode_enabled" => Some(self.extension.mode_enabled as u8 as f64),
-            "extension.lag_enabled" => Some(self.extension.lag_enabled as u8 as f64),
-            "encoder.counts_per_rev" => Some(self.encoder_counts_per_rev as f64),
-            _ => {
-                let mut copy = *self;
-                copy.real_field(name).map(|v| *v)
-            }
+        let mut copy = *self;
+        if let Some(switch) = copy.switch(name) {
+            return Some(*switch as u8 as f64);
         }
+        if name == "encoder.counts_per_rev" {
+            return Some(self.encoder_counts_per_rev as f64);
+        }
+        copy.real_field(name).map(|v| *v)
     }
 
     /// Maximum winding current at full bus voltage and standstill (A), thesis eq. 2.4.
@@ -409,6 +448,13 @@ impl DriveParams {
             "> 0",
         )?;
         require("extension.lag_freq", x.lag_freq, x.lag_freq > 0.0, "> 0")?;
+        require("extension.zero_freq", x.zero_freq, x.zero_freq > 0.0, "> 0")?;
+        require(
+            "extension.highpass_freq",
+            x.highpass_freq,
+            x.highpass_freq > 0.0,
+            "> 0",
+        )?;
         require(
             "extension.delay",
             x.delay,

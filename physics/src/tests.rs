@@ -385,7 +385,7 @@ fn whole_steps_follow_the_sub_step_loop_through_stick_slip() {
 fn every_parameter_name_reads_back_what_was_set() {
     let mut p = DriveParams::default();
     for (k, name) in DriveParams::NAMES.iter().enumerate() {
-        let value = if name.ends_with("enabled") {
+        let value = if DriveParams::is_switch(name) {
             1.0
         } else {
             k as f64 + 0.5
@@ -435,6 +435,70 @@ fn measurement_extension_multiplies_the_response_exactly() {
     let out = d.outputs(0.5, 0.0);
     assert!(
         (out.omega_meas - out.omega).abs() < 1e-6 * out.omega,
+        "{out:?}"
+    );
+}
+
+#[test]
+fn zeros_and_high_pass_multiply_the_response_exactly_and_in_the_rate_loop() {
+    let mut p = DriveParams::default();
+    p.compliance.enabled = true;
+    let plain = LinearDrive::new(&p).unwrap();
+    let plain_loop = plain.rate_loop(&p);
+    for (rhp, highpass) in [(false, false), (true, false), (false, true), (true, true)] {
+        let mut q = p;
+        q.extension.zero_enabled = !highpass || rhp;
+        q.extension.zero_rhp = rhp;
+        q.extension.highpass_enabled = highpass;
+        let (wz, wh) = (
+            std::f64::consts::TAU * q.extension.zero_freq,
+            std::f64::consts::TAU * q.extension.highpass_freq,
+        );
+        let extended = LinearDrive::new(&q).unwrap();
+        let rate_loop = extended.rate_loop(&q);
+        for f in [0.3, 3.0, 30.0, 200.0] {
+            let s = nalgebra::Complex::new(0.0, std::f64::consts::TAU * f);
+            let mut factor = nalgebra::Complex::from(1.0);
+            if q.extension.zero_enabled {
+                factor *= 1.0 + if rhp { -s / wz } else { s / wz };
+            }
+            if highpass {
+                factor *= s / (s + wh);
+            }
+            let expected = plain.frequency_response(f, 2, 0) * factor;
+            let got = extended.frequency_response(f, 2, 0);
+            assert!(
+                (got - expected).norm() < 1e-9 * expected.norm(),
+                "{f} Hz: {got} vs {expected}"
+            );
+            // The minimal rate-loop model (e = z1 − θ) carries the same response.
+            let h = |m: &crate::RateLoopModel| {
+                let n = m.a.nrows();
+                let a = m.a.map(nalgebra::Complex::from);
+                let lhs = nalgebra::DMatrix::<nalgebra::Complex<f64>>::identity(n, n) * s - a;
+                let x = lhs.lu().solve(&m.b.map(nalgebra::Complex::from)).unwrap();
+                (m.c.map(nalgebra::Complex::from) * x)[(0, 0)]
+            };
+            let loop_expected = h(&plain_loop) * factor;
+            assert!(
+                (h(&rate_loop) - loop_expected).norm() < 1e-6 * loop_expected.norm(),
+                "{f} Hz"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_high_passed_measured_rate_loses_its_steady_value() {
+    let mut p = DriveParams::default();
+    p.extension.highpass_enabled = true;
+    let mut d = prepared(p);
+    for _ in 0..400 {
+        d.step(0.5, 0.0, 0.1).unwrap();
+    }
+    let out = d.outputs(0.5, 0.0);
+    assert!(
+        out.omega > 0.3 && out.omega_meas.abs() < 1e-6 * out.omega,
         "{out:?}"
     );
 }

@@ -10,7 +10,7 @@ use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
 type V = Variable<PlantFmu>;
 
 /// Every variable of the plant FMU.
-pub static VARIABLES: [Variable<PlantFmu>; 48] = [
+pub static VARIABLES: [Variable<PlantFmu>; 53] = [
     // Inputs
     V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
         .unit("V", None)
@@ -133,6 +133,20 @@ pub static VARIABLES: [Variable<PlantFmu>; 48] = [
         .unit("Hz", None)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().extension.lag_freq = v),
+    V::boolean("extension.zero_enabled", Parameter, "Apply a real zero to the measured rate, 1 + s/wz (a lead: a measurement-side filter or a tachometer mix), or 1 - s/wz with extension.zero_rhp (found by gimbal diagnose)", |m| m.drive.params().extension.zero_enabled)
+        .set_boolean(|m, v| m.drive.params_mut().extension.zero_enabled = v),
+    V::real("extension.zero_freq", Parameter, "Frequency of the measurement-side zero (Hz)", |m| m.drive.params().extension.zero_freq)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().extension.zero_freq = v),
+    V::boolean("extension.zero_rhp", Parameter, "Put the measurement-side zero in the right half-plane, 1 - s/wz: a non-minimum-phase zero (a non-collocated sensor, a sampled-data artefact)", |m| m.drive.params().extension.zero_rhp)
+        .set_boolean(|m, v| m.drive.params_mut().extension.zero_rhp = v),
+    V::boolean("extension.highpass_enabled", Parameter, "High-pass the measured rate, s/(s + wh): an AC-coupled or washout-filtered rate sensor that loses the low frequencies (found by gimbal diagnose)", |m| m.drive.params().extension.highpass_enabled)
+        .set_boolean(|m, v| m.drive.params_mut().extension.highpass_enabled = v),
+    V::real("extension.highpass_freq", Parameter, "Corner frequency of the measurement-side high-pass (Hz)", |m| m.drive.params().extension.highpass_freq)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().extension.highpass_freq = v),
     V::real("extension.delay", Parameter, "Pure delay of the measured rate: sampling and computation latency; 0 for none (s)", |m| m.drive.params().extension.delay)
         .unit("s", Some("ms"))
         .min(0.0)

@@ -51,6 +51,21 @@ pub enum Effect {
         /// Full width of the play (rad).
         width_rad: f64,
     },
+    /// A lead on the measured rate, `1 + s/ωz` (`extension.zero_*`).
+    RealZero {
+        /// Zero frequency (Hz).
+        zero_hz: f64,
+    },
+    /// A non-minimum-phase zero on the measured rate, `1 − s/ωz` (`extension.zero_*`).
+    RhpZero {
+        /// Zero frequency (Hz).
+        zero_hz: f64,
+    },
+    /// A high-pass on the measured rate, `s/(s + ωc)` (`extension.highpass_*`).
+    HighPass {
+        /// Corner frequency (Hz).
+        corner_hz: f64,
+    },
 }
 
 /// A resonance within this factor of its anti-resonance cannot be told from a notch at one
@@ -88,6 +103,9 @@ impl Effect {
             Kind::RealPole => Effect::RealPole { pole_hz: p[0] },
             Kind::TimeDelay => Effect::TimeDelay { delay_s: p[0] },
             Kind::Gain => Effect::Gain { factor: p[0] },
+            Kind::RealZero => Effect::RealZero { zero_hz: p[0] },
+            Kind::RhpZero => Effect::RhpZero { zero_hz: p[0] },
+            Kind::HighPass => Effect::HighPass { corner_hz: p[0] },
         }
     }
 
@@ -100,6 +118,9 @@ impl Effect {
             Effect::TimeDelay { .. } => Kind::TimeDelay.name(),
             Effect::Gain { .. } => Kind::Gain.name(),
             Effect::Backlash { .. } => "backlash",
+            Effect::RealZero { .. } => Kind::RealZero.name(),
+            Effect::RhpZero { .. } => Kind::RhpZero.name(),
+            Effect::HighPass { .. } => Kind::HighPass.name(),
         }
     }
 
@@ -124,8 +145,22 @@ impl Effect {
             Effect::TimeDelay { delay_s } => vec![("delay_s", delay_s)],
             Effect::Gain { factor } => vec![("factor", factor)],
             Effect::Backlash { width_rad } => vec![("width_rad", width_rad)],
+            Effect::RealZero { zero_hz } | Effect::RhpZero { zero_hz } => {
+                vec![("zero_hz", zero_hz)]
+            }
+            Effect::HighPass { corner_hz } => vec![("corner_hz", corner_hz)],
         };
         named.into_iter().collect()
+    }
+
+    /// Whether the effect is no effect at all: no delay, no play, a unit gain.
+    pub fn is_nil(&self) -> bool {
+        match *self {
+            Effect::TimeDelay { delay_s } => delay_s == 0.0,
+            Effect::Backlash { width_rad } => width_rad == 0.0,
+            Effect::Gain { factor } => factor == 1.0,
+            _ => false,
+        }
     }
 
     /// The frequencies that characterise the effect (Hz); none for a delay, a gain or backlash.
@@ -135,6 +170,8 @@ impl Effect {
                 zero_hz, pole_hz, ..
             } => vec![zero_hz, pole_hz],
             Effect::ComplexPole { pole_hz, .. } | Effect::RealPole { pole_hz } => vec![pole_hz],
+            Effect::RealZero { zero_hz } | Effect::RhpZero { zero_hz } => vec![zero_hz],
+            Effect::HighPass { corner_hz } => vec![corner_hz],
             Effect::TimeDelay { .. } | Effect::Gain { .. } | Effect::Backlash { .. } => Vec::new(),
         }
     }
@@ -220,6 +257,22 @@ impl Effect {
             Effect::Backlash { width_rad } => {
                 (x.backlash == 0.0).then(|| vec![("extension.backlash", width_rad)])
             }
+            Effect::RealZero { zero_hz } | Effect::RhpZero { zero_hz } => {
+                (!x.zero_enabled).then(|| {
+                    let rhp = matches!(self, Effect::RhpZero { .. });
+                    vec![
+                        ("extension.zero_enabled", 1.0),
+                        ("extension.zero_freq", zero_hz),
+                        ("extension.zero_rhp", rhp as u8 as f64),
+                    ]
+                })
+            }
+            Effect::HighPass { corner_hz } => (!x.highpass_enabled).then(|| {
+                vec![
+                    ("extension.highpass_enabled", 1.0),
+                    ("extension.highpass_freq", corner_hz),
+                ]
+            }),
         }
     }
 
@@ -278,6 +331,15 @@ impl Effect {
                 width_rad * 1e3,
                 width_rad.to_degrees()
             ),
+            Effect::RealZero { zero_hz } => format!(
+                "a lead at {zero_hz:.2} Hz in the measured rate: a measurement-side filter or a tachometer mix"
+            ),
+            Effect::RhpZero { zero_hz } => format!(
+                "a non-minimum-phase zero at {zero_hz:.2} Hz in the measured rate: a non-collocated sensor or a sampled-data artefact"
+            ),
+            Effect::HighPass { corner_hz } => format!(
+                "a sensor or coupling that loses the rate below {corner_hz:.3} Hz: an AC-coupled or washout-filtered rate sensor"
+            ),
         }
     }
 }
@@ -296,6 +358,9 @@ mod tests {
             (Kind::RealPole, vec![5.0]),
             (Kind::TimeDelay, vec![1.5e-3]),
             (Kind::Gain, vec![1.2]),
+            (Kind::RealZero, vec![15.0]),
+            (Kind::RhpZero, vec![40.0]),
+            (Kind::HighPass, vec![0.8]),
         ] {
             let frf = FrfEffect {
                 kind,

@@ -206,8 +206,12 @@ pub fn diagnose_frf(
     let mut calibrated = BTreeMap::new();
     let mut findings = Vec::new();
     for f in &search(&residual) {
+        // Each finding is read, and put into the plant, on top of the ones before it: a second
+        // lag is a filter, not a second winding.
         let effect = Effect::from_frf(&f.effect);
-        let parameters = effect.plant_parameters(&base).unwrap_or_default();
+        let cause = effect.cause_within(&extended, band);
+        let physical = effect.two_mass(&extended);
+        let parameters = effect.plant_parameters(&extended).unwrap_or_default();
         if parameters.is_empty() {
             unmapped.push(f.effect.clone());
         }
@@ -218,9 +222,9 @@ pub fn diagnose_frf(
         findings.push(FrfFinding {
             effect: effect.name(),
             params: effect.params(),
-            cause: effect.cause_within(&base, band),
+            cause,
             within_band: effect.within_band(band),
-            physical: effect.two_mass(&base),
+            physical,
             plant_parameters: parameters
                 .iter()
                 .map(|(n, v)| (n.to_string(), *v))

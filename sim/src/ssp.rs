@@ -70,12 +70,13 @@ pub fn parameter_set(name: &str, parameters: &[(String, Value)]) -> String {
     document(w)
 }
 
-/// Plant parameter values as SSP values: the `*enabled` switches as booleans, the rest real.
+/// Plant parameter values as SSP values: the switches as booleans, the encoder's counts as an
+/// integer, the rest real.
 pub fn plant_values(assignments: &[(String, f64)]) -> Vec<(String, Value)> {
     assignments
         .iter()
         .map(|(n, x)| {
-            let value = if n.ends_with("enabled") {
+            let value = if gimbal_physics::DriveParams::is_switch(n) {
                 Value::Boolean(*x != 0.0)
             } else if n == "encoder.counts_per_rev" {
                 Value::Integer(x.round() as i32)

@@ -98,7 +98,8 @@ fn log_axis(lo: f64, hi: f64, start: f64) -> Axis {
 
 /// The vocabulary for `experiments` around the baseline `base`: structural effects only where
 /// a record can show them (the measured rate or angle, or a closed loop that feeds on them;
-/// modes and latency need the measured rate), and only when the baseline lacks them.
+/// modes, latency, zeros and the high-pass need the measured rate), and only when the baseline
+/// lacks them.
 /// `seeded` names the parameters another analysis has already set in `base` (the breakaway's
 /// bias): their candidates refine that value.
 pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str]) -> Vocabulary {
@@ -135,7 +136,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str
             name: name.to_string(),
             axes: vec![axis],
             assign: Box::new(move |x| vec![(name.to_string(), to_value(x[0]))]),
-            refines_seed: seeded.contains(&name),
+            start_is_baseline: !seeded.contains(&name),
         });
         v.meanings.push(Meaning::Parameter(name, cause));
     }
@@ -145,7 +146,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str
             .any(|e| e.kind == Loop::Closed || e.signals.iter().any(|s| signals.contains(s)))
     };
     let rate = sees(&["omega_meas"]);
-    let structural: [(bool, Vec<Axis>, EffectOf); 4] = [
+    let structural: [(bool, Vec<Axis>, EffectOf); 7] = [
         (rate, vec![root_axis(MAX_DELAY)], |x| Effect::TimeDelay {
             delay_s: x[0] * x[0],
         }),
@@ -174,21 +175,36 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str
             ],
             two_mass_drive,
         ),
+        (rate, vec![log_axis(1.0, 300.0, 20.0)], |x| {
+            Effect::RealZero {
+                zero_hz: x[0].exp(),
+            }
+        }),
+        (rate, vec![log_axis(1.0, 300.0, 20.0)], |x| {
+            Effect::RhpZero {
+                zero_hz: x[0].exp(),
+            }
+        }),
+        (rate, vec![log_axis(0.02, 20.0, 0.5)], |x| {
+            Effect::HighPass {
+                corner_hz: x[0].exp(),
+            }
+        }),
     ];
     for (visible, axes, effect) in structural {
         let base = *base;
         // Offered only where the record shows it and the baseline lacks it.
-        let assignable = effect(&axes.iter().map(|a| a.start).collect::<Vec<_>>())
-            .plant_parameters(&base)
-            .is_some();
-        if !(visible && assignable) {
+        let at_start = effect(&axes.iter().map(|a| a.start).collect::<Vec<_>>());
+        if !(visible && at_start.plant_parameters(&base).is_some()) {
             continue;
         }
+        // A latency or a backlash starts at none; a mode or a zero is there wherever it is.
+        let start_is_baseline = at_start.is_nil();
         v.candidates.push(Candidate {
             name: effect(&[0.0; 4]).name().to_string(),
             axes,
             assign: Box::new(move |x| assignments(effect(x), &base)),
-            refines_seed: false,
+            start_is_baseline,
         });
         v.meanings.push(Meaning::Structural(effect));
     }
