@@ -176,3 +176,50 @@ def test_low_coherence_bands_are_reported_and_a_clean_file_has_none(baseline, tm
     clean = tmp_path / "clean.csv"
     write_measured(clean, f, h0, rng)
     assert json.loads(run("diagnose", clean, "--json").stdout)["data_findings"] == []
+
+
+def rigid_drive(p):
+    """DC gain (rad/s per V), mechanical pole (Hz) and acceleration gain (rad/s^2 per V) of the
+    static-motor drive, from its parameters."""
+    damping = p["motor.resistance"] * p["friction.viscous"] + p["drive.ratio"] ** 2 * p["motor.kt"] * p["motor.kb"]
+    push = p["amp.gain"] * p["motor.kt"] * p["drive.ratio"]
+    return (push / damping, damping / (2 * np.pi * p["motor.resistance"] * p["load.inertia"]),
+            push / (p["motor.resistance"] * p["load.inertia"]))
+
+
+@pytest.mark.parametrize("case", range(8))
+def test_a_drive_with_other_inertia_and_friction_gives_the_combinations_the_data_determine(plant_md, tmp_path,
+                                                                                        case):
+    """Issue 10 §2b: the plant's own parameters in the frequency domain. Inertia and viscous
+    friction drawn blind; a response from u_cmd to the rate determines only the DC gain and the
+    mechanical pole (or, with the pole below the band, their ratio): reported as such, not as
+    one parameter."""
+    from test_frequency_response import analytic
+
+    rng = np.random.default_rng(9000 + case)
+    p0 = {v.name: (v.start in ("true", True)) if v.type == "Boolean" else float(v.start)
+          for v in plant_md.modelVariables if v.causality == "parameter"}
+    truth = dict(p0)
+    truth["load.inertia"] *= float(np.exp(rng.uniform(np.log(0.3), np.log(3.0))))
+    truth["friction.viscous"] *= float(np.exp(rng.uniform(np.log(3.0), np.log(30.0)))) if case % 4 else 1.0
+    f = np.logspace(np.log10(BAND[0]), np.log10(BAND[1]), BAND[2])
+    path = tmp_path / "drive.csv"
+    write_measured(path, f, analytic(truth, f)[1], rng)
+    result = json.loads(run("diagnose", path, "--json").stdout)
+    check_honest(result, run("diagnose", path).stdout, truth)
+    assert result["unexplained"] is None
+    [drive] = result["findings"]
+    dc, pole, acceleration = rigid_drive(truth)
+    combos = {c["name"]: c for c in drive["combinations"]}
+    assert drive["identifiable"] is False and {"load.inertia", "friction.viscous", "amp.gain"} <= set(drive["carried_by"])
+    assert abs(combos["acceleration_gain_rad_s2_per_v"]["measured"] / acceleration - 1) < 0.03, combos
+    if pole >= BAND[0]:
+        assert drive["effect"] == "mechanical_pole" and drive["within_band"], drive
+        assert abs(combos["dc_gain_rad_s_per_v"]["measured"] / dc - 1) < 0.03, (combos, dc)
+        assert abs(combos["mechanical_pole_hz"]["measured"] / pole - 1) < 0.03, (combos, pole)
+        calibrated = drive["plant_parameters"]
+        assert set(calibrated) == {"friction.viscous", "load.inertia"}, calibrated
+        for name in calibrated:
+            assert abs(calibrated[name] / truth[name] - 1) < 0.05, (name, calibrated, truth[name])
+    else:
+        assert set(combos) == {"acceleration_gain_rad_s2_per_v"}, combos

@@ -3,6 +3,7 @@
 //! the Bayesian information criterion says the data support it (ΔBIC < −[`BIC_MARGIN`]).
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use rayon::prelude::*;
 use nalgebra::{Complex, DMatrix, DVector, Dyn, Owned};
 
 use crate::effects::{Effect, Kind, KINDS};
@@ -26,6 +27,9 @@ pub struct Residual {
     pub log: Vec<Complex<f64>>,
     /// Weight per point (from coherence: √(γ²/(1−γ²)), normalised to mean 1; 1 without).
     pub weight: Vec<f64>,
+    /// The model's mechanical pole (Hz), when it has a single real one the data can move:
+    /// then [`Kind::MechanicalPole`] is searched too.
+    pub model_pole_hz: Option<f64>,
 }
 
 /// RMS errors of a residual.
@@ -130,7 +134,23 @@ impl Residual {
             freq_hz: measured.freq_hz.clone(),
             log,
             weight,
+            model_pole_hz: None,
         }
+    }
+
+    /// The same residual, with the model's mechanical pole (Hz) known to the search.
+    pub fn with_model_pole(mut self, pole_hz: Option<f64>) -> Self {
+        self.model_pole_hz = pole_hz;
+        self
+    }
+
+    /// The kinds the search tries on this residual.
+    fn kinds(&self) -> Vec<Kind> {
+        let mut kinds = KINDS.to_vec();
+        if self.model_pole_hz.is_some() {
+            kinds.push(Kind::MechanicalPole);
+        }
+        kinds
     }
 
     /// The residual left after removing `effects`.
@@ -237,6 +257,7 @@ fn bounds(kind: Kind, f0: f64, f1: f64) -> Vec<(f64, f64)> {
         Kind::RealPole | Kind::RealZero | Kind::RhpZero | Kind::HighPass => vec![freq],
         Kind::TimeDelay => vec![(1e-7, 5.0 / f1)],
         Kind::Gain => vec![(0.05, 20.0)],
+        Kind::MechanicalPole => vec![(0.05, 20.0), (f0 / 50.0, f1 * 5.0)],
     }
 }
 
@@ -266,10 +287,13 @@ impl Fit<'_> {
             .iter()
             .map(|&kind| {
                 let n = kind.n_params();
-                let params = (0..n)
+                let mut params: Vec<f64> = (0..n)
                     .map(|i| from_free(theta[k + i], self.ranges[k + i]))
                     .collect();
                 k += n;
+                if kind == Kind::MechanicalPole {
+                    params.push(self.residual.model_pole_hz.expect("searched only with it"));
+                }
                 Effect { kind, params }
             })
             .collect()
@@ -319,7 +343,8 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Fit<'_> {
 }
 
 /// Starting points for one effect on the current residual: a coarse grid over the band.
-fn candidates(kind: Kind, freq_hz: &[f64]) -> Vec<Vec<f64>> {
+fn candidates(kind: Kind, residual: &Residual) -> Vec<Vec<f64>> {
+    let freq_hz = &residual.freq_hz;
     let (f0, f1) = (freq_hz[0], *freq_hz.last().expect("non-empty"));
     let grid = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
         (0..n)
@@ -353,13 +378,21 @@ fn candidates(kind: Kind, freq_hz: &[f64]) -> Vec<Vec<f64>> {
         }
         Kind::TimeDelay => out.extend(grid(30, 0.005 / f1, 0.5 / f1).into_iter().map(|d| vec![d])),
         Kind::Gain => out.extend([0.5, 0.8, 1.25, 2.0].into_iter().map(|g| vec![g])),
+        Kind::MechanicalPole => {
+            let model = residual.model_pole_hz.expect("searched only with it");
+            for f in grid(20, f0 / 20.0, f1) {
+                for g in [0.5, 0.8, 1.25, 2.0] {
+                    out.push(vec![g, f, model]);
+                }
+            }
+        }
     }
     out
 }
 
 /// The best grid start for `kind` against `residual`.
 fn best_start(kind: Kind, residual: &Residual) -> Effect {
-    candidates(kind, &residual.freq_hz)
+    candidates(kind, residual)
         .into_iter()
         .map(|params| Effect { kind, params })
         .map(|e| {
@@ -384,7 +417,7 @@ pub fn refine(residual: &Residual, effects: &[Effect]) -> (Vec<Effect>, f64) {
         .collect();
     let values: Vec<f64> = effects
         .iter()
-        .flat_map(|e| e.params.iter().copied())
+        .flat_map(|e| e.params[..e.kind.n_params()].iter().copied())
         .collect();
     let theta = DVector::from_iterator(
         values.len(),
@@ -480,22 +513,28 @@ pub fn search(residual: &Residual) -> Vec<Finding> {
             .flatten()
             .min_by(|a, b| a.bic.total_cmp(&b.bic))
     };
+    let kinds = residual.kinds();
     let singles = best_of(
-        KINDS
-            .iter()
+        kinds
+            .par_iter()
             .map(|&k| fit_set(residual, &[], &[k]))
             .collect(),
     );
-    let mut pairs = Vec::new();
-    for (i, &a) in KINDS.iter().enumerate() {
-        for &b in &KINDS[i..] {
-            pairs.push(fit_set(residual, &[], &[a, b]));
+    let mut orders = Vec::new();
+    for (i, &a) in kinds.iter().enumerate() {
+        for &b in &kinds[i..] {
+            orders.push([a, b]);
             if a != b {
-                pairs.push(fit_set(residual, &[], &[b, a]));
+                orders.push([b, a]);
             }
         }
     }
-    let pairs = best_of(pairs);
+    let pairs = best_of(
+        orders
+            .par_iter()
+            .map(|pair| fit_set(residual, &[], pair))
+            .collect(),
+    );
     let mut best = none;
     for cand in [singles, pairs].into_iter().flatten() {
         if cand.bic < best.bic - BIC_MARGIN {
@@ -504,8 +543,8 @@ pub fn search(residual: &Residual) -> Vec<Finding> {
     }
     while best.effects.len() >= 2 && best.effects.len() < MAX_EFFECTS {
         let more = best_of(
-            KINDS
-                .iter()
+            kinds
+                .par_iter()
                 .map(|&k| fit_set(residual, &best.effects, &[k]))
                 .collect(),
         );

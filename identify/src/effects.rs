@@ -26,6 +26,11 @@ pub enum Kind {
     RhpZero,
     /// A first-order high-pass `s/(s + ωc)`: a sensor or coupling that loses the low frequencies.
     HighPass,
+    /// The model's own mechanical pole moved and its gain scaled: `g (1 + s/ωm)/(1 + s/ω)`,
+    /// with ωm the model's pole (a fixed third parameter): a rigid drive whose inertia, friction
+    /// or motor constants differ from the model's. Searched only when the residual knows the
+    /// model's pole.
+    MechanicalPole,
 }
 
 /// Every kind, in the order the search tries them.
@@ -52,10 +57,12 @@ impl Kind {
             Kind::RealZero => "real_zero",
             Kind::RhpZero => "rhp_zero",
             Kind::HighPass => "high_pass",
+            Kind::MechanicalPole => "mechanical_pole",
         }
     }
 
-    /// Names of the parameters, in the order of [`Effect::params`].
+    /// Names of the fitted parameters, in the order of [`Effect::params`] (a mechanical pole's
+    /// params carry the model's pole after them, not fitted).
     pub fn param_names(self) -> &'static [&'static str] {
         match self {
             Kind::ResonancePair => &["zero_hz", "zero_zeta", "pole_hz", "pole_zeta"],
@@ -65,10 +72,11 @@ impl Kind {
             Kind::Gain => &["factor"],
             Kind::RealZero | Kind::RhpZero => &["zero_hz"],
             Kind::HighPass => &["corner_hz"],
+            Kind::MechanicalPole => &["dc_gain_ratio", "pole_hz"],
         }
     }
 
-    /// Number of parameters.
+    /// Number of fitted parameters.
     pub fn n_params(self) -> usize {
         self.param_names().len()
     }
@@ -105,6 +113,7 @@ impl Effect {
             Kind::RealZero => s / (TAU * p[0]) + 1.0,
             Kind::RhpZero => -s / (TAU * p[0]) + 1.0,
             Kind::HighPass => s / (s + TAU * p[0]),
+            Kind::MechanicalPole => (s / (TAU * p[2]) + 1.0) / (s / (TAU * p[1]) + 1.0) * p[0],
         }
     }
 

@@ -346,6 +346,29 @@ impl DriveParams {
         rate.max(0.0)
     }
 
+    /// The rigid drive's DC gain from the amplifier command to the rate with friction reduced
+    /// to its viscous part (rad/s per V): Ka·Kt·N / (R·b + N²·Kt·Kb).
+    pub fn dc_gain(&self) -> f64 {
+        self.amp_gain * self.kt * self.drive_ratio / self.rate_damping()
+    }
+
+    /// The rigid drive's acceleration per volt of command at rest (rad/s² per V), Ka·Kt·N/(R·J):
+    /// what a response above the mechanical pole determines.
+    pub fn acceleration_gain(&self) -> f64 {
+        self.amp_gain * self.kt * self.drive_ratio / (self.resistance * self.inertia)
+    }
+
+    /// The static-motor drive's mechanical pole (Hz): (R·b + N²·Kt·Kb) / (2π R J).
+    pub fn mechanical_pole_hz(&self) -> f64 {
+        self.rate_damping() / (std::f64::consts::TAU * self.resistance * self.inertia)
+    }
+
+    /// R·b + N²·Kt·Kb: how the viscous friction and the back-EMF brake the rate (N·m·Ω·s/rad).
+    fn rate_damping(&self) -> f64 {
+        self.resistance * self.viscous_friction
+            + self.drive_ratio * self.drive_ratio * self.kt * self.kb
+    }
+
     /// Check every value against its physical bounds; the error names the parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
         let c = &self.compliance;

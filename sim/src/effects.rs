@@ -66,7 +66,51 @@ pub enum Effect {
         /// Corner frequency (Hz).
         corner_hz: f64,
     },
+    /// The rigid drive's DC gain and mechanical pole differ from the model's: inertia, viscous
+    /// friction or the motor's constants, which the response determines only in combination.
+    MechanicalPole {
+        /// Measured over modelled DC gain (1).
+        dc_gain_ratio: f64,
+        /// The measured mechanical pole (Hz).
+        pole_hz: f64,
+        /// The model's (Hz).
+        model_pole_hz: f64,
+    },
 }
+
+/// A combination of plant parameters that a response determines, as measured and as modelled.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Combination {
+    /// What it is, with its unit (`dc_gain_rad_s_per_v`).
+    pub name: &'static str,
+    /// Its value in the data.
+    pub measured: f64,
+    /// Its value in the model (`None` where the model has none: no winding pole).
+    pub model: Option<f64>,
+}
+
+/// How far the data pin down the plant parameters behind an effect.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reading {
+    /// Whether the effect's own parameters are what the data determine (a mode, a delay); false
+    /// when they determine only combinations of plant parameters.
+    pub identifiable: bool,
+    /// The combinations determined.
+    pub combinations: Vec<Combination>,
+    /// The plant parameters that could carry them.
+    pub carried_by: Vec<&'static str>,
+}
+
+/// Every plant parameter the rigid drive's response depends on.
+const RIGID_DRIVE: &[&str] = &[
+    "amp.gain",
+    "motor.kt",
+    "motor.kb",
+    "motor.resistance",
+    "drive.ratio",
+    "friction.viscous",
+    "load.inertia",
+];
 
 /// A resonance within this factor of its anti-resonance cannot be told from a notch at one
 /// frequency: such a pair gets no two-mass reading (it would be a motor side of more than 96 % of
@@ -106,6 +150,11 @@ impl Effect {
             Kind::RealZero => Effect::RealZero { zero_hz: p[0] },
             Kind::RhpZero => Effect::RhpZero { zero_hz: p[0] },
             Kind::HighPass => Effect::HighPass { corner_hz: p[0] },
+            Kind::MechanicalPole => Effect::MechanicalPole {
+                dc_gain_ratio: p[0],
+                pole_hz: p[1],
+                model_pole_hz: p[2],
+            },
         }
     }
 
@@ -121,6 +170,7 @@ impl Effect {
             Effect::RealZero { .. } => Kind::RealZero.name(),
             Effect::RhpZero { .. } => Kind::RhpZero.name(),
             Effect::HighPass { .. } => Kind::HighPass.name(),
+            Effect::MechanicalPole { .. } => Kind::MechanicalPole.name(),
         }
     }
 
@@ -149,6 +199,11 @@ impl Effect {
                 vec![("zero_hz", zero_hz)]
             }
             Effect::HighPass { corner_hz } => vec![("corner_hz", corner_hz)],
+            Effect::MechanicalPole {
+                dc_gain_ratio,
+                pole_hz,
+                ..
+            } => vec![("dc_gain_ratio", dc_gain_ratio), ("pole_hz", pole_hz)],
         };
         named.into_iter().collect()
     }
@@ -172,6 +227,7 @@ impl Effect {
             Effect::ComplexPole { pole_hz, .. } | Effect::RealPole { pole_hz } => vec![pole_hz],
             Effect::RealZero { zero_hz } | Effect::RhpZero { zero_hz } => vec![zero_hz],
             Effect::HighPass { corner_hz } => vec![corner_hz],
+            Effect::MechanicalPole { pole_hz, .. } => vec![pole_hz],
             Effect::TimeDelay { .. } | Effect::Gain { .. } | Effect::Backlash { .. } => Vec::new(),
         }
     }
@@ -273,6 +329,80 @@ impl Effect {
                     ("extension.highpass_freq", corner_hz),
                 ]
             }),
+            Effect::MechanicalPole {
+                dc_gain_ratio,
+                pole_hz,
+                ..
+            } => Some(rigid_drive_calibration(base, dc_gain_ratio, pole_hz)),
+        }
+    }
+
+    /// How far the data pin down the plant parameters behind the effect, for data over `band`
+    /// (Hz): a gain, the rigid drive's dynamics and a winding's pole are combinations of plant
+    /// parameters; every other effect is determined in its own parameters.
+    pub fn reading(&self, base: &DriveParams, band: (f64, f64)) -> Reading {
+        let combination = |name, measured, model| Combination {
+            name,
+            measured,
+            model: Some(model),
+        };
+        let (combinations, carried_by): (Vec<Combination>, &[&str]) = match *self {
+            Effect::Gain { factor } => {
+                let mut found = vec![combination(
+                    "acceleration_gain_rad_s2_per_v",
+                    factor * base.acceleration_gain(),
+                    base.acceleration_gain(),
+                )];
+                if base.mechanical_pole_hz() >= band.0 {
+                    found.push(combination(
+                        "dc_gain_rad_s_per_v",
+                        factor * base.dc_gain(),
+                        base.dc_gain(),
+                    ));
+                }
+                (
+                    found,
+                    &[
+                        "amp.gain",
+                        "motor.kt",
+                        "drive.ratio",
+                        "motor.resistance",
+                        "load.inertia",
+                    ],
+                )
+            }
+            Effect::MechanicalPole {
+                dc_gain_ratio,
+                pole_hz,
+                model_pole_hz,
+            } => {
+                // Above both poles the factor tends to g ω/ωm: the acceleration gain's ratio.
+                let mut found = vec![combination(
+                    "acceleration_gain_rad_s2_per_v",
+                    dc_gain_ratio * pole_hz / model_pole_hz * base.acceleration_gain(),
+                    base.acceleration_gain(),
+                )];
+                if self.within_band(band) {
+                    let dc = dc_gain_ratio * base.dc_gain();
+                    found.push(combination("dc_gain_rad_s_per_v", dc, base.dc_gain()));
+                    found.push(combination("mechanical_pole_hz", pole_hz, model_pole_hz));
+                }
+                (found, RIGID_DRIVE)
+            }
+            Effect::RealPole { pole_hz } if Self::is_electrical_pole(pole_hz, base) => (
+                vec![Combination {
+                    name: "electrical_pole_hz",
+                    measured: pole_hz,
+                    model: None,
+                }],
+                &["motor.inductance", "motor.resistance"],
+            ),
+            _ => (Vec::new(), &[]),
+        };
+        Reading {
+            identifiable: combinations.is_empty(),
+            combinations,
+            carried_by: carried_by.to_vec(),
         }
     }
 
@@ -340,7 +470,45 @@ impl Effect {
             Effect::HighPass { corner_hz } => format!(
                 "a sensor or coupling that loses the rate below {corner_hz:.3} Hz: an AC-coupled or washout-filtered rate sensor"
             ),
+            Effect::MechanicalPole {
+                dc_gain_ratio,
+                pole_hz,
+                model_pole_hz,
+            } => format!(
+                "the rigid drive differs from the model: a DC gain {dc_gain_ratio:.3} times the model's and the \
+                 mechanical pole at {pole_hz:.3} Hz (model {model_pole_hz:.3} Hz); inertia, viscous friction and \
+                 the motor's and amplifier's constants are determined only in these combinations"
+            ),
         }
+    }
+}
+
+/// The plant parameters that carry a rigid drive's measured DC gain (`dc_gain_ratio` times the
+/// model's) and mechanical pole (Hz): the viscous friction carries the DC gain and the inertia
+/// the time constant; when the DC gain is above what the back-EMF alone allows, so that no
+/// friction could give it, the amplifier gain carries it with the friction at nil.
+fn rigid_drive_calibration(
+    base: &DriveParams,
+    dc_gain_ratio: f64,
+    pole_hz: f64,
+) -> Vec<(&'static str, f64)> {
+    let p = base;
+    let (n, kt, kb, r) = (p.drive_ratio, p.kt, p.kb, p.resistance);
+    let dc = dc_gain_ratio * p.dc_gain();
+    let back_emf = n * n * kt * kb;
+    let viscous = (p.amp_gain * kt * n / dc - back_emf) / r;
+    let inertia = |viscous: f64| (r * viscous + back_emf) / (r * TAU * pole_hz);
+    if viscous >= 0.0 {
+        vec![
+            ("friction.viscous", viscous),
+            ("load.inertia", inertia(viscous)),
+        ]
+    } else {
+        vec![
+            ("amp.gain", dc * n * kb),
+            ("friction.viscous", 0.0),
+            ("load.inertia", inertia(0.0)),
+        ]
     }
 }
 

@@ -12,7 +12,7 @@ use identify::frf::Frf;
 use serde::Serialize;
 
 use crate::cosim::Fmus;
-use crate::effects::{Effect, TwoMass};
+use crate::effects::{Combination, Effect, TwoMass};
 use crate::error::Result;
 use crate::frf::{analytic, output_index, stepped_sine};
 use crate::parameters::{plant_params, Assignments};
@@ -119,6 +119,13 @@ pub struct FrfFinding {
     pub within_band: bool,
     /// The two-mass reading of a compliance pair, when it has a physical one.
     pub physical: Option<TwoMass>,
+    /// Whether the data determine the effect's own parameters; false when they determine only
+    /// combinations of plant parameters (a gain, the rigid drive's dynamics, a winding's pole).
+    pub identifiable: bool,
+    /// Those combinations, measured and modelled.
+    pub combinations: Vec<Combination>,
+    /// The plant parameters that could carry them (`plant_parameters` says which were changed).
+    pub carried_by: Vec<&'static str>,
     /// The plant FMU parameters that model it (empty when it stays outside the FMU).
     pub plant_parameters: BTreeMap<String, f64>,
     /// RMS gain error left once it is applied (dB).
@@ -193,7 +200,11 @@ pub fn diagnose_frf(
     let output = output_index(&measured.output).map_err(|e| format!("{}: {e}", path.display()))?;
     let base = plant_params(plant)?;
     let model = analytic(&base, output, &measured.freq_hz)?;
-    let residual = Residual::new(&measured, &model);
+    // The rate's response carries the static-motor drive's mechanical pole, which the data can
+    // move (a drive heavier, more damped or with other motor constants than modelled).
+    let rate = measured.output != "current";
+    let model_pole = (rate && base.inductance == 0.0).then(|| base.mechanical_pole_hz());
+    let residual = Residual::new(&measured, &model).with_model_pole(model_pole);
     let baseline = residual.errors();
     let noise = residual.noise();
     let band = (
@@ -211,6 +222,7 @@ pub fn diagnose_frf(
         let effect = Effect::from_frf(&f.effect);
         let cause = effect.cause_within(&extended, band);
         let physical = effect.two_mass(&extended);
+        let reading = effect.reading(&extended, band);
         let parameters = effect.plant_parameters(&extended).unwrap_or_default();
         if parameters.is_empty() {
             unmapped.push(f.effect.clone());
@@ -225,6 +237,9 @@ pub fn diagnose_frf(
             cause,
             within_band: effect.within_band(band),
             physical,
+            identifiable: reading.identifiable,
+            combinations: reading.combinations,
+            carried_by: reading.carried_by,
             plant_parameters: parameters
                 .iter()
                 .map(|(n, v)| (n.to_string(), *v))
