@@ -1,14 +1,15 @@
 """Benchmark (not a test): blind diagnosis of drawn frequency-response effects.
 
-Draws N cases (seeded): an effect class and its parameters from wide ranges, hidden in the
-baseline plant response with noise. It then compares two diagnoses:
+Draws N cases (seeded): an effect class (in turn from --classes) and its parameters from wide
+ranges, hidden in the baseline plant response with noise. It then compares two diagnoses:
   * `gimbal diagnose` (grid starts, bounded Levenberg-Marquardt, BIC selection over singles and
-    pairs);
-  * a reference from outside the project: scipy.optimize.least_squares fitting each class of the
-    same vocabulary from one mid-band start, the class chosen by the same BIC rule.
+    pairs of its whole vocabulary);
+  * a reference from outside the project: scipy.optimize.least_squares fitting each of the drawn
+    classes from one mid-band start, the class chosen by the same BIC rule.
 It prints, per class, the rate of correct names and the median / 90th-percentile parameter errors.
 
     .venv/bin/python scripts/bench_frf.py --cases 500
+    .venv/bin/python scripts/bench_frf.py --cases 300 --classes real_zero rhp_zero high_pass
 """
 
 import argparse
@@ -28,8 +29,9 @@ from test_frf_diagnosis import BAND, NAMES, draw, factor, read_frf, write_measur
 
 GIMBAL = ROOT / "target" / "release" / "gimbal"
 CLASSES = ["resonance_pair", "complex_pole", "real_pole", "time_delay", "gain"]
+WIDER = ["real_zero", "rhp_zero", "high_pass"]
 START = {"resonance_pair": [10, 0.3, 40, 0.2], "complex_pole": [30, 0.1], "real_pole": [30],
-         "time_delay": [1e-3], "gain": [1.0]}
+         "time_delay": [1e-3], "gain": [1.0], "real_zero": [20], "rhp_zero": [30], "high_pass": [1.0]}
 
 
 def baseline():
@@ -41,7 +43,7 @@ def baseline():
     return f, 10 ** (mag / 20) * np.exp(1j * np.radians(phase))
 
 
-def scipy_diagnosis(f, residual):
+def scipy_diagnosis(f, residual, classes):
     """Fit each class from its fixed start; keep the best by BIC if it beats 'none' by 10."""
     n = 2 * f.size
     target = np.concatenate([np.log(np.abs(residual)), np.unwrap(np.angle(residual))])
@@ -50,7 +52,7 @@ def scipy_diagnosis(f, residual):
         return n * np.log(sse / n) + k * np.log(n)
 
     best = ("none", [], bic(np.sum(target**2), 0))
-    for cls in CLASSES:
+    for cls in classes:
         def res(theta, cls=cls):
             h = factor(cls, np.exp(theta), f)
             return np.concatenate([np.log(np.abs(h)), np.unwrap(np.angle(h))]) - target
@@ -68,15 +70,18 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=500)
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--classes", nargs="+", default=CLASSES, choices=CLASSES + WIDER,
+                        help=f"classes drawn in turn (the wider vocabulary: {' '.join(WIDER)})")
     args = parser.parse_args()
+    classes = args.classes
     f, h0 = baseline()
     rng = np.random.default_rng(args.seed)
-    stats = {m: {c: {"n": 0, "named": 0, "errors": []} for c in CLASSES} for m in ["gimbal", "scipy"]}
+    stats = {m: {c: {"n": 0, "named": 0, "errors": []} for c in classes} for m in ["gimbal", "scipy"]}
     seconds = {"gimbal": 0.0, "scipy": 0.0}
     with tempfile.TemporaryDirectory() as d:
         path = pathlib.Path(d) / "m.csv"
         for case in range(args.cases):
-            cls = CLASSES[case % len(CLASSES)]
+            cls = classes[case % len(classes)]
             params = draw(cls, rng)
             if cls == "gain":
                 params = [float(np.exp(params[0]))]
@@ -91,7 +96,7 @@ def main():
             _, mag, phase = read_frf(path)
             measured = 10 ** (mag / 20) * np.exp(1j * np.radians(phase))
             t0 = time.perf_counter()
-            ref = scipy_diagnosis(f, measured / h0)
+            ref = scipy_diagnosis(f, measured / h0, classes)
             seconds["scipy"] += time.perf_counter() - t0
             for method, (name, values) in [("gimbal", got), ("scipy", ref)]:
                 s = stats[method][cls]
@@ -103,7 +108,7 @@ def main():
                 print(f"[{case + 1}/{args.cases}]", file=sys.stderr)
     print(f"{args.cases} blind cases, band {BAND[0]}-{BAND[1]} Hz, {BAND[2]} points, noise 0.1 dB / 0.6 deg")
     print(f"{'class':16s} {'method':7s} {'named':>8s} {'median err':>11s} {'p90 err':>8s}")
-    for cls in CLASSES:
+    for cls in classes:
         for method in ["gimbal", "scipy"]:
             s = stats[method][cls]
             e = np.array(s["errors"]) if s["errors"] else np.array([np.nan])

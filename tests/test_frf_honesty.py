@@ -1,19 +1,22 @@
-"""Frequency-response diagnosis outside its vocabulary: effects the tool has no name for, drawn
-blind, must leave it honest. What remains above the noise is reported as unexplained (never as
-noise), every cause is physical (no two-mass reading of a notch, no negative value), and an
-effect fitted outside the measured band is marked as bounded, not identified. The generator keeps
-its labels; the diagnosis sees only the CSV file."""
+"""Frequency-response diagnosis beyond the effects its first blind suite draws: a half-order lag,
+a mode beyond the band, a notch, a lead or a non-minimum-phase zero, a washout (the last three
+now have a name in the vocabulary), a half-order lag bending the whole band, an echo, or two of
+them, drawn blind, must leave it honest. What remains above the noise is reported as unexplained
+(never as noise), every cause is physical (no two-mass reading of a notch, no negative value),
+and an effect fitted outside the measured band is marked as bounded, not identified (the rules:
+tests/honesty.py). The generator keeps its labels; the diagnosis sees only the CSV file."""
 
 import json
-import re
 
 import numpy as np
 import pytest
 
+import honesty
 from conftest import ROOT
 from test_frf_diagnosis import BAND, NOISE_DB, NOISE_DEG, read_frf, run, write_measured
 
-OUT_OF_VOCABULARY = ["half_order_lag", "mode_beyond_band", "notch", "lead_zero", "rhp_zero", "washout"]
+OUT_OF_VOCABULARY = ["half_order_lag", "mode_beyond_band", "notch", "lead_zero", "rhp_zero", "washout",
+                     "eddy_current", "echo"]
 
 
 @pytest.fixture(scope="module")
@@ -43,55 +46,43 @@ def factor(kind, rng, f):
     if kind == "rhp_zero":
         fz = rng.uniform(20, 80)
         return 1 - s / w(fz), f"1 - s/{fz:.1f} Hz"
-    fc = rng.uniform(0.6, 3.0)
-    return s / (s + w(fc)), f"washout s/(s + {fc:.2f} Hz)"
+    if kind == "washout":
+        fc = rng.uniform(0.6, 3.0)
+        return s / (s + w(fc)), f"washout s/(s + {fc:.2f} Hz)"
+    if kind == "eddy_current":
+        # Eddy currents or a viscoelastic mount: a half-order lag cornering below the band, so
+        # that it bends the whole of it, which no rational effect of two poles and zeros follows.
+        fc = float(np.exp(rng.uniform(np.log(0.2), np.log(1.0))))
+        return 1 / np.sqrt(1 + s / w(fc)), f"1/sqrt(1 + s/{fc:.2f} Hz)"
+    # A second path, delayed: a reflection through the base, a ripple over the whole band. Its
+    # period in frequency, 1/delay, spans at least eight points at the top of the band: a ripple
+    # finer than the spacing of the points is, to any estimator reading one response, noise.
+    a, delay = rng.uniform(0.05, 0.15), rng.uniform(0.005, 0.025)
+    return 1 + a * np.exp(-s * delay), f"echo {a:.2f} after {1e3 * delay:.0f} ms"
 
 
 def drawn(case, rng, f):
-    """Case `case`: one effect in turn, every seventh a combination of two."""
-    if case % 7 == 6:
+    """Case `case`: one effect in turn, then a combination of two. Returns (factor, description,
+    class)."""
+    if case % (len(OUT_OF_VOCABULARY) + 1) == len(OUT_OF_VOCABULARY):
         a, b = rng.choice(OUT_OF_VOCABULARY, 2, replace=False)
         (ha, da), (hb, db) = factor(a, rng, f), factor(b, rng, f)
-        return ha * hb, f"{da} and {db}"
-    return factor(OUT_OF_VOCABULARY[case % 7], rng, f)
-
-
-def frequencies(finding):
-    return [v for k, v in finding["params"].items() if k.endswith("_hz")]
-
-
-NEGATIVE_NUMBER = re.compile(r"(?<![\w.])-\d")
+        return ha * hb, f"{da} and {db}", "combination"
+    kind = OUT_OF_VOCABULARY[case % (len(OUT_OF_VOCABULARY) + 1)]
+    return (*factor(kind, rng, f), kind)
 
 
 def check_honest(result, text, what):
-    """The honesty rules, on one diagnosis."""
-    lo, hi = BAND[0], BAND[1]
-    noise = result["noise"]
-    assert abs(noise["mag_db"] / NOISE_DB - 1) < 0.3 and abs(noise["phase_deg"] / NOISE_DEG - 1) < 0.3, (what, noise)
-    left = result["extended"]
-    above_noise = left["mag_rms_db"] > 2 * NOISE_DB or left["phase_rms_deg"] > 2 * NOISE_DEG
-    if above_noise:
-        assert result["unexplained"] is not None, (what, left)
-        assert "the residual is noise" not in text and "not explained by any effect" in text, (what, text)
-    for finding in result["findings"]:
-        inside = all(lo <= f <= hi for f in frequencies(finding))
-        assert finding["within_band"] == inside, (what, finding)
-        if not inside:
-            assert finding["cause"].startswith("outside the measured band"), (what, finding)
-        assert all(v >= 0 for v in finding["params"].values()), (what, finding)
-        assert not NEGATIVE_NUMBER.search(finding["cause"]), (what, finding["cause"])
-        if finding["effect"] == "resonance_pair":
-            p = finding["params"]
-            two_mass = p["pole_hz"] > 1.02 * p["zero_hz"]
-            assert (finding["physical"] is not None) == two_mass, (what, finding)
-            assert ("two-mass drive with" in finding["cause"]) == two_mass, (what, finding)
+    """Every honesty rule that applies holds (tests/honesty.py)."""
+    rules = honesty.frf_rules(result, text, BAND, NOISE_DB, NOISE_DEG)
+    assert not honesty.broken(rules), (what, honesty.broken(rules), result["findings"])
 
 
-@pytest.mark.parametrize("case", range(28))
+@pytest.mark.parametrize("case", range(36))
 def test_out_of_vocabulary_responses_leave_the_diagnosis_honest(baseline, tmp_path, case):
     rng = np.random.default_rng(5000 + case)
     f, h0 = baseline
-    h, what = drawn(case, rng, f)
+    h, what, _ = drawn(case, rng, f)
     path = tmp_path / "measured.csv"
     write_measured(path, f, h0 * h, rng)
     result = json.loads(run("diagnose", path, "--json").stdout)
@@ -223,3 +214,14 @@ def test_a_drive_with_other_inertia_and_friction_gives_the_combinations_the_data
             assert abs(calibrated[name] / truth[name] - 1) < 0.05, (name, calibrated, truth[name])
     else:
         assert set(combos) == {"acceleration_gain_rad_s2_per_v"}, combos
+
+
+def test_the_embedded_example_beyond_the_vocabulary_is_reported_as_such():
+    """data/beyond_vocabulary_frf.csv (scripts/make_frf_data.py --beyond, the README's example: a
+    notch filter and a half-order lag, 0.15 dB / 1 deg noise): what the vocabulary cannot follow is
+    reported, and the findings are called approximations."""
+    path = ROOT / "data" / "beyond_vocabulary_frf.csv"
+    result, text = json.loads(run("diagnose", path, "--json").stdout), run("diagnose", path).stdout
+    rules = honesty.frf_rules(result, text, BAND, 0.15, 1.0)
+    assert not honesty.broken(rules), honesty.broken(rules)
+    assert result["unexplained"] is not None and "closest approximation, not identified causes" in text

@@ -10,12 +10,11 @@ import subprocess
 
 import pytest
 
+import honesty
 import recordgen
 from conftest import ROOT
 
 GIMBAL = ROOT / "target" / "release" / "gimbal"
-COLUMN = {"late_command": ("open", "u_cmd"), "late_rate_command": ("closed", "rate_cmd"),
-          "late_logged_command": ("closed", "u_cmd")}
 
 
 def diagnose(paths):
@@ -24,37 +23,18 @@ def diagnose(paths):
     return json.loads(out.stdout)
 
 
-def check_fault(result, fault, size):
-    """The fault is found, with its size, in the record it is in, and nothing else is."""
-    found = {r["loop"]: r["data_findings"] for r in result["records"]}
-    if fault in COLUMN:
-        loop, column = COLUMN[fault]
-        assert found[loop] == [{"kind": "misaligned", "signal": column, "samples": size,
-                                "lag_s": pytest.approx(size * (4e-3 if loop == "open" else 1e-3))}], found
-    elif fault == "clipped_current":
-        [clip] = found["open"]
-        assert clip["kind"] == "clipped" and clip["signal"] == "current", found
-        limits = [-clip["limit"], clip["limit"]] if "limit" in clip else clip["limits"]
-        for limit, side in zip(limits, [-size, size]):
-            assert limit is None or limit == pytest.approx(side, rel=1e-9), (clip, size)
-    elif fault == "quantized_encoder":
-        assert found["open"] == [{"kind": "quantized", "signal": "theta_meas", "step": pytest.approx(size, rel=1e-9)}]
-    else:
-        [gap] = found["open"]
-        assert gap["kind"] == "gap" and gap["to_s"] - gap["from_s"] == pytest.approx((size + 1) * 4e-3), gap
-    other = "closed" if fault not in COLUMN or COLUMN[fault][0] == "open" else "open"
-    assert found[other] == [], found
-
-
-@pytest.mark.parametrize("seed", range(18))
+# Cases scripts/bench_honesty.py found: 1005 once credited a backlash of 0.5 urad with a BIC fall
+# that the bus voltage found before it gained on its own in the joint refinement; 1030 called a
+# quantised encoder flat at a turn a clip, its baseline turning elsewhere; 1072 bought a latency of
+# 10 us with the jumps of a quantised encoder's replay.
+@pytest.mark.parametrize("seed", [*range(18), 1005, 1030, 1072])
 def test_a_data_fault_is_found_compensated_and_the_hidden_effect_still_recovered(plant_fmu, controller_fmu,
                                                                                 tmp_path, seed):
     paths, kind, size, fault, fault_size = recordgen.faulty_records(plant_fmu, controller_fmu, seed, tmp_path)
     result = diagnose(paths)
-    check_fault(result, fault, fault_size)
-    named = recordgen.found(result)
-    assert set(named) == {kind}, (fault, kind, size, named)
-    assert abs(named[kind] / size - 1) < recordgen.tolerance(kind), (kind, size, named)
+    rules = honesty.record_rules(result, fault, fault_size, kind, size)
+    assert not honesty.broken(rules), (fault, fault_size, kind, size, honesty.broken(rules), recordgen.found(result),
+                                    [r["data_findings"] for r in result["records"]])
 
 
 @pytest.mark.parametrize("seed", range(0, 20, 4))

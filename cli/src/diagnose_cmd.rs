@@ -262,7 +262,11 @@ pub fn report(d: &FrfDiagnosis) -> String {
         Some(u) => format!(
             "  not explained by any effect: {:.2} dB, {:.1} deg RMS, mostly between {:.3} and {:.1} Hz (worst at {:.2} Hz)\n",
             u.mag_rms_db, u.phase_rms_deg, u.band_hz[0], u.band_hz[1], u.worst_hz
-        ),
+        ) + if d.findings.is_empty() {
+            ""
+        } else {
+            "  with that left, the findings are the vocabulary's closest approximation, not identified causes\n"
+        },
     };
     if let Some(fmu) = &d.extended_fmu {
         out += &format!("  rerun FMU error        {}\n", errors(fmu));

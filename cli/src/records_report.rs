@@ -42,6 +42,9 @@ pub fn report(d: &RecordDiagnosis) -> String {
             ),
         };
     }
+    if !all_explained && !d.findings.is_empty() {
+        out += "  with errors left above the noise, the findings are the vocabulary's closest approximation, not identified causes\n";
+    }
     let gain = |g: &Gain, what: &str| {
         format!(
             "  gain {what}: mean fit {:.1} % -> {:.1} % ({:+.1} points)\n",

@@ -3,8 +3,8 @@
 //! the Bayesian information criterion says the data support it (ΔBIC < −[`BIC_MARGIN`]).
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use rayon::prelude::*;
 use nalgebra::{Complex, DMatrix, DVector, Dyn, Owned};
+use rayon::prelude::*;
 
 use crate::effects::{Effect, Kind, KINDS};
 use crate::frf::Frf;
@@ -75,16 +75,21 @@ impl Noise {
     }
 }
 
-/// 1.4826 × the median absolute value: the standard deviation of Gaussian samples, robust to a
-/// few outliers.
+/// The standard deviation of Gaussian samples from the RMS of their smallest 80 % in magnitude:
+/// robust to a fifth of outliers (the points at a sharp resonance), and with a spread of about 8 %
+/// over 200 points where the median absolute value has 10 %.
 fn robust_deviation(values: impl Iterator<Item = f64>) -> f64 {
     let mut a: Vec<f64> = values.map(f64::abs).collect();
-    if a.is_empty() {
+    a.sort_by(f64::total_cmp);
+    let kept = &a[..(a.len() * 4).div_ceil(5)];
+    if kept.is_empty() {
         return 0.0;
     }
-    a.sort_by(f64::total_cmp);
-    1.4826 * a[a.len() / 2]
+    (kept.iter().map(|v| v * v).sum::<f64>() / kept.len() as f64).sqrt() / TRIMMED_GAUSSIAN_RMS
 }
+
+/// √E[z² | |z| below its 80th percentile] for a standard Gaussian z: the trimmed RMS of unit noise.
+const TRIMMED_GAUSSIAN_RMS: f64 = 0.661_607_583_771_255_5;
 
 /// First and last index of the stretch holding the central 80 % of `energy` (10 % of the total
 /// before it, 10 % after): where an error sits, in frequency or in time.
@@ -195,8 +200,8 @@ impl Residual {
 
     /// The measurement noise, from the roughness of the residual along the frequency list: for
     /// white noise of deviation σ the second difference of neighbouring points has deviation
-    /// √6 σ, while the smooth part (the model's error, an effect) hardly moves it, and the median
-    /// ignores the few points at a sharp resonance. The coherence weights give how the noise
+    /// √6 σ, while the smooth part (the model's error, an effect) hardly moves it, and the
+    /// trimmed RMS ignores the few points at a sharp resonance. The coherence weights give how the noise
     /// varies along the list; the roughness gives its level.
     pub fn noise(&self) -> Noise {
         let weighted: Vec<Complex<f64>> = self
@@ -442,8 +447,12 @@ pub fn refine(residual: &Residual, effects: &[Effect]) -> (Vec<Effect>, f64) {
 }
 
 /// Bayesian information criterion of a Gaussian fit with `k` parameters.
+/// The Bayesian information criterion of a fit leaving `sse` over `n` residuals with `k`
+/// parameters; no fit is credited below the [`NOISE_FLOOR`], so that on noise-free data an
+/// effect cannot be bought by rounding.
 fn bic(sse: f64, n: usize, k: usize) -> f64 {
-    n as f64 * (sse / n as f64).ln() + k as f64 * (n as f64).ln()
+    let mean_square = (sse / n as f64).max(NOISE_FLOOR * NOISE_FLOOR);
+    n as f64 * mean_square.ln() + k as f64 * (n as f64).ln()
 }
 
 /// One step of the search: what was tried and what was kept.
@@ -522,7 +531,7 @@ pub fn search(residual: &Residual) -> Vec<Finding> {
     );
     let mut orders = Vec::new();
     for (i, &a) in kinds.iter().enumerate() {
-        for &b in &kinds[i..] {
+        for &b in kinds[i..].iter().filter(|&&b| a.combines_with(b)) {
             orders.push([a, b]);
             if a != b {
                 orders.push([b, a]);
@@ -545,6 +554,7 @@ pub fn search(residual: &Residual) -> Vec<Finding> {
         let more = best_of(
             kinds
                 .par_iter()
+                .filter(|&&k| best.effects.iter().all(|e| e.kind.combines_with(k)))
                 .map(|&k| fit_set(residual, &best.effects, &[k]))
                 .collect(),
         );
@@ -709,6 +719,35 @@ mod tests {
             (found[0].effect.params[1] / 0.1 - 1.0).abs() < 0.1,
             "{found:?}"
         );
+    }
+
+    #[test]
+    fn noise_free_data_gets_one_finding_per_effect() {
+        // Exact data: below the noise floor no effect is credited, and a drive has one rigid body.
+        for (truth, model_pole) in [
+            (
+                Effect {
+                    kind: Kind::MechanicalPole,
+                    params: vec![0.09, 5.5, 1.0],
+                },
+                Some(1.0),
+            ),
+            (
+                Effect {
+                    kind: Kind::ComplexPole,
+                    params: vec![30.0, 0.1],
+                },
+                None,
+            ),
+        ] {
+            let (data, model) = measured(std::slice::from_ref(&truth), 0.0);
+            let found = search(&Residual::new(&data, &model).with_model_pole(model_pole));
+            assert_eq!(found.len(), 1, "{found:?}");
+            assert_eq!(found[0].effect.kind, truth.kind, "{found:?}");
+            for (got, want) in found[0].effect.params.iter().zip(&truth.params) {
+                assert!((got / want - 1.0).abs() < 1e-3, "{found:?}");
+            }
+        }
     }
 
     #[test]

@@ -80,6 +80,13 @@ impl Kind {
     pub fn n_params(self) -> usize {
         self.param_names().len()
     }
+
+    /// Whether an explanation may hold both: a drive has one rigid body (one mechanical pole,
+    /// whose DC gain already is a gain), and two gains or two delays are one.
+    pub fn combines_with(self, other: Kind) -> bool {
+        let scales = |k: Kind| matches!(k, Kind::Gain | Kind::MechanicalPole);
+        !(scales(self) && scales(other) || self == other && self == Kind::TimeDelay)
+    }
 }
 
 /// One effect with its physical parameters (Hz, damping ratios, seconds, factor).

@@ -23,6 +23,26 @@ pub struct Axis {
     /// Points of the coarse scan of the axis before the golden-section search: more for an
     /// effect whose cost has a narrow basin among other dips.
     pub points: usize,
+    /// Whether the coordinate is the square root of the effect's size (a scan fine near
+    /// "none"): a move is then judged on the size itself.
+    pub square_root: bool,
+}
+
+impl Axis {
+    /// The size coordinate `x` stands for: itself, or its square on a square-root axis.
+    fn size(&self, x: f64) -> f64 {
+        if self.square_root {
+            x * x
+        } else {
+            x
+        }
+    }
+
+    /// Whether `x` is at least `share` of the axis's range of sizes away from the start.
+    pub fn moved(&self, x: f64, share: f64) -> bool {
+        (self.size(x) - self.size(self.start)).abs()
+            >= share * (self.size(self.hi) - self.size(self.lo)).abs()
+    }
 }
 
 /// Assignments `(name, value)` applied on top of the baseline.
@@ -63,8 +83,9 @@ pub struct Settings {
     /// Leading candidates of a round that are refined jointly with the kept effects.
     pub joint: usize,
     /// A finding must move at least one coordinate from its start by this fraction of the
-    /// axis: where stick-slip makes the cost jump, a change too small to mean anything
-    /// physically can still buy a large fall of the cost.
+    /// axis ([`Axis::moved`]; of the range of sizes on a square-root axis): where stick-slip or
+    /// a quantised encoder makes the cost jump, a change too small to mean anything physically
+    /// can still buy a large fall of the cost.
     pub min_shift: f64,
 }
 
@@ -250,13 +271,21 @@ pub fn search(
         match best {
             Some((mut tentative, c)) => {
                 let k = tentative.len() - 1;
+                // The joint refinement may have moved the kept effects to a better point that
+                // they reach without the candidate too: that fall is theirs, not its.
+                let alone = cost(&findings_assignments(&tentative[..k]))?;
+                if alone < current {
+                    findings = tentative[..k].to_vec();
+                    current = alone;
+                }
                 let candidate = &candidates[tentative[k].candidate];
                 let delta = bic(c) + candidate.axes.len() as f64 * n.ln() - bic(current);
-                let moved =
-                    !candidate.start_is_baseline
-                        || candidate.axes.iter().zip(&tentative[k].x).any(|(a, x)| {
-                            (x - a.start).abs() >= settings.min_shift * (a.hi - a.lo)
-                        });
+                let moved = !candidate.start_is_baseline
+                    || candidate
+                        .axes
+                        .iter()
+                        .zip(&tentative[k].x)
+                        .any(|(a, x)| a.moved(*x, settings.min_shift));
                 if delta < -settings.bic_margin
                     && excess(c) < (1.0 - settings.min_improvement) * excess(current)
                     && moved
@@ -420,6 +449,7 @@ mod tests {
                     hi: 3.0,
                     start: 1.0,
                     points: 7,
+                    square_root: false,
                 }],
                 assign: Box::new(|x| vec![("a".into(), x[0])]),
                 start_is_baseline: true,
@@ -431,6 +461,7 @@ mod tests {
                     hi: 2.0,
                     start: 0.0,
                     points: 7,
+                    square_root: false,
                 }],
                 assign: Box::new(|x| vec![("b".into(), x[0])]),
                 start_is_baseline: true,

@@ -206,7 +206,6 @@ pub fn diagnose_frf(
     let model_pole = (rate && base.inductance == 0.0).then(|| base.mechanical_pole_hz());
     let residual = Residual::new(&measured, &model).with_model_pole(model_pole);
     let baseline = residual.errors();
-    let noise = residual.noise();
     let band = (
         measured.freq_hz[0],
         *measured.freq_hz.last().expect("a response has points"),
@@ -258,6 +257,9 @@ pub fn diagnose_frf(
         .collect();
     let left = Residual::new(&measured, &extended_model);
     let after = left.errors();
+    // The roughness of what the extension leaves: the fitted effects take the smooth part (a
+    // washout's curvature would otherwise pass for noise), and cannot take the rough one.
+    let noise = left.noise();
     let unexplained = (!left.is_noise(&noise)).then(|| after.into());
     let extended_fmu = match rerun {
         Some(dir) => {

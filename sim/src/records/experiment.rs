@@ -161,10 +161,13 @@ impl Experiment {
     }
 
     /// Leave out of the fit every sensor signal's samples flat at a limit the baseline model's
-    /// replay `baseline` crosses (a clipping sensor), and report them.
+    /// replay `baseline` crosses (a clipping sensor; rates, currents and a logged command, not
+    /// angles), and report them.
     pub fn exclude_clipping(&mut self, baseline: &[Vec<f64>]) {
         for (i, name) in self.signals.iter().enumerate() {
-            if !SENSORS.contains(name) {
+            // An encoder counts on and never clips: an angle flat at its extreme is the load
+            // stopped at a turn, and a baseline that turns elsewhere would call it a clip.
+            if !SENSORS.contains(name) || ANGLES.contains(name) {
                 continue;
             }
             let y = self.record.column(name).expect("a listed signal");

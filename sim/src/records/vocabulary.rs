@@ -84,6 +84,7 @@ fn root_axis(max: f64) -> Axis {
         hi: max.sqrt(),
         start: 0.0,
         points: FINE_SCAN,
+        square_root: true,
     }
 }
 
@@ -93,6 +94,7 @@ fn log_axis(lo: f64, hi: f64, start: f64) -> Axis {
         hi: hi.ln(),
         start: start.ln(),
         points: COARSE_SCAN,
+        square_root: false,
     }
 }
 
@@ -116,6 +118,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str
                     hi: BIAS_RANGE,
                     start: 0.0,
                     points,
+                    square_root: false,
                 },
                 Box::new(move |x| baseline + x),
             )
@@ -126,6 +129,7 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str
                     hi: FACTOR_RANGE.ln(),
                     start: 0.0,
                     points,
+                    square_root: false,
                 },
                 Box::new(move |x| baseline * x.exp()),
             )
