@@ -26,7 +26,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 import honesty  # noqa: E402
 import recordgen  # noqa: E402
-from test_frf_diagnosis import BAND, NOISE_DB, NOISE_DEG, read_frf, write_measured  # noqa: E402
+from test_frf_diagnosis import BAND, NOISE_DB, NOISE_DEG, baseline_response, write_measured  # noqa: E402
 from test_frf_honesty import drawn  # noqa: E402
 
 GIMBAL = ROOT / "target" / "release" / "gimbal"
@@ -41,11 +41,7 @@ def diagnose(*paths, json_out=True):
 def frf_cases(n, directory):
     """Yields (class, rules, whether a rest was reported unexplained, description) for n drawn
     out-of-vocabulary responses."""
-    base = directory / "baseline.csv"
-    subprocess.run([str(GIMBAL), "frf", "--from-hz", str(BAND[0]), "--to-hz", str(BAND[1]), "--points",
-                    str(BAND[2]), "-o", str(base)], check=True, capture_output=True)
-    f, mag, phase = read_frf(base)
-    h0 = 10 ** (mag / 20) * np.exp(1j * np.radians(phase))
+    f, h0 = baseline_response(directory / "baseline.csv")
     path = directory / "measured.csv"
     for case in range(n):
         rng = np.random.default_rng(50_000 + case)

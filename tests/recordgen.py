@@ -183,10 +183,9 @@ def draw_measurement(seed):
                   "extension.zero_rhp": kind == "rhp_zero"}, size
 
 
-def blind_records(plant_fmu, controller_fmu, seed, directory, drawn=None):
-    """Write case `seed`'s two records into `directory`; returns (paths, class, size). The files
-    hold data only. `drawn` is (class, truth, size) when not the first suite's `draw`."""
-    kind, truth, size = drawn or draw(plant_fmu, seed)
+def blind_experiment(plant_fmu, controller_fmu, truth):
+    """The blind suites' experiment on the gimbal `truth`, without noise: (open-loop record,
+    closed-loop record), each with the angle, the measured rate and the current."""
     # The ramp reaches 1.3 V, 4.8 A commanded, past the breakaway of three times the static
     # friction, so every drawn static friction shows; the last step asks for 86 V, past three
     # times the bus voltage, so every drawn bus voltage shows.
@@ -199,6 +198,14 @@ def blind_records(plant_fmu, controller_fmu, seed, directory, drawn=None):
     cl = closed_loop(plant_fmu, controller_fmu, [0.0, 0.1, 0.1, 1.5, 1.5, 2.5, 2.5, 3.5],
                      [0.0, 0.0, 1.0, 1.0, 0.3, 0.3, 0.6, 0.6], 3.5, truth=truth, controller=BLIND_CONTROLLER,
                      outputs=("theta_meas", "omega_meas", "current"))
+    return ol, cl
+
+
+def blind_records(plant_fmu, controller_fmu, seed, directory, drawn=None):
+    """Write case `seed`'s two records into `directory`; returns (paths, class, size). The files
+    hold data only. `drawn` is (class, truth, size) when not the first suite's `draw`."""
+    kind, truth, size = drawn or draw(plant_fmu, seed)
+    ol, cl = blind_experiment(plant_fmu, controller_fmu, truth)
     paths = [f"{directory}/case{seed}_open.csv", f"{directory}/case{seed}_closed.csv"]
     write(paths[0], with_noise(ol, 2 * seed), "blind case, open loop")
     write(paths[1], with_noise(cl, 2 * seed + 1), "blind case, closed loop")
@@ -258,12 +265,7 @@ def faulty_records(plant_fmu, controller_fmu, seed, directory):
     if fault == "quantized_encoder":
         counts = int(rng.choice([4096, 16384, 65536]))
         truth = {**truth, "encoder.counts_per_rev": counts}
-    ol = open_loop(plant_fmu, [0.0, 1.3, 3.9, 5.2, 5.2, 6.7, 6.7, 7.7, 7.7, 8.7],
-                   [0.0, 1.3, -1.3, 0.0, 1.2, 1.2, -4.6, -4.6, 0.0, 0.0], 8.7, truth=truth,
-                   outputs=("theta_meas", "omega_meas", "current"))
-    cl = closed_loop(plant_fmu, controller_fmu, [0.0, 0.1, 0.1, 1.5, 1.5, 2.5, 2.5, 3.5],
-                     [0.0, 0.0, 1.0, 1.0, 0.3, 0.3, 0.6, 0.6], 3.5, truth=truth, controller=BLIND_CONTROLLER,
-                     outputs=("theta_meas", "omega_meas", "current"))
+    ol, cl = blind_experiment(plant_fmu, controller_fmu, truth)
     ol, cl = with_noise(ol, 2 * seed), with_noise(cl, 2 * seed + 1)
     if fault == "late_command":
         fault_size = int(rng.integers(1, 6))

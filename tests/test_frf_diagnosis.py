@@ -29,12 +29,16 @@ def run(*args, ok=True):
     return out
 
 
-@pytest.fixture(scope="module")
-def baseline(tmp_path_factory):
-    path = tmp_path_factory.mktemp("frf") / "baseline.csv"
+def baseline_response(path):
+    """The plant model's response over BAND, written to `path`: (frequencies, complex response)."""
     run("frf", "--from-hz", BAND[0], "--to-hz", BAND[1], "--points", BAND[2], "-o", path)
     f, mag, phase = read_frf(path)
     return f, 10 ** (mag / 20) * np.exp(1j * np.radians(phase))
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    return baseline_response(tmp_path_factory.mktemp("frf") / "baseline.csv")
 
 
 def factor(effect, params, f):
@@ -107,17 +111,22 @@ def check_recovered(finding, effect, params):
         assert abs(got / value - 1) < tolerance(name), (name, got, value)
 
 
-@pytest.mark.parametrize("case", range(30))
-def test_blind_single_effect(baseline, tmp_path, case):
-    rng = np.random.default_rng(1000 + case)
-    effect = ["resonance_pair", "complex_pole", "real_pole", "time_delay", "gain"][case % 5]
+def diagnosed_draw(baseline, directory, effect, rng):
+    """One `effect` drawn with `rng`, hidden in the baseline with noise and diagnosed blind:
+    (its true parameters, the diagnosis)."""
     params = draw(effect, rng)
     if effect == "gain":
         params = [float(np.exp(params[0]))]
     f, h0 = baseline
-    path = tmp_path / "measured.csv"
+    path = directory / "measured.csv"
     write_measured(path, f, h0 * factor(effect, params, f), rng)
-    result = json.loads(run("diagnose", path, "--json").stdout)
+    return params, json.loads(run("diagnose", path, "--json").stdout)
+
+
+@pytest.mark.parametrize("case", range(30))
+def test_blind_single_effect(baseline, tmp_path, case):
+    effect = ["resonance_pair", "complex_pole", "real_pole", "time_delay", "gain"][case % 5]
+    params, result = diagnosed_draw(baseline, tmp_path, effect, np.random.default_rng(1000 + case))
     assert len(result["findings"]) == 1, (effect, params, result["findings"])
     check_recovered(result["findings"][0], effect, params)
     assert result["extended"]["mag_rms_db"] < 1.5 * NOISE_DB
@@ -126,13 +135,8 @@ def test_blind_single_effect(baseline, tmp_path, case):
 @pytest.mark.parametrize("case", range(15))
 def test_blind_zeros_and_high_pass(baseline, tmp_path, case):
     """The vocabulary's zeros and high-pass (issue 10 §2), drawn within the band, blind."""
-    rng = np.random.default_rng(1500 + case)
     effect = ["real_zero", "rhp_zero", "high_pass"][case % 3]
-    params = draw(effect, rng)
-    f, h0 = baseline
-    path = tmp_path / "measured.csv"
-    write_measured(path, f, h0 * factor(effect, params, f), rng)
-    result = json.loads(run("diagnose", path, "--json").stdout)
+    params, result = diagnosed_draw(baseline, tmp_path, effect, np.random.default_rng(1500 + case))
     assert len(result["findings"]) == 1, (effect, params, result["findings"])
     check_recovered(result["findings"][0], effect, params)
     assert result["unexplained"] is None and result["findings"][0]["within_band"]

@@ -13,7 +13,8 @@ import pytest
 
 import honesty
 from conftest import ROOT
-from test_frf_diagnosis import BAND, NOISE_DB, NOISE_DEG, read_frf, run, write_measured
+from test_frf_diagnosis import (BAND, NOISE_DB, NOISE_DEG, baseline_response, check_recovered, diagnosed_draw, run,
+                                write_measured)
 
 OUT_OF_VOCABULARY = ["half_order_lag", "mode_beyond_band", "notch", "lead_zero", "rhp_zero", "washout",
                      "eddy_current", "echo"]
@@ -21,10 +22,7 @@ OUT_OF_VOCABULARY = ["half_order_lag", "mode_beyond_band", "notch", "lead_zero",
 
 @pytest.fixture(scope="module")
 def baseline(tmp_path_factory):
-    path = tmp_path_factory.mktemp("honesty") / "baseline.csv"
-    run("frf", "--from-hz", BAND[0], "--to-hz", BAND[1], "--points", BAND[2], "-o", path)
-    f, mag, phase = read_frf(path)
-    return f, 10 ** (mag / 20) * np.exp(1j * np.radians(phase))
+    return baseline_response(tmp_path_factory.mktemp("honesty") / "baseline.csv")
 
 
 def factor(kind, rng, f):
@@ -123,20 +121,11 @@ def test_a_notch_gets_no_two_mass_reading(baseline, tmp_path):
 
 @pytest.mark.parametrize("case", range(5))
 def test_in_vocabulary_cases_keep_their_results_and_leave_noise(baseline, tmp_path, case):
-    from test_frf_diagnosis import check_recovered, draw, factor as known
-
-    rng = np.random.default_rng(1000 + case)
     effect = ["resonance_pair", "complex_pole", "real_pole", "time_delay", "gain"][case]
-    params = draw(effect, rng)
-    if effect == "gain":
-        params = [float(np.exp(params[0]))]
-    f, h0 = baseline
-    path = tmp_path / "measured.csv"
-    write_measured(path, f, h0 * known(effect, params, f), rng)
-    result = json.loads(run("diagnose", path, "--json").stdout)
+    params, result = diagnosed_draw(baseline, tmp_path, effect, np.random.default_rng(1000 + case))
     check_recovered(result["findings"][0], effect, params)
     assert result["unexplained"] is None and result["findings"][0]["within_band"]
-    check_honest(result, run("diagnose", path).stdout, effect)
+    check_honest(result, run("diagnose", tmp_path / "measured.csv").stdout, effect)
 
 
 def test_the_embedded_measurement_is_explained_to_its_noise():

@@ -787,6 +787,16 @@ fn mode_output_row(p: &DriveParams) -> Row {
 }
 
 /// The encoder rate after the extension's mode and lag: what its high-pass and zero act on.
+/// Makes `state` follow the output `input` through a first-order lag with its corner at
+/// `corner_hz` (Hz): x' = ω (input·x − x).
+fn first_order_follower(a: &mut StateMatrix, state: usize, corner_hz: f64, input: &Row) {
+    let w = std::f64::consts::TAU * corner_hz;
+    for j in 0..N_STATES {
+        a[(state, j)] = w * input[j];
+    }
+    a[(state, state)] -= w;
+}
+
 fn filtered_rate_row(p: &DriveParams) -> Row {
     if p.extension.lag_enabled {
         let mut row = Row::zeros();
@@ -915,21 +925,11 @@ fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow
         a[(EM2, Z2)] = 1.0;
     }
     if x.lag_enabled {
-        let wl = std::f64::consts::TAU * x.lag_freq;
-        let input = mode_output_row(p);
-        for j in 0..N_STATES {
-            a[(EL, j)] = wl * input[j];
-        }
-        a[(EL, EL)] -= wl;
+        first_order_follower(&mut a, EL, x.lag_freq, &mode_output_row(p));
     }
     if x.highpass_enabled {
-        // x_h' = ωh (y − x_h); the high-passed rate is y − x_h.
-        let wh = std::f64::consts::TAU * x.highpass_freq;
-        let input = filtered_rate_row(p);
-        for j in 0..N_STATES {
-            a[(EH, j)] = wh * input[j];
-        }
-        a[(EH, EH)] -= wh;
+        // The high-passed rate is y − x_h.
+        first_order_follower(&mut a, EH, x.highpass_freq, &filtered_rate_row(p));
     }
     let sliding = ModeDynamics { a, b };
     let mut stuck = sliding;
