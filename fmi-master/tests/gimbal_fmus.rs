@@ -108,3 +108,106 @@ fn plant_states_saved_serialized_and_restored_rerun_bit_identically() {
     other.restore_state(&restored).unwrap();
     assert_eq!(first, run(&mut other, 800));
 }
+
+/// The states a synchronous co-simulation slave can be in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum State {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    Error,
+}
+
+/// A fresh instance of `fmu` in `state`.
+fn brought_to(fmu: &Fmu, state: State) -> fmi_master::Instance<'_> {
+    let mut inst = fmu.instantiate("every call").unwrap();
+    if state == State::Instantiated {
+        return inst;
+    }
+    inst.setup_experiment(0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    if state == State::InitializationMode {
+        return inst;
+    }
+    inst.exit_initialization_mode().unwrap();
+    inst.do_step(0.0, 1e-3).unwrap();
+    match state {
+        State::Terminated => inst.terminate().unwrap(),
+        State::Error => assert!(inst.do_step(1e-3, -1.0).is_err()),
+        _ => {}
+    }
+    inst
+}
+
+/// FMI 2.0 section 4.2.4: reads from initialisation on; parameters (all fixed in these FMUs)
+/// set until initialisation ends, inputs until terminated, nothing in Terminated or Error.
+fn legal(state: State, set: bool, causality: Causality) -> bool {
+    match (set, state) {
+        (false, s) => s != State::Instantiated,
+        (true, State::Instantiated | State::InitializationMode) => {
+            matches!(causality, Causality::Parameter | Causality::Input)
+        }
+        (true, State::StepComplete) => causality == Causality::Input,
+        (true, _) => false,
+    }
+}
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
+fn every_get_and_set_of_both_fmus_in_every_state_is_ok_or_refused_never_fatal() {
+    use State::*;
+    for name in ["GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"] {
+        let fmu = fmu(name);
+        let start = brought_to(&fmu, InitializationMode);
+        let values: Vec<Value> = fmu
+            .description()
+            .variables
+            .iter()
+            .map(|v| start.get_value(v).unwrap())
+            .collect();
+        drop(start);
+        for state in [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            Terminated,
+            Error,
+        ] {
+            for set in [false, true] {
+                let mut inst = brought_to(&fmu, state);
+                for (v, value) in fmu.description().variables.iter().zip(&values) {
+                    let result = if set {
+                        inst.set_value(v, *value)
+                    } else {
+                        inst.get_value(v).map(|_| ())
+                    };
+                    let what = format!(
+                        "{name}: {} {} in {state:?}",
+                        ["get", "set"][set as usize],
+                        v.name
+                    );
+                    match result {
+                        Ok(()) => assert!(legal(state, set, v.causality), "{what} was accepted"),
+                        Err(fmi_master::Error::Call {
+                            status, message, ..
+                        }) => {
+                            assert!(
+                                !legal(state, set, v.causality),
+                                "{what} refused: {message:?}"
+                            );
+                            assert_eq!(status, fmi_master::Status::Error, "{what}");
+                            let message = message.unwrap_or_default();
+                            assert!(
+                                message.contains(&v.name) || message.contains("illegal call"),
+                                "{what}: refused without naming it: {message}"
+                            );
+                            inst = brought_to(&fmu, state);
+                        }
+                        Err(e) => panic!("{what}: {e}"),
+                    }
+                }
+            }
+        }
+    }
+}

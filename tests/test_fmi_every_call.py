@@ -1,0 +1,113 @@
+"""Every get and set of every variable of both FMUs, in every state a synchronous co-simulation
+slave can be in, as an industrial master makes them (libcosim's observer reads every variable,
+Ecos sets every start value): the FMI 2.0 tables decide which calls are legal (section 4.2.4);
+a legal call returns fmi2OK, an illegal one fmi2Error with a message naming the call or the
+variable, and none returns fmi2Fatal."""
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error
+
+from conftest import Master
+
+STATES = ["instantiated", "initialization_mode", "step_complete", "terminated", "error"]
+FMI2_OK = 0
+
+
+def brought_to(md, unzip_dir, state):
+    """A fresh instance in `state`."""
+    m = Master(md, unzip_dir, f"every-call-{state}")
+    m.instantiate()
+    if state == "instantiated":
+        return m
+    m.slave.setupExperiment(startTime=0.0)
+    m.slave.enterInitializationMode()
+    if state == "initialization_mode":
+        return m
+    m.slave.exitInitializationMode()
+    m.step(1e-3)
+    if state == "terminated":
+        m.slave.terminate()
+    elif state == "error":
+        with pytest.raises(FMICallException):
+            m.slave.getReal([len(md.modelVariables) + 1000])
+    return m
+
+
+def status_of(call):
+    try:
+        call()
+    except FMICallException as e:
+        return e.status
+    return FMI2_OK
+
+
+def getter(m, var):
+    vr = [var.valueReference]
+    return {"Real": lambda: m.slave.getReal(vr), "Integer": lambda: m.slave.getInteger(vr),
+            "Enumeration": lambda: m.slave.getInteger(vr), "Boolean": lambda: m.slave.getBoolean(vr)}[var.type]
+
+
+def setter(m, var):
+    """Sets the variable to its start value (0 or false when it has none)."""
+    vr, start = [var.valueReference], var.start
+    if var.type == "Real":
+        return lambda: m.slave.setReal(vr, [float(start) if start is not None else 0.0])
+    if var.type in ("Integer", "Enumeration"):
+        return lambda: m.slave.setInteger(vr, [int(start) if start is not None else 1])
+    return lambda: m.slave.setBoolean(vr, [start in ("true", "1", True)])
+
+
+def get_allowed(state):
+    return state != "instantiated"
+
+
+def set_allowed(state, var):
+    if state in ("instantiated", "initialization_mode"):
+        return var.causality in ("parameter", "input") and var.variability != "constant"
+    if state == "step_complete":
+        return var.causality == "input" or (var.causality == "parameter" and var.variability == "tunable")
+    return False
+
+
+@pytest.fixture(scope="module", params=["plant", "controller"])
+def fmu(request, plant_fmu, controller_fmu, tmp_path_factory):
+    path = plant_fmu if request.param == "plant" else controller_fmu
+    md = read_model_description(path)
+    return md, extract(path, unzipdir=str(tmp_path_factory.mktemp(request.param)))
+
+
+@pytest.mark.parametrize("state", STATES)
+@pytest.mark.parametrize("operation", ["get", "set"])
+def test_every_variable_in_every_state(fmu, state, operation):
+    md, unzip_dir = fmu
+    m = brought_to(md, unzip_dir, state)
+    wrong = []
+    try:
+        for var in md.modelVariables:
+            allowed = get_allowed(state) if operation == "get" else set_allowed(state, var)
+            call = getter(m, var) if operation == "get" else setter(m, var)
+            status = status_of(call)
+            message = m.last_error()
+            if status != (FMI2_OK if allowed else fmi2Error):
+                wrong.append(f"{operation} {var.name} ({var.type}, {var.causality}) in {state}: status {status}, "
+                             f"expected {'OK' if allowed else 'a refusal'}; last message {message!r}")
+            elif not allowed and var.name not in message and "illegal call" not in message:
+                wrong.append(f"{operation} {var.name} in {state} refused without naming it: {message!r}")
+            if status != FMI2_OK:
+                m.free()
+                m = brought_to(md, unzip_dir, state)
+    finally:
+        m.free()
+    assert not wrong, "\n".join(wrong)
+
+
+def test_the_states_are_the_ones_named(fmu):
+    """Guards the test above: a step is refused outside StepComplete and allowed in it."""
+    md, unzip_dir = fmu
+    for state in STATES:
+        m = brought_to(md, unzip_dir, state)
+        status = status_of(lambda: m.slave.doStep(m.time, 1e-3))
+        m.free()
+        assert (status == FMI2_OK) == (state == "step_complete"), (state, status)
