@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{47fc9373-0456-530e-b845-90b2cf204cb2}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{2e6b63fc-3cb0-50f0-9070-f59319b7a956}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -46,28 +46,6 @@
       <DisplayUnit name="oz.in.s/rad" factor="141.61193266123496"/>
     </Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="Law">
-      <Enumeration>
-        <Item name="classical" value="1" description="PI, lead and low-pass filterset on the rate error (thesis 3.3)"/>
-        <Item name="pole_placement" value="2" description="observer-based state feedback, gains by pole placement (thesis 3.4)"/>
-        <Item name="lqr" value="3" description="observer-based state feedback, gains by LQR (thesis 3.4)"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="Filterset">
-      <Enumeration>
-        <Item name="gimbal" value="1" description="Table 3.1 &apos;gimbal&apos; set with K = 5"/>
-        <Item name="model" value="2" description="Table 3.1 &apos;model&apos; set with K = 9"/>
-        <Item name="custom" value="3" description="the classical.* parameters"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="DesignModel">
-      <Enumeration>
-        <Item name="plant" value="1" description="the plant FMU&apos;s own linearisation at its default parameters"/>
-        <Item name="thesis_linear" value="2" description="the thesis&apos;s published 3-state rate-loop model"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: illegal calls, bad arguments, invalid parameters, refused states"/>
     <Category name="logStatusWarning" description="Warnings"/>
@@ -91,8 +69,8 @@
     <ScalarVariable name="saturated" valueReference="4" description="True while the last sample hit the output limit" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="law" valueReference="5" description="Control law" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="Law" start="1"/>
+    <ScalarVariable name="law" valueReference="5" description="Control law: 1 = classical, 2 = pole_placement, 3 = lqr" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="sample_time" valueReference="6" description="DSP sample period (s)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" displayUnit="ms" min="0.0" start="0.001"/>
@@ -103,8 +81,8 @@
     <ScalarVariable name="classical.rate_to_volts" valueReference="8" description="Rate-to-volts scaling, 1.5 V per 2.5 rad/s (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V.s/rad" min="0.0" start="0.6"/>
     </ScalarVariable>
-    <ScalarVariable name="classical.filterset" valueReference="9" description="Filterset of the classical law" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="Filterset" start="1"/>
+    <ScalarVariable name="classical.filterset" valueReference="9" description="Filterset of the classical law: 1 = gimbal, 2 = model, 3 = custom" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="classical.loop_gain" valueReference="10" description="Rate-loop gain K of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="5.0"/>
@@ -133,8 +111,8 @@
     <ScalarVariable name="classical.lowpass_damping" valueReference="18" description="Damping ratio of 2nd-order low-passes of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.7071067811865476"/>
     </ScalarVariable>
-    <ScalarVariable name="design.model" valueReference="19" description="Design model of the state-feedback laws" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="DesignModel" start="1"/>
+    <ScalarVariable name="design.model" valueReference="19" description="Design model of the state-feedback laws: 1 = plant, 2 = thesis_linear" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="design.plant.amp.gain" valueReference="20" description="Servo amplifier gain of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="18.666666666666668"/>

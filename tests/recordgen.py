@@ -38,7 +38,7 @@ class Instance:
         v = self.vars[name]
         if v.type == "Boolean":
             self.slave.setBoolean([v.valueReference], [bool(value)])
-        elif v.type in ("Integer", "Enumeration"):
+        elif v.type == "Integer":
             self.slave.setInteger([v.valueReference], [int(value)])
         else:
             self.slave.setReal([v.valueReference], [float(value)])

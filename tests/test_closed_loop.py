@@ -32,8 +32,10 @@ def test_controller_fmu_validates_and_exports_only_fmi2(controller):
     assert validate_fmu(str(CONTROLLER_FMU)) == []
     md, _ = controller
     law = next(v for v in md.modelVariables if v.name == "law")
-    assert law.type == "Enumeration" and law.declaredType.name == "Law"
-    assert [i.name for i in law.declaredType.items] == ["classical", "pole_placement", "lqr"]
+    # An Integer, not an Enumeration: libcosim and Ecos ignore Enumerations (issue 11).
+    assert law.type == "Integer" and (law.min, law.max) == ("1", "3"), (law.type, law.min, law.max)
+    assert law.description.endswith(": 1 = classical, 2 = pole_placement, 3 = lqr"), law.description
+    assert not any(v.type == "Enumeration" for v in md.modelVariables)
 
 
 def test_bad_controller_parameters_are_named(controller):
@@ -59,9 +61,10 @@ def test_bad_controller_parameters_are_named(controller):
     m.free()
 
 
-def fmpy_loop(plant_md, plant_dir, controller, law, plant_start=None, controller_start=None):
+def fmpy_loop(plant_md, plant_dir, controller, law, plant_start=None, controller_start=None, jacobi=False):
     """Gauss-Seidel, as gimbal simulate does: controller steps first, the plant then applies
-    the command computed at the sample instant."""
+    the command computed at the sample instant. With `jacobi`, as libcosim, Ecos and fmpy's SSP
+    master do: both read each other's outputs at the communication point, then both step."""
     md, d = controller
     plant = Master(plant_md, plant_dir, "plant").initialize(plant_start or {})
     ctl = Master(md, d, "controller")
@@ -75,10 +78,13 @@ def fmpy_loop(plant_md, plant_dir, controller, law, plant_start=None, controller
     omega = [plant.get("omega")]
     for k in range(int(round(DURATION / H))):
         ctl.set("rate_cmd", STEP)
+        if jacobi:
+            plant.set("u_cmd", ctl.get("u_cmd"))
         ctl.set("omega_meas", plant.get("omega_meas"))
         ctl.set("theta", plant.get("theta"))
         ctl.step(H)
-        plant.set("u_cmd", ctl.get("u_cmd"))
+        if not jacobi:
+            plant.set("u_cmd", ctl.get("u_cmd"))
         plant.step(H)
         omega.append(plant.get("omega"))
     plant.free()
@@ -98,7 +104,7 @@ def rust_master(law, tmp_path, *extra):
 
 def ssp_run(law, tmp_path):
     ssp = tmp_path / f"{law}.ssp"
-    subprocess.run([str(GIMBAL), "ssp", "--law", law, "-o", str(ssp)], check=True, cwd=ROOT,
+    subprocess.run([str(GIMBAL), "ssp", "--law", law, "--system-inputs", "-o", str(ssp)], check=True, cwd=ROOT,
                    capture_output=True)
     params = read_ssv(str(ssp), resource="resources/parameters.ssv")
     result = simulate_ssp(str(ssp), stop_time=DURATION, step_size=H, parameter_set=params,

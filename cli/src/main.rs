@@ -58,12 +58,17 @@ struct SspArgs {
     /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
     #[arg(long, default_value = "build/fmus")]
     fmu_dir: std::path::PathBuf,
-    /// Control law for resources/parameters.ssv.
+    /// Control law bound in the package.
     #[arg(long, value_enum, default_value = "classical")]
     law: Law,
     /// Filterset of the classical law.
     #[arg(long, value_enum, default_value = "gimbal")]
     filterset: Filterset,
+    /// Give the system its own connectors (rate_cmd in; omega, omega_meas, u_cmd out), for
+    /// masters that drive inputs only through them, like fmpy's simulate_ssp. libcosim and Ecos
+    /// load only the package without them.
+    #[arg(long)]
+    system_inputs: bool,
 }
 
 /// Pretty JSON of a result, or its error's message.
@@ -99,7 +104,7 @@ fn run(cli: Cli) -> Result<String, String> {
                     gimbal_sim::ssp::Value::Integer(args.filterset.code()),
                 ),
             ];
-            gimbal_sim::ssp::write_ssp(&args.output, &args.fmu_dir, &params)?;
+            gimbal_sim::ssp::write_ssp(&args.output, &args.fmu_dir, &params, args.system_inputs)?;
             Ok(format!("wrote {}", args.output.display()))
         }
         Command::Simulate(args) => simulate_cmd::run(&args),

@@ -155,7 +155,7 @@ static VARIABLES: [V; 71] = [
         "True while the last sample hit the output limit",
         |m| m.ctl.saturated(),
     ),
-    V::enumeration("law", Parameter, "Control law", "Law", LAWS, |m| {
+    V::choice("law", Parameter, "Control law", LAWS, |m| {
         m.ctl.params().law as i32
     })
     .set_integer(|m, v| m.ctl.params_mut().law = Law::from_i32(v).expect("range checked")),
@@ -183,11 +183,10 @@ static VARIABLES: [V; 71] = [
     .unit("V.s/rad", None)
     .min(0.0)
     .set_real(|m, v| m.ctl.params_mut().rate_to_volts = v),
-    V::enumeration(
+    V::choice(
         "classical.filterset",
         Parameter,
         "Filterset of the classical law",
-        "Filterset",
         FILTERSETS,
         |m| m.ctl.params().filterset as i32,
     )
@@ -255,11 +254,10 @@ static VARIABLES: [V; 71] = [
         lowpass_damping
     )
     .min(0.0),
-    V::enumeration(
+    V::choice(
         "design.model",
         Parameter,
         "Design model of the state-feedback laws",
-        "DesignModel",
         DESIGN_MODELS,
         |m| m.ctl.params().design_model as i32,
     )
@@ -415,7 +413,7 @@ mod tests {
     }
 
     #[test]
-    fn enumerations_read_and_write_as_integers() {
+    fn choices_read_and_write_as_integers_within_their_values() {
         // SAFETY: an all-NULL callback struct is valid (no logger: nothing is logged).
         let callbacks: fmu_src::fmi2::fmi2CallbackFunctions = unsafe { std::mem::zeroed() };
         let mut inst = fmu_src::instance::Instance::<ControllerFmu>::new(
@@ -436,5 +434,7 @@ mod tests {
         }
         inst.set_integer(vr("law"), 3).unwrap();
         assert_eq!(inst.get_integer(vr("law")).unwrap(), 3);
+        let refused = inst.set_integer(vr("law"), 4).unwrap_err();
+        assert!(refused.message.contains("law"), "{}", refused.message);
     }
 }

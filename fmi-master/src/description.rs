@@ -333,11 +333,9 @@ mod tests {
         let md = ModelDescription::parse(CONTROLLER).unwrap();
         assert!(md.guid.starts_with('{'));
         assert_eq!(md.model_identifier, "GimbalRateController");
-        assert_eq!(md.variable("law").unwrap().kind, Kind::Enumeration);
-        assert!(
-            md.integer("law").is_ok(),
-            "an Enumeration is an Integer on the C side"
-        );
+        // The controller's choices are Integers (an Enumeration is tested on the foreign FMU).
+        assert_eq!(md.variable("law").unwrap().kind, Kind::Integer);
+        assert!(md.integer("law").is_ok());
         assert_eq!(md.variable("u_cmd").unwrap().causality, Causality::Output);
         assert!(md.log_categories.iter().any(|c| c == "logStatusError"));
         let plant = ModelDescription::parse(PLANT).unwrap();
@@ -354,7 +352,7 @@ mod tests {
         let md = ModelDescription::parse(CONTROLLER).unwrap();
         let e = md.real("law").unwrap_err().to_string();
         assert!(
-            e.contains("law") && e.contains("Enumeration") && e.contains("Real"),
+            e.contains("law") && e.contains("Integer") && e.contains("Real"),
             "{e}"
         );
         let e = md.real("no.such").unwrap_err().to_string();

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::model::FmuModel;
+use crate::model::{Accessor, FmuModel};
 use crate::xml::type_attributes;
 
 /// Escape text for HTML element content and attribute values.
@@ -56,16 +56,18 @@ pub fn index_html<M: FmuModel>() -> String {
              <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape(var.name),
             var.causality.as_str(),
-            var.type_element(),
+            var.base_type().as_str(),
             cell(unit),
             cell(display),
             cell(start),
             cell(min),
             cell(max),
-            escape(var.description)
+            escape(&var.full_description())
         );
     }
-    html.push_str("</table>\n<h2>Log categories</h2>\n<ul>\n");
+    html.push_str("</table>\n");
+    write_choices::<M>(&mut html);
+    html.push_str("<h2>Log categories</h2>\n<ul>\n");
     for (name, description) in crate::instance::LOG_CATEGORIES {
         let _ = writeln!(
             html,
@@ -76,4 +78,31 @@ pub fn index_html<M: FmuModel>() -> String {
     }
     html.push_str("</ul>\n</body>\n</html>\n");
     html
+}
+
+/// What each value of each choice means (the modelDescription names them only).
+fn write_choices<M: FmuModel>(html: &mut String) {
+    let choices = M::variables().iter().filter_map(|var| match var.accessor {
+        Accessor::Integer { choices, .. } if !choices.is_empty() => Some((var.name, choices)),
+        _ => None,
+    });
+    for (k, (name, choices)) in choices.enumerate() {
+        if k == 0 {
+            html.push_str(
+                "<h2>Choices</h2>\n<p>Integer parameters whose values are named (set the number; \
+                 masters such as libcosim and Ecos ignore FMI Enumerations).</p>\n",
+            );
+        }
+        let _ = writeln!(html, "<h3><code>{}</code></h3>\n<ul>", escape(name));
+        for (value, (item, description)) in choices.iter().enumerate() {
+            let _ = writeln!(
+                html,
+                "<li>{} = <code>{}</code>: {}</li>",
+                value + 1,
+                escape(item),
+                escape(description)
+            );
+        }
+        html.push_str("</ul>\n");
+    }
 }

@@ -442,9 +442,7 @@ impl<M: FmuModel> Instance<M> {
             .variable(vr, BaseType::Integer, "fmi2GetInteger")?
             .accessor
         {
-            Accessor::Integer { get, .. } | Accessor::Enumeration { get, .. } => {
-                Ok(get(&self.model))
-            }
+            Accessor::Integer { get, .. } => Ok(get(&self.model)),
             _ => unreachable!("base type checked"),
         }
     }
@@ -490,12 +488,10 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_integer(&mut self, vr: u32, value: i32) -> CallResult {
         let var = self.variable(vr, BaseType::Integer, "fmi2SetInteger")?;
         self.check_settable(var, vr, "fmi2SetInteger")?;
-        let (min, max, set) = match &var.accessor {
-            Accessor::Integer { min, max, set, .. } => (*min, *max, set),
-            Accessor::Enumeration { items, set, .. } => (Some(1), Some(items.len() as i32), set),
-            _ => unreachable!("base type checked"),
+        let Accessor::Integer { min, max, set, .. } = &var.accessor else {
+            unreachable!("base type checked")
         };
-        check_bounds(var.name, vr, value, min, max)?;
+        check_bounds(var.name, vr, value, *min, *max)?;
         let set = set.expect("settable variables have setters");
         set(&mut self.model, value);
         self.outputs_stale = true;
@@ -625,9 +621,6 @@ fn write_settable<M: FmuModel>(model: &M, w: &mut StateWriter) {
             } => w.f64(get(model)),
             Accessor::Integer {
                 get, set: Some(_), ..
-            }
-            | Accessor::Enumeration {
-                get, set: Some(_), ..
             } => w.i32(get(model)),
             Accessor::Boolean { get, set: Some(_) } => w.bool(get(model)),
             _ => {}
@@ -649,17 +642,6 @@ fn read_settable<M: FmuModel>(model: &mut M, r: &mut StateReader<'_>) -> Result<
                 let v = r.i32(var.name)?;
                 check_bounds(var.name, 0, v, *min, *max)
                     .map_err(|_| StateError::Invalid(var.name))?;
-                set(model, v)
-            }
-            Accessor::Enumeration {
-                items,
-                set: Some(set),
-                ..
-            } => {
-                let v = r.i32(var.name)?;
-                if !(1..=items.len() as i32).contains(&v) {
-                    return Err(StateError::Invalid(var.name));
-                }
                 set(model, v)
             }
             Accessor::Boolean { set: Some(set), .. } => set(model, r.bool(var.name)?),

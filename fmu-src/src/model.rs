@@ -69,23 +69,17 @@ pub enum Accessor<M> {
         /// Writes the value (parameters and inputs only).
         set: Option<fn(&mut M, f64)>,
     },
-    /// An Integer (i32) variable.
+    /// An Integer (i32) variable, possibly a choice among named values.
     Integer {
         /// Lower bound, if any.
         min: Option<i32>,
         /// Upper bound, if any.
         max: Option<i32>,
-        /// Reads the value.
-        get: fn(&M) -> i32,
-        /// Writes the value (parameters and inputs only).
-        set: Option<fn(&mut M, i32)>,
-    },
-    /// An Enumeration variable (an Integer on the C side, values 1..=items.len()).
-    Enumeration {
-        /// Name of its `<SimpleType>` in `<TypeDefinitions>`.
-        type_name: &'static str,
-        /// Items in value order (value 1 first): name and description.
-        items: &'static [(&'static str, &'static str)],
+        /// For a choice: the values' names and descriptions, value 1 first (empty otherwise).
+        /// A choice is an Integer rather than an FMI Enumeration because masters that industry
+        /// runs (libcosim, Ecos) ignore Enumeration variables, and a setting they cannot set is
+        /// no setting; its values are listed in its description and the FMU's documentation.
+        choices: &'static [(&'static str, &'static str)],
         /// Reads the value.
         get: fn(&M) -> i32,
         /// Writes the value (parameters and inputs only).
@@ -177,6 +171,7 @@ impl<M> Variable<M> {
             accessor: Accessor::Integer {
                 min: None,
                 max: None,
+                choices: &[],
                 get,
                 set: None,
             },
@@ -184,22 +179,22 @@ impl<M> Variable<M> {
         }
     }
 
-    /// An Enumeration variable of type `type_name` with `items` (value 1 first).
-    pub const fn enumeration(
+    /// An Integer choosing among `choices` (name and description, value 1 first).
+    pub const fn choice(
         name: &'static str,
         causality: Causality,
         description: &'static str,
-        type_name: &'static str,
-        items: &'static [(&'static str, &'static str)],
+        choices: &'static [(&'static str, &'static str)],
         get: fn(&M) -> i32,
     ) -> Self {
         Self {
             name,
             description,
             causality,
-            accessor: Accessor::Enumeration {
-                type_name,
-                items,
+            accessor: Accessor::Integer {
+                min: Some(1),
+                max: Some(choices.len() as i32),
+                choices,
                 get,
                 set: None,
             },
@@ -275,13 +270,10 @@ impl<M> Variable<M> {
         self
     }
 
-    /// Make an Integer or Enumeration parameter or input writable.
+    /// Make an Integer parameter or input writable.
     pub const fn set_integer(mut self, setter: fn(&mut M, i32)) -> Self {
-        match self.accessor {
-            Accessor::Integer { ref mut set, .. } | Accessor::Enumeration { ref mut set, .. } => {
-                *set = Some(setter);
-            }
-            _ => {}
+        if let Accessor::Integer { ref mut set, .. } = self.accessor {
+            *set = Some(setter);
         }
         self
     }
@@ -306,16 +298,24 @@ impl<M> Variable<M> {
     pub fn base_type(&self) -> BaseType {
         match self.accessor {
             Accessor::Real { .. } => BaseType::Real,
-            Accessor::Integer { .. } | Accessor::Enumeration { .. } => BaseType::Integer,
+            Accessor::Integer { .. } => BaseType::Integer,
             Accessor::Boolean { .. } => BaseType::Boolean,
         }
     }
 
-    /// The type element name in modelDescription.xml (`Real`, `Integer`, `Enumeration`, ...).
-    pub fn type_element(&self) -> &'static str {
+    /// The description as modelDescription.xml and the documentation give it: a choice's
+    /// values are listed after it ("Control law: 1 = classical, 2 = ...").
+    pub fn full_description(&self) -> String {
         match self.accessor {
-            Accessor::Enumeration { .. } => "Enumeration",
-            _ => self.base_type().as_str(),
+            Accessor::Integer { choices, .. } if !choices.is_empty() => {
+                let values: Vec<String> = choices
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (name, _))| format!("{} = {name}", k + 1))
+                    .collect();
+                format!("{}: {}", self.description, values.join(", "))
+            }
+            _ => self.description.to_string(),
         }
     }
 

@@ -77,7 +77,6 @@ fn write_document<M: FmuModel>(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Resul
                 .with_attributes(CAPABILITIES.iter().copied())
                 .write_empty()?;
             write_units::<M>(w)?;
-            write_type_definitions::<M>(w)?;
             write_log_categories(w)?;
             write_default_experiment::<M>(w)?;
             write_variables::<M>(w)?;
@@ -137,46 +136,6 @@ fn write_units<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
                                 .with_attribute(("factor", real_to_string(d.factor).as_str()))
                                 .write_empty()?;
                         }
-                        Ok(())
-                    })?;
-            }
-            Ok(())
-        })?;
-    Ok(())
-}
-
-/// `<TypeDefinitions>`: one `<SimpleType>` per enumeration type the table uses.
-fn write_type_definitions<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
-    let mut types: Vec<(&str, &[(&str, &str)])> = Vec::new();
-    for var in M::variables() {
-        if let Accessor::Enumeration {
-            type_name, items, ..
-        } = var.accessor
-        {
-            if !types.iter().any(|(n, _)| *n == type_name) {
-                types.push((type_name, items));
-            }
-        }
-    }
-    if types.is_empty() {
-        return Ok(());
-    }
-    w.create_element("TypeDefinitions")
-        .write_inner_content(|w| {
-            for (name, items) in &types {
-                w.create_element("SimpleType")
-                    .with_attribute(("name", *name))
-                    .write_inner_content(|w| {
-                        w.create_element("Enumeration").write_inner_content(|w| {
-                            for (k, (item, description)) in items.iter().enumerate() {
-                                w.create_element("Item")
-                                    .with_attribute(("name", *item))
-                                    .with_attribute(("value", (k + 1).to_string().as_str()))
-                                    .with_attribute(("description", *description))
-                                    .write_empty()?;
-                            }
-                            Ok(())
-                        })?;
                         Ok(())
                     })?;
             }
@@ -254,12 +213,6 @@ pub(crate) fn type_attributes<M>(var: &Variable<M>, defaults: &M) -> Vec<(&'stat
                 attrs.push(("start", get(defaults).to_string()));
             }
         }
-        Accessor::Enumeration { type_name, get, .. } => {
-            attrs.push(("declaredType", type_name.to_string()));
-            if start {
-                attrs.push(("start", get(defaults).to_string()));
-            }
-        }
         Accessor::Boolean { get, .. } => {
             if start {
                 attrs.push(("start", get(defaults).to_string()));
@@ -277,7 +230,7 @@ fn write_variables<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
                 let mut attrs = vec![
                     ("name", var.name.to_string()),
                     ("valueReference", vr.to_string()),
-                    ("description", var.description.to_string()),
+                    ("description", var.full_description()),
                     ("causality", var.causality.as_str().to_string()),
                     ("variability", var.variability().as_str().to_string()),
                 ];
@@ -286,7 +239,7 @@ fn write_variables<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
                 w.create_element("ScalarVariable")
                     .with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str())))
                     .write_inner_content(|w| {
-                        w.create_element(var.type_element())
+                        w.create_element(var.base_type().as_str())
                             .with_attributes(type_attrs.iter().map(|(n, v)| (*n, v.as_str())))
                             .write_empty()?;
                         Ok(())

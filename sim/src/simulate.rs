@@ -21,7 +21,7 @@ pub enum Law {
 }
 
 impl Law {
-    /// The value of the controller FMU's `law` enumeration.
+    /// The value of the controller FMU's `law` choice.
     pub fn code(self) -> i32 {
         use gimbal_controller::Law as L;
         match self {
@@ -44,7 +44,7 @@ pub enum Filterset {
 }
 
 impl Filterset {
-    /// The value of the controller FMU's `classical.filterset` enumeration.
+    /// The value of the controller FMU's `classical.filterset` choice.
     pub fn code(self) -> i32 {
         use gimbal_controller::Filterset as F;
         match self {

@@ -16,7 +16,7 @@ const SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
 pub enum Value {
     /// ssv:Real
     Real(f64),
-    /// ssv:Integer (also used for FMI enumerations, by value)
+    /// ssv:Integer (also for the controller's choices, by value)
     Integer(i32),
     /// ssv:Boolean
     Boolean(bool),
@@ -117,14 +117,24 @@ const PLANT: &[Connector] = &[
 ];
 /// (start element, start connector, end element, end connector); "" is the system itself.
 const CONNECTIONS: &[(&str, &str, &str, &str)] = &[
-    ("", "rate_cmd", "controller", "rate_cmd"),
     ("plant", "omega_meas", "controller", "omega_meas"),
     ("plant", "theta", "controller", "theta"),
     ("controller", "u_cmd", "plant", "u_cmd"),
+];
+/// The connections to the system's own connectors (the `--system-inputs` variant).
+const SYSTEM_CONNECTIONS: &[(&str, &str, &str, &str)] = &[
+    ("", "rate_cmd", "controller", "rate_cmd"),
     ("plant", "omega", "", "omega"),
     ("plant", "omega_meas", "", "omega_meas"),
     ("controller", "u_cmd", "", "u_cmd"),
 ];
+/// The parameter set bound to the controller, by the name SSP masters that apply a set only
+/// when it is named (Ecos) are given.
+pub const PARAMETER_SET: &str = "parameters";
+/// The controller's parameters as bound to its component: names as the FMU's.
+const BOUND_SSV: &str = "resources/controller.ssv";
+/// The same parameters named `controller.*`, as fmpy's `simulate_ssp` wants its `parameter_set`.
+const PREFIXED_SSV: &str = "resources/parameters.ssv";
 
 fn connectors(w: &mut Writer<Vec<u8>>, list: &[Connector]) -> std::io::Result<()> {
     w.create_element("ssd:Connectors")
@@ -142,8 +152,30 @@ fn connectors(w: &mut Writer<Vec<u8>>, list: &[Connector]) -> std::io::Result<()
     Ok(())
 }
 
-/// `SystemStructure.ssd` of the rate loop.
-pub fn system_structure() -> String {
+fn connections(w: &mut Writer<Vec<u8>>, list: &[(&str, &str, &str, &str)]) -> std::io::Result<()> {
+    for (se, sc, ee, ec) in list {
+        let mut attrs = Vec::new();
+        if !se.is_empty() {
+            attrs.push(("startElement", *se));
+        }
+        attrs.push(("startConnector", *sc));
+        if !ee.is_empty() {
+            attrs.push(("endElement", *ee));
+        }
+        attrs.push(("endConnector", *ec));
+        w.create_element("ssd:Connection")
+            .with_attributes(attrs)
+            .write_empty()?;
+    }
+    Ok(())
+}
+
+/// `SystemStructure.ssd` of the rate loop, the controller's parameters bound to its component.
+/// With `system_inputs`, the system has connectors (`rate_cmd` in; `omega`, `omega_meas`,
+/// `u_cmd` out), for masters that drive inputs only through them (fmpy's `simulate_ssp`);
+/// without, every connection joins two components, since libcosim and Ecos reject one without
+/// `startElement`/`endElement`, and `rate_cmd` is set on the controller's variable.
+pub fn system_structure(system_inputs: bool) -> String {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.create_element("ssd:SystemStructureDescription")
         .with_attributes([
@@ -156,41 +188,24 @@ pub fn system_structure() -> String {
             w.create_element("ssd:System")
                 .with_attribute(("name", "RateLoop"))
                 .write_inner_content(|w| {
-                    connectors(w, SYSTEM)?;
+                    if system_inputs {
+                        connectors(w, SYSTEM)?;
+                    }
                     w.create_element("ssd:Elements").write_inner_content(|w| {
-                        for (name, fmu, list) in [
-                            (
-                                "controller",
-                                "resources/GimbalRateController.fmu",
-                                CONTROLLER,
-                            ),
-                            ("plant", "resources/GimbalAzimuthPlant.fmu", PLANT),
-                        ] {
-                            w.create_element("ssd:Component")
-                                .with_attributes([
-                                    ("name", name),
-                                    ("type", "application/x-fmu-sharedlibrary"),
-                                    ("source", fmu),
-                                ])
-                                .write_inner_content(|w| connectors(w, list))?;
-                        }
-                        Ok(())
+                        component(
+                            w,
+                            "controller",
+                            "resources/GimbalRateController.fmu",
+                            CONTROLLER,
+                            Some(BOUND_SSV),
+                        )?;
+                        component(w, "plant", "resources/GimbalAzimuthPlant.fmu", PLANT, None)
                     })?;
                     w.create_element("ssd:Connections")
                         .write_inner_content(|w| {
-                            for (se, sc, ee, ec) in CONNECTIONS {
-                                let mut attrs = Vec::new();
-                                if !se.is_empty() {
-                                    attrs.push(("startElement", *se));
-                                }
-                                attrs.push(("startConnector", *sc));
-                                if !ee.is_empty() {
-                                    attrs.push(("endElement", *ee));
-                                }
-                                attrs.push(("endConnector", *ec));
-                                w.create_element("ssd:Connection")
-                                    .with_attributes(attrs)
-                                    .write_empty()?;
+                            connections(w, CONNECTIONS)?;
+                            if system_inputs {
+                                connections(w, SYSTEM_CONNECTIONS)?;
                             }
                             Ok(())
                         })?;
@@ -202,10 +217,46 @@ pub fn system_structure() -> String {
     document(w)
 }
 
-/// Write the `.ssp` package: the system structure, both FMUs, and the controller's parameters
-/// as `resources/parameters.ssv` (names prefixed `controller.`, as fmpy's `simulate_ssp` wants
-/// its `parameter_set`).
-pub fn write_ssp(out: &Path, fmu_dir: &Path, parameters: &[(String, Value)]) -> Result<(), String> {
+/// One FMU component with its connectors and, if given, the parameter file bound to it.
+fn component(
+    w: &mut Writer<Vec<u8>>,
+    name: &str,
+    fmu: &str,
+    list: &[Connector],
+    bound: Option<&str>,
+) -> std::io::Result<()> {
+    w.create_element("ssd:Component")
+        .with_attributes([
+            ("name", name),
+            ("type", "application/x-fmu-sharedlibrary"),
+            ("source", fmu),
+        ])
+        .write_inner_content(|w| {
+            connectors(w, list)?;
+            if let Some(source) = bound {
+                w.create_element("ssd:ParameterBindings")
+                    .write_inner_content(|w| {
+                        w.create_element("ssd:ParameterBinding")
+                            .with_attribute(("source", source))
+                            .write_empty()?;
+                        Ok(())
+                    })?;
+            }
+            Ok(())
+        })?;
+    Ok(())
+}
+
+/// Write the `.ssp` package: the system structure, both FMUs, and the controller's parameters,
+/// bound to its component (`resources/controller.ssv`, set [`PARAMETER_SET`]) and, named
+/// `controller.*`, as `resources/parameters.ssv` for fmpy's `simulate_ssp`, which applies no
+/// binding.
+pub fn write_ssp(
+    out: &Path,
+    fmu_dir: &Path,
+    parameters: &[(String, Value)],
+    system_inputs: bool,
+) -> Result<(), String> {
     let err = |e: String| format!("{}: {e}", out.display());
     let file = std::fs::File::create(out).map_err(|e| err(e.to_string()))?;
     let mut zip = zip::ZipWriter::new(file);
@@ -217,11 +268,15 @@ pub fn write_ssp(out: &Path, fmu_dir: &Path, parameters: &[(String, Value)]) -> 
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         (
             "SystemStructure.ssd".into(),
-            system_structure().into_bytes(),
+            system_structure(system_inputs).into_bytes(),
         ),
         (
-            "resources/parameters.ssv".into(),
-            parameter_set("parameters", &prefixed).into_bytes(),
+            BOUND_SSV.into(),
+            parameter_set(PARAMETER_SET, parameters).into_bytes(),
+        ),
+        (
+            PREFIXED_SSV.into(),
+            parameter_set(PARAMETER_SET, &prefixed).into_bytes(),
         ),
     ];
     for fmu in ["GimbalRateController.fmu", "GimbalAzimuthPlant.fmu"] {
