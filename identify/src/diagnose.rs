@@ -201,8 +201,8 @@ impl Residual {
     /// The measurement noise, from the roughness of the residual along the frequency list: for
     /// white noise of deviation σ the second difference of neighbouring points has deviation
     /// √6 σ, while the smooth part (the model's error, an effect) hardly moves it, and the
-    /// trimmed RMS ignores the few points at a sharp resonance. The coherence weights give how the noise
-    /// varies along the list; the roughness gives its level.
+    /// trimmed RMS ignores the few points at a sharp resonance. The coherence weights give how
+    /// the noise varies along the list; the roughness gives its level.
     pub fn noise(&self) -> Noise {
         let weighted: Vec<Complex<f64>> = self
             .log
@@ -446,7 +446,6 @@ pub fn refine(residual: &Residual, effects: &[Effect]) -> (Vec<Effect>, f64) {
     }
 }
 
-/// Bayesian information criterion of a Gaussian fit with `k` parameters.
 /// The Bayesian information criterion of a fit leaving `sse` over `n` residuals with `k`
 /// parameters; no fit is credited below the [`NOISE_FLOOR`], so that on noise-free data an
 /// effect cannot be bought by rounding.

@@ -786,7 +786,6 @@ fn mode_output_row(p: &DriveParams) -> Row {
     row
 }
 
-/// The encoder rate after the extension's mode and lag: what its high-pass and zero act on.
 /// Makes `state` follow the output `input` through a first-order lag with its corner at
 /// `corner_hz` (Hz): x' = ω (input·x − x).
 fn first_order_follower(a: &mut StateMatrix, state: usize, corner_hz: f64, input: &Row) {
@@ -797,6 +796,7 @@ fn first_order_follower(a: &mut StateMatrix, state: usize, corner_hz: f64, input
     a[(state, state)] -= w;
 }
 
+/// The encoder rate after the extension's mode and lag: what its high-pass and zero act on.
 fn filtered_rate_row(p: &DriveParams) -> Row {
     if p.extension.lag_enabled {
         let mut row = Row::zeros();

@@ -116,13 +116,16 @@ const PLANT: &[Connector] = &[
     ("omega_meas", "output"),
 ];
 /// (start element, start connector, end element, end connector); "" is the system itself.
-const CONNECTIONS: &[(&str, &str, &str, &str)] = &[
+type Connection = (&'static str, &'static str, &'static str, &'static str);
+
+/// The rate loop's connections between its two components.
+const CONNECTIONS: &[Connection] = &[
     ("plant", "omega_meas", "controller", "omega_meas"),
     ("plant", "theta", "controller", "theta"),
     ("controller", "u_cmd", "plant", "u_cmd"),
 ];
 /// The connections to the system's own connectors (the `--system-inputs` variant).
-const SYSTEM_CONNECTIONS: &[(&str, &str, &str, &str)] = &[
+const SYSTEM_CONNECTIONS: &[Connection] = &[
     ("", "rate_cmd", "controller", "rate_cmd"),
     ("plant", "omega", "", "omega"),
     ("plant", "omega_meas", "", "omega_meas"),
@@ -152,7 +155,8 @@ fn connectors(w: &mut Writer<Vec<u8>>, list: &[Connector]) -> std::io::Result<()
     Ok(())
 }
 
-fn connections(w: &mut Writer<Vec<u8>>, list: &[(&str, &str, &str, &str)]) -> std::io::Result<()> {
+/// `ssd:Connection` elements, leaving out the element attribute on the system's side.
+fn connections(w: &mut Writer<Vec<u8>>, list: &[Connection]) -> std::io::Result<()> {
     for (se, sc, ee, ec) in list {
         let mut attrs = Vec::new();
         if !se.is_empty() {
