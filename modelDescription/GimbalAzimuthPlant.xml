@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{040f9c72-09c1-55f8-bff4-4149aca4dfe5}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia and encoder rate filter (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{fc204c60-7618-5592-8015-d406f1ea25e3}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="V">
@@ -9,14 +9,14 @@
       <BaseUnit kg="1" m="2" s="-2"/>
       <DisplayUnit name="oz.in" factor="141.61193266123496"/>
     </Unit>
-    <Unit name="rad">
-      <BaseUnit rad="1"/>
-      <DisplayUnit name="deg" factor="57.29577951308232"/>
-    </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="deg/s" factor="57.29577951308232"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
     </Unit>
     <Unit name="rad/s2">
       <BaseUnit s="-2" rad="1"/>
@@ -72,176 +72,196 @@
     <ScalarVariable name="tau_ext" valueReference="1" description="External or disturbance torque on the load, for coupling structural models (N.m)" causality="input" variability="continuous">
       <Real unit="N.m" displayUnit="oz.in" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="theta" valueReference="2" description="Load angle about the azimuth axis (rad)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="omega_base" valueReference="2" description="Inertial rate of the base the drive stands on, about the azimuth axis, for coupling a vehicle or a mount model; ramped over each step from the value set for the step before, so the base&apos;s acceleration is finite (rad/s)" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="3" description="Load angle about the azimuth axis (rad)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="theta_meas" valueReference="3" description="Encoder angle reading: the load angle after the extension.backlash play and the quantisation to counts (rad)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="theta_meas" valueReference="4" description="Encoder angle reading: the load angle after the extension.backlash play and the quantisation to counts (rad)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="omega" valueReference="4" description="True load rate (rad/s)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="omega" valueReference="5" description="True load rate relative to the base: what the encoder sees and what back-EMF and friction act on (rad/s)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="omega_meas" valueReference="5" description="Measured rate: encoder angle differentiated and smoothed by the 2nd-order low-pass (rad/s)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="omega_meas" valueReference="6" description="Measured rate: encoder angle differentiated and smoothed by the 2nd-order low-pass (rad/s)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="alpha" valueReference="6" description="Load angular acceleration (rad/s2)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="omega_inertial" valueReference="7" description="Load rate in space: omega plus the base rate (rad/s)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_gyro" valueReference="8" description="Rate gyro on the load: its rate in space through a 2nd-order response of gyro.bandwidth and gyro.damping (rad/s)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau_base" valueReference="9" description="Reaction torque of the drive on the base, motor stator and friction: the torque input of a base or mount model (N.m)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m" displayUnit="oz.in"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha" valueReference="10" description="Load angular acceleration relative to the base (rad/s2)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s2" displayUnit="deg/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="current" valueReference="7" description="Winding current (A)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="current" valueReference="11" description="Winding current (A)" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="v_motor" valueReference="8" description="Voltage across the winding after bus saturation (V)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_motor" valueReference="12" description="Voltage across the winding after bus saturation (V)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <ScalarVariable name="motor_torque" valueReference="9" description="Motor shaft torque Kt*i before the drive (N.m)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="motor_torque" valueReference="13" description="Motor shaft torque Kt*i before the drive (N.m)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m" displayUnit="oz.in"/>
     </ScalarVariable>
-    <ScalarVariable name="friction_torque" valueReference="10" description="Friction torque opposing the load; while stuck, the torque holding it (N.m)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="friction_torque" valueReference="14" description="Friction torque opposing the load; while stuck, the torque holding it (N.m)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m" displayUnit="oz.in"/>
     </ScalarVariable>
-    <ScalarVariable name="saturated" valueReference="11" description="True while the amplifier output is at the bus voltage" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="saturated" valueReference="15" description="True while the amplifier output is at the bus voltage" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="stuck" valueReference="12" description="True while static friction holds the load at rest" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="stuck" valueReference="16" description="True while static friction holds the load at rest" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="amp.gain" valueReference="13" description="Servo amplifier voltage gain, 28 V / 1.5 V (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="amp.gain" valueReference="17" description="Servo amplifier voltage gain, 28 V / 1.5 V (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="18.666666666666668"/>
     </ScalarVariable>
-    <ScalarVariable name="amp.bus_voltage" valueReference="14" description="Bus voltage: the amplifier output saturates at plus or minus this (V)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="amp.bus_voltage" valueReference="18" description="Bus voltage: the amplifier output saturates at plus or minus this (V)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" min="0.0" start="28.0"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.kt" valueReference="15" description="Motor torque constant, 44.5 oz.in/A (N.m/A)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="motor.kt" valueReference="19" description="Motor torque constant, 44.5 oz.in/A (N.m/A)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/A" displayUnit="oz.in/A" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.kb" valueReference="16" description="Motor back-EMF constant; equals Kt in SI (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="motor.kb" valueReference="20" description="Motor back-EMF constant; equals Kt in SI (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V.s/rad" displayUnit="V/krpm" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.resistance" valueReference="17" description="Winding resistance (Ohm)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="motor.resistance" valueReference="21" description="Winding resistance (Ohm)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Ohm" min="0.0" start="5.1"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.inductance" valueReference="18" description="Winding inductance; 0 is the thesis&apos;s static motor, 6.197 mH puts the electrical pole at 823 rad/s (H)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="motor.inductance" valueReference="22" description="Winding inductance; 0 is the thesis&apos;s static motor, 6.197 mH puts the electrical pole at 823 rad/s (H)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="H" displayUnit="mH" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="drive.ratio" valueReference="19" description="Drive (Roto-Lok) ratio, motor turns per load turn (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="drive.ratio" valueReference="23" description="Drive (Roto-Lok) ratio, motor turns per load turn (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="load.inertia" valueReference="20" description="Load inertia about the azimuth axis, 5.7 lb.in.s2 (kg.m2)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="load.inertia" valueReference="24" description="Load inertia about the azimuth axis, 5.7 lb.in.s2 (kg.m2)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" displayUnit="lb.in.s2" min="0.0" start="0.644"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.static" valueReference="21" description="Static (breakaway) friction torque, 25 % of Kt*Imax (N.m)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction.static" valueReference="25" description="Static (breakaway) friction torque, 25 % of Kt*Imax (N.m)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" displayUnit="oz.in" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.coulomb" valueReference="22" description="Coulomb (sliding) friction torque, 2/3 of static (N.m)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction.coulomb" valueReference="26" description="Coulomb (sliding) friction torque, 2/3 of static (N.m)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" displayUnit="oz.in" min="0.0" start="0.2875398692810458"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.viscous" valueReference="23" description="Viscous friction coefficient, numerically equal to static friction (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction.viscous" valueReference="27" description="Viscous friction coefficient, numerically equal to static friction (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
-    <ScalarVariable name="current.bias" valueReference="24" description="Current-loop bias: offset current at standstill, entered as R*bias at the amplifier output (A)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="current.bias" valueReference="28" description="Current-loop bias: offset current at standstill, entered as R*bias at the amplifier output (A)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" displayUnit="mA" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.enabled" valueReference="25" description="Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="compliance.enabled" valueReference="29" description="Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.zero_freq" valueReference="26" description="Anti-resonance (zero pair) frequency of the compliance (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="compliance.zero_freq" valueReference="30" description="Anti-resonance (zero pair) frequency of the compliance (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="8.0"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.zero_damping" valueReference="27" description="Anti-resonance damping ratio (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="compliance.zero_damping" valueReference="31" description="Anti-resonance damping ratio (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.4"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.pole_freq" valueReference="28" description="Resonance (pole pair) frequency of the compliance (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="compliance.pole_freq" valueReference="32" description="Resonance (pole pair) frequency of the compliance (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="60.0"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.pole_damping" valueReference="29" description="Resonance damping ratio (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="compliance.pole_damping" valueReference="33" description="Resonance damping ratio (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="encoder.counts_per_rev" valueReference="30" description="Encoder counts per revolution; 0 is an ideal, unquantised encoder" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="encoder.counts_per_rev" valueReference="34" description="Encoder counts per revolution; 0 is an ideal, unquantised encoder" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="2147483647" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="encoder.filter_freq" valueReference="31" description="Cut-off of the 2nd-order low-pass on the differentiated encoder angle (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="encoder.filter_freq" valueReference="35" description="Cut-off of the 2nd-order low-pass on the differentiated encoder angle (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="60.0"/>
     </ScalarVariable>
-    <ScalarVariable name="encoder.filter_damping" valueReference="32" description="Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="encoder.filter_damping" valueReference="36" description="Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.7071067811865476"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.mode_enabled" valueReference="33" description="Apply a 2nd-order mode to the measured rate: a structural mode the encoder sees (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="false"/>
-    </ScalarVariable>
-    <ScalarVariable name="extension.mode_freq" valueReference="34" description="Frequency of the measurement-side mode (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="90.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="extension.mode_damping" valueReference="35" description="Damping ratio of the measurement-side mode (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.05"/>
-    </ScalarVariable>
-    <ScalarVariable name="extension.lag_enabled" valueReference="36" description="Apply a 1st-order lag to the measured rate (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="false"/>
-    </ScalarVariable>
-    <ScalarVariable name="extension.lag_freq" valueReference="37" description="Corner frequency of the measurement-side lag (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="gyro.bandwidth" valueReference="37" description="Natural frequency of the rate gyro&apos;s 2nd-order response (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.zero_enabled" valueReference="38" description="Apply a real zero to the measured rate, 1 + s/wz (a lead: a measurement-side filter or a tachometer mix), or 1 - s/wz with extension.zero_rhp (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="gyro.damping" valueReference="38" description="Damping ratio of the rate gyro&apos;s response; 0.7071 is Butterworth (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.7071067811865476"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.mode_enabled" valueReference="39" description="Apply a 2nd-order mode to the measured rate: a structural mode the encoder sees (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.zero_freq" valueReference="39" description="Frequency of the measurement-side zero (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.mode_freq" valueReference="40" description="Frequency of the measurement-side mode (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="90.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.mode_damping" valueReference="41" description="Damping ratio of the measurement-side mode (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.lag_enabled" valueReference="42" description="Apply a 1st-order lag to the measured rate (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.lag_freq" valueReference="43" description="Corner frequency of the measurement-side lag (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.zero_enabled" valueReference="44" description="Apply a real zero to the measured rate, 1 + s/wz (a lead: a measurement-side filter or a tachometer mix), or 1 - s/wz with extension.zero_rhp (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="extension.zero_freq" valueReference="45" description="Frequency of the measurement-side zero (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="20.0"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.zero_rhp" valueReference="40" description="Put the measurement-side zero in the right half-plane, 1 - s/wz: a non-minimum-phase zero (a non-collocated sensor, a sampled-data artefact)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.zero_rhp" valueReference="46" description="Put the measurement-side zero in the right half-plane, 1 - s/wz: a non-minimum-phase zero (a non-collocated sensor, a sampled-data artefact)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.highpass_enabled" valueReference="41" description="High-pass the measured rate, s/(s + wh): an AC-coupled or washout-filtered rate sensor that loses the low frequencies (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.highpass_enabled" valueReference="47" description="High-pass the measured rate, s/(s + wh): an AC-coupled or washout-filtered rate sensor that loses the low frequencies (found by gimbal diagnose)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.highpass_freq" valueReference="42" description="Corner frequency of the measurement-side high-pass (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.highpass_freq" valueReference="48" description="Corner frequency of the measurement-side high-pass (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.delay" valueReference="43" description="Pure delay of the measured rate: sampling and computation latency; 0 for none (s)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.delay" valueReference="49" description="Pure delay of the measured rate: sampling and computation latency; 0 for none (s)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" displayUnit="ms" min="0.0" max="1.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="extension.backlash" valueReference="44" description="Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="extension.backlash" valueReference="50" description="Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" min="0.0" max="0.1" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.max_current" valueReference="45" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="motor.max_current" valueReference="51" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.breakaway_torque" valueReference="46" description="Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="friction.breakaway_torque" valueReference="52" description="Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N.m" displayUnit="oz.in"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.breakaway_current" valueReference="47" description="Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="friction.breakaway_current" valueReference="53" description="Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="load.max_acceleration" valueReference="48" description="Acceleration at full bus voltage from rest with friction ignored, thesis 2.7 rad/s2 (rad/s2)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="load.max_acceleration" valueReference="54" description="Acceleration at full bus voltage from rest with friction ignored, thesis 2.7 rad/s2 (rad/s2)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad/s2" displayUnit="deg/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="load.max_rate" valueReference="49" description="Steady rate at full bus voltage, limited by back-EMF and friction, thesis Fig. 2.13 (rad/s)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="load.max_rate" valueReference="55" description="Steady rate at full bus voltage, limited by back-EMF and friction, thesis Fig. 2.13 (rad/s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.electrical_pole_freq" valueReference="50" description="Electrical pole R/(2 pi L) of the winding; 0 when the inductance is 0 (Hz)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="motor.electrical_pole_freq" valueReference="56" description="Electrical pole R/(2 pi L) of the winding; 0 when the inductance is 0 (Hz)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <ScalarVariable name="compliance.inertia_ratio" valueReference="51" description="Total over motor-side inertia implied by a two-mass reading of the compliance pair, (pole/zero)^2 (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="compliance.inertia_ratio" valueReference="57" description="Total over motor-side inertia implied by a two-mass reading of the compliance pair, (pole/zero)^2 (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="solver.max_substep" valueReference="52" description="Longest internal sub-step of the exact-discretisation solver (s)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="solver.max_substep" valueReference="58" description="Longest internal sub-step of the exact-discretisation solver (s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies=""/>
       <Unknown index="4" dependencies=""/>
       <Unknown index="5" dependencies=""/>
       <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies="1 2"/>
-      <Unknown index="8" dependencies="1"/>
-      <Unknown index="9" dependencies="1"/>
-      <Unknown index="10" dependencies="1"/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies="1 2"/>
       <Unknown index="11" dependencies="1 2"/>
       <Unknown index="12" dependencies="1"/>
-      <Unknown index="13" dependencies=""/>
+      <Unknown index="13" dependencies="1"/>
+      <Unknown index="14" dependencies="1"/>
+      <Unknown index="15" dependencies="1 2"/>
+      <Unknown index="16" dependencies="1"/>
+      <Unknown index="17" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="3"/>
       <Unknown index="4"/>
       <Unknown index="5"/>
       <Unknown index="6"/>
@@ -252,14 +272,18 @@
       <Unknown index="11"/>
       <Unknown index="12"/>
       <Unknown index="13"/>
-      <Unknown index="46"/>
-      <Unknown index="47"/>
-      <Unknown index="48"/>
-      <Unknown index="49"/>
-      <Unknown index="50"/>
-      <Unknown index="51"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
       <Unknown index="52"/>
       <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{2e6b63fc-3cb0-50f0-9070-f59319b7a956}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{ae702c5a-5da8-5bfa-bb72-0af43ad40c6a}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -60,226 +60,234 @@
     <ScalarVariable name="omega_meas" valueReference="1" description="Measured rate from the encoder (rad/s)" causality="input" variability="continuous">
       <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="theta" valueReference="2" description="Measured azimuth angle; wired as in the thesis, not used by the rate laws (rad)" causality="input" variability="continuous">
+    <ScalarVariable name="omega_gyro" valueReference="2" description="Measured rate from the rate gyro on the load, fed back when feedback = 2 (rad/s)" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="3" description="Measured azimuth angle; wired as in the thesis, not used by the rate laws (rad)" causality="input" variability="continuous">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="u_cmd" valueReference="3" description="Analog command to the servo amplifier, held between samples (V)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="u_cmd" valueReference="4" description="Analog command to the servo amplifier, held between samples (V)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <ScalarVariable name="saturated" valueReference="4" description="True while the last sample hit the output limit" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="saturated" valueReference="5" description="True while the last sample hit the output limit" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="law" valueReference="5" description="Control law: 1 = classical, 2 = pole_placement, 3 = lqr" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="law" valueReference="6" description="Control law: 1 = classical, 2 = pole_placement, 3 = lqr" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="sample_time" valueReference="6" description="DSP sample period (s)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" displayUnit="ms" min="0.0" start="0.001"/>
-    </ScalarVariable>
-    <ScalarVariable name="output.limit" valueReference="7" description="Saturation of u_cmd: the DSP&apos;s full-scale analog output (V)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V" min="0.0" start="1.5"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.rate_to_volts" valueReference="8" description="Rate-to-volts scaling, 1.5 V per 2.5 rad/s (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V.s/rad" min="0.0" start="0.6"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.filterset" valueReference="9" description="Filterset of the classical law: 1 = gimbal, 2 = model, 3 = custom" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="3" start="1"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.loop_gain" valueReference="10" description="Rate-loop gain K of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="5.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.pi_freq" valueReference="11" description="PI corner (integral over proportional gain) of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="0.9"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.lead_zero_freq" valueReference="12" description="Lead zero of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="4.1"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.lead_gain_db" valueReference="13" description="High-frequency gain of the lead of the custom set (dB)" causality="parameter" variability="fixed" initial="exact">
-      <Real start="6.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.lowpass1_freq" valueReference="14" description="First low-pass cut-off of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="3.4"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.lowpass1_order" valueReference="15" description="First low-pass order of the custom set: 0 none, 1, 2" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="0" max="2" start="1"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.lowpass2_freq" valueReference="16" description="Second low-pass cut-off of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="12.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.lowpass2_order" valueReference="17" description="Second low-pass order of the custom set: 0 none, 1, 2" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="0" max="2" start="0"/>
-    </ScalarVariable>
-    <ScalarVariable name="classical.lowpass_damping" valueReference="18" description="Damping ratio of 2nd-order low-passes of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.7071067811865476"/>
-    </ScalarVariable>
-    <ScalarVariable name="design.model" valueReference="19" description="Design model of the state-feedback laws: 1 = plant, 2 = thesis_linear" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="feedback" valueReference="7" description="Measured rate the law feeds back: 1 = encoder, 2 = gyro" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.amp.gain" valueReference="20" description="Servo amplifier gain of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="18.666666666666668"/>
+    <ScalarVariable name="sample_time" valueReference="8" description="DSP sample period (s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" displayUnit="ms" min="0.0" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.kt" valueReference="21" description="Torque constant of the plant design model (N.m/A)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/A" min="0.0" start="0.31424"/>
+    <ScalarVariable name="output.limit" valueReference="9" description="Saturation of u_cmd: the DSP&apos;s full-scale analog output (V)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" min="0.0" start="1.5"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.kb" valueReference="22" description="Back-EMF constant of the plant design model (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V.s/rad" min="0.0" start="0.31424"/>
+    <ScalarVariable name="classical.rate_to_volts" valueReference="10" description="Rate-to-volts scaling, 1.5 V per 2.5 rad/s (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V.s/rad" min="0.0" start="0.6"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.resistance" valueReference="23" description="Winding resistance of the plant design model (Ohm)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Ohm" min="0.0" start="5.1"/>
+    <ScalarVariable name="classical.filterset" valueReference="11" description="Filterset of the classical law: 1 = gimbal, 2 = model, 3 = custom" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.inductance" valueReference="24" description="Winding inductance, 0 for the static motor of the plant design model (H)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="H" min="0.0" start="0.0"/>
+    <ScalarVariable name="classical.loop_gain" valueReference="12" description="Rate-loop gain K of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="5.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.drive.ratio" valueReference="25" description="Drive ratio of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="1.0"/>
+    <ScalarVariable name="classical.pi_freq" valueReference="13" description="PI corner (integral over proportional gain) of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="0.9"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.load.inertia" valueReference="26" description="Load inertia of the plant design model (kg.m2)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" min="0.0" start="0.644"/>
+    <ScalarVariable name="classical.lead_zero_freq" valueReference="14" description="Lead zero of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="4.1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.friction.viscous" valueReference="27" description="Viscous friction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
+    <ScalarVariable name="classical.lead_gain_db" valueReference="15" description="High-frequency gain of the lead of the custom set (dB)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="6.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.encoder.filter_freq" valueReference="28" description="Encoder low-pass cut-off of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="60.0"/>
+    <ScalarVariable name="classical.lowpass1_freq" valueReference="16" description="First low-pass cut-off of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="3.4"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.encoder.filter_damping" valueReference="29" description="Encoder low-pass damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="classical.lowpass1_order" valueReference="17" description="First low-pass order of the custom set: 0 none, 1, 2" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass2_freq" valueReference="18" description="Second low-pass cut-off of the custom set (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="12.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass2_order" valueReference="19" description="Second low-pass order of the custom set: 0 none, 1, 2" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="classical.lowpass_damping" valueReference="20" description="Damping ratio of 2nd-order low-passes of the custom set (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.7071067811865476"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.zero_freq" valueReference="30" description="Compliance anti-resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="8.0"/>
+    <ScalarVariable name="design.model" valueReference="21" description="Design model of the state-feedback laws: 1 = plant, 2 = thesis_linear" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.zero_damping" valueReference="31" description="Compliance anti-resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.4"/>
+    <ScalarVariable name="design.plant.amp.gain" valueReference="22" description="Servo amplifier gain of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="18.666666666666668"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.pole_freq" valueReference="32" description="Compliance resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="60.0"/>
+    <ScalarVariable name="design.plant.motor.kt" valueReference="23" description="Torque constant of the plant design model (N.m/A)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/A" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.pole_damping" valueReference="33" description="Compliance resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.25"/>
+    <ScalarVariable name="design.plant.motor.kb" valueReference="24" description="Back-EMF constant of the plant design model (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V.s/rad" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.enabled" valueReference="34" description="Compliance pair in the plant design model (adds two states)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="false"/>
+    <ScalarVariable name="design.plant.motor.resistance" valueReference="25" description="Winding resistance of the plant design model (Ohm)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0.0" start="5.1"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole1_freq" valueReference="35" description="First closed-loop pole, negative real; used when the design model has at least 1 states (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-10.0"/>
+    <ScalarVariable name="design.plant.motor.inductance" valueReference="26" description="Winding inductance, 0 for the static motor of the plant design model (H)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="H" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole2_freq" valueReference="36" description="Second closed-loop pole, negative real; used when the design model has at least 2 states (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-15.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole3_freq" valueReference="37" description="Third closed-loop pole, negative real; used when the design model has at least 3 states (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-20.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole4_freq" valueReference="38" description="Fourth closed-loop pole, negative real; used when the design model has at least 4 states (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-25.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole5_freq" valueReference="39" description="Fifth closed-loop pole, negative real; used when the design model has at least 5 states (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-30.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="pole_placement.pole6_freq" valueReference="40" description="Sixth closed-loop pole, negative real; used when the design model has at least 6 states (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-35.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole1_freq" valueReference="41" description="First observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-500.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole2_freq" valueReference="42" description="Second observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-520.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole3_freq" valueReference="43" description="Third observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-530.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole4_freq" valueReference="44" description="Fourth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-540.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole5_freq" valueReference="45" description="Fifth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-550.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.pole6_freq" valueReference="46" description="Sixth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-560.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.disturbance_pole_freq" valueReference="47" description="Observer pole of the disturbance estimate, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" start="-20.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="observer.estimate_disturbance" valueReference="48" description="Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis&apos;s designs lack" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="true"/>
-    </ScalarVariable>
-    <ScalarVariable name="lqr.q1" valueReference="49" description="LQR state weight on the first design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.drive.ratio" valueReference="27" description="Drive ratio of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q2" valueReference="50" description="LQR state weight on the second design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.load.inertia" valueReference="28" description="Load inertia of the plant design model (kg.m2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.644"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.friction.viscous" valueReference="29" description="Viscous friction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.encoder.filter_freq" valueReference="30" description="Encoder low-pass cut-off of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="60.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.encoder.filter_damping" valueReference="31" description="Encoder low-pass damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.7071067811865476"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.gyro.bandwidth" valueReference="32" description="Rate gyro bandwidth of the plant design model, used with feedback = 2 (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.gyro.damping" valueReference="33" description="Rate gyro damping of the plant design model, used with feedback = 2 (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.7071067811865476"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.zero_freq" valueReference="34" description="Compliance anti-resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="8.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.zero_damping" valueReference="35" description="Compliance anti-resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.4"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.pole_freq" valueReference="36" description="Compliance resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="60.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.pole_damping" valueReference="37" description="Compliance resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.25"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.compliance.enabled" valueReference="38" description="Compliance pair in the plant design model (adds two states)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole1_freq" valueReference="39" description="First closed-loop pole, negative real; used when the design model has at least 1 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole2_freq" valueReference="40" description="Second closed-loop pole, negative real; used when the design model has at least 2 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-15.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole3_freq" valueReference="41" description="Third closed-loop pole, negative real; used when the design model has at least 3 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole4_freq" valueReference="42" description="Fourth closed-loop pole, negative real; used when the design model has at least 4 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-25.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole5_freq" valueReference="43" description="Fifth closed-loop pole, negative real; used when the design model has at least 5 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-30.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pole_placement.pole6_freq" valueReference="44" description="Sixth closed-loop pole, negative real; used when the design model has at least 6 states (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-35.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole1_freq" valueReference="45" description="First observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-500.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole2_freq" valueReference="46" description="Second observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-520.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole3_freq" valueReference="47" description="Third observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-530.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole4_freq" valueReference="48" description="Fourth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-540.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole5_freq" valueReference="49" description="Fifth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-550.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.pole6_freq" valueReference="50" description="Sixth observer pole of the design states, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-560.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.disturbance_pole_freq" valueReference="51" description="Observer pole of the disturbance estimate, negative real (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" start="-20.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="observer.estimate_disturbance" valueReference="52" description="Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis&apos;s designs lack" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q1" valueReference="53" description="LQR state weight on the first design state (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="lqr.q2" valueReference="54" description="LQR state weight on the second design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q3" valueReference="51" description="LQR state weight on the third design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q3" valueReference="55" description="LQR state weight on the third design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q4" valueReference="52" description="LQR state weight on the fourth design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q4" valueReference="56" description="LQR state weight on the fourth design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q5" valueReference="53" description="LQR state weight on the fifth design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q5" valueReference="57" description="LQR state weight on the fifth design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.q6" valueReference="54" description="LQR state weight on the sixth design state (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.q6" valueReference="58" description="LQR state weight on the sixth design state (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="lqr.r" valueReference="55" description="LQR input weight; 0 means the Frobenius norm of Q, the thesis&apos;s choice (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lqr.r" valueReference="59" description="LQR input weight; 0 means the Frobenius norm of Q, the thesis&apos;s choice (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.order" valueReference="56" description="Number of states of the design model, computed at initialisation" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="design.order" valueReference="60" description="Number of states of the design model, computed at initialisation" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k1" valueReference="57" description="State-feedback gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k1" valueReference="61" description="State-feedback gain on the first design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k2" valueReference="58" description="State-feedback gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k2" valueReference="62" description="State-feedback gain on the second design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k3" valueReference="59" description="State-feedback gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k3" valueReference="63" description="State-feedback gain on the third design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k4" valueReference="60" description="State-feedback gain on the fourth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k4" valueReference="64" description="State-feedback gain on the fourth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k5" valueReference="61" description="State-feedback gain on the fifth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k5" valueReference="65" description="State-feedback gain on the fifth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.k6" valueReference="62" description="State-feedback gain on the sixth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.k6" valueReference="66" description="State-feedback gain on the sixth design state, computed at initialisation (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l1" valueReference="63" description="Discrete observer gain entry 1: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l1" valueReference="67" description="Discrete observer gain entry 1: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l2" valueReference="64" description="Discrete observer gain entry 2: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l2" valueReference="68" description="Discrete observer gain entry 2: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l3" valueReference="65" description="Discrete observer gain entry 3: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l3" valueReference="69" description="Discrete observer gain entry 3: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l4" valueReference="66" description="Discrete observer gain entry 4: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l4" valueReference="70" description="Discrete observer gain entry 4: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l5" valueReference="67" description="Discrete observer gain entry 5: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l5" valueReference="71" description="Discrete observer gain entry 5: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l6" valueReference="68" description="Discrete observer gain entry 6: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l6" valueReference="72" description="Discrete observer gain entry 6: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.l7" valueReference="69" description="Discrete observer gain entry 7: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.l7" valueReference="73" description="Discrete observer gain entry 7: the design states, then the disturbance estimate (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="gain.n" valueReference="70" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="gain.n" valueReference="74" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="4" dependencies=""/>
       <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="4"/>
       <Unknown index="5"/>
-      <Unknown index="57"/>
-      <Unknown index="58"/>
-      <Unknown index="59"/>
-      <Unknown index="60"/>
+      <Unknown index="6"/>
       <Unknown index="61"/>
       <Unknown index="62"/>
       <Unknown index="63"/>
@@ -291,6 +299,10 @@
       <Unknown index="69"/>
       <Unknown index="70"/>
       <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

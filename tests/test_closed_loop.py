@@ -3,6 +3,7 @@ an SSP package written by `gimbal ssp` run by fmpy's simulate_ssp, and the proje
 master behind `gimbal simulate`. All must give the same rate step response."""
 
 import csv
+import json
 import pathlib
 import subprocess
 
@@ -227,3 +228,30 @@ def test_write_params_follows_a_plant_with_more_states(plant_md, plant_dir, cont
     law = {v: k for k, v in LAWS.items()}[start.pop("law")]
     omega = fmpy_loop(plant_md, plant_dir, controller, law, plant_start=change, controller_start=start)
     assert abs(omega[-1] - STEP) < 0.01 * STEP, omega[-1]
+
+
+def simulate_json(*args):
+    out = subprocess.run([str(GIMBAL), "simulate", "--json", *args], check=True, cwd=ROOT, capture_output=True,
+                         text=True)
+    return json.loads(out.stdout)
+
+
+@pytest.mark.parametrize("law", ["classical", "pole-placement", "lqr"])
+def test_the_loop_closed_on_the_gyro_follows_a_step_on_a_base_at_rest(law):
+    """On a base at rest the gyro and the encoder see the same rate through different filters
+    (100 Hz gyro, 60 Hz encoder low-pass): the classical law and pole placement (whose poles are
+    set, whatever the sensor's states) respond alike; LQR's weights fall on other states, so it
+    only has to settle on the command."""
+    encoder = simulate_json("--law", law)
+    gyro = simulate_json("--law", law, "--set", "feedback=2")
+    assert abs(gyro["final_rate_rad_s"] - 1.0) < 0.05, gyro
+    if law != "lqr":
+        assert abs(gyro["rise_time_s"] / encoder["rise_time_s"] - 1) < 0.05, (gyro, encoder)
+        assert abs(gyro["overshoot_percent"] - encoder["overshoot_percent"]) < 2.0, (gyro, encoder)
+
+
+def test_the_thesis_model_cannot_design_a_gyro_loop_and_says_so():
+    out = subprocess.run([str(GIMBAL), "simulate", "--law", "lqr", "--set", "feedback=2", "--set", "design.model=2"],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode != 0
+    assert "design.model = 2 (thesis_linear) models the encoder's rate" in out.stderr, out.stderr

@@ -3,7 +3,7 @@
 
 use fmu_src::state::{StateError, StateReader, StateWriter};
 use fmu_src::{Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
-use gimbal_controller::{DesignModel, Filterset, Law, RateController, STATE_LEN};
+use gimbal_controller::{DesignModel, Feedback, Filterset, Law, RateController, STATE_LEN};
 
 /// The controller model behind the FMU.
 #[derive(Clone, Debug, Default)]
@@ -13,6 +13,8 @@ pub struct ControllerFmu {
     rate_cmd: f64,
     /// Measured rate from the encoder (rad/s).
     omega_meas: f64,
+    /// Measured rate from the gyro (rad/s).
+    omega_gyro: f64,
     /// Measured angle (rad).
     theta: f64,
     /// Time of the first step: sample instants are counted from it (s).
@@ -56,6 +58,16 @@ static FILTERSETS: &[(&str, &str)] = &[
     ("gimbal", "Table 3.1 'gimbal' set with K = 5"),
     ("model", "Table 3.1 'model' set with K = 9"),
     ("custom", "the classical.* parameters"),
+];
+static FEEDBACKS: &[(&str, &str)] = &[
+    (
+        "encoder",
+        "the encoder's rate omega_meas, relative to the base",
+    ),
+    (
+        "gyro",
+        "the gyro's rate omega_gyro, the load's rate in space",
+    ),
 ];
 static DESIGN_MODELS: &[(&str, &str)] = &[
     (
@@ -120,7 +132,7 @@ macro_rules! gain {
     };
 }
 
-static VARIABLES: [V; 71] = [
+static VARIABLES: [V; 75] = [
     V::real("rate_cmd", Input, "Commanded azimuth rate (rad/s)", |m| {
         m.rate_cmd
     })
@@ -134,6 +146,14 @@ static VARIABLES: [V; 71] = [
     )
     .unit("rad/s", Some("deg/s"))
     .set_real(|m, v| m.omega_meas = v),
+    V::real(
+        "omega_gyro",
+        Input,
+        "Measured rate from the rate gyro on the load, fed back when feedback = 2 (rad/s)",
+        |m| m.omega_gyro,
+    )
+    .unit("rad/s", Some("deg/s"))
+    .set_real(|m, v| m.omega_gyro = v),
     V::real(
         "theta",
         Input,
@@ -159,6 +179,12 @@ static VARIABLES: [V; 71] = [
         m.ctl.params().law as i32
     })
     .set_integer(|m, v| m.ctl.params_mut().law = Law::from_i32(v).expect("range checked")),
+    V::choice("feedback", Parameter, "Measured rate the law feeds back", FEEDBACKS, |m| {
+        m.ctl.params().feedback as i32
+    })
+    .set_integer(|m, v| {
+        m.ctl.params_mut().feedback = Feedback::from_i32(v).expect("range checked")
+    }),
     V::real("sample_time", Parameter, "DSP sample period (s)", |m| {
         m.ctl.params().sample_time
     })
@@ -274,6 +300,8 @@ static VARIABLES: [V; 71] = [
     plant_param!("design.plant.friction.viscous", "Viscous friction of the plant design model (N.m.s/rad)", Some("N.m.s/rad"), viscous_friction),
     plant_param!("design.plant.encoder.filter_freq", "Encoder low-pass cut-off of the plant design model (Hz)", Some("Hz"), encoder_filter_freq),
     plant_param!("design.plant.encoder.filter_damping", "Encoder low-pass damping of the plant design model (1)", None, encoder_filter_damping),
+    plant_param!("design.plant.gyro.bandwidth", "Rate gyro bandwidth of the plant design model, used with feedback = 2 (Hz)", Some("Hz"), gyro_bandwidth),
+    plant_param!("design.plant.gyro.damping", "Rate gyro damping of the plant design model, used with feedback = 2 (1)", None, gyro_damping),
     compliance_param!("design.plant.compliance.zero_freq", "Compliance anti-resonance of the plant design model (Hz)", Some("Hz"), zero_freq),
     compliance_param!("design.plant.compliance.zero_damping", "Compliance anti-resonance damping of the plant design model (1)", None, zero_damping),
     compliance_param!("design.plant.compliance.pole_freq", "Compliance resonance of the plant design model (Hz)", Some("Hz"), pole_freq),
@@ -357,8 +385,12 @@ impl FmuModel for ControllerFmu {
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {
         let start = *self.start.get_or_insert(time);
-        self.ctl
-            .step(start, time, step, self.rate_cmd, self.omega_meas)
+        let rate = self
+            .ctl
+            .params()
+            .feedback
+            .select(self.omega_meas, self.omega_gyro);
+        self.ctl.step(start, time, step, self.rate_cmd, rate)
     }
 
     fn write_state(&self, out: &mut StateWriter) {

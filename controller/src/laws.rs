@@ -6,7 +6,7 @@ use control_design::{
     c2d, lqr, observer_gain, place, reference_gain, Complex, DMatrix, DVector, Discretization,
     StateSpace, TransferFunction,
 };
-use gimbal_physics::{DriveParams, LinearDrive};
+use gimbal_physics::{DriveParams, LinearDrive, RateSensor};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest filter order of the classical law (lead 1 + two 2nd-order low-passes).
@@ -55,6 +55,34 @@ pub enum DesignModel {
     ThesisLinear = 2,
 }
 
+/// Which measured rate the loop feeds back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Feedback {
+    /// The encoder's rate `omega_meas`, relative to the base (the thesis's loop).
+    Encoder = 1,
+    /// The rate gyro on the load, `omega_gyro`: its rate in space, so the loop also holds the
+    /// load still against the base's motion.
+    Gyro = 2,
+}
+
+impl Feedback {
+    /// The plant's sensor of this rate.
+    pub fn sensor(self) -> RateSensor {
+        match self {
+            Feedback::Encoder => RateSensor::Encoder,
+            Feedback::Gyro => RateSensor::Gyro,
+        }
+    }
+
+    /// Of the two measured rates (rad/s), the one fed back.
+    pub fn select(self, omega_meas: f64, omega_gyro: f64) -> f64 {
+        match self {
+            Feedback::Encoder => omega_meas,
+            Feedback::Gyro => omega_gyro,
+        }
+    }
+}
+
 macro_rules! enum_from_i32 {
     ($t:ty, $($v:ident),+) => {
         impl $t {
@@ -68,6 +96,7 @@ macro_rules! enum_from_i32 {
 enum_from_i32!(Law, Classical, PolePlacement, Lqr);
 enum_from_i32!(Filterset, Gimbal, Model, Custom);
 enum_from_i32!(DesignModel, Plant, ThesisLinear);
+enum_from_i32!(Feedback, Encoder, Gyro);
 
 /// The classical filterset: `u = g (f + ω_pi ∫ f)`, `f = lead · LPF1 · LPF2 · e`, `g = K · rate-to-volts`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,6 +156,8 @@ impl ClassicalPreset {
 pub struct ControllerParams {
     /// The law that runs.
     pub law: Law,
+    /// The measured rate the law feeds back.
+    pub feedback: Feedback,
     /// DSP sample period (s).
     pub sample_time: f64,
     /// Output saturation: |u_cmd| ≤ this (V); the DSP's 1.5 V full-scale analog output.
@@ -161,6 +192,7 @@ impl Default for ControllerParams {
     fn default() -> Self {
         Self {
             law: Law::Classical,
+            feedback: Feedback::Encoder,
             sample_time: 1e-3,
             output_limit: 1.5,
             rate_to_volts: 1.5 / 2.5,
@@ -200,8 +232,15 @@ impl ControllerParams {
                 }
                 let rate = LinearDrive::new(p)
                     .map_err(|e| format!("design.plant: {e}"))?
-                    .rate_loop(p);
+                    .rate_loop(p, self.feedback.sensor());
                 (rate.a, rate.b, rate.c)
+            }
+            DesignModel::ThesisLinear if self.feedback == Feedback::Gyro => {
+                return Err(
+                    "design.model = 2 (thesis_linear) models the encoder's rate; \
+                            with feedback = 2 (gyro) use design.model = 1 (plant)"
+                        .into(),
+                )
             }
             DesignModel::ThesisLinear => (
                 DMatrix::from_row_slice(

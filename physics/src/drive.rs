@@ -12,18 +12,39 @@
 //! the rate reaching zero while sliding, the applied torque exceeding the breakaway torque while
 //! stuck. At standstill the load sticks
 //! while |applied torque| ≤ breakaway torque, so there is no chatter around ω = 0.
+//!
+//! # A moving base
+//! The drive stands on a base that may rotate about the azimuth axis (a vehicle, a mount
+//! with its own compliance). The rate state ω is the load's rate relative to the base, what
+//! the encoder sees and what back-EMF and friction act on; the load's rate in space is
+//! ω + ω_base. The base rate is taken as the input ramped over each communication step from
+//! the value set for the step before, so the base's acceleration is finite and held over a
+//! step: it enters the relative motion as the torque −J·a_base, static friction can hold the
+//! load on an accelerating base, and the base rate the drive uses lags the input by one
+//! step. The reaction on the base (`tau_base`) is the drive's torque on the load (motor
+//! through the drive, less friction) with its sign reversed, so base and load exchange
+//! angular momentum and nothing else. A rate gyro on the load measures its inertial rate
+//! through a second-order response. These three states (base rate, two gyro states) follow
+//! the drive and never feed back into it: their propagators are built around the drive's
+//! own, which stay what they were without them, so a base at rest leaves every result of the
+//! drive bit for bit as it was.
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::delay::DelayLine;
 use crate::params::{DriveParams, ParamError};
 
-/// Number of states: current, rate, angle, two compliance states, two encoder-filter states,
-/// and the measurement-side extension (two mode states, one lag state, one high-pass state).
-pub const N_STATES: usize = 11;
-/// Number of held inputs: amplifier voltage, external torque, Coulomb sign, quantised angle.
-const N_INPUTS: usize = 4;
-const N_AUG: usize = N_STATES + N_INPUTS;
+/// Number of states: the drive's, then the base rate and the rate gyro's two states.
+pub const N_STATES: usize = N_DRIVE + 3;
+/// Number of the drive's own states: current, rate relative to the base, angle, two compliance
+/// states, two encoder-filter states, and the measurement-side extension (two mode states, one
+/// lag state, one high-pass state). Nothing of the base or the gyro enters them.
+const N_DRIVE: usize = 11;
+/// Number of held inputs: amplifier voltage, torque on the relative motion (external torque
+/// less J·a_base), Coulomb sign, quantised angle, base acceleration.
+const N_INPUTS: usize = 5;
+/// The drive's own inputs: all but the base acceleration, which reaches it through the torque.
+const N_DRIVE_INPUTS: usize = 4;
 
 /// Rungs of the event ladder: propagators over dt/2, dt/4, …, dt/2^LADDER, which locate a
 /// friction event to dt/2^LADDER (25 ns for 0.1 ms) with one matrix-vector product per rung.
@@ -64,11 +85,15 @@ const EM1: usize = 7;
 const EM2: usize = 8;
 const EL: usize = 9;
 const EH: usize = 10;
+const WB: usize = 11;
+const G1: usize = 12;
+const G2: usize = 13;
 // Input indices.
 const U_V: usize = 0;
 const U_TAU: usize = 1;
 const U_SIGN: usize = 2;
 const U_THQ: usize = 3;
+const U_ACC: usize = 4;
 
 type State = SVector<f64, N_STATES>;
 type Inputs = SVector<f64, N_INPUTS>;
@@ -125,19 +150,41 @@ struct ModeDynamics {
     b: InputMatrix,
 }
 
-impl ModeDynamics {
-    /// Exact zero-order-hold propagation over `h` seconds.
-    fn propagator(&self, h: f64) -> Propagator {
-        let mut aug = SMatrix::<f64, N_AUG, N_AUG>::zeros();
-        aug.fixed_view_mut::<N_STATES, N_STATES>(0, 0)
-            .copy_from(&(self.a * h));
-        aug.fixed_view_mut::<N_STATES, N_INPUTS>(0, N_STATES)
-            .copy_from(&(self.b * h));
+/// `zoh!(a, b, h, NS, NU)`: the zero-order-hold propagator over `h` of the first `NS` states
+/// and `NU` inputs of `(a, b)`, as `(Φ, Γ)`, from the exponential of the augmented matrix
+/// `[[A h, B h], [0, 0]]` (a macro: nalgebra's `exp` needs concrete sizes).
+macro_rules! zoh {
+    ($a:expr, $b:expr, $h:expr, $ns:expr, $nu:expr) => {{
+        let mut aug = SMatrix::<f64, { $ns + $nu }, { $ns + $nu }>::zeros();
+        aug.fixed_view_mut::<$ns, $ns>(0, 0)
+            .copy_from(&($a.fixed_view::<$ns, $ns>(0, 0) * $h));
+        aug.fixed_view_mut::<$ns, $nu>(0, $ns)
+            .copy_from(&($b.fixed_view::<$ns, $nu>(0, 0) * $h));
         let e = aug.exp();
-        Propagator {
-            phi: e.fixed_view::<N_STATES, N_STATES>(0, 0).into_owned(),
-            gamma: e.fixed_view::<N_STATES, N_INPUTS>(0, N_STATES).into_owned(),
-        }
+        (
+            e.fixed_view::<$ns, $ns>(0, 0).into_owned(),
+            e.fixed_view::<$ns, $nu>(0, $ns).into_owned(),
+        )
+    }};
+}
+
+impl ModeDynamics {
+    /// Exact zero-order-hold propagation over `h` seconds. The drive's rows are its own
+    /// system's exponential, computed alone: the states that follow it (base, gyro) change
+    /// nothing of the drive, not even its rounding.
+    fn propagator(&self, h: f64) -> Propagator {
+        let (mut phi, mut gamma): (StateMatrix, InputMatrix) =
+            zoh!(self.a, self.b, h, N_STATES, N_INPUTS);
+        let (drive_phi, drive_gamma): (DriveMatrix, SMatrix<f64, N_DRIVE, N_DRIVE_INPUTS>) =
+            zoh!(self.a, self.b, h, N_DRIVE, N_DRIVE_INPUTS);
+        phi.fixed_view_mut::<N_DRIVE, N_STATES>(0, 0).fill(0.0);
+        phi.fixed_view_mut::<N_DRIVE, N_DRIVE>(0, 0)
+            .copy_from(&drive_phi);
+        gamma.fixed_view_mut::<N_DRIVE, N_INPUTS>(0, 0).fill(0.0);
+        gamma
+            .fixed_view_mut::<N_DRIVE, N_DRIVE_INPUTS>(0, 0)
+            .copy_from(&drive_gamma);
+        Propagator { phi, gamma }
     }
 }
 
@@ -226,6 +273,13 @@ pub struct DriveOutputs {
     pub friction_torque: f64,
     /// Whether the load is stuck.
     pub stuck: bool,
+    /// The load's rate in space: its rate relative to the base plus the base's (rad/s).
+    pub omega_inertial: f64,
+    /// The rate gyro's reading of the load's inertial rate (rad/s).
+    pub omega_gyro: f64,
+    /// Reaction torque of the drive on the base: the motor's torque through the drive and the
+    /// friction, as the base feels them (N·m).
+    pub tau_base: f64,
 }
 
 /// The drive: parameters, state and the solver's prepared matrices.
@@ -244,6 +298,9 @@ pub struct Drive {
     encoder_angle: f64,
     /// Propagators over fractions of the sub-step, for locating friction events.
     ladder: Box<Ladder>,
+    /// The base's angular acceleration over the last step (rad/s²): the base-rate input's
+    /// change over the step's length.
+    base_accel: f64,
 }
 
 /// Propagators over dt/2, dt/4, … for both friction modes (stuck, sliding), for sub-steps of `h`.
@@ -271,6 +328,7 @@ impl Drive {
             elapsed: 0.0,
             delay: DelayLine::default(),
             encoder_angle: 0.0,
+            base_accel: 0.0,
             ladder: Box::new(Ladder {
                 h: 0.0,
                 steps: [[Propagator {
@@ -292,16 +350,28 @@ impl Drive {
         &mut self.params
     }
 
-    /// The state vector `[i, ω, θ, q1, q2, z1, z2]` and the friction mode.
-    pub fn state(&self) -> ([f64; N_STATES], Motion) {
-        (self.x.into(), self.motion)
+    /// The state vector (current, relative rate, angle, compliance, encoder filter, extension,
+    /// base rate, gyro), the friction mode and the base acceleration of the last step (rad/s²).
+    pub fn state(&self) -> ([f64; N_STATES], Motion, f64) {
+        (self.x.into(), self.motion, self.base_accel)
     }
 
     /// Restore a state written by [`Drive::state`].
-    pub fn set_state(&mut self, x: [f64; N_STATES], motion: Motion) {
+    pub fn set_state(&mut self, x: [f64; N_STATES], motion: Motion, base_accel: f64) {
         self.x = State::from(x);
         self.motion = motion;
+        self.base_accel = base_accel;
         self.encoder_angle = self.x[TH];
+    }
+
+    /// Put the drive on a base turning steadily at `omega_base` (rad/s), the load turning with
+    /// it at its present relative rate and the gyro settled: the initial condition of a run on
+    /// a moving base.
+    pub fn set_base_rate(&mut self, omega_base: f64) {
+        self.x[WB] = omega_base;
+        self.x[G1] = self.x[W] + omega_base;
+        self.x[G2] = 0.0;
+        self.base_accel = 0.0;
     }
 
     /// What the measurement remembers beyond the state vector, for saving the state: the time
@@ -378,21 +448,57 @@ impl Drive {
         (angle / quantum).floor() * quantum
     }
 
-    fn inputs(&self, v: f64, tau_ext: f64, motion: Motion) -> Inputs {
-        Inputs::new(v, tau_ext, motion.sign(), self.quantised_angle())
+    /// The held inputs for a torque `tau` on the relative motion (N·m) in `motion`.
+    fn inputs(&self, v: f64, tau: f64, motion: Motion) -> Inputs {
+        Inputs::from([
+            v,
+            tau,
+            motion.sign(),
+            self.quantised_angle(),
+            self.base_accel,
+        ])
     }
 
-    /// Advance by `h` seconds with `u_cmd` (V) and `tau_ext` (N·m) held. Allocation-free.
+    /// The torque on the relative motion (N·m): the external torque less the load's inertia
+    /// times the base acceleration of the step.
+    fn relative_torque(&self, tau_ext: f64) -> f64 {
+        tau_ext - self.params.inertia * self.base_accel
+    }
+
+    /// Advance by `h` seconds with `u_cmd` (V) and `tau_ext` (N·m) held, the base keeping its
+    /// rate. Allocation-free.
     pub fn step(&mut self, u_cmd: f64, tau_ext: f64, h: f64) -> Result<(), StepError> {
+        self.step_on_base(u_cmd, tau_ext, self.x[WB], h)
+    }
+
+    /// Advance by `h` seconds with `u_cmd` (V) and `tau_ext` (N·m) held while the base's rate
+    /// goes to `omega_base` (rad/s) at a constant acceleration. Allocation-free.
+    pub fn step_on_base(
+        &mut self,
+        u_cmd: f64,
+        tau_ext: f64,
+        omega_base: f64,
+        h: f64,
+    ) -> Result<(), StepError> {
         if self.prepared.is_none() {
             return Err(StepError::NotPrepared);
         }
         if !(h.is_finite() && h > 0.0) {
             return Err(StepError::BadStep(h));
         }
-        if !(u_cmd.is_finite() && tau_ext.is_finite()) {
+        if !(u_cmd.is_finite() && tau_ext.is_finite() && omega_base.is_finite()) {
             return Err(StepError::BadInput);
         }
+        self.base_accel = (omega_base - self.x[WB]) / h;
+        let tau = self.relative_torque(tau_ext);
+        self.advance(u_cmd, tau, h)?;
+        // The ramp ends on the input exactly, not on its propagated rounding.
+        self.x[WB] = omega_base;
+        Ok(())
+    }
+
+    /// [`Drive::step_on_base`] once the base acceleration is set: `tau` on the relative motion.
+    fn advance(&mut self, u_cmd: f64, tau_ext: f64, h: f64) -> Result<(), StepError> {
         // A step of 1 ms give or take a rounding is ten sub-steps, not eleven: the cached
         // propagators then serve every such step.
         let substeps = (h / MAX_SUBSTEP * (1.0 - 1e-9)).ceil().max(1.0);
@@ -668,6 +774,7 @@ impl Drive {
     pub fn outputs(&self, u_cmd: f64, tau_ext: f64) -> DriveOutputs {
         let p = &self.params;
         let v = self.winding_voltage(u_cmd);
+        let tau = self.relative_torque(tau_ext);
         let x = &self.x;
         let current = if p.inductance > 0.0 {
             x[I]
@@ -675,16 +782,16 @@ impl Drive {
             (v - p.kb * p.drive_ratio * x[W]) / p.resistance
         };
         // The prepared rows, or the same rows built from the parameters before preparation.
-        let u = self.inputs(v, tau_ext, self.motion);
+        let u = self.inputs(v, tau, self.motion);
         let (applied, measured) = match &self.prepared {
             Some(pr) => (
-                (pr.applied_x * x)[0] + (pr.applied_u * Inputs::new(v, tau_ext, 0.0, 0.0))[0],
+                (pr.applied_x * x)[0] + (pr.applied_u * held_torque(v, tau))[0],
                 (pr.measured_row * x)[0] + (pr.measured_input * u)[0],
             ),
             None => {
                 let (row, input) = measured_rate_rows(p);
                 (
-                    applied_torque_of(p, x, v, tau_ext),
+                    applied_torque_of(p, x, v, tau),
                     (row * x)[0] + (input * u)[0],
                 )
             }
@@ -712,8 +819,17 @@ impl Drive {
             motor_torque: p.kt * current,
             friction_torque: friction,
             stuck,
+            omega_inertial: x[W] + x[WB],
+            omega_gyro: x[G1],
+            tau_base: -(applied - tau - friction),
         }
     }
+}
+
+/// The inputs that carry torque: the winding voltage `v` (V) and the torque `tau` on the
+/// relative motion (N·m).
+fn held_torque(v: f64, tau: f64) -> Inputs {
+    Inputs::from([v, tau, 0.0, 0.0, 0.0])
 }
 
 /// The whole-step propagation of `substeps` applications of `sub`, with the event function
@@ -873,9 +989,9 @@ fn applied_torque_rows(p: &DriveParams) -> (Row, InputRow) {
     (rx, ru)
 }
 
-fn applied_torque_of(p: &DriveParams, x: &State, v: f64, tau_ext: f64) -> f64 {
+fn applied_torque_of(p: &DriveParams, x: &State, v: f64, tau: f64) -> f64 {
     let (rx, ru) = applied_torque_rows(p);
-    (rx * x)[0] + (ru * Inputs::new(v, tau_ext, 0.0, 0.0))[0]
+    (rx * x)[0] + (ru * held_torque(v, tau))[0]
 }
 
 /// The sliding and stuck dynamics and the applied-torque rows.
@@ -931,6 +1047,13 @@ fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow
         // The high-passed rate is y − x_h.
         first_order_follower(&mut a, EH, x.highpass_freq, &filtered_rate_row(p));
     }
+    b[(WB, U_ACC)] = 1.0;
+    let wg = std::f64::consts::TAU * p.gyro_bandwidth;
+    a[(G1, G2)] = 1.0;
+    a[(G2, G1)] = -wg * wg;
+    a[(G2, G2)] = -2.0 * p.gyro_damping * wg;
+    a[(G2, W)] = wg * wg;
+    a[(G2, WB)] = wg * wg;
     let sliding = ModeDynamics { a, b };
     let mut stuck = sliding;
     stuck.a.row_mut(W).fill(0.0);
@@ -951,16 +1074,30 @@ pub struct RateLoopModel {
     pub states: Vec<&'static str>,
 }
 
-/// The drive linearised at rest with friction reduced to its viscous part and an ideal
-/// encoder: `x' = A x + B [u_cmd, tau_ext]`, outputs `C x + D u` for
-/// `[theta, omega, omega_meas, current]`. States as in [`Drive::state`].
+/// The rate a loop feeds back.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RateSensor {
+    /// The encoder's angle, differentiated and filtered: `omega_meas`, the rate relative to
+    /// the base.
+    #[default]
+    Encoder,
+    /// The rate gyro on the load: `omega_gyro`, the load's rate in space.
+    Gyro,
+}
+
+/// The drive's own state matrix, without the base and the gyro.
+type DriveMatrix = SMatrix<f64, N_DRIVE, N_DRIVE>;
+
+/// The drive linearised at rest on a base at rest, with friction reduced to its viscous part
+/// and an ideal encoder: `x' = A x + B [u_cmd, tau_ext]`, outputs `C x + D u` for
+/// `[theta, omega, omega_meas, current]`. States as in [`Drive::state`], the drive's own only.
 pub struct LinearDrive {
     /// State matrix.
-    pub a: StateMatrix,
+    pub a: DriveMatrix,
     /// Input matrix for `[u_cmd (V), tau_ext (N·m)]`.
-    pub b: SMatrix<f64, N_STATES, 2>,
+    pub b: SMatrix<f64, N_DRIVE, 2>,
     /// Output matrix for `[theta, omega, omega_meas, current]`.
-    pub c: SMatrix<f64, 4, N_STATES>,
+    pub c: SMatrix<f64, 4, N_DRIVE>,
     /// Feedthrough.
     pub d: SMatrix<f64, 4, 2>,
     /// Pure delay of the measured rate (s), `extension.delay`.
@@ -974,15 +1111,16 @@ impl LinearDrive {
         let mut p = *params;
         p.encoder_counts_per_rev = 0;
         let (sliding, _, _, _) = build_dynamics(&p);
-        let mut b = SMatrix::<f64, N_STATES, 2>::zeros();
+        let mut b = SMatrix::<f64, N_DRIVE, 2>::zeros();
+        let drive_b = sliding.b.fixed_rows::<N_DRIVE>(0);
         b.column_mut(0)
-            .copy_from(&(sliding.b.column(U_V) * p.amp_gain));
-        b.column_mut(1).copy_from(&sliding.b.column(U_TAU));
-        let mut c = SMatrix::<f64, 4, N_STATES>::zeros();
+            .copy_from(&(drive_b.column(U_V) * p.amp_gain));
+        b.column_mut(1).copy_from(&drive_b.column(U_TAU));
+        let mut c = SMatrix::<f64, 4, N_DRIVE>::zeros();
         let mut d = SMatrix::<f64, 4, 2>::zeros();
         c[(0, TH)] = 1.0;
         c[(1, W)] = 1.0;
-        c.set_row(2, &measured_rate_rows(&p).0);
+        c.set_row(2, &measured_rate_rows(&p).0.fixed_columns::<N_DRIVE>(0));
         if p.inductance > 0.0 {
             c[(3, I)] = 1.0;
         } else {
@@ -990,7 +1128,7 @@ impl LinearDrive {
             d[(3, 0)] = p.amp_gain / p.resistance;
         }
         Ok(Self {
-            a: sliding.a,
+            a: sliding.a.fixed_view::<N_DRIVE, N_DRIVE>(0, 0).into_owned(),
             b,
             c,
             d,
@@ -998,12 +1136,14 @@ impl LinearDrive {
         })
     }
 
-    /// The minimal model of the rate loop from `u_cmd` (V) to `omega_meas` (rad/s): the angle is
-    /// replaced by the encoder-filter error `e = z1 − θ`, so the differentiator's pole-zero
-    /// cancellation at s = 0 disappears; the current is a state only with inductance, the
+    /// The minimal model of the rate loop from `u_cmd` (V) to the rate `sensor` measures
+    /// (rad/s), on a base at rest. With the encoder the angle is replaced by the encoder-filter
+    /// error `e = z1 − θ`, so the differentiator's pole-zero cancellation at s = 0 disappears;
+    /// with the gyro its two states take the encoder's place (the encoder's chain is then
+    /// unobservable and left out). The current is a state only with inductance, the
     /// compliance states only when it is enabled.
-    pub fn rate_loop(&self, params: &DriveParams) -> RateLoopModel {
-        // Local order: the drive states, e = z1 − θ, z2, then the extension's states.
+    pub fn rate_loop(&self, params: &DriveParams, sensor: RateSensor) -> RateLoopModel {
+        // Local order: the drive states, then the sensor's.
         let mut states: Vec<(usize, &'static str)> = Vec::new();
         if params.inductance > 0.0 {
             states.push((I, "current"));
@@ -1014,25 +1154,32 @@ impl LinearDrive {
             states.push((Q2, "compliance.q2"));
         }
         let drive = states.len();
-        states.push((Z1, "encoder.error"));
-        states.push((Z2, "encoder.rate"));
-        if params.extension.mode_enabled {
-            states.push((EM1, "extension.mode.1"));
-            states.push((EM2, "extension.mode.2"));
-        }
-        if params.extension.lag_enabled {
-            states.push((EL, "extension.lag"));
-        }
-        if params.extension.highpass_enabled {
-            states.push((EH, "extension.highpass"));
+        match sensor {
+            RateSensor::Encoder => {
+                states.push((Z1, "encoder.error"));
+                states.push((Z2, "encoder.rate"));
+                if params.extension.mode_enabled {
+                    states.push((EM1, "extension.mode.1"));
+                    states.push((EM2, "extension.mode.2"));
+                }
+                if params.extension.lag_enabled {
+                    states.push((EL, "extension.lag"));
+                }
+                if params.extension.highpass_enabled {
+                    states.push((EH, "extension.highpass"));
+                }
+            }
+            RateSensor::Gyro => {
+                states.push((G1, "gyro.rate"));
+                states.push((G2, "gyro.acceleration"));
+            }
         }
         let n = states.len();
         let local = |full: usize| states.iter().position(|&(s, _)| s == full);
-        let (e, z2) = (drive, drive + 1);
         let mut a = DMatrix::zeros(n, n);
         let mut b = DMatrix::zeros(n, 1);
         for (r, &(row, _)) in states.iter().enumerate() {
-            if row == Z1 {
+            if row == Z1 || row >= N_DRIVE {
                 continue;
             }
             for (col, value) in self.a.row(row).iter().enumerate() {
@@ -1045,18 +1192,31 @@ impl LinearDrive {
             }
             b[(r, 0)] = self.b[(row, 0)];
         }
-        // e' = z2 − ω and z2' = −ωc² e − 2ζωc z2: the angle drops out.
         let w = local(W).expect("omega is always a state");
-        let wc2 = -self.a[(Z2, Z1)];
-        a[(e, z2)] = 1.0;
-        a[(e, w)] = -1.0;
-        a[(z2, e)] = -wc2;
-        // A zero's derivative of the encoder rate reads ωc² (θ − z1): that is −ωc² e, so the
-        // angle's entry is the encoder error's, negated, and drops out with it.
         let mut c = DMatrix::zeros(1, n);
-        for (col, value) in self.c.row(2).iter().enumerate() {
-            if *value != 0.0 && col != TH {
-                c[(0, local(col).expect("the output reads kept states"))] += *value;
+        let (first, second) = (drive, drive + 1);
+        match sensor {
+            RateSensor::Encoder => {
+                // e' = z2 − ω and z2' = −ωc² e − 2ζωc z2: the angle drops out.
+                let wc2 = -self.a[(Z2, Z1)];
+                a[(first, second)] = 1.0;
+                a[(first, w)] = -1.0;
+                a[(second, first)] = -wc2;
+                // A zero's derivative of the encoder rate reads ωc² (θ − z1): that is −ωc² e,
+                // so the angle's entry is the encoder error's, negated, and drops out with it.
+                for (col, value) in self.c.row(2).iter().enumerate() {
+                    if *value != 0.0 && col != TH {
+                        c[(0, local(col).expect("the output reads kept states"))] += *value;
+                    }
+                }
+            }
+            RateSensor::Gyro => {
+                let wg = std::f64::consts::TAU * params.gyro_bandwidth;
+                a[(first, second)] = 1.0;
+                a[(second, first)] = -wg * wg;
+                a[(second, second)] = -2.0 * params.gyro_damping * wg;
+                a[(second, w)] = wg * wg;
+                c[(0, first)] = 1.0;
             }
         }
         RateLoopModel {
@@ -1077,14 +1237,14 @@ impl LinearDrive {
     ) -> nalgebra::Complex<f64> {
         use nalgebra::Complex;
         let jw = Complex::new(0.0, std::f64::consts::TAU * freq_hz);
-        let m = SMatrix::<Complex<f64>, N_STATES, N_STATES>::identity() * jw
-            - self.a.map(Complex::from);
+        let m =
+            SMatrix::<Complex<f64>, N_DRIVE, N_DRIVE>::identity() * jw - self.a.map(Complex::from);
         let rhs = self.b.column(input).map(Complex::from);
         let x = m
             .lu()
             .solve(&rhs)
             .unwrap_or_else(|| SVector::from_element(Complex::new(f64::NAN, f64::NAN)));
-        let y: Complex<f64> = (0..N_STATES)
+        let y: Complex<f64> = (0..N_DRIVE)
             .map(|j| Complex::from(self.c[(output, j)]) * x[j])
             .sum();
         let y = y + Complex::from(self.d[(output, input)]);

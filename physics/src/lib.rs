@@ -10,7 +10,8 @@ pub mod drive;
 pub mod params;
 
 pub use drive::{
-    Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, StepError, MAX_SUBSTEP, N_STATES,
+    Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, RateSensor, StepError, MAX_SUBSTEP,
+    N_STATES,
 };
 pub use params::{Compliance, DriveParams, Extension, ParamError, UnknownParameter};
 

@@ -100,6 +100,11 @@ pub struct DriveParams {
     pub encoder_filter_freq: f64,
     /// Damping ratio of that low-pass (dimensionless).
     pub encoder_filter_damping: f64,
+    /// Bandwidth of the rate gyro on the load, the natural frequency of its 2nd-order response
+    /// to the load's inertial rate (Hz).
+    pub gyro_bandwidth: f64,
+    /// Damping ratio of the rate gyro's response (dimensionless).
+    pub gyro_damping: f64,
     /// The measurement-side extension (off in the physics-based model).
     pub extension: Extension,
 }
@@ -129,6 +134,8 @@ impl Default for DriveParams {
             encoder_counts_per_rev: 0,
             encoder_filter_freq: 60.0,
             encoder_filter_damping: std::f64::consts::FRAC_1_SQRT_2,
+            gyro_bandwidth: 100.0,
+            gyro_damping: std::f64::consts::FRAC_1_SQRT_2,
             extension: Extension {
                 mode_enabled: false,
                 mode_freq: 90.0,
@@ -227,6 +234,8 @@ impl DriveParams {
         "encoder.counts_per_rev",
         "encoder.filter_freq",
         "encoder.filter_damping",
+        "gyro.bandwidth",
+        "gyro.damping",
         "extension.mode_enabled",
         "extension.mode_freq",
         "extension.mode_damping",
@@ -263,6 +272,8 @@ impl DriveParams {
             "compliance.pole_damping" => &mut c.pole_damping,
             "encoder.filter_freq" => &mut self.encoder_filter_freq,
             "encoder.filter_damping" => &mut self.encoder_filter_damping,
+            "gyro.bandwidth" => &mut self.gyro_bandwidth,
+            "gyro.damping" => &mut self.gyro_damping,
             "extension.mode_freq" => &mut self.extension.mode_freq,
             "extension.mode_damping" => &mut self.extension.mode_damping,
             "extension.lag_freq" => &mut self.extension.lag_freq,
@@ -460,6 +471,18 @@ impl DriveParams {
             "encoder.filter_damping",
             self.encoder_filter_damping,
             self.encoder_filter_damping > 0.0,
+            "> 0",
+        )?;
+        require(
+            "gyro.bandwidth",
+            self.gyro_bandwidth,
+            self.gyro_bandwidth > 0.0,
+            "> 0",
+        )?;
+        require(
+            "gyro.damping",
+            self.gyro_damping,
+            self.gyro_damping > 0.0,
             "> 0",
         )?;
         let x = &self.extension;

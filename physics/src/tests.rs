@@ -156,8 +156,8 @@ fn stiff_winding_and_one_second_steps_agree_with_fine_steps() {
     for _ in 0..3000 {
         fine.step(u, 0.05, 1e-3).unwrap();
     }
-    let (a, _) = coarse.state();
-    let (b, _) = fine.state();
+    let (a, ..) = coarse.state();
+    let (b, ..) = fine.state();
     for k in 0..N_STATES {
         let scale = a[k].abs().max(b[k].abs()).max(1e-9);
         assert!(
@@ -239,7 +239,7 @@ fn rate_loop_model_has_the_same_response_with_fewer_states() {
         p.extension.mode_enabled = extension;
         p.extension.lag_enabled = extension;
         let lin = LinearDrive::new(&p).unwrap();
-        let rate = lin.rate_loop(&p);
+        let rate = lin.rate_loop(&p, RateSensor::Encoder);
         assert_eq!(rate.a.nrows(), order);
         assert_eq!(rate.states.len(), order);
         for f in [0.2, 3.0, 40.0, 300.0] {
@@ -444,7 +444,7 @@ fn zeros_and_high_pass_multiply_the_response_exactly_and_in_the_rate_loop() {
     let mut p = DriveParams::default();
     p.compliance.enabled = true;
     let plain = LinearDrive::new(&p).unwrap();
-    let plain_loop = plain.rate_loop(&p);
+    let plain_loop = plain.rate_loop(&p, RateSensor::Encoder);
     for (rhp, highpass) in [(false, false), (true, false), (false, true), (true, true)] {
         let mut q = p;
         q.extension.zero_enabled = !highpass || rhp;
@@ -455,7 +455,7 @@ fn zeros_and_high_pass_multiply_the_response_exactly_and_in_the_rate_loop() {
             std::f64::consts::TAU * q.extension.highpass_freq,
         );
         let extended = LinearDrive::new(&q).unwrap();
-        let rate_loop = extended.rate_loop(&q);
+        let rate_loop = extended.rate_loop(&q, RateSensor::Encoder);
         for f in [0.3, 3.0, 30.0, 200.0] {
             let s = nalgebra::Complex::new(0.0, std::f64::consts::TAU * f);
             let mut factor = nalgebra::Complex::from(1.0);
@@ -565,4 +565,195 @@ fn backlash_holds_the_encoder_until_the_load_crosses_the_play() {
         (back.theta_meas - back.theta - 2e-3).abs() < 1e-9,
         "{back:?}"
     );
+}
+
+/// Everything the drive reports of itself, without the base's and the gyro's outputs.
+fn drive_signals(o: &DriveOutputs) -> [f64; 9] {
+    [
+        o.theta,
+        o.theta_meas,
+        o.omega,
+        o.omega_meas,
+        o.alpha,
+        o.current,
+        o.motor_torque,
+        o.friction_torque,
+        o.v_motor,
+    ]
+}
+
+#[test]
+fn the_gyro_and_a_base_at_rest_leave_the_drive_bit_for_bit() {
+    let mut p = DriveParams::default();
+    p.compliance.enabled = true;
+    p.inductance = 6.197e-3;
+    p.extension.mode_enabled = true;
+    let mut other_gyro = p;
+    other_gyro.gyro_bandwidth = 7.0;
+    other_gyro.gyro_damping = 0.2;
+    let (mut a, mut b) = (prepared(p), prepared(other_gyro));
+    for k in 0..3000 {
+        let u = 0.6 * (k as f64 * 0.004).sin() + if k % 700 < 300 { 0.2 } else { -0.3 };
+        a.step(u, 0.01, 1e-3).unwrap();
+        b.step_on_base(u, 0.01, 0.0, 1e-3).unwrap();
+        let (oa, ob) = (a.outputs(u, 0.01), b.outputs(u, 0.01));
+        let bits = |o: &DriveOutputs| drive_signals(o).map(f64::to_bits);
+        assert_eq!(bits(&oa), bits(&ob), "step {k}");
+    }
+    assert!(a.outputs(0.0, 0.0).omega_gyro != b.outputs(0.0, 0.0).omega_gyro);
+}
+
+#[test]
+fn a_free_load_stays_still_in_space_while_its_base_turns() {
+    let mut p = DriveParams::default();
+    p.static_friction = 0.0;
+    p.coulomb_friction = 0.0;
+    p.viscous_friction = 0.0;
+    p.kb = 0.0;
+    let mut d = prepared(p);
+    for k in 1..=2000 {
+        let base = 0.3 * (k as f64 * 1e-3 * 9.0).sin();
+        d.step_on_base(0.0, 0.0, base, 1e-3).unwrap();
+        let o = d.outputs(0.0, 0.0);
+        assert!(
+            o.omega_inertial.abs() < 1e-12,
+            "step {k}: {}",
+            o.omega_inertial
+        );
+        assert!(
+            (o.omega + base).abs() < 1e-12,
+            "relative rate {} at base {base}",
+            o.omega
+        );
+        assert!(
+            o.tau_base.abs() < 1e-12,
+            "no torque through the drive: {}",
+            o.tau_base
+        );
+    }
+}
+
+#[test]
+fn static_friction_carries_the_load_on_a_gently_accelerating_base_and_lets_it_slip_beyond() {
+    let p = DriveParams::default();
+    let breakaway = p.breakaway_torque();
+    for (fraction, holds) in [(0.8, true), (1.3, false)] {
+        let accel = fraction * breakaway / p.inertia;
+        let mut d = prepared(p);
+        let h = 1e-3;
+        for k in 1..=200 {
+            d.step_on_base(0.0, 0.0, accel * h * k as f64, h).unwrap();
+        }
+        let o = d.outputs(0.0, 0.0);
+        if holds {
+            assert!(
+                o.stuck && o.omega == 0.0,
+                "{fraction}: slipped at {}",
+                o.omega
+            );
+            let expected = -p.inertia * accel;
+            assert!(
+                (o.tau_base - expected).abs() < 1e-9,
+                "{} vs {expected}",
+                o.tau_base
+            );
+        } else {
+            // Sliding back against the base: J ω' = −J a + Fc (plus viscous and back-EMF drag).
+            assert!(!o.stuck && o.omega < 0.0, "{fraction}: {o:?}");
+            assert!(o.alpha < -(accel - p.coulomb_friction / p.inertia) * 0.5);
+        }
+    }
+}
+
+#[test]
+fn the_reaction_on_the_base_returns_the_load_momentum() {
+    let p = DriveParams::default();
+    let mut d = prepared(p);
+    let h = 1e-4;
+    let mut impulse = 0.0;
+    for k in 0..30_000 {
+        let u = if k < 12_000 { 0.8 } else { -0.5 };
+        let start = d.outputs(u, 0.0).tau_base;
+        d.step(u, 0.0, h).unwrap();
+        impulse += 0.5 * h * (start + d.outputs(u, 0.0).tau_base);
+    }
+    let momentum = p.inertia * d.outputs(0.0, 0.0).omega_inertial;
+    assert!(momentum.abs() > 0.1, "the load moves: {momentum}");
+    assert!(
+        (impulse + momentum).abs() < 1e-3 * momentum.abs(),
+        "base impulse {impulse} vs load momentum {momentum}"
+    );
+}
+
+#[test]
+fn the_gyro_reads_the_inertial_rate_through_its_second_order_response() {
+    let mut p = DriveParams::default();
+    p.static_friction = 1e3;
+    p.coulomb_friction = 1e3;
+    let mut d = prepared(p);
+    d.set_base_rate(0.7);
+    d.step(0.0, 0.0, 1e-3).unwrap();
+    let o = d.outputs(0.0, 0.0);
+    assert!((o.omega_gyro - 0.7).abs() < 1e-12 && o.omega_inertial == 0.7);
+    // A base sine at the gyro's bandwidth, the load held by friction: the reading is the
+    // inertial rate at 1/(2ζ) and 90° behind.
+    let f = p.gyro_bandwidth;
+    let h = 1e-5;
+    let (mut gyro, mut rate) = (
+        nalgebra::Complex::new(0.0, 0.0),
+        nalgebra::Complex::new(0.0, 0.0),
+    );
+    let periods = 40;
+    let n = (periods as f64 / f / h).round() as usize;
+    for k in 1..=2 * n {
+        let t = k as f64 * h;
+        d.step_on_base(
+            0.0,
+            0.0,
+            0.7 + 0.1 * (std::f64::consts::TAU * f * t).sin(),
+            h,
+        )
+        .unwrap();
+        if k > n {
+            let o = d.outputs(0.0, 0.0);
+            let phasor = nalgebra::Complex::from_polar(1.0, -std::f64::consts::TAU * f * t);
+            gyro += phasor * (o.omega_gyro - 0.7);
+            rate += phasor * (o.omega_inertial - 0.7);
+        }
+    }
+    let ratio = gyro / rate;
+    let expected = 1.0 / (2.0 * p.gyro_damping);
+    assert!(
+        (ratio.norm() - expected).abs() < 1e-3,
+        "{} vs {expected}",
+        ratio.norm()
+    );
+    assert!(
+        (ratio.arg().to_degrees() + 90.0).abs() < 0.1,
+        "{}",
+        ratio.arg().to_degrees()
+    );
+}
+
+#[test]
+fn the_gyro_rate_loop_model_reads_the_load_rate_through_the_gyro() {
+    let p = DriveParams::default();
+    let lin = LinearDrive::new(&p).unwrap();
+    let model = lin.rate_loop(&p, RateSensor::Gyro);
+    assert_eq!(model.states, ["omega", "gyro.rate", "gyro.acceleration"]);
+    let n = model.a.nrows();
+    for f in [0.5, 10.0, 100.0] {
+        let jw = nalgebra::Complex::new(0.0, std::f64::consts::TAU * f);
+        let m = nalgebra::DMatrix::<nalgebra::Complex<f64>>::identity(n, n) * jw
+            - model.a.map(nalgebra::Complex::from);
+        let x = m.lu().solve(&model.b.map(nalgebra::Complex::from)).unwrap();
+        let y = (model.c.map(nalgebra::Complex::from) * x)[(0, 0)];
+        let wg = std::f64::consts::TAU * p.gyro_bandwidth;
+        let gyro = wg * wg / (jw * jw + 2.0 * p.gyro_damping * wg * jw + wg * wg);
+        let expected = lin.frequency_response(f, 1, 0) * gyro;
+        assert!(
+            (y - expected).norm() < 1e-9 * expected.norm(),
+            "{f} Hz: {y} vs {expected}"
+        );
+    }
 }

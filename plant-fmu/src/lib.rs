@@ -17,6 +17,8 @@ pub struct PlantFmu {
     u_cmd: f64,
     /// External torque on the load (N·m).
     tau_ext: f64,
+    /// Inertial rate of the base (rad/s).
+    omega_base: f64,
     /// The drive's signals for the present inputs and state (SI units).
     outputs: DriveOutputs,
     /// Whether `initialize` prepared the drive (restored with a serialized state).
@@ -28,7 +30,8 @@ static INFO: ModelInfo = ModelInfo {
     model_identifier: "GimbalAzimuthPlant",
     description: "Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, \
                   brushless torque motor with back-EMF, optional drive/structure compliance, \
-                  stick-slip friction, load inertia and encoder rate filter (physics-based \
+                  stick-slip friction, load inertia on a base that may rotate, encoder rate \
+                  filter and a rate gyro on the load (physics-based \
                   model of Chapter 2 of 'Modeling of a Gimbal Azimuth Drive and Simulation of \
                   Control Techniques', UNM 2010).",
     version: env!("CARGO_PKG_VERSION"),
@@ -57,13 +60,14 @@ impl FmuModel for PlantFmu {
 
     fn initialize(&mut self) -> Result<(), String> {
         self.drive.prepare().map_err(|e| e.to_string())?;
+        self.drive.set_base_rate(self.omega_base);
         self.prepared = true;
         Ok(())
     }
 
     fn do_step(&mut self, _time: f64, step: f64) -> Result<(), String> {
         self.drive
-            .step(self.u_cmd, self.tau_ext, step)
+            .step_on_base(self.u_cmd, self.tau_ext, self.omega_base, step)
             .map_err(|e| e.to_string())
     }
 
@@ -72,9 +76,10 @@ impl FmuModel for PlantFmu {
     }
 
     fn write_state(&self, out: &mut StateWriter) {
-        let (x, motion) = self.drive.state();
+        let (x, motion, base_accel) = self.drive.state();
         out.f64s(&x);
         out.u8(motion.code());
+        out.f64(base_accel);
         out.bool(self.prepared);
         let (elapsed, encoder_angle, samples) = self.drive.measurement_memory();
         out.f64(elapsed);
@@ -91,13 +96,14 @@ impl FmuModel for PlantFmu {
         input.f64s(&mut x, "drive state")?;
         let motion = Motion::from_code(input.u8("friction mode")?)
             .ok_or(StateError::Invalid("friction mode"))?;
+        let base_accel = input.f64("base acceleration")?;
         self.prepared = input.bool("prepared flag")?;
         if self.prepared {
             self.drive
                 .prepare()
                 .map_err(|_| StateError::Invalid("parameters"))?;
         }
-        self.drive.set_state(x, motion);
+        self.drive.set_state(x, motion, base_accel);
         let elapsed = input.f64("elapsed time")?;
         let encoder_angle = input.f64("encoder angle")?;
         let count = input.i32("delay history length")?;
@@ -196,12 +202,17 @@ mod tests {
             "alpha",
             "current",
             "v_motor",
+            "omega_inertial",
+            "omega_gyro",
+            "tau_base",
         ];
         for k in 0..400 {
             let t = inst.time();
             inst.set_real(vr("u_cmd"), 1.2 * (9.0 * t).sin()).unwrap();
             if k % 3 == 0 {
                 inst.set_real(vr("tau_ext"), 0.1 * (k % 5) as f64).unwrap();
+                inst.set_real(vr("omega_base"), 0.05 * (k % 7) as f64)
+                    .unwrap();
             }
             let read: Vec<f64> = outputs.map(|n| inst.get_real(vr(n)).unwrap()).to_vec();
             let fresh = inst.snapshot();
@@ -214,6 +225,9 @@ mod tests {
                 d.alpha,
                 d.current,
                 d.v_motor,
+                d.omega_inertial,
+                d.omega_gyro,
+                d.tau_base,
             ];
             assert_eq!(
                 read, expected,

@@ -10,7 +10,7 @@ use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
 type V = Variable<PlantFmu>;
 
 /// Every variable of the plant FMU.
-pub static VARIABLES: [Variable<PlantFmu>; 53] = [
+pub static VARIABLES: [Variable<PlantFmu>; 59] = [
     // Inputs
     V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
         .unit("V", None)
@@ -18,16 +18,26 @@ pub static VARIABLES: [Variable<PlantFmu>; 53] = [
     V::real("tau_ext", Input, "External or disturbance torque on the load, for coupling structural models (N.m)", |m| m.tau_ext)
         .unit("N.m", Some("oz.in"))
         .set_real(|m, v| m.tau_ext = v),
+    V::real("omega_base", Input, "Inertial rate of the base the drive stands on, about the azimuth axis, for coupling a vehicle or a mount model; ramped over each step from the value set for the step before, so the base's acceleration is finite (rad/s)", |m| m.omega_base)
+        .unit("rad/s", Some("deg/s"))
+        .set_real(|m, v| m.omega_base = v),
     // Outputs
     V::real("theta", Output, "Load angle about the azimuth axis (rad)", |m| m.outputs.theta)
         .unit("rad", Some("deg")),
     V::real("theta_meas", Output, "Encoder angle reading: the load angle after the extension.backlash play and the quantisation to counts (rad)", |m| m.outputs.theta_meas)
         .unit("rad", Some("deg")),
-    V::real("omega", Output, "True load rate (rad/s)", |m| m.outputs.omega)
+    V::real("omega", Output, "True load rate relative to the base: what the encoder sees and what back-EMF and friction act on (rad/s)", |m| m.outputs.omega)
         .unit("rad/s", Some("deg/s")),
     V::real("omega_meas", Output, "Measured rate: encoder angle differentiated and smoothed by the 2nd-order low-pass (rad/s)", |m| m.outputs.omega_meas)
         .unit("rad/s", Some("deg/s")),
-    V::real("alpha", Output, "Load angular acceleration (rad/s2)", |m| m.outputs.alpha)
+    V::real("omega_inertial", Output, "Load rate in space: omega plus the base rate (rad/s)", |m| m.outputs.omega_inertial)
+        .unit("rad/s", Some("deg/s")),
+    V::real("omega_gyro", Output, "Rate gyro on the load: its rate in space through a 2nd-order response of gyro.bandwidth and gyro.damping (rad/s)", |m| m.outputs.omega_gyro)
+        .unit("rad/s", Some("deg/s")),
+    V::real("tau_base", Output, "Reaction torque of the drive on the base, motor stator and friction: the torque input of a base or mount model (N.m)", |m| m.outputs.tau_base)
+        .unit("N.m", Some("oz.in"))
+        .depends_on(&["u_cmd", "tau_ext"]),
+    V::real("alpha", Output, "Load angular acceleration relative to the base (rad/s2)", |m| m.outputs.alpha)
         .unit("rad/s2", Some("deg/s2"))
         .depends_on(&["u_cmd", "tau_ext"]),
     V::real("current", Output, "Winding current (A)", |m| m.outputs.current)
@@ -117,6 +127,13 @@ pub static VARIABLES: [Variable<PlantFmu>; 53] = [
     V::real("encoder.filter_damping", Parameter, "Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)", |m| m.drive.params().encoder_filter_damping)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().encoder_filter_damping = v),
+    V::real("gyro.bandwidth", Parameter, "Natural frequency of the rate gyro's 2nd-order response (Hz)", |m| m.drive.params().gyro_bandwidth)
+        .unit("Hz", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().gyro_bandwidth = v),
+    V::real("gyro.damping", Parameter, "Damping ratio of the rate gyro's response; 0.7071 is Butterworth (1)", |m| m.drive.params().gyro_damping)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().gyro_damping = v),
     // Measurement-side extension, for what a diagnosis finds that the physics lacks
     V::boolean("extension.mode_enabled", Parameter, "Apply a 2nd-order mode to the measured rate: a structural mode the encoder sees (found by gimbal diagnose)", |m| m.drive.params().extension.mode_enabled)
         .set_boolean(|m, v| m.drive.params_mut().extension.mode_enabled = v),

@@ -87,14 +87,14 @@ pub struct Coupling {
 /// The plant variables the engine uses.
 struct PlantPorts {
     u_cmd: RealRef,
-    /// `omega_meas` and `theta`, what the controller reads.
-    measured: [RealRef; 2],
+    /// `omega_meas`, `omega_gyro` and `theta`, what the controller reads.
+    measured: [RealRef; 3],
 }
 
 /// The controller variables the engine uses.
 struct ControllerPorts {
-    /// `rate_cmd`, `omega_meas`, `theta`.
-    inputs: [RealRef; 3],
+    /// `rate_cmd`, `omega_meas`, `omega_gyro`, `theta`.
+    inputs: [RealRef; 4],
     u_cmd: RealRef,
 }
 
@@ -141,7 +141,11 @@ impl<'f> Rig<'f> {
         let md = fmus.plant.description();
         let ports = PlantPorts {
             u_cmd: md.real("u_cmd")?,
-            measured: [md.real("omega_meas")?, md.real("theta")?],
+            measured: [
+                md.real("omega_meas")?,
+                md.real("omega_gyro")?,
+                md.real("theta")?,
+            ],
         };
         Ok(Self {
             plant: initialised(&fmus.plant, "plant", start, plant)?,
@@ -170,6 +174,7 @@ impl<'f> Rig<'f> {
             inputs: [
                 md.real("rate_cmd")?,
                 md.real("omega_meas")?,
+                md.real("omega_gyro")?,
                 md.real("theta")?,
             ],
             u_cmd: md.real("u_cmd")?,
@@ -284,7 +289,7 @@ impl Controller<'_> {
 
     /// Set the controller's inputs: the rate command and the plant's measurements now.
     fn take_measurements(&mut self, plant: &Instance, ports: &PlantPorts, rate: f64) -> Result<()> {
-        let mut values = [rate, 0.0, 0.0];
+        let mut values = [rate, 0.0, 0.0, 0.0];
         plant.get_reals(&ports.measured, &mut values[1..])?;
         self.instance.set_reals(&self.ports.inputs, &values)?;
         Ok(())

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use control_design::{DMatrix, StateSpace};
-use gimbal_physics::LinearDrive;
+use gimbal_physics::{LinearDrive, RateSensor};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
@@ -50,7 +50,7 @@ pub fn plant(overrides: &[(String, f64)]) -> Result<DesignModel> {
     }
     let rate = LinearDrive::new(&params)
         .map_err(|e| e.to_string())?
-        .rate_loop(&params);
+        .rate_loop(&params, RateSensor::Encoder);
     let n = rate.a.nrows();
     Ok(DesignModel {
         name: "plant (GimbalAzimuthPlant linearised at rest, u_cmd -> omega_meas)".into(),

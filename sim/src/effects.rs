@@ -117,8 +117,11 @@ const RIGID_DRIVE: &[&str] = &[
 /// the inertia on a spring the data cannot resolve).
 const MIN_TWO_MASS_SEPARATION: f64 = 1.02;
 
-/// The two-mass reading of a compliance pair (thesis eq. 2.1): a motor-side and a load-side
-/// inertia on a torsional spring, whose total is the drive's inertia.
+/// The two-mass readings of a compliance pair, which one response cannot tell apart: the
+/// drive's own compliance (thesis eq. 2.1), a motor-side and a load-side inertia on a torsional
+/// spring whose total is the drive's inertia; or the base the drive stands on, on a compliant
+/// mount (the drive a torque source between base and load: the resonance is the base alone on
+/// its mount, the anti-resonance base and load turning together).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct TwoMass {
     /// Motor-side inertia (kg·m²).
@@ -127,6 +130,10 @@ pub struct TwoMass {
     pub inertia_load_kgm2: f64,
     /// Torsional stiffness between them (N·m/rad).
     pub stiffness_nm_per_rad: f64,
+    /// The base's inertia in the compliant-mount reading (kg·m²).
+    pub base_inertia_kgm2: f64,
+    /// The mount's torsional stiffness to the ground in that reading (N·m/rad).
+    pub mount_stiffness_nm_per_rad: f64,
 }
 
 impl Effect {
@@ -254,10 +261,13 @@ impl Effect {
         let ratio = (pole_hz / zero_hz).powi(2);
         let motor = base.inertia / ratio;
         let load = base.inertia - motor;
+        let base_inertia = base.inertia / (ratio - 1.0);
         Some(TwoMass {
             inertia_motor_kgm2: motor,
             inertia_load_kgm2: load,
             stiffness_nm_per_rad: (TAU * zero_hz).powi(2) * load,
+            base_inertia_kgm2: base_inertia,
+            mount_stiffness_nm_per_rad: (TAU * pole_hz).powi(2) * base_inertia,
         })
     }
 
@@ -428,11 +438,15 @@ impl Effect {
             } => match self.two_mass(base) {
                 Some(m) => format!(
                     "drive or structure compliance: a two-mass drive with total/motor-side inertia ratio {:.1} \
-                     ({:.4} + {:.4} kg.m2) and torsional stiffness {:.0} N.m/rad",
+                     ({:.4} + {:.4} kg.m2) and torsional stiffness {:.0} N.m/rad; or, with the same response, \
+                     the base on a compliant mount: {:.4} kg.m2 on {:.0} N.m/rad (the base's own motion tells \
+                     them apart)",
                     (pole_hz / zero_hz).powi(2),
                     m.inertia_motor_kgm2,
                     m.inertia_load_kgm2,
-                    m.stiffness_nm_per_rad
+                    m.stiffness_nm_per_rad,
+                    m.base_inertia_kgm2,
+                    m.mount_stiffness_nm_per_rad
                 ),
                 None => format!(
                     "a notch: the anti-resonance at {zero_hz:.1} Hz is not clearly below the resonance at {pole_hz:.1} Hz, \
@@ -560,6 +574,11 @@ mod tests {
             m.inertia_motor_kgm2 > 0.0 && m.inertia_load_kgm2 > 0.0 && m.stiffness_nm_per_rad > 0.0
         );
         assert!((m.inertia_motor_kgm2 + m.inertia_load_kgm2 - base.inertia).abs() < 1e-12);
+        // The mount reading: the base alone resonates, base and load together anti-resonate.
+        let (wp, wz) = (TAU * 60.0, TAU * 8.0);
+        let (jb, k) = (m.base_inertia_kgm2, m.mount_stiffness_nm_per_rad);
+        assert!((k / jb - wp * wp).abs() < 1e-9 * wp * wp);
+        assert!((k / (jb + base.inertia) - wz * wz).abs() < 1e-9 * wz * wz);
         for notch in [pair(25.0, 25.0), pair(25.0, 25.0004), pair(30.0, 20.0)] {
             assert_eq!(notch.two_mass(&base), None);
             let cause = notch.cause(&base);

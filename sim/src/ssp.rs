@@ -106,6 +106,7 @@ const SYSTEM: &[Connector] = &[
 const CONTROLLER: &[Connector] = &[
     ("rate_cmd", "input"),
     ("omega_meas", "input"),
+    ("omega_gyro", "input"),
     ("theta", "input"),
     ("u_cmd", "output"),
 ];
@@ -114,6 +115,7 @@ const PLANT: &[Connector] = &[
     ("theta", "output"),
     ("omega", "output"),
     ("omega_meas", "output"),
+    ("omega_gyro", "output"),
 ];
 /// (start element, start connector, end element, end connector); "" is the system itself.
 type Connection = (&'static str, &'static str, &'static str, &'static str);
@@ -121,6 +123,7 @@ type Connection = (&'static str, &'static str, &'static str, &'static str);
 /// The rate loop's connections between its two components.
 const CONNECTIONS: &[Connection] = &[
     ("plant", "omega_meas", "controller", "omega_meas"),
+    ("plant", "omega_gyro", "controller", "omega_gyro"),
     ("plant", "theta", "controller", "theta"),
     ("controller", "u_cmd", "plant", "u_cmd"),
 ];
