@@ -75,8 +75,8 @@ def test_a_free_base_and_the_load_keep_their_angular_momentum_in_fmpy(fmus, h):
     assert drift < 0.01 * peak, (drift, peak)
 
 
-def test_a_free_base_and_the_load_keep_their_angular_momentum_in_libcosim(fmus):
-    h = 1e-3
+@pytest.mark.parametrize("h", [1e-3, 1e-4])
+def test_a_free_base_and_the_load_keep_their_angular_momentum_in_libcosim(fmus, h):
     ns = 1_000_000_000
     refs = {name: {v.name: v.valueReference for v in f.md.modelVariables} for name, f in fmus.items()}
     execution = CosimExecution.from_step_size(step_size=int(h * ns))
@@ -91,7 +91,8 @@ def test_a_free_base_and_the_load_keep_their_angular_momentum_in_libcosim(fmus):
     assert execution.real_initial_value(index["mount"], refs["mount"]["inertia"], BASE_INERTIA)
     override = CosimManipulator.create_override()
     execution.add_manipulator(override)
-    series = CosimObserver.create_time_series()
+    steps = int(round(DURATION / h))
+    series = CosimObserver.create_time_series(buffer_size=steps + 1)
     execution.add_observer(series)
     probes = [("mount", "rate"), ("plant", "omega_inertial")]
     for name, variable in probes:
@@ -99,9 +100,11 @@ def test_a_free_base_and_the_load_keep_their_angular_momentum_in_libcosim(fmus):
     for (start, rate), (end, _) in zip(SEQUENCE, SEQUENCE[1:] + [(DURATION, None)]):
         assert override.slave_real_values(index["controller"], [refs["controller"]["rate_cmd"]], [rate])
         assert execution.simulate_until(int(round(end * ns)))
-    steps = int(round(DURATION / h))
-    base, load = (np.array(series.time_series_real_samples(index[n], refs[n][v], from_step=0,
-                                                           sample_count=steps + 1)[2]) for n, v in probes)
+    samples = [series.time_series_real_samples(index[n], refs[n][v], from_step=0, sample_count=steps + 1)
+               for n, v in probes]
+    # (times in ns, step numbers, values): from the initial values to the start of the last step.
+    assert all(list(s[1]) == list(range(steps)) for s in samples), "the whole run observed"
+    base, load = (np.array(s[2]) for s in samples)
     drift, peak, base_peak = momentum_check(base, load)
     print(f"angular momentum drift {drift / peak:.3%} of the peak load momentum {peak:.4f} N.m.s")
     assert peak > 0.1 and base_peak > 0.1, "the load and the base both turn"
