@@ -33,13 +33,49 @@ ensure_venv() {
     fi
 }
 
+# The win64 cross toolchain: Debian's mingw-w64 gcc (the linker, and the C headers fmi-sys's
+# bindgen needs) and Rust's x86_64-pc-windows-gnu target; Wine to run the win64 test master.
+WIN64_TARGET=x86_64-pc-windows-gnu
+ensure_win64_tools() {
+    local missing=()
+    dpkg -s gcc-mingw-w64-x86-64 >/dev/null 2>&1 || missing+=(gcc-mingw-w64-x86-64)
+    dpkg -s wine64 >/dev/null 2>&1 || missing+=(wine64)
+    if [ ${#missing[@]} -gt 0 ]; then
+        echo "== installing ${missing[*]}"
+        as_root apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+    fi
+    rustup target list --installed | grep -qx "$WIN64_TARGET" || rustup target add "$WIN64_TARGET"
+}
+
+# Why win64 cannot be built here, or nothing when it can.
+win64_missing() {
+    command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "no x86_64-w64-mingw32-gcc (Debian: gcc-mingw-w64-x86-64)"; return; }
+    command -v rustup >/dev/null && rustup target list --installed | grep -qx "$WIN64_TARGET" \
+        || echo "no Rust target $WIN64_TARGET (rustup target add $WIN64_TARGET)"
+}
+
 # Build the release binaries (the gimbal command line, the FMU cdylibs) and package
-# build/fmus/GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
+# build/fmus/GimbalAzimuthPlant.fmu and GimbalRateController.fmu, for linux64 and, where the
+# cross toolchain is present, win64 too.
 build_fmus() {
     echo "== building the FMUs and the gimbal command line"
     cargo build --release --quiet -p plant-fmu -p controller-fmu -p plant-fmu-tool -p controller-fmu-tool -p gimbal
-    ./target/release/plant-fmu-tool package \
-        --library target/release/libgimbal_azimuth_plant.so --out build/fmus
-    ./target/release/controller-fmu-tool package \
-        --library target/release/libgimbal_rate_controller.so --out build/fmus
+    local plant=(--library target/release/libgimbal_azimuth_plant.so)
+    local controller=(--library target/release/libgimbal_rate_controller.so)
+    local missing
+    missing="$(win64_missing)"
+    if [ -z "$missing" ]; then
+        echo "== building the FMUs for win64 ($WIN64_TARGET)"
+        local mingw_include
+        mingw_include="$(dirname "$(x86_64-w64-mingw32-gcc -print-libgcc-file-name)")/include"
+        BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu="-I$mingw_include -I/usr/x86_64-w64-mingw32/include" \
+            cargo build --release --quiet --target "$WIN64_TARGET" -p plant-fmu -p controller-fmu
+        plant+=(--library "win64=target/$WIN64_TARGET/release/gimbal_azimuth_plant.dll")
+        controller+=(--library "win64=target/$WIN64_TARGET/release/gimbal_rate_controller.dll")
+    else
+        echo "== win64 SKIPPED: $missing; the FMUs hold linux64 only"
+    fi
+    ./target/release/plant-fmu-tool package "${plant[@]}" --out build/fmus
+    ./target/release/controller-fmu-tool package "${controller[@]}" --out build/fmus
 }

@@ -4,6 +4,8 @@ reproduction of the thesis's Chapter 3 (which must keep agreeing where it agrees
 import json
 import subprocess
 
+import pytest
+
 from conftest import ROOT
 
 GIMBAL = ROOT / "target" / "release" / "gimbal"
@@ -76,3 +78,86 @@ def test_reproduce_writes_the_tables_and_keeps_the_published_agreements(plant_fm
     assert lqr["linear"][3] < 1e-9 and abs(lqr["linear"][2] - 0.12) < 0.03
     assert data["search"]["designs"] == 120
     assert all(r["note"] for r in data["rows"])
+
+
+@pytest.mark.parametrize("law, command", [("classical", []), ("pole-placement", []), ("lqr", []),
+                                          ("classical", ["--rate-cmd", "sine:0.5:0.7"])])
+def test_what_simulate_writes_diagnose_reads_back_and_explains(plant_fmu, tmp_path, law, command):
+    """The project's own output round-trips into its own input: a record of `gimbal simulate`,
+    diagnosed as a closed-loop record of the same law, needs no effect and fits above 99.9 %."""
+    record = tmp_path / "record.csv"
+    run("simulate", "--law", law, "--duration", 3, "-o", record, *command)
+    result = json.loads(run("diagnose", record, "--law", law, "--json").stdout)
+    assert result["findings"] == [], result["findings"]
+    signals = result["records"][0]["signals"]
+    assert set(signals) >= {"omega", "omega_meas", "u_cmd"}
+    assert all(s["fit_percent"] > 99.9 for s in signals.values()), signals
+
+
+def test_every_spelling_of_a_law_runs_that_law(plant_fmu):
+    runs = [json.loads(run("simulate", *args, "--duration", 0.5, "--json").stdout)
+            for args in (["--law", "pole-placement"], ["--law", "pole_placement"], ["--law", "place"],
+                         ["--law", "2"], ["--set", "law=pole-placement"], ["--set", "law=2"],
+                         ["--law", "place", "--set", "law=2"])]
+    assert all(r["law"] == "pole_placement" for r in runs), runs
+    assert len({r["rise_time_s"] for r in runs}) == 1 and runs[0]["rise_time_s"] is not None
+    clash = run("simulate", "--law", "lqr", "--set", "law=1", ok=False).stderr
+    assert "--law lqr" in clash and "law=1 (classical)" in clash, clash
+    wrong = run("simulate", "--law", "pid", ok=False).stderr
+    assert "classical (1), pole_placement (2), lqr (3)" in wrong, wrong
+    text = run("simulate", "--law", "lqr", "--duration", 0.5).stdout
+    assert text.startswith("law lqr: step 1 rad/s") and "not settled" in text and "NaN" not in text, text
+
+
+def test_design_takes_every_method_spelling_and_negative_poles_as_separate_words():
+    designs = [json.loads(run("design", "--method", m, "--poles-hz", -10, -15, -20, "--json").stdout)["K"]
+               for m in ("place", "pole-placement", "pole_placement", "2")]
+    assert all(k == designs[0] for k in designs)
+    comma = json.loads(run("design", "--poles-hz=-10,-15,-20", "--json").stdout)["K"]
+    default = json.loads(run("design", "--json").stdout)["K"]
+    assert comma == designs[0] == default, "the FMU's default poles are design's"
+    assert json.loads(run("design", "--method", "LQR", "--json").stdout)["K"] != default
+
+
+def test_range_and_name_errors_say_what_would_be_right(plant_fmu):
+    duration = run("simulate", "--duration", -1, ok=False).stderr
+    assert "--duration -1 s must be in (0, 2e4] s" in duration, duration
+    unknown = run("simulate", "--set", "load.inertai=1", ok=False).stderr
+    assert "did you mean load.inertia" in unknown, unknown
+
+
+def test_a_design_runs_in_simulate_from_its_parameter_file(plant_fmu, tmp_path):
+    params = tmp_path / "controller.ssv"
+    run("design", "--model", "plant", "--set", "load.inertia=1.2", "--poles-hz", -8, -12, -16,
+        "--write-params", params)
+    from_file = json.loads(run("simulate", "--params", params, "--set", "load.inertia=1.2", "--json").stdout)
+    assert from_file["law"] == "pole_placement" and from_file["design_model_differs"] == []
+    by_hand = json.loads(run("simulate", "--law", "pole-placement", "--set", "load.inertia=1.2",
+                             "--set", "design.plant.load.inertia=1.2", "--set", "pole_placement.pole1_freq=-8",
+                             "--set", "pole_placement.pole2_freq=-12", "--set", "pole_placement.pole3_freq=-16",
+                             "--json").stdout)
+    assert from_file["rise_time_s"] == by_hand["rise_time_s"], (from_file, by_hand)
+
+
+def test_a_plant_changed_under_a_fixed_design_is_said_and_redesign_follows_it(plant_fmu):
+    changed = run("simulate", "--law", "lqr", "--set", "load.inertia=1.2", "--duration", 0.5)
+    assert "keeps load.inertia at other values" in changed.stdout and "--redesign" in changed.stdout
+    said = json.loads(run("simulate", "--law", "lqr", "--set", "load.inertia=1.2", "--json").stdout)
+    assert said["design_model_differs"] == ["load.inertia"]
+    followed = json.loads(run("simulate", "--law", "lqr", "--set", "load.inertia=1.2", "--redesign",
+                              "--json").stdout)
+    assert followed["design_model_differs"] == [] and followed["rise_time_s"] != said["rise_time_s"]
+    classical = json.loads(run("simulate", "--set", "load.inertia=1.2", "--json").stdout)
+    assert classical["design_model_differs"] == [], "the classical law has no design model"
+
+
+def test_rate_commands_other_than_a_step_report_their_tracking(plant_fmu, tmp_path):
+    sine = json.loads(run("simulate", "--rate-cmd", "sine:0.2:0.3", "--duration", 4, "--json").stdout)
+    assert sine["rise_time_s"] is None and 0 < sine["tracking_error_rms_rad_s"] < 0.1, sine
+    record = tmp_path / "ramp.csv"
+    run("simulate", "--rate-cmd", "ramp:0.25", "--duration", 2, "-o", record)
+    replay = json.loads(run("simulate", "--rate-cmd", record, "--duration", 2, "--json").stdout)
+    ramp = json.loads(run("simulate", "--rate-cmd", "ramp:0.25", "--duration", 2, "--json").stdout)
+    assert replay["tracking_error_rms_rad_s"] == pytest.approx(ramp["tracking_error_rms_rad_s"], rel=1e-9)
+    info = json.loads(run("step-info", tmp_path / "ramp.csv").stdout)
+    assert "rise_time_s" in info, "step-info reads the rate of simulate's CSV by default"

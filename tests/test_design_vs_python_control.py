@@ -134,7 +134,7 @@ def test_random_system(gimbal, tmp_path, seed):
     t, y = control.step_response(sys, T=np.linspace(0, 20 / min(abs(np.real(sys.poles()))), 4001))
     csv = tmp_path / f"step{seed}.csv"
     np.savetxt(csv, np.column_stack([t, y]), delimiter=",", header="time,y", comments="")
-    info = gimbal("step-info", csv)
+    info = gimbal("step-info", csv, "--signal", "y")
     expected_info = control.step_info(y, T=t)
     assert close(info["rise_time_s"], expected_info["RiseTime"], 1e-9)
     assert close(info["settling_time_s"], expected_info["SettlingTime"], 1e-9)

@@ -26,11 +26,11 @@ pub struct StepInfoArgs {
     /// Column with the time (s).
     #[arg(long, default_value = "time")]
     pub time: String,
-    /// Column with the response.
-    #[arg(long, default_value = "y")]
+    /// Column with the response (the default is the rate in the CSV of `gimbal simulate -o`).
+    #[arg(long, default_value = "omega")]
     pub signal: String,
     /// Final value to measure against (default: the last sample).
-    #[arg(long = "final", allow_hyphen_values = true)]
+    #[arg(long = "final", allow_negative_numbers = true)]
     pub final_value: Option<f64>,
 }
 

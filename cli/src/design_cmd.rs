@@ -4,7 +4,7 @@ use std::f64::consts::TAU;
 
 use gimbal_sim::design::{Design, DesignRequest, Method};
 
-use crate::args::parse_assignment;
+use crate::args::{parse_assignment, parse_method};
 
 /// Arguments of `gimbal design`.
 #[derive(clap::Args, Debug)]
@@ -12,20 +12,22 @@ pub struct DesignArgs {
     /// Design model: thesis-linear, plant, or a JSON file with A, B, C, D.
     #[arg(long, default_value = "plant")]
     pub model: String,
-    /// Design method.
-    #[arg(long, value_enum, default_value = "place")]
+    /// Design method: place (or pole_placement, pole-placement, 2) or lqr (3), the controller
+    /// FMU's law names and values.
+    #[arg(long, value_parser = parse_method, default_value = "place")]
     pub method: Method,
-    /// Closed-loop poles (Hz, real, negative), one per state.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = [-30.0, -35.0, -40.0])]
+    /// Closed-loop poles (Hz, real, negative), one per state: `-10,-15,-20` or `-10 -15 -20`.
+    /// The default is the controller FMU's (`pole_placement.pole1..3_freq`).
+    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true, default_values_t = [-10.0, -15.0, -20.0])]
     pub poles_hz: Vec<f64>,
     /// Diagonal of the LQR state weight Q, one per state.
-    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 0.1, 0.1])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [1.0, 0.1, 0.1])]
     pub q: Vec<f64>,
     /// LQR input weight: a number, or `frobenius` for R = ||Q||_F (the thesis's choice).
     #[arg(long, default_value = "frobenius")]
     pub r: String,
     /// Observer poles (Hz, real, negative), one per state.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = [-500.0, -520.0, -530.0])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true, default_values_t = [-500.0, -520.0, -530.0])]
     pub observer_hz: Vec<f64>,
     /// Plant parameter overrides for `--model plant` (NAME=VALUE, repeatable).
     #[arg(long = "set", value_parser = parse_assignment)]

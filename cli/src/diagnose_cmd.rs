@@ -7,12 +7,12 @@ use control_design::Complex;
 use gimbal_sim::frf_diagnosis::{diagnose_frf, ErrorReport, FrfDataFinding, FrfDiagnosis};
 use gimbal_sim::parameters::{split_plant_controller, with_file};
 use gimbal_sim::records::{diagnose_records, RecordJob};
-use gimbal_sim::simulate::{controller_settings, Filterset, Law};
+use gimbal_sim::simulate::controller_settings;
 use gimbal_sim::ssp;
 use gimbal_sim::Diagnosis;
 use identify::frf::Frf;
 
-use crate::args::parse_assignment;
+use crate::args::{parse_assignment, LawArgs};
 use crate::frf_cmd::sine_progress;
 use crate::plot::{self, Panel, Series};
 use crate::records_report;
@@ -28,12 +28,9 @@ pub struct DiagnoseArgs {
     /// A time record held out of the fit: the gain is measured on it too.
     #[arg(long)]
     pub validate: Option<PathBuf>,
-    /// The control law that ran a closed-loop record.
-    #[arg(long, value_enum, default_value = "classical")]
-    pub law: Law,
-    /// The classical law's filterset in a closed-loop record.
-    #[arg(long, value_enum, default_value = "gimbal")]
-    pub filterset: Filterset,
+    /// The control law and filterset that ran a closed-loop record.
+    #[command(flatten)]
+    pub law: LawArgs,
     /// Plant parameters of the baseline model (NAME=VALUE, repeatable); for time records a
     /// name only the controller has sets the controller that ran.
     #[arg(long = "set", value_parser = parse_assignment)]
@@ -123,7 +120,8 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
         ));
     }
     let (plant, controller) = split_plant_controller(&parameters);
-    let settings = controller_settings(args.law, args.filterset, &controller);
+    let (law, filterset) = args.law.resolve(&controller)?;
+    let settings = controller_settings(law, filterset, &controller);
     let outcome = diagnose_records(&RecordJob {
         records: &args.measured,
         validate: args.validate.as_deref(),

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use gimbal_sim::frf::{FrfRequest, Method};
-use gimbal_sim::parameters::with_file;
+use gimbal_sim::parameters::{plant_params, with_file};
 
 use crate::args::parse_assignment;
 
@@ -28,12 +28,12 @@ pub struct FrfArgs {
     /// Analytic or stepped-sine.
     #[arg(long, value_enum, default_value = "analytic")]
     pub method: Method,
-    /// Output: omega_meas, omega, theta or current.
+    /// The plant output measured: omega_meas, omega, theta or current.
     #[arg(long, default_value = "omega_meas")]
-    pub output: String,
+    pub signal: String,
     /// Where to write the response (CSV; standard output when absent).
-    #[arg(short = 'o', long)]
-    pub out: Option<PathBuf>,
+    #[arg(short = 'o', long, visible_alias = "out")]
+    pub output: Option<PathBuf>,
     /// Folder with GimbalAzimuthPlant.fmu (stepped-sine).
     #[arg(long, default_value = "build/fmus")]
     pub fmu_dir: PathBuf,
@@ -56,12 +56,23 @@ pub fn run(args: &FrfArgs) -> Result<String, String> {
         to_hz: args.to_hz,
         points: args.points,
         method: args.method,
-        output: args.output.clone(),
+        output: args.signal.clone(),
     };
+    if request.method == Method::SteppedSine {
+        let params = plant_params(&request.set).map_err(|e| e.to_string())?;
+        if params.breakaway_torque() > 0.0 {
+            eprintln!(
+                "warning: friction.static and friction.coulomb are on: the stepped sine's small \
+                 command stays below breakaway where the response is weak (the load never moves: \
+                 -inf dB) and sticks at every reversal elsewhere, so the result is no frequency \
+                 response; set both to 0 for a linear test, as `gimbal diagnose --rerun-fmu` does"
+            );
+        }
+    }
     let frf = gimbal_sim::frf::frf(&request, &args.fmu_dir, &sine_progress(""))
         .map_err(|e| e.to_string())?;
     let text = frf.to_csv();
-    Ok(match &args.out {
+    Ok(match &args.output {
         Some(path) => {
             std::fs::write(path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
             format!("wrote {}", path.display())

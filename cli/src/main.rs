@@ -14,7 +14,6 @@ mod simulate_cmd;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use gimbal_sim::simulate::{Filterset, Law};
 
 #[derive(Parser)]
 #[command(
@@ -58,12 +57,9 @@ struct SspArgs {
     /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
     #[arg(long, default_value = "build/fmus")]
     fmu_dir: std::path::PathBuf,
-    /// Control law bound in the package.
-    #[arg(long, value_enum, default_value = "classical")]
-    law: Law,
-    /// Filterset of the classical law.
-    #[arg(long, value_enum, default_value = "gimbal")]
-    filterset: Filterset,
+    /// The control law and filterset bound in the package.
+    #[command(flatten)]
+    law: args::LawArgs,
     /// Give the system its own connectors (rate_cmd in; omega, omega_meas, u_cmd out), for
     /// masters that drive inputs only through them, like fmpy's simulate_ssp. libcosim and Ecos
     /// load only the package without them.
@@ -94,14 +90,15 @@ fn run(cli: Cli) -> Result<String, String> {
         Command::Frf(args) => frf_cmd::run(&args),
         Command::Diagnose(args) => diagnose_cmd::run(&args),
         Command::Ssp(args) => {
+            let (law, filterset) = args.law.resolve(&[])?;
             let params = vec![
                 (
                     "law".to_string(),
-                    gimbal_sim::ssp::Value::Integer(args.law.code()),
+                    gimbal_sim::ssp::Value::Integer(law as i32),
                 ),
                 (
                     "classical.filterset".to_string(),
-                    gimbal_sim::ssp::Value::Integer(args.filterset.code()),
+                    gimbal_sim::ssp::Value::Integer(filterset as i32),
                 ),
             ];
             gimbal_sim::ssp::write_ssp(&args.output, &args.fmu_dir, &params, args.system_inputs)?;

@@ -13,8 +13,13 @@ use crate::plot::{self, Panel, Series};
 #[derive(clap::Args, Debug)]
 pub struct ReproduceArgs {
     /// Folder for tables.md, tables.json and the plots.
-    #[arg(long, default_value = "out/reproduce")]
-    pub out: PathBuf,
+    #[arg(
+        short = 'o',
+        long,
+        visible_alias = "out",
+        default_value = "out/reproduce"
+    )]
+    pub output: PathBuf,
     /// Folder with the FMUs.
     #[arg(long, default_value = "build/fmus")]
     pub fmu_dir: PathBuf,
@@ -60,7 +65,7 @@ fn table(rows: &[Row]) -> String {
 
 /// Run the reproduction, write the files, return the report.
 pub fn run(args: &ReproduceArgs) -> Result<String, String> {
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
     let fmus = Fmus::load(&args.fmu_dir, true).map_err(|e| e.to_string())?;
     let r = reproduce(&fmus, &progress).map_err(|e| e.to_string())?;
     progress(STEPS, STEPS, "plots");
@@ -96,7 +101,7 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
         },
     ];
     plot::panels(
-        &args.out.join("bode_classical.png"),
+        &args.output.join("bode_classical.png"),
         "Open-loop Bode, classical law on the thesis's model",
         "frequency (Hz)",
         &bode_panels,
@@ -115,19 +120,19 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
         }
     }
     plot::panels(
-        &args.out.join("step_linear.png"),
+        &args.output.join("step_linear.png"),
         "Rate step, published linear model",
         "time (s)",
         &[step_panel(linear_curves, "rate (rad/s)")],
     )?;
     plot::panels(
-        &args.out.join("step_plant.png"),
+        &args.output.join("step_plant.png"),
         "Rate step, nonlinear plant FMU",
         "time (s)",
         &[step_panel(plant_curves, "rate (rad/s)")],
     )?;
 
-    let mut md = String::from("# Thesis Tables 3.2 and 3.3, reproduced\n\nCommand: `gimbal reproduce`. Columns: bandwidth (closed loop, −3 dB), phase margin, 10–90 % rise time, overshoot against the 1 rad/s command. `linear`: the published 3-state model (MODEL.md §3) with the continuous laws; `plant FMU`: the nonlinear GimbalAzimuthPlant with the sampled GimbalRateController (1 ms, output limit 1.5 V), bandwidth and margin from the plant's own linearisation.\n\n");
+    let mut md = String::from("# Thesis Tables 3.2 and 3.3, reproduced\n\nCommand: `gimbal reproduce`. Columns: bandwidth (closed loop, −3 dB), phase margin, 10–90 % rise time, overshoot against the 1 rad/s command. `linear`: the published 3-state model (docs/MODEL.md §3) with the continuous laws; `plant FMU`: the nonlinear GimbalAzimuthPlant with the sampled GimbalRateController (1 ms, output limit 1.5 V), bandwidth and margin from the plant's own linearisation.\n\n");
     md += &table(rows);
     let search = |r: &Option<SearchResult>| {
         r.as_ref().map_or("none".into(), |r| {
@@ -144,15 +149,15 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
         search(with_os),
         search(without_os)
     );
-    std::fs::write(args.out.join("tables.md"), &md).map_err(|e| e.to_string())?;
+    std::fs::write(args.output.join("tables.md"), &md).map_err(|e| e.to_string())?;
     std::fs::write(
-        args.out.join("tables.json"),
+        args.output.join("tables.json"),
         serde_json::to_string_pretty(&r.tables).expect("tables serialise"),
     )
     .map_err(|e| e.to_string())?;
     md += &format!(
         "\nwrote {}/tables.md, tables.json, bode_classical.png, step_linear.png, step_plant.png\n",
-        args.out.display()
+        args.output.display()
     );
     Ok(md)
 }

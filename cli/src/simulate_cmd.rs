@@ -3,28 +3,31 @@
 use std::path::{Path, PathBuf};
 
 use gimbal_sim::cosim::{Fmus, Order};
-use gimbal_sim::simulate::{Filterset, Law, Metrics, StepTest, Trace};
+use gimbal_sim::parameters::with_file;
+use gimbal_sim::simulate::{design_mismatch, redesigned, Metrics, RateCommand, StepTest, Trace};
 
-use crate::args::parse_assignment;
+use crate::args::{parse_assignment, parse_rate_command, LawArgs};
 use crate::plot::{self, Panel, Series};
 
 /// Arguments of `gimbal simulate`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimulateArgs {
-    /// Control law.
-    #[arg(long, value_enum, default_value = "classical")]
-    pub law: Law,
-    /// Filterset of the classical law.
-    #[arg(long, value_enum, default_value = "gimbal")]
-    pub filterset: Filterset,
+    /// The law and its filterset.
+    #[command(flatten)]
+    pub law: LawArgs,
     /// Rate step commanded at t = 0 (rad/s).
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub step: f64,
+    /// Another rate command instead of the step: `sine:AMPLITUDE:FREQ_HZ`, `ramp:SLOPE`
+    /// (rad/s, Hz, rad/s²), `step:RATE`, or a CSV file with `time` and `rate_cmd` columns
+    /// (interpolated linearly). The step metrics are then absent; the tracking error is given.
+    #[arg(long, value_parser = parse_rate_command, conflicts_with = "step")]
+    pub rate_cmd: Option<RateCommand>,
     /// Simulated time (s).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub duration: f64,
     /// Communication step (s); the controller's sample time by default.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub step_size: Option<f64>,
     /// The master's stepping order.
     #[arg(long, value_enum, default_value = "gauss-seidel")]
@@ -32,6 +35,15 @@ pub struct SimulateArgs {
     /// Parameter of the plant or the controller (NAME=VALUE, repeatable; the plant's name wins).
     #[arg(long = "set", value_parser = parse_assignment)]
     pub set: Vec<(String, f64)>,
+    /// Design the state-feedback law on the plant it drives: every plant parameter set here
+    /// that the design model mirrors (`design.plant.NAME`) is set there too.
+    #[arg(long)]
+    pub redesign: bool,
+    /// Parameters of the plant and the controller from an SSP parameter-value file (.ssv), as
+    /// `gimbal design --write-params` and `gimbal diagnose --write-params` write them; `--set`
+    /// overrides them.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
     /// Write the time series here (CSV).
     #[arg(short = 'o', long)]
     pub output: Option<PathBuf>,
@@ -48,23 +60,32 @@ pub struct SimulateArgs {
 
 impl SimulateArgs {
     /// The test the arguments ask for.
-    pub fn test(&self) -> StepTest {
-        StepTest {
-            law: self.law,
-            filterset: self.filterset,
-            step: self.step,
+    pub fn test(&self) -> Result<StepTest, String> {
+        let set = with_file(self.params.as_deref(), &self.set).map_err(|e| e.to_string())?;
+        let (law, filterset) = self.law.resolve(&set)?;
+        Ok(StepTest {
+            law,
+            filterset,
+            command: self
+                .rate_cmd
+                .clone()
+                .unwrap_or(RateCommand::Step(self.step)),
             duration: self.duration,
             step_size: self.step_size,
-            set: self.set.clone(),
+            set,
             order: self.master,
-        }
+        })
     }
 }
 
 /// Run `gimbal simulate`; returns the text to print.
 pub fn run(args: &SimulateArgs) -> Result<String, String> {
     let fmus = Fmus::load(&args.fmu_dir, true).map_err(|e| e.to_string())?;
-    let test = args.test();
+    let mut test = args.test()?;
+    if args.redesign {
+        test = redesigned(&fmus, &test);
+    }
+    let differs = design_mismatch(&fmus, &test);
     let trace = gimbal_sim::simulate::run(&fmus, &test).map_err(|e| e.to_string())?;
     let metrics = gimbal_sim::simulate::metrics(&test, &trace).map_err(|e| e.to_string())?;
     if let Some(path) = &args.output {
@@ -73,15 +94,35 @@ pub fn run(args: &SimulateArgs) -> Result<String, String> {
     if let Some(path) = &args.plot {
         draw(
             path,
-            &format!("Rate step response, {:?} law", args.law),
+            &format!("Rate step response, {} law", test.law.name()),
             &trace,
         )?;
     }
     Ok(if args.json {
-        serde_json::to_string_pretty(&metrics).expect("metrics serialise")
-    } else {
+        let report = Report {
+            metrics: &metrics,
+            design_model_differs: &differs,
+        };
+        serde_json::to_string_pretty(&report).expect("metrics serialise")
+    } else if differs.is_empty() {
         report(&metrics)
+    } else {
+        format!(
+            "{}\nnote: the controller designs on its own plant model (design.plant.*), which keeps \
+             {} at other values than the plant runs with; --redesign designs on the plant as set",
+            report(&metrics),
+            differs.join(", ")
+        )
     })
+}
+
+/// What `gimbal simulate --json` prints: the metrics, and the plant parameters the design model
+/// does not share.
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    #[serde(flatten)]
+    metrics: &'a Metrics,
+    design_model_differs: &'a [String],
 }
 
 /// Write the trace as CSV.
@@ -154,16 +195,37 @@ pub fn draw(path: &Path, title: &str, trace: &Trace) -> Result<(), String> {
 
 /// The human-readable report.
 pub fn report(m: &Metrics) -> String {
+    let law = format!(
+        "law {}{}",
+        m.law.name(),
+        m.filterset
+            .map(|f| format!(" ({} filterset)", f.name()))
+            .unwrap_or_default()
+    );
+    let common = format!(
+        "  peak current         {:.3} A\n  amplifier saturated  {}\n  final rate           {:.4} rad/s",
+        m.peak_current_a, m.saturated, m.final_rate_rad_s
+    );
+    if m.step_rad_s.is_nan() {
+        return format!(
+            "{law}: rate command\n  tracking error       {:.4} rad/s RMS, {:.4} rad/s at most\n{common}",
+            m.tracking_error_rms_rad_s, m.tracking_error_max_rad_s
+        );
+    }
     format!(
-        "law {:?}{}: step {} rad/s\n  rise time (10-90 %)  {:.4} s\n  overshoot            {:.2} %\n  settling time (2 %)  {:.4} s\n  peak current         {:.3} A\n  amplifier saturated  {}\n  final rate           {:.4} rad/s",
-        m.law,
-        m.filterset.map(|f| format!(" ({f:?} filterset)")).unwrap_or_default(),
+        "{law}: step {} rad/s\n  rise time (10-90 %)  {}\n  overshoot            {:.2} %\n  settling time (2 %)  {}\n{common}",
         m.step_rad_s,
-        m.rise_time_s,
+        seconds(m.rise_time_s, "not reached"),
         m.overshoot_percent,
-        m.settling_time_s,
-        m.peak_current_a,
-        m.saturated,
-        m.final_rate_rad_s
+        seconds(m.settling_time_s, "not settled"),
     )
+}
+
+/// A time in seconds, or `missing` when the response never got there (NaN).
+fn seconds(value: f64, missing: &str) -> String {
+    if value.is_finite() {
+        format!("{value:.4} s")
+    } else {
+        missing.to_string()
+    }
 }

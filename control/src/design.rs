@@ -349,7 +349,7 @@ pub fn lqr(
 mod tests {
     use super::*;
 
-    /// The thesis's published 3-state rate-loop model (MODEL.md §3).
+    /// The thesis's published 3-state rate-loop model (docs/MODEL.md §3).
     fn thesis() -> (DMatrix<f64>, DMatrix<f64>) {
         let a = DMatrix::from_row_slice(
             3,

@@ -40,46 +40,6 @@ static INFO: ModelInfo = ModelInfo {
     documentation_html: include_str!("documentation.html"),
 };
 
-static LAWS: &[(&str, &str)] = &[
-    (
-        "classical",
-        "PI, lead and low-pass filterset on the rate error (thesis 3.3)",
-    ),
-    (
-        "pole_placement",
-        "observer-based state feedback, gains by pole placement (thesis 3.4)",
-    ),
-    (
-        "lqr",
-        "observer-based state feedback, gains by LQR (thesis 3.4)",
-    ),
-];
-static FILTERSETS: &[(&str, &str)] = &[
-    ("gimbal", "Table 3.1 'gimbal' set with K = 5"),
-    ("model", "Table 3.1 'model' set with K = 9"),
-    ("custom", "the classical.* parameters"),
-];
-static FEEDBACKS: &[(&str, &str)] = &[
-    (
-        "encoder",
-        "the encoder's rate omega_meas, relative to the base",
-    ),
-    (
-        "gyro",
-        "the gyro's rate omega_gyro, the load's rate in space",
-    ),
-];
-static DESIGN_MODELS: &[(&str, &str)] = &[
-    (
-        "plant",
-        "the plant FMU's own linearisation at its default parameters",
-    ),
-    (
-        "thesis_linear",
-        "the thesis's published 3-state rate-loop model",
-    ),
-];
-
 type V = Variable<ControllerFmu>;
 use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
 
@@ -175,11 +135,11 @@ static VARIABLES: [V; 75] = [
         "True while the last sample hit the output limit",
         |m| m.ctl.saturated(),
     ),
-    V::choice("law", Parameter, "Control law", LAWS, |m| {
+    V::choice("law", Parameter, "Control law", Law::CHOICES, |m| {
         m.ctl.params().law as i32
     })
     .set_integer(|m, v| m.ctl.params_mut().law = Law::from_i32(v).expect("range checked")),
-    V::choice("feedback", Parameter, "Measured rate the law feeds back", FEEDBACKS, |m| {
+    V::choice("feedback", Parameter, "Measured rate the law feeds back", Feedback::CHOICES, |m| {
         m.ctl.params().feedback as i32
     })
     .set_integer(|m, v| {
@@ -213,7 +173,7 @@ static VARIABLES: [V; 75] = [
         "classical.filterset",
         Parameter,
         "Filterset of the classical law",
-        FILTERSETS,
+        Filterset::CHOICES,
         |m| m.ctl.params().filterset as i32,
     )
     .set_integer(|m, v| {
@@ -284,7 +244,7 @@ static VARIABLES: [V; 75] = [
         "design.model",
         Parameter,
         "Design model of the state-feedback laws",
-        DESIGN_MODELS,
+        DesignModel::CHOICES,
         |m| m.ctl.params().design_model as i32,
     )
     .set_integer(|m, v| {

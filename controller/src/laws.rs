@@ -83,20 +83,112 @@ impl Feedback {
     }
 }
 
-macro_rules! enum_from_i32 {
-    ($t:ty, $($v:ident),+) => {
+/// `choices!(Type, [(Variant, "name", "description"), ...], aliases [("alias", Variant), ...])`:
+/// a controller choice's one vocabulary. The names and descriptions, in value order from 1, are
+/// what the FMU documents; [`Law::parse`] and its kin read every spelling a user types.
+macro_rules! choices {
+    ($t:ty, [$(($v:ident, $name:literal, $desc:literal)),+ $(,)?], aliases [$(($alias:literal, $av:ident)),* $(,)?]) => {
         impl $t {
-            /// From the FMI enumeration value (1-based); `None` if out of range.
+            /// Every value's name and description, in value order from 1 (the FMU's Integer
+            /// values and their documentation).
+            pub const CHOICES: &'static [(&'static str, &'static str)] = &[$(($name, $desc)),+];
+
+            /// From the FMU's Integer value (1-based); `None` if out of range.
             pub fn from_i32(v: i32) -> Option<Self> {
                 [$(<$t>::$v),+].into_iter().find(|x| *x as i32 == v)
+            }
+
+            /// The one name the project reports it by (the FMU's).
+            pub fn name(self) -> &'static str {
+                Self::CHOICES[self as usize - 1].0
+            }
+
+            /// From what a user types: a name in any case with `-`, `_` or a space between its
+            /// words, an alias, or the Integer value.
+            pub fn parse(text: &str) -> Option<Self> {
+                let key = text.trim().to_ascii_lowercase().replace(['-', ' '], "_");
+                if let Ok(v) = key.parse::<i32>() {
+                    return Self::from_i32(v);
+                }
+                let aliases: &[(&str, Self)] = &[$(($alias, <$t>::$av)),*];
+                [$(<$t>::$v),+]
+                    .into_iter()
+                    .find(|x| x.name() == key)
+                    .or_else(|| aliases.iter().find(|(a, _)| *a == key).map(|(_, x)| *x))
+            }
+
+            /// The spellings [`Self::parse`] reads, for error messages.
+            pub fn spellings() -> String {
+                Self::CHOICES
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (name, _))| format!("{name} ({})", i + 1))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             }
         }
     };
 }
-enum_from_i32!(Law, Classical, PolePlacement, Lqr);
-enum_from_i32!(Filterset, Gimbal, Model, Custom);
-enum_from_i32!(DesignModel, Plant, ThesisLinear);
-enum_from_i32!(Feedback, Encoder, Gyro);
+choices!(Law, [
+    (Classical, "classical", "PI, lead and low-pass filterset on the rate error (thesis 3.3)"),
+    (PolePlacement, "pole_placement", "observer-based state feedback, gains by pole placement (thesis 3.4)"),
+    (Lqr, "lqr", "observer-based state feedback, gains by LQR (thesis 3.4)"),
+], aliases [("place", PolePlacement), ("poleplacement", PolePlacement), ("pp", PolePlacement)]);
+choices!(Filterset, [
+    (Gimbal, "gimbal", "Table 3.1 'gimbal' set with K = 5"),
+    (Model, "model", "Table 3.1 'model' set with K = 9"),
+    (Custom, "custom", "the classical.* parameters"),
+], aliases []);
+choices!(DesignModel, [
+    (Plant, "plant", "the plant FMU's own linearisation at its default parameters"),
+    (ThesisLinear, "thesis_linear", "the thesis's published 3-state rate-loop model"),
+], aliases [("thesis", ThesisLinear), ("thesislinear", ThesisLinear)]);
+choices!(Feedback, [
+    (Encoder, "encoder", "the encoder's rate omega_meas, relative to the base"),
+    (Gyro, "gyro", "the gyro's rate omega_gyro, the load's rate in space"),
+], aliases []);
+
+/// The value (1-based) of the controller choice called `name` (`law`, `feedback`,
+/// `classical.filterset`, `design.model`) that `text` spells, or `None` when `name` is not a
+/// choice; an error lists the spellings when `text` is none of them.
+pub fn choice_value(name: &str, text: &str) -> Option<Result<i32, String>> {
+    fn read<T: Copy>(
+        parse: fn(&str) -> Option<T>,
+        code: fn(T) -> i32,
+        text: &str,
+        all: String,
+        name: &str,
+    ) -> Result<i32, String> {
+        parse(text)
+            .map(code)
+            .ok_or_else(|| format!("{name} = {text:?} is none of {all}"))
+    }
+    Some(match name {
+        "law" => read(Law::parse, |x| x as i32, text, Law::spellings(), name),
+        "feedback" => read(
+            Feedback::parse,
+            |x| x as i32,
+            text,
+            Feedback::spellings(),
+            name,
+        ),
+        "classical.filterset" => read(
+            Filterset::parse,
+            |x| x as i32,
+            text,
+            Filterset::spellings(),
+            name,
+        ),
+        "design.model" => read(
+            DesignModel::parse,
+            |x| x as i32,
+            text,
+            DesignModel::spellings(),
+            name,
+        ),
+        _ => return None,
+    })
+}
 
 /// The classical filterset: `u = g (f + ω_pi ∫ f)`, `f = lead · LPF1 · LPF2 · e`, `g = K · rate-to-volts`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -5,6 +5,6 @@
 mod laws;
 
 pub use laws::{
-    ClassicalParams, ClassicalPreset, ControllerParams, DesignModel, Feedback, Filterset, Gains,
-    Law, RateController, MAX_DESIGN_ORDER, STATE_LEN,
+    choice_value, ClassicalParams, ClassicalPreset, ControllerParams, DesignModel, Feedback,
+    Filterset, Gains, Law, RateController, MAX_DESIGN_ORDER, STATE_LEN,
 };

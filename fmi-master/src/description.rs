@@ -266,7 +266,27 @@ impl ModelDescription {
             .ok_or_else(|| Error::UnknownVariable {
                 model: self.model_name.clone(),
                 name: name.to_string(),
+                closest: self.closest(name),
             })
+    }
+
+    /// Up to three variable names close to `name` (a misspelling, another separator, a missing
+    /// prefix), best first.
+    pub fn closest(&self, name: &str) -> Vec<String> {
+        let mut scored: Vec<(f64, &str)> = self
+            .variables
+            .iter()
+            .map(|v| (strsim::jaro_winkler(name, &v.name), v.name.as_str()))
+            .filter(|(score, _)| *score > 0.8)
+            .collect();
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let best = scored.first().map_or(0.0, |s| s.0);
+        scored
+            .into_iter()
+            .take_while(|(score, _)| *score > best - 0.03)
+            .take(3)
+            .map(|(_, n)| n.to_string())
+            .collect()
     }
 
     /// Whether there is a variable called `name`.

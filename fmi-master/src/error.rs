@@ -84,6 +84,8 @@ pub enum Error {
         model: String,
         /// The name asked for.
         name: String,
+        /// The model's names closest to it, best first (perhaps none).
+        closest: Vec<String>,
     },
     /// The variable is of another type than asked for.
     WrongType {
@@ -143,8 +145,16 @@ impl fmt::Display for Error {
             Error::MissingFunction { path, function } => {
                 write!(f, "{}: the FMU does not export {function}", path.display())
             }
-            Error::UnknownVariable { model, name } => {
-                write!(f, "{model} has no variable {name:?}")
+            Error::UnknownVariable {
+                model,
+                name,
+                closest,
+            } => {
+                write!(f, "{model} has no variable {name:?}")?;
+                if !closest.is_empty() {
+                    write!(f, "; did you mean {}?", closest.join(", "))?;
+                }
+                Ok(())
             }
             Error::WrongType {
                 model,

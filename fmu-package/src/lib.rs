@@ -9,31 +9,84 @@ use std::path::{Path, PathBuf};
 use clap::{Parser, Subcommand};
 use zip::write::SimpleFileOptions;
 
-use fmu_src::platform::{self, Platform};
+use fmu_src::platform::{self, Platform, PLATFORMS};
 use fmu_src::{docs, xml, FmuModel};
 
-/// Write `<out_dir>/<modelIdentifier>.fmu` from the built shared library at `library`.
-pub fn write_fmu<M: FmuModel>(library: &Path, out_dir: &Path) -> io::Result<PathBuf> {
+/// A built shared library and the FMI platform it is for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Binary {
+    /// The platform (`binaries/<folder>/` in the archive).
+    pub platform: &'static Platform,
+    /// The built library (`target/release/libgimbal_azimuth_plant.so`, …`.dll`).
+    pub library: PathBuf,
+}
+
+impl Binary {
+    /// `FOLDER=PATH` (`win64=target/x86_64-pc-windows-gnu/release/x.dll`), or a bare `PATH`
+    /// for this machine's platform.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let (platform, path) = match text.split_once('=') {
+            Some((folder, path)) => (
+                PLATFORMS
+                    .iter()
+                    .find(|p| p.folder == folder)
+                    .ok_or_else(|| {
+                        format!(
+                        "--library {text}: {folder:?} is no FMI 2.0 platform (the standard has {})",
+                        PLATFORMS.iter().map(|p| p.folder).collect::<Vec<_>>().join(", ")
+                    )
+                    })?,
+                path,
+            ),
+            None => (
+                Platform::host().ok_or_else(platform::unsupported_host)?,
+                text,
+            ),
+        };
+        Ok(Self {
+            platform,
+            library: PathBuf::from(path),
+        })
+    }
+}
+
+/// Write `<out_dir>/<modelIdentifier>.fmu` with each of `binaries` under its platform's folder.
+pub fn write_fmu<M: FmuModel>(binaries: &[Binary], out_dir: &Path) -> io::Result<PathBuf> {
     let id = M::info().model_identifier;
-    let so = std::fs::read(library).map_err(|e| {
-        io::Error::new(
-            e.kind(),
-            format!("cannot read the FMU library {}: {e}", library.display()),
-        )
-    })?;
+    let mut libraries = Vec::with_capacity(binaries.len());
+    for (k, binary) in binaries.iter().enumerate() {
+        if binaries[..k].iter().any(|b| b.platform == binary.platform) {
+            return Err(io::Error::other(format!(
+                "two libraries for {}: give one per platform",
+                binary.platform.folder
+            )));
+        }
+        let bytes = std::fs::read(&binary.library).map_err(|e| {
+            io::Error::new(
+                e.kind(),
+                format!(
+                    "cannot read the FMU library {}: {e}",
+                    binary.library.display()
+                ),
+            )
+        })?;
+        libraries.push((binary.platform.library_path(id), bytes));
+    }
     std::fs::create_dir_all(out_dir)?;
     let path = out_dir.join(format!("{id}.fmu"));
     let mut zip = zip::ZipWriter::new(File::create(&path)?);
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let host = Platform::host().ok_or_else(|| io::Error::other(platform::unsupported_host()))?;
-    let library_name = host.library_path(id);
     let description = xml::model_description::<M>();
     let documentation = docs::index_html::<M>();
-    let entries: [(&str, &[u8]); 3] = [
+    let mut entries: Vec<(&str, &[u8])> = vec![
         ("modelDescription.xml", description.as_bytes()),
-        (&library_name, &so),
         ("documentation/index.html", documentation.as_bytes()),
     ];
+    entries.extend(
+        libraries
+            .iter()
+            .map(|(name, bytes)| (name.as_str(), bytes.as_slice())),
+    );
     for (name, bytes) in entries {
         zip.start_file(name, options)?;
         zip.write_all(bytes)?;
@@ -64,9 +117,11 @@ enum Command {
     },
     /// Zip the built shared library with its modelDescription and documentation.
     Package {
-        /// The built cdylib (for example target/release/libgimbal_azimuth_plant.so).
-        #[arg(long)]
-        library: PathBuf,
+        /// A built cdylib, for this machine (target/release/libgimbal_azimuth_plant.so) or as
+        /// FOLDER=PATH for another platform (win64=target/x86_64-pc-windows-gnu/release/…dll);
+        /// repeatable, one per platform.
+        #[arg(long, required = true, value_parser = Binary::parse)]
+        library: Vec<Binary>,
         /// Folder to write `<modelIdentifier>.fmu` into.
         #[arg(long)]
         out: PathBuf,
@@ -91,5 +146,27 @@ pub fn tool_main<M: FmuModel>() -> std::process::ExitCode {
             eprintln!("error: {e}");
             std::process::ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_library_names_its_platform_or_is_this_machines() {
+        let windows = Binary::parse("win64=target/x.dll").unwrap();
+        assert_eq!(
+            (windows.platform.folder, windows.library),
+            ("win64", PathBuf::from("target/x.dll"))
+        );
+        if let Some(host) = Platform::host() {
+            assert_eq!(Binary::parse("lib.so").unwrap().platform, host);
+        }
+        let wrong = Binary::parse("amiga=x.so").unwrap_err();
+        assert!(
+            wrong.contains("amiga") && wrong.contains("linux64, linux32, win64"),
+            "{wrong}"
+        );
     }
 }

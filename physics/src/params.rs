@@ -1,5 +1,5 @@
 //! Parameters of the azimuth drive, in SI units, with the thesis's values as defaults
-//! (../shared/MODEL.md §2). Names follow the dotted form used throughout the project.
+//! (docs/MODEL.md §2). Names follow the dotted form used throughout the project.
 
 use std::fmt;
 

@@ -21,7 +21,7 @@ pub struct DesignModel {
 }
 
 /// The thesis's published linearisation (§3.4), rate loop: the 3-state model A[2..4, 2..4],
-/// B[2..4] whose output is the rate (MODEL.md §3).
+/// B[2..4] whose output is the rate (docs/MODEL.md §3).
 pub fn thesis_linear() -> DesignModel {
     let a = DMatrix::from_row_slice(
         3,

@@ -7,61 +7,91 @@ use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
 use crate::error::Result;
 use crate::parameters::Assignments;
 
-/// The controller FMU's control laws.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "snake_case")]
-pub enum Law {
-    /// PI, lead and low-pass filterset.
-    Classical,
-    /// Observer-based state feedback by pole placement.
-    PolePlacement,
-    /// Observer-based state feedback by LQR.
-    Lqr,
+pub use gimbal_controller::{choice_value, Filterset, Law};
+
+/// A choice serialised by the one name the project reports it by.
+fn by_name<S: serde::Serializer>(law: &Law, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(law.name())
 }
 
-impl Law {
-    /// The value of the controller FMU's `law` choice.
-    pub fn code(self) -> i32 {
-        use gimbal_controller::Law as L;
-        match self {
-            Law::Classical => L::Classical as i32,
-            Law::PolePlacement => L::PolePlacement as i32,
-            Law::Lqr => L::Lqr as i32,
-        }
-    }
-}
-
-/// The classical law's filtersets of the thesis's Table 3.1.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
-#[serde(rename_all = "snake_case")]
-pub enum Filterset {
-    /// Table 3.1 "gimbal", K = 5.
-    Gimbal,
-    /// Table 3.1 "model", K = 9.
-    Model,
-}
-
-impl Filterset {
-    /// The value of the controller FMU's `classical.filterset` choice.
-    pub fn code(self) -> i32 {
-        use gimbal_controller::Filterset as F;
-        match self {
-            Filterset::Gimbal => F::Gimbal as i32,
-            Filterset::Model => F::Model as i32,
-        }
+/// [`by_name`] for the filterset, absent unless the classical law runs.
+fn filterset_by_name<S: serde::Serializer>(
+    filterset: &Option<Filterset>,
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    match filterset {
+        Some(f) => s.serialize_str(f.name()),
+        None => s.serialize_none(),
     }
 }
 
 /// The controller settings for `law` and `filterset`, then `extra` (which win).
 pub fn controller_settings(law: Law, filterset: Filterset, extra: &[(String, f64)]) -> Assignments {
     let mut settings = vec![
-        ("law".to_string(), law.code() as f64),
-        ("classical.filterset".to_string(), filterset.code() as f64),
+        ("law".to_string(), law as i32 as f64),
+        ("classical.filterset".to_string(), filterset as i32 as f64),
     ];
     settings.extend_from_slice(extra);
     settings
+}
+
+/// The rate command of a run (rad/s, from t = 0).
+#[derive(Clone, Debug, PartialEq)]
+pub enum RateCommand {
+    /// A step to this rate at t = 0 (rad/s).
+    Step(f64),
+    /// `amplitude · sin(2π freq_hz t)`: amplitude (rad/s) and frequency (Hz).
+    Sine {
+        /// Amplitude (rad/s).
+        amplitude: f64,
+        /// Frequency (Hz).
+        freq_hz: f64,
+    },
+    /// `slope · t` from rest (slope in rad/s²).
+    Ramp {
+        /// Slope (rad/s²).
+        slope: f64,
+    },
+    /// A time series, interpolated linearly and held beyond its ends: times (s), rising, and
+    /// rates (rad/s).
+    Series {
+        /// Times (s).
+        time: Vec<f64>,
+        /// Rates (rad/s).
+        rate: Vec<f64>,
+    },
+}
+
+impl RateCommand {
+    /// The commanded rate at `t` (s).
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            RateCommand::Step(rate) => *rate,
+            RateCommand::Sine { amplitude, freq_hz } => {
+                amplitude * (std::f64::consts::TAU * freq_hz * t).sin()
+            }
+            RateCommand::Ramp { slope } => slope * t,
+            RateCommand::Series { time, rate } => {
+                let k = time.partition_point(|x| *x <= t);
+                match k {
+                    0 => rate[0],
+                    k if k == time.len() => rate[k - 1],
+                    k => {
+                        let (t0, t1) = (time[k - 1], time[k]);
+                        rate[k - 1] + (rate[k] - rate[k - 1]) * (t - t0) / (t1 - t0)
+                    }
+                }
+            }
+        }
+    }
+
+    /// The step's rate, when the command is a step (its response has step metrics).
+    pub fn step(&self) -> Option<f64> {
+        match self {
+            RateCommand::Step(rate) => Some(*rate),
+            _ => None,
+        }
+    }
 }
 
 /// A rate step test of the closed loop.
@@ -71,8 +101,8 @@ pub struct StepTest {
     pub law: Law,
     /// Filterset of the classical law.
     pub filterset: Filterset,
-    /// Rate commanded from t = 0 (rad/s).
-    pub step: f64,
+    /// The rate command.
+    pub command: RateCommand,
     /// Simulated time (s).
     pub duration: f64,
     /// Communication step (s); the controller's sample time when `None`.
@@ -90,7 +120,7 @@ impl StepTest {
         Self {
             law,
             filterset,
-            step: 1.0,
+            command: RateCommand::Step(1.0),
             duration,
             step_size: None,
             set: Vec::new(),
@@ -123,12 +153,14 @@ pub struct Trace {
 #[derive(Serialize, Debug, Clone, PartialEq)]
 pub struct Metrics {
     /// Law that ran.
+    #[serde(serialize_with = "by_name")]
     pub law: Law,
     /// Filterset (classical law only).
+    #[serde(serialize_with = "filterset_by_name")]
     pub filterset: Option<Filterset>,
     /// Stepping order of the master.
     pub master: Order,
-    /// Commanded step (rad/s).
+    /// Commanded step (rad/s); NaN (null) for other commands, and so are the step metrics.
     pub step_rad_s: f64,
     /// 10-90 % rise time against the command (s).
     pub rise_time_s: f64,
@@ -136,12 +168,66 @@ pub struct Metrics {
     pub overshoot_percent: f64,
     /// 2 % settling time against the command (s).
     pub settling_time_s: f64,
+    /// RMS of the rate's error against the command over the run (rad/s).
+    pub tracking_error_rms_rad_s: f64,
+    /// Largest |rate − command| over the run (rad/s).
+    pub tracking_error_max_rad_s: f64,
     /// Largest |current| (A).
     pub peak_current_a: f64,
     /// Whether the amplifier reached the bus voltage.
     pub saturated: bool,
     /// Rate at the end (rad/s).
     pub final_rate_rad_s: f64,
+}
+
+/// The plant parameters `test` sets that the state-feedback laws' design model mirrors
+/// (`design.plant.NAME`) at another value: the controller then designs on a plant other than
+/// the one it drives. Empty for the classical law, which has no design model.
+pub fn design_mismatch(fmus: &Fmus, test: &StepTest) -> Vec<String> {
+    let Some(controller) = fmus.controller.as_ref() else {
+        return Vec::new();
+    };
+    if test.law == Law::Classical {
+        return Vec::new();
+    }
+    let defaults = gimbal_physics::DriveParams::default();
+    let value_of = |name: &str| {
+        test.set
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+    };
+    let mut names: Vec<String> = Vec::new();
+    for (name, _) in &test.set {
+        let mirror = format!("design.plant.{name}");
+        if names.contains(name) || !controller.description().has(&mirror) {
+            continue;
+        }
+        let plant = value_of(name);
+        let designed = value_of(&mirror).or_else(|| defaults.get(name));
+        if plant != designed {
+            names.push(name.clone());
+        }
+    }
+    names
+}
+
+/// `test` with the design model set to the plant it drives: `design.plant.NAME` for every name
+/// of [`design_mismatch`].
+pub fn redesigned(fmus: &Fmus, test: &StepTest) -> StepTest {
+    let mut out = test.clone();
+    for name in design_mismatch(fmus, test) {
+        let value = test
+            .set
+            .iter()
+            .rev()
+            .find(|(n, _)| *n == name)
+            .expect("set")
+            .1;
+        out.set.push((format!("design.plant.{name}"), value));
+    }
+    out
 }
 
 /// Communication steps a run records (each row holds seven numbers).
@@ -161,7 +247,15 @@ fn route(fmus: &Fmus, set: &[(String, f64)]) -> Result<(Assignments, Assignments
         } else if controller.description().has(name) {
             ctl.push((name.clone(), *value));
         } else {
-            return Err(format!("--set {name}: neither FMU has a variable of that name").into());
+            let mut closest = fmus.plant.description().closest(name);
+            closest.extend(controller.description().closest(name));
+            let hint = match closest.is_empty() {
+                true => String::new(),
+                false => format!("; did you mean {}?", closest.join(", ")),
+            };
+            return Err(
+                format!("--set {name}: neither FMU has a variable of that name{hint}").into(),
+            );
         }
     }
     Ok((plant, ctl))
@@ -180,21 +274,19 @@ pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
         Some(h) => h,
         None => rig.sample_time().expect("a closed loop"),
     };
-    if !(h.is_finite() && h > 0.0 && test.duration.is_finite() && test.duration > 0.0) {
+    let d = test.duration;
+    let positive_duration = d.is_finite() && d > 0.0;
+    if !(h.is_finite() && h > 0.0 && (h <= d || !positive_duration)) {
+        return Err(format!("--step-size {h} s must be in (0, {d}] s (the duration)").into());
+    }
+    let longest = MAX_RECORDED_STEPS * h;
+    if !(positive_duration && d <= longest) {
         return Err(format!(
-            "--step-size {h} and --duration {} must be positive",
-            test.duration
+            "--duration {d} s must be in (0, {longest:e}] s: at most {MAX_RECORDED_STEPS:e} steps of --step-size {h} s are recorded"
         )
         .into());
     }
-    let steps = (test.duration / h).round();
-    if steps > MAX_RECORDED_STEPS {
-        return Err(format!(
-            "--duration {} s at --step-size {h} s is {steps:e} steps; at most {MAX_RECORDED_STEPS:e} are recorded",
-            test.duration
-        )
-        .into());
-    }
+    let steps = (d / h).round();
     let time: Vec<f64> = (0..=steps as usize).map(|k| k as f64 * h).collect();
     let probes = [
         Probe::Real(rig.plant_real("omega")?),
@@ -202,12 +294,13 @@ pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
         Probe::Real(rig.plant_real("current")?),
         Probe::Boolean(rig.plant_boolean("saturated")?),
     ];
-    let recording = record(&mut rig, &time, |_| test.step, &probes)?;
+    let rate_cmd: Vec<f64> = time.iter().map(|t| test.command.at(*t)).collect();
+    let recording = record(&mut rig, &time, |k| rate_cmd[k], &probes)?;
     let mut columns = recording.columns.into_iter();
     let mut next = || columns.next().expect("one column per probe");
     let (omega, omega_meas, current, saturated) = (next(), next(), next(), next());
     Ok(Trace {
-        rate_cmd: vec![test.step; time.len()],
+        rate_cmd,
         time,
         omega,
         omega_meas,
@@ -217,18 +310,39 @@ pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
     })
 }
 
-/// Step metrics of `trace`, measured against the command.
+/// Metrics of `trace`: the tracking error against the command, and for a step the step
+/// response's (NaN for other commands).
 pub fn metrics(test: &StepTest, trace: &Trace) -> Result<Metrics> {
-    let info = step_info(&trace.time, &trace.omega, Some(test.step))
-        .ok_or("--step must be a non-zero rate")?;
+    let (step, rise, overshoot, settling) = match test.command.step() {
+        Some(step) => {
+            let info = step_info(&trace.time, &trace.omega, Some(step))
+                .ok_or("--step must be a non-zero rate")?;
+            (
+                step,
+                info.rise_time,
+                info.overshoot_percent,
+                info.settling_time,
+            )
+        }
+        None => (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
+    };
+    let errors: Vec<f64> = trace
+        .omega
+        .iter()
+        .zip(&trace.rate_cmd)
+        .map(|(w, r)| w - r)
+        .collect();
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64).sqrt();
     Ok(Metrics {
         law: test.law,
         filterset: (test.law == Law::Classical).then_some(test.filterset),
         master: test.order,
-        step_rad_s: test.step,
-        rise_time_s: info.rise_time,
-        overshoot_percent: info.overshoot_percent,
-        settling_time_s: info.settling_time,
+        step_rad_s: step,
+        rise_time_s: rise,
+        overshoot_percent: overshoot,
+        settling_time_s: settling,
+        tracking_error_rms_rad_s: rms,
+        tracking_error_max_rad_s: errors.iter().map(|e| e.abs()).fold(0.0, f64::max),
         peak_current_a: trace.current.iter().map(|c| c.abs()).fold(0.0, f64::max),
         saturated: trace.amp_saturated.iter().any(|s| *s),
         final_rate_rad_s: *trace.omega.last().unwrap_or(&f64::NAN),

@@ -316,14 +316,22 @@ pub fn read_ssv(path: &Path) -> Result<Vec<(String, f64)>, String> {
                 let attr = |key: &str| fmi_master::attribute(&e, key);
                 match e.name().as_ref() {
                     "ssv:Parameter" => name = attr("name"),
-                    kind @ ("ssv:Real" | "ssv:Integer" | "ssv:Boolean") => {
+                    kind @ ("ssv:Real" | "ssv:Integer" | "ssv:Boolean" | "ssv:Enumeration"
+                    | "ssv:String") => {
                         let (Some(n), Some(v)) = (name.take(), attr("value")) else {
                             continue;
                         };
-                        let value = match (kind, v.as_str()) {
-                            ("ssv:Boolean", "true") => 1.0,
-                            ("ssv:Boolean", "false") => 0.0,
-                            (_, v) => v.parse::<f64>().map_err(|_| {
+                        let choice = gimbal_controller::choice_value(
+                            n.strip_prefix("controller.").unwrap_or(&n),
+                            &v,
+                        );
+                        let value = match (kind, v.as_str(), choice) {
+                            ("ssv:Boolean", "true", _) => 1.0,
+                            ("ssv:Boolean", "false", _) => 0.0,
+                            (_, _, Some(choice)) => choice
+                                .map_err(|e| format!("{}: parameter {e}", path.display()))?
+                                as f64,
+                            (_, v, None) => v.parse::<f64>().map_err(|_| {
                                 format!("{}: parameter {n}: {v:?} is not a number", path.display())
                             })?,
                         };
@@ -337,4 +345,54 @@ pub fn read_ssv(path: &Path) -> Result<Vec<(String, f64)>, String> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_ssv_file_names_the_controller_choices_in_any_spelling() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.ssv");
+        let parameter = |name: &str, kind: &str, value: &str| {
+            format!(r#"<ssv:Parameter name="{name}"><ssv:{kind} value="{value}"/></ssv:Parameter>"#)
+        };
+        let body = [
+            parameter("law", "Enumeration", "pole-placement"),
+            parameter("controller.feedback", "String", "gyro"),
+            parameter("classical.filterset", "Integer", "2"),
+            parameter("load.inertia", "Real", "1.2"),
+            parameter("compliance.enabled", "Boolean", "true"),
+        ]
+        .concat();
+        std::fs::write(
+            &path,
+            format!(r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="p"><ssv:Parameters>{body}</ssv:Parameters></ssv:ParameterSet>"#),
+        )
+        .unwrap();
+        let read = read_ssv(&path).unwrap();
+        let names: Vec<(&str, f64)> = read.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        assert_eq!(
+            names,
+            [
+                ("law", 2.0),
+                ("controller.feedback", 2.0),
+                ("classical.filterset", 2.0),
+                ("load.inertia", 1.2),
+                ("compliance.enabled", 1.0)
+            ]
+        );
+        std::fs::write(
+            &path,
+            parameter("law", "String", "pid")
+                .replace("<ssv:Parameter ", "<ssv:Parameters><ssv:Parameter "),
+        )
+        .unwrap();
+        let wrong = read_ssv(&path).unwrap_err();
+        assert!(
+            wrong.contains("p.ssv") && wrong.contains("law") && wrong.contains("lqr (3)"),
+            "{wrong}"
+        );
+    }
 }
