@@ -33,6 +33,15 @@ ensure_venv() {
     fi
 }
 
+# Headless Chromium, to render the FMUs' documentation pages to PNG.
+ensure_chromium() {
+    if ! command -v chromium >/dev/null; then
+        echo "== installing chromium"
+        as_root apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends chromium >/dev/null
+    fi
+}
+
 # The win64 cross toolchain: Debian's mingw-w64 gcc (the linker, and the C headers fmi-sys's
 # bindgen needs) and Rust's x86_64-pc-windows-gnu target; Wine to run the win64 test master.
 WIN64_TARGET=x86_64-pc-windows-gnu

@@ -59,7 +59,7 @@ def hz_list(poles_rad):
 
 
 def test_thesis_model_gains(gimbal):
-    pp = gimbal("design", "--model", "thesis-linear", "--method", "place", "--json")
+    pp = gimbal("design", "--model", "thesis-linear", "--method", "place", "--poles-hz", -30, -35, -40, "--json")
     expected = control.place(THESIS_A, THESIS_B, TWO_PI * np.array([-30, -35, -40]))
     assert close(pp["K"], expected[0])
     assert close(pp["K"], [4.89891688, -13.41494179, -558.47398664], 1e-8)

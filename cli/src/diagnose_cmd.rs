@@ -147,6 +147,7 @@ fn draw(
     let baseline = Frf::from_complex(f.clone(), model, "", "");
     let ext = Frf::from_complex(f.clone(), extended, "", "");
     let pts = |y: &[f64]| f.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
+    let phase = |y: &[f64]| pts(&plot::unwrapped(y));
     let residual: Vec<f64> = measured
         .mag_db
         .iter()
@@ -181,24 +182,26 @@ fn draw(
                     },
                 ],
                 log_x: true,
+                ..Default::default()
             },
             Panel {
-                y_label: "phase (deg)",
+                y_label: "phase, unwrapped (deg)",
                 series: vec![
                     Series {
                         label: "measured",
-                        points: pts(&measured.phase_deg),
+                        points: phase(&measured.phase_deg),
                     },
                     Series {
                         label: "baseline model",
-                        points: pts(&baseline.phase_deg),
+                        points: phase(&baseline.phase_deg),
                     },
                     Series {
                         label: "extended model",
-                        points: pts(&ext.phase_deg),
+                        points: phase(&ext.phase_deg),
                     },
                 ],
                 log_x: true,
+                ..Default::default()
             },
             Panel {
                 y_label: "residual gain (dB)",
@@ -213,6 +216,7 @@ fn draw(
                     },
                 ],
                 log_x: true,
+                ..Default::default()
             },
         ],
     )

@@ -145,53 +145,80 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
 
 /// Measured, baseline and extended responses, a panel per signal and record.
 pub fn draw(path: &Path, replayed: &[Replayed]) -> Result<(), String> {
-    let labels: Vec<String> = replayed
+    let titles: Vec<(String, Vec<String>)> = replayed
         .iter()
-        .flat_map(|s| {
+        .map(|s| {
             let file = s
                 .experiment
                 .path
                 .file_name()
                 .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
             let held = if s.held_out { ", held out" } else { "" };
-            s.experiment
+            let labels = s
+                .experiment
                 .signals
                 .iter()
-                .map(move |name| format!("{name} ({file}{held})"))
+                .map(|name| format!("{name} ({})", unit_of(name)))
+                .collect();
+            (format!("time (s), {file}{held}"), labels)
         })
         .collect();
-    let mut panels = Vec::new();
-    let mut label = labels.iter();
-    for s in replayed {
-        let e = &s.experiment;
-        let pts = |y: &[f64]| {
-            e.record
-                .time
+    let columns: Vec<Vec<Panel>> = replayed
+        .iter()
+        .zip(&titles)
+        .map(|(s, (_, labels))| {
+            let e = &s.experiment;
+            let pts = |y: &[f64]| {
+                e.record
+                    .time
+                    .iter()
+                    .copied()
+                    .zip(y.iter().copied())
+                    .collect()
+            };
+            e.signals
                 .iter()
-                .copied()
-                .zip(y.iter().copied())
+                .enumerate()
+                .map(|(k, name)| Panel {
+                    y_label: &labels[k],
+                    series: vec![
+                        Series {
+                            label: "measured",
+                            points: pts(e.measured(name)),
+                        },
+                        Series {
+                            label: "baseline model",
+                            points: pts(&s.baseline[k]),
+                        },
+                        Series {
+                            label: "extended model",
+                            points: pts(&s.extended[k]),
+                        },
+                    ],
+                    ..Default::default()
+                })
                 .collect()
-        };
-        for (k, name) in e.signals.iter().enumerate() {
-            panels.push(Panel {
-                y_label: label.next().expect("one per signal"),
-                series: vec![
-                    Series {
-                        label: "baseline model",
-                        points: pts(&s.baseline[k]),
-                    },
-                    Series {
-                        label: "extended model",
-                        points: pts(&s.extended[k]),
-                    },
-                    Series {
-                        label: "measured",
-                        points: pts(e.measured(name)),
-                    },
-                ],
-                log_x: false,
-            });
-        }
+        })
+        .collect();
+    let grid: Vec<(&str, &[Panel])> = titles
+        .iter()
+        .zip(&columns)
+        .map(|((x, _), panels)| (x.as_str(), panels.as_slice()))
+        .collect();
+    plot::grid(
+        path,
+        "Measured against the model, one column per record",
+        &grid,
+    )
+}
+
+/// The SI unit of a record's signal, for its axis.
+fn unit_of(signal: &str) -> &'static str {
+    match signal {
+        "omega" | "omega_meas" | "rate_cmd" | "omega_inertial" | "omega_gyro" => "rad/s",
+        "current" => "A",
+        "u_cmd" | "v_motor" => "V",
+        "theta" | "theta_meas" => "rad",
+        _ => "1",
     }
-    plot::panels(path, "Measured against the model", "time (s)", &panels)
 }

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use gimbal_sim::cosim::Fmus;
 use gimbal_sim::reproduce::{reproduce, Row, SearchResult, STEPS};
 
-use crate::plot::{self, Panel, Series};
+use crate::plot::{self, Panel, Reference, Series};
 
 /// Arguments of `gimbal reproduce`.
 #[derive(clap::Args, Debug)]
@@ -76,6 +76,34 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
         &r.tables.search.fastest,
         &r.tables.search.fastest_without_overshoot,
     );
+    let phases: Vec<Vec<(f64, f64)>> = bode
+        .iter()
+        .map(|(_, _, p)| {
+            let unwrapped = plot::unwrapped(&p.iter().map(|q| q.1).collect::<Vec<_>>());
+            p.iter().zip(unwrapped).map(|(q, u)| (q.0, u)).collect()
+        })
+        .collect();
+    let margins: Vec<(f64, String)> = bode
+        .iter()
+        .zip(&phases)
+        .filter_map(|((l, m, _), p)| {
+            let (f, phase) = gain_crossover(m, p)?;
+            Some((
+                f,
+                format!(
+                    "{l}: crossover {f:.2} Hz, phase margin {:.0} deg",
+                    180.0 + phase
+                ),
+            ))
+        })
+        .collect();
+    let crossovers = || {
+        margins.iter().map(|(f, label)| Reference {
+            label,
+            at: *f,
+            vertical: true,
+        })
+    };
     let bode_panels = [
         Panel {
             y_label: "|L| (dB)",
@@ -87,17 +115,26 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
                 })
                 .collect(),
             log_x: true,
+            references: crossovers().collect(),
         },
         Panel {
-            y_label: "phase L (deg)",
+            y_label: "phase L, unwrapped (deg)",
             series: bode
                 .iter()
-                .map(|(l, _, p)| Series {
+                .zip(&phases)
+                .map(|((l, _, _), p)| Series {
                     label: l,
                     points: p.clone(),
                 })
                 .collect(),
             log_x: true,
+            references: crossovers()
+                .chain([Reference {
+                    label: "-180 deg",
+                    at: -180.0,
+                    vertical: false,
+                }])
+                .collect(),
         },
     ];
     plot::panels(
@@ -117,6 +154,7 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
                 })
                 .collect(),
             log_x: false,
+            ..Default::default()
         }
     }
     plot::panels(
@@ -160,4 +198,15 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
         args.output.display()
     );
     Ok(md)
+}
+
+/// The first frequency (Hz) where the gain `mag` (dB) falls through 0 dB, interpolated on the
+/// log-frequency axis, and the phase (deg) there.
+fn gain_crossover(mag: &[(f64, f64)], phase: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let k = mag.windows(2).position(|w| w[0].1 >= 0.0 && w[1].1 < 0.0)?;
+    let ((f0, m0), (f1, m1)) = (mag[k], mag[k + 1]);
+    let s = m0 / (m0 - m1);
+    let f = (f0.ln() + s * (f1.ln() - f0.ln())).exp();
+    let p = phase[k].1 + s * (phase[k + 1].1 - phase[k].1);
+    Some((f, p))
 }

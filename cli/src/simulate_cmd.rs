@@ -3,11 +3,13 @@
 use std::path::{Path, PathBuf};
 
 use gimbal_sim::cosim::{Fmus, Order};
-use gimbal_sim::parameters::with_file;
-use gimbal_sim::simulate::{design_mismatch, redesigned, Metrics, RateCommand, StepTest, Trace};
+use gimbal_sim::parameters::{plant_params, split_plant_controller, with_file};
+use gimbal_sim::simulate::{
+    design_mismatch, redesigned, ControllerParams, Metrics, RateCommand, StepTest, Trace,
+};
 
 use crate::args::{parse_assignment, parse_rate_command, LawArgs};
-use crate::plot::{self, Panel, Series};
+use crate::plot::{self, Panel, Reference, Series};
 
 /// Arguments of `gimbal simulate`.
 #[derive(clap::Args, Debug, Clone)]
@@ -94,8 +96,9 @@ pub fn run(args: &SimulateArgs) -> Result<String, String> {
     if let Some(path) = &args.plot {
         draw(
             path,
-            &format!("Rate step response, {} law", test.law.name()),
+            &format!("Rate response, {} law", test.law.name()),
             &trace,
+            &Limits::of(&test.set)?,
         )?;
     }
     Ok(if args.json {
@@ -156,8 +159,15 @@ pub fn write_csv(path: &Path, trace: &Trace) -> Result<(), String> {
 }
 
 /// Draw rate and command.
-pub fn draw(path: &Path, title: &str, trace: &Trace) -> Result<(), String> {
+pub fn draw(path: &Path, title: &str, trace: &Trace, limits: &Limits) -> Result<(), String> {
     let pts = |y: &[f64]| trace.time.iter().copied().zip(y.iter().copied()).collect();
+    let bounds = |label, limit: f64| {
+        [limit, -limit].map(|at| Reference {
+            label,
+            at,
+            vertical: false,
+        })
+    };
     plot::panels(
         path,
         title,
@@ -179,7 +189,16 @@ pub fn draw(path: &Path, title: &str, trace: &Trace) -> Result<(), String> {
                         points: pts(&trace.omega_meas),
                     },
                 ],
-                log_x: false,
+                ..Default::default()
+            },
+            Panel {
+                y_label: "current (A)",
+                series: vec![Series {
+                    label: "winding current",
+                    points: pts(&trace.current),
+                }],
+                references: bounds("bus limit +/- bus voltage / R", limits.current_a).into(),
+                ..Default::default()
             },
             Panel {
                 y_label: "u_cmd (V)",
@@ -187,10 +206,38 @@ pub fn draw(path: &Path, title: &str, trace: &Trace) -> Result<(), String> {
                     label: "u_cmd",
                     points: pts(&trace.u_cmd),
                 }],
-                log_x: false,
+                references: bounds("DSP output limit", limits.output_v).into(),
+                ..Default::default()
             },
         ],
     )
+}
+
+/// The limits a closed-loop plot marks: the current the bus can drive through the winding at
+/// standstill (A) and the controller's output limit (V).
+pub struct Limits {
+    /// Bus voltage over winding resistance (A).
+    pub current_a: f64,
+    /// The controller's `output.limit` (V).
+    pub output_v: f64,
+}
+
+impl Limits {
+    /// The limits of a run with the parameters `set`.
+    pub fn of(set: &[(String, f64)]) -> Result<Self, String> {
+        let (plant, controller) = split_plant_controller(set);
+        let output_v = controller
+            .iter()
+            .rev()
+            .find(|(n, _)| n == "output.limit")
+            .map_or(ControllerParams::default().output_limit, |(_, v)| *v);
+        Ok(Self {
+            current_a: plant_params(&plant)
+                .map_err(|e| e.to_string())?
+                .max_current(),
+            output_v,
+        })
+    }
 }
 
 /// The human-readable report.

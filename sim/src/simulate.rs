@@ -7,7 +7,7 @@ use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
 use crate::error::Result;
 use crate::parameters::Assignments;
 
-pub use gimbal_controller::{choice_value, Filterset, Law};
+pub use gimbal_controller::{choice_value, ControllerParams, Filterset, Law};
 
 /// A choice serialised by the one name the project reports it by.
 fn by_name<S: serde::Serializer>(law: &Law, s: S) -> std::result::Result<S::Ok, S::Error> {
