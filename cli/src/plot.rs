@@ -39,7 +39,8 @@ const PALETTE: [RGBColor; 8] = [
 
 /// One curve: legend label and (x, y) points. The k-th curve of a panel is drawn in the k-th
 /// colour of [`PALETTE`]; the first (the measurement, or the command) widest and solid below the
-/// others, then dashed and solid in turn, so that curves lying on each other all stay visible.
+/// others, then dashed and solid in turn and each no wider than the one before, so that curves
+/// lying on each other all stay visible.
 pub struct Series<'a> {
     /// Legend text.
     pub label: &'a str,
@@ -155,7 +156,7 @@ fn draw_panel(area: &Area, panel: &Panel, x_label: &str) -> Result<(), String> {
                 .map_err(|e| err(&e))?;
             for (k, s) in panel.series.iter().enumerate() {
                 let color = PALETTE[k % PALETTE.len()].to_rgba();
-                let width = [4, 3].get(k).copied().unwrap_or(2);
+                let width = [4, 3, 3, 2].get(k).copied().unwrap_or(1);
                 let style = color.stroke_width(width);
                 let points = s.points.iter().copied().filter(|p| p.1.is_finite());
                 let drawn = if k % 2 == 1 {

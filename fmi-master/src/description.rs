@@ -273,20 +273,7 @@ impl ModelDescription {
     /// Up to three variable names close to `name` (a misspelling, another separator, a missing
     /// prefix), best first.
     pub fn closest(&self, name: &str) -> Vec<String> {
-        let mut scored: Vec<(f64, &str)> = self
-            .variables
-            .iter()
-            .map(|v| (strsim::jaro_winkler(name, &v.name), v.name.as_str()))
-            .filter(|(score, _)| *score > 0.8)
-            .collect();
-        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let best = scored.first().map_or(0.0, |s| s.0);
-        scored
-            .into_iter()
-            .take_while(|(score, _)| *score > best - 0.03)
-            .take(3)
-            .map(|(_, n)| n.to_string())
-            .collect()
+        closest(name, self.variables.iter().map(|v| v.name.as_str()))
     }
 
     /// Whether there is a variable called `name`.
@@ -339,6 +326,24 @@ fn scalar_variable(e: &BytesStart) -> Result<(String, u32, Causality, String), S
             .ok_or_else(|| format!("variable {name:?}: unknown causality {c:?}"))?,
     };
     Ok((name, vr, causality, attr("description").unwrap_or_default()))
+}
+
+/// Up to three of `names` close to `name` (a misspelling, another separator, a missing prefix),
+/// best first: what an error about an unknown name suggests.
+pub fn closest<'a>(name: &str, names: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+    let mut scored: Vec<(f64, &str)> = names
+        .into_iter()
+        .map(|n| (strsim::jaro_winkler(name, n), n))
+        .filter(|(score, _)| *score > 0.8)
+        .collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let best = scored.first().map_or(0.0, |s| s.0);
+    scored
+        .into_iter()
+        .take_while(|(score, _)| *score > best - 0.03)
+        .take(3)
+        .map(|(_, n)| n.to_string())
+        .collect()
 }
 
 #[cfg(test)]

@@ -14,8 +14,8 @@ mod fmu;
 mod instance;
 
 pub use description::{
-    attribute, BooleanRef, Causality, IntegerRef, Kind, ModelDescription, RealRef, ScalarVariable,
-    Value,
+    attribute, closest, BooleanRef, Causality, IntegerRef, Kind, ModelDescription, RealRef,
+    ScalarVariable, Value,
 };
 pub use error::{Error, Status};
 pub use fmu::Fmu;

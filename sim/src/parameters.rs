@@ -24,9 +24,16 @@ pub fn with_file(file: Option<&Path>, set: &[(String, f64)]) -> Result<Assignmen
 pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams> {
     let mut params = DriveParams::default();
     for (name, value) in overrides {
-        params
-            .set(name, *value)
-            .map_err(|e| format!("--set: {e}"))?;
+        params.set(name, *value).map_err(|e| {
+            let near = fmi_master::closest(name, DriveParams::NAMES.iter().copied());
+            match near.is_empty() {
+                true => format!("--set: {e}"),
+                false => format!(
+                    "--set: {name:?} is no plant parameter; did you mean {}?",
+                    near.join(", ")
+                ),
+            }
+        })?;
     }
     params.validate().map_err(|e| format!("--set: {e}"))?;
     Ok(params)
@@ -56,6 +63,18 @@ pub fn last_wins(assignments: Assignments) -> Assignments {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_misspelt_plant_parameter_gets_the_closest_names() {
+        let e = plant_params(&[("load.inertai".into(), 1.0)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean load.inertia"), "{e}");
+        let e = plant_params(&[("zzz".into(), 1.0)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("known: amp.gain"), "{e}");
+    }
 
     #[test]
     fn the_last_value_of_a_name_wins_at_its_first_place() {
