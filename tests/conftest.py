@@ -17,11 +17,16 @@ PLANT_FMU = ROOT / "build" / "fmus" / "GimbalAzimuthPlant.fmu"
 CONTROLLER_FMU = ROOT / "build" / "fmus" / "GimbalRateController.fmu"
 
 
+def ensure_fmus():
+    """Build the packaged FMUs with scripts/build when they are missing."""
+    if not PLANT_FMU.is_file():
+        subprocess.run(["bash", str(ROOT / "scripts" / "build")], check=True)
+
+
 @pytest.fixture(scope="session")
 def plant_fmu():
     """Path of the packaged plant FMU, built by scripts/build when it is missing."""
-    if not PLANT_FMU.is_file():
-        subprocess.run(["bash", str(ROOT / "scripts" / "build")], check=True)
+    ensure_fmus()
     return str(PLANT_FMU)
 
 

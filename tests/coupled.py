@@ -16,7 +16,7 @@ import tempfile
 
 from fmpy import extract, read_model_description
 
-from conftest import CONTROLLER_FMU, PLANT_FMU, ROOT, Master
+from conftest import CONTROLLER_FMU, PLANT_FMU, ROOT, Master, ensure_fmus
 
 MOUNT_SOURCE = ROOT / "tests" / "structural" / "GimbalMount.py"
 LAWS = {"classical": 1, "pole_placement": 2, "lqr": 3}
@@ -90,6 +90,5 @@ class CoupledRig:
 
 def gimbal_fmus(workdir=None):
     """The project's plant and controller FMUs, unpacked."""
-    if not PLANT_FMU.is_file():
-        subprocess.run(["bash", str(ROOT / "scripts" / "build")], check=True)
+    ensure_fmus()
     return Fmu(PLANT_FMU, workdir), Fmu(CONTROLLER_FMU, workdir)

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use gimbal_sim::analysis::read_columns;
 use gimbal_sim::design::Method;
+use gimbal_sim::parameters::last_value;
 use gimbal_sim::simulate::{choice_value, Filterset, Law, RateCommand};
 
 /// Parse `NAME=VALUE` (for `--set`); `true` and `false` are 1 and 0, and a controller choice
@@ -132,7 +133,7 @@ fn one_setting<T: Copy + PartialEq>(
     from: fn(i32) -> Option<T>,
     label: fn(T) -> &'static str,
 ) -> Result<Option<T>, String> {
-    let Some(&(_, value)) = set.iter().rev().find(|(n, _)| n == name) else {
+    let Some(value) = last_value(set, name) else {
         return Ok(option);
     };
     let assigned = (value.fract() == 0.0)

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use gimbal_sim::cosim::{Fmus, Order};
-use gimbal_sim::parameters::{plant_params, split_plant_controller, with_file};
+use gimbal_sim::parameters::{last_value, plant_params, split_plant_controller, with_file};
 use gimbal_sim::simulate::{
     design_mismatch, redesigned, ControllerParams, Metrics, RateCommand, StepTest, Trace,
 };
@@ -226,11 +226,8 @@ impl Limits {
     /// The limits of a run with the parameters `set`.
     pub fn of(set: &[(String, f64)]) -> Result<Self, String> {
         let (plant, controller) = split_plant_controller(set);
-        let output_v = controller
-            .iter()
-            .rev()
-            .find(|(n, _)| n == "output.limit")
-            .map_or(ControllerParams::default().output_limit, |(_, v)| *v);
+        let output_v = last_value(&controller, "output.limit")
+            .unwrap_or(ControllerParams::default().output_limit);
         Ok(Self {
             current_a: plant_params(&plant)
                 .map_err(|e| e.to_string())?

@@ -20,6 +20,11 @@ pub fn with_file(file: Option<&Path>, set: &[(String, f64)]) -> Result<Assignmen
     Ok(all)
 }
 
+/// The value the last assignment of `name` in `set` gives, if any.
+pub fn last_value(set: &[(String, f64)], name: &str) -> Option<f64> {
+    set.iter().rev().find(|(n, _)| n == name).map(|(_, v)| *v)
+}
+
 /// The plant's parameters with `overrides` applied and checked.
 pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams> {
     let mut params = DriveParams::default();

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
 use crate::error::Result;
-use crate::parameters::Assignments;
+use crate::parameters::{last_value, Assignments};
 
 pub use gimbal_controller::{choice_value, ControllerParams, Filterset, Law};
 
@@ -191,13 +191,7 @@ pub fn design_mismatch(fmus: &Fmus, test: &StepTest) -> Vec<String> {
         return Vec::new();
     }
     let defaults = gimbal_physics::DriveParams::default();
-    let value_of = |name: &str| {
-        test.set
-            .iter()
-            .rev()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| *v)
-    };
+    let value_of = |name: &str| last_value(&test.set, name);
     let mut names: Vec<String> = Vec::new();
     for (name, _) in &test.set {
         let mirror = format!("design.plant.{name}");
@@ -218,13 +212,7 @@ pub fn design_mismatch(fmus: &Fmus, test: &StepTest) -> Vec<String> {
 pub fn redesigned(fmus: &Fmus, test: &StepTest) -> StepTest {
     let mut out = test.clone();
     for name in design_mismatch(fmus, test) {
-        let value = test
-            .set
-            .iter()
-            .rev()
-            .find(|(n, _)| *n == name)
-            .expect("set")
-            .1;
+        let value = last_value(&test.set, &name).expect("a name of the set");
         out.set.push((format!("design.plant.{name}"), value));
     }
     out
