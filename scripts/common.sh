@@ -88,3 +88,14 @@ build_fmus() {
     ./target/release/plant-fmu-tool package "${plant[@]}" --out build/fmus
     ./target/release/controller-fmu-tool package "${controller[@]}" --out build/fmus
 }
+
+# The gimbal_fmi Python package (maturin, PyO3) installed into .venv, carrying the FMUs of
+# build/fmus (so a wheel installed on a cluster's workers needs nothing else). Run after
+# build_fmus.
+build_python_package() {
+    echo "== building and installing the gimbal_fmi Python package (maturin)"
+    mkdir -p python/gimbal_fmi/fmus
+    cp build/fmus/GimbalAzimuthPlant.fmu build/fmus/GimbalRateController.fmu python/gimbal_fmi/fmus/
+    PATH="$VENV/bin:$PATH" "$PYTHON" -m pip install -q --disable-pip-version-check --no-build-isolation \
+        --no-deps --force-reinstall ./python
+}

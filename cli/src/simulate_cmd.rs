@@ -2,10 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use gimbal_sim::cosim::{Fmus, Order};
+use gimbal_sim::cosim::Order;
 use gimbal_sim::parameters::{last_value, plant_params, split_plant_controller, with_file};
 use gimbal_sim::simulate::{
-    design_mismatch, redesigned, ControllerParams, Metrics, RateCommand, StepTest, Trace,
+    design_mismatch, loop_metrics, redesigned, ControllerParams, LoopMetrics, Metrics, RateCommand,
+    StepTest, Trace,
 };
 
 use crate::args::{parse_assignment, parse_rate_command, LawArgs};
@@ -55,6 +56,11 @@ pub struct SimulateArgs {
     /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
     #[arg(long, default_value = "build/fmus")]
     pub fmu_dir: PathBuf,
+    /// Add the loop's linear figures: phase and gain margins at the plant input and the
+    /// closed-loop bandwidth of the sampled law on the plant's linearisation with these
+    /// parameters.
+    #[arg(long)]
+    pub margins: bool,
     /// Print one JSON object instead of a report.
     #[arg(long)]
     pub json: bool,
@@ -82,14 +88,44 @@ impl SimulateArgs {
 
 /// Run `gimbal simulate`; returns the text to print.
 pub fn run(args: &SimulateArgs) -> Result<String, String> {
-    let fmus = Fmus::load(&args.fmu_dir, true).map_err(|e| e.to_string())?;
+    Ok(run_traced(args)?.0)
+}
+
+/// Parse `argv` as the arguments of `gimbal simulate` and run it: the text it prints and the
+/// recorded trace (for the Python package's arrays).
+pub fn simulate_with_trace<I, T>(argv: I) -> Result<(String, Trace), String>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    use clap::Parser;
+    /// `gimbal simulate` alone.
+    #[derive(clap::Parser)]
+    #[command(name = "gimbal simulate")]
+    struct Simulate {
+        #[command(flatten)]
+        args: SimulateArgs,
+    }
+    let argv = std::iter::once(std::ffi::OsString::from("simulate"))
+        .chain(argv.into_iter().map(Into::into));
+    let parsed = Simulate::try_parse_from(argv).map_err(crate::parse_error)?;
+    run_traced(&parsed.args)
+}
+
+fn run_traced(args: &SimulateArgs) -> Result<(String, Trace), String> {
+    let fmus = crate::fmu_cache::closed_loop(&args.fmu_dir)?;
+    let fmus = fmus.as_ref();
     let mut test = args.test()?;
     if args.redesign {
-        test = redesigned(&fmus, &test);
+        test = redesigned(fmus, &test);
     }
-    let differs = design_mismatch(&fmus, &test);
-    let trace = gimbal_sim::simulate::run(&fmus, &test).map_err(|e| e.to_string())?;
+    let differs = design_mismatch(fmus, &test);
+    let trace = gimbal_sim::simulate::run(fmus, &test).map_err(|e| e.to_string())?;
     let metrics = gimbal_sim::simulate::metrics(&test, &trace).map_err(|e| e.to_string())?;
+    let linear = match args.margins {
+        true => Some(loop_metrics(fmus, &test).map_err(|e| e.to_string())?),
+        false => None,
+    };
     if let Some(path) = &args.output {
         write_csv(path, &trace)?;
     }
@@ -101,22 +137,43 @@ pub fn run(args: &SimulateArgs) -> Result<String, String> {
             &Limits::of(&test.set)?,
         )?;
     }
-    Ok(if args.json {
+    let text = if args.json {
         let report = Report {
             metrics: &metrics,
             design_model_differs: &differs,
+            linear: linear.as_ref(),
         };
         serde_json::to_string_pretty(&report).expect("metrics serialise")
-    } else if differs.is_empty() {
-        report(&metrics)
     } else {
-        format!(
-            "{}\nnote: the controller designs on its own plant model (design.plant.*), which keeps \
-             {} at other values than the plant runs with; --redesign designs on the plant as set",
-            report(&metrics),
-            differs.join(", ")
-        )
-    })
+        let mut text = report(&metrics);
+        if let Some(l) = &linear {
+            text += &loop_report(l);
+        }
+        if !differs.is_empty() {
+            text += &format!(
+                "\nnote: the controller designs on its own plant model (design.plant.*), which keeps \
+                 {} at other values than the plant runs with; --redesign designs on the plant as set",
+                differs.join(", ")
+            );
+        }
+        text
+    };
+    Ok((text, trace))
+}
+
+/// The loop's linear figures, as lines of the report.
+fn loop_report(l: &LoopMetrics) -> String {
+    let or = |v: f64, unit: &str, none: &str| match v.is_finite() {
+        true => format!("{v:.2} {unit}"),
+        false => none.to_string(),
+    };
+    format!(
+        "\n  linearised loop (sampled law, plant at rest, no saturation):\n    phase margin       {} at {}\n    gain margin        {}\n    bandwidth (-3 dB)  {}",
+        or(l.phase_margin_deg, "deg", "none (no gain crossover)"),
+        or(l.crossover_hz, "Hz", "-"),
+        or(l.gain_margin_db, "dB", "none (no phase crossover)"),
+        or(l.bandwidth_hz, "Hz", "not reached"),
+    )
 }
 
 /// What `gimbal simulate --json` prints: the metrics, and the plant parameters the design model
@@ -126,6 +183,9 @@ struct Report<'a> {
     #[serde(flatten)]
     metrics: &'a Metrics,
     design_model_differs: &'a [String],
+    /// With `--margins`: the loop's linear figures.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    linear: Option<&'a LoopMetrics>,
 }
 
 /// Write the trace as CSV.

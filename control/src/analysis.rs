@@ -93,12 +93,16 @@ pub struct Margins {
     pub gain_crossover: f64,
 }
 
-/// A log-spaced frequency grid spanning the model's dynamics.
+/// A log-spaced frequency grid spanning the model's dynamics (a discrete pole `z` counts at
+/// its continuous equivalent `|ln z| / dt`).
 fn frequency_grid(sys: &StateSpace, points: usize) -> Vec<f64> {
     let mags: Vec<f64> = poles(&sys.a)
         .iter()
-        .map(|p| p.norm())
-        .filter(|m| *m > 0.0)
+        .map(|p| match sys.dt {
+            None => p.norm(),
+            Some(dt) => p.ln().norm() / dt,
+        })
+        .filter(|m| m.is_finite() && *m > 0.0)
         .collect();
     let lo = mags.iter().copied().fold(f64::INFINITY, f64::min).min(1.0) * 1e-3;
     let hi = mags.iter().copied().fold(0.0, f64::max).max(1.0) * 1e3;
@@ -144,9 +148,19 @@ fn crossings(grid: &[f64], f: impl Fn(f64) -> f64 + Copy) -> Vec<f64> {
         .collect()
 }
 
+/// Frequency-grid points of [`margin`] and [`bandwidth`]: fine enough for any lightly damped
+/// mode in the models here; a study of thousands of runs may use fewer with the `_on` variants.
+pub const GRID_POINTS: usize = 20_000;
+
 /// Gain and phase margins of the loop transfer `sys` (SISO).
 pub fn margin(sys: &StateSpace) -> Margins {
-    let grid = frequency_grid(sys, 20_000);
+    margin_on(sys, GRID_POINTS)
+}
+
+/// [`margin`] with crossings searched on `points` log-spaced frequencies, then refined to full
+/// precision.
+pub fn margin_on(sys: &StateSpace, points: usize) -> Margins {
+    let grid = frequency_grid(sys, points);
     let l = |w: f64| sys.freqresp(w);
     let mut phase_crossings: Vec<f64> = crossings(&grid, |w| l(w).im)
         .into_iter()
@@ -178,9 +192,14 @@ pub fn margin(sys: &StateSpace) -> Margins {
 /// First frequency (rad/s) where the gain falls `db_drop` dB (a negative number, −3 for the
 /// −3 dB bandwidth) below the DC gain; NaN if it never does within the model's range.
 pub fn bandwidth(sys: &StateSpace, db_drop: f64) -> f64 {
+    bandwidth_on(sys, db_drop, GRID_POINTS)
+}
+
+/// [`bandwidth`] with the crossing searched on `points` log-spaced frequencies, then refined.
+pub fn bandwidth_on(sys: &StateSpace, db_drop: f64, points: usize) -> f64 {
     let dc = sys.dcgain().abs();
     let level = |w: f64| 20.0 * (sys.freqresp(w).norm() / dc).log10() - db_drop;
-    let grid = frequency_grid(sys, 20_000);
+    let grid = frequency_grid(sys, points);
     crossings(&grid, level)
         .into_iter()
         .next()

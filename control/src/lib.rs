@@ -13,8 +13,8 @@ mod error;
 mod lti;
 
 pub use analysis::{
-    bandwidth, is_controllable, is_observable, margin, step_info, step_response, Margins, RankTest,
-    StepInfo,
+    bandwidth, bandwidth_on, is_controllable, is_observable, margin, margin_on, step_info,
+    step_response, Margins, RankTest, StepInfo, GRID_POINTS,
 };
 pub use design::{lqr, observer_gain, place, reference_gain, Lqr};
 pub use discrete::{c2d, Discretization};

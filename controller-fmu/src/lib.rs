@@ -389,7 +389,20 @@ impl FmuModel for ControllerFmu {
     }
 }
 
+#[cfg(feature = "export")]
 fmu_src::export_fmu!(ControllerFmu);
+
+/// The controller the FMU runs with `settings` (names of its variable table and values, in
+/// order), initialised: for importers that analyse the law in-process, such as the loop
+/// margins of a study, without loading the FMU.
+pub fn rate_controller(settings: &[(String, f64)]) -> Result<RateController, String> {
+    let mut model = ControllerFmu::new();
+    for (name, value) in settings {
+        fmu_src::set_by_name(&mut model, name, *value)?;
+    }
+    model.ctl.initialize()?;
+    Ok(model.ctl)
+}
 
 #[cfg(test)]
 mod tests {

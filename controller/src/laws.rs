@@ -540,7 +540,117 @@ fn classical_filter(c: &ClassicalParams, ts: f64) -> Result<Discrete<MAX_FILTER_
     Ok(Discrete::from_ss(&d))
 }
 
+/// The sampled loop of an initialised controller on a linear plant, as discrete models at the
+/// controller's sample time (no saturation, the measurement sampled at the instant the command
+/// is applied: the DSP's own timing).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledLoop {
+    /// The loop transfer broken at the plant input (`u_cmd`, V to V), negative feedback: its
+    /// margins are the loop's stability margins.
+    pub loop_transfer: StateSpace,
+    /// The closed loop from the rate command to the measured rate (rad/s to rad/s).
+    pub closed_loop: StateSpace,
+}
+
 impl RateController {
+    /// The loop this controller closes around `plant`'s linearisation at rest (friction reduced
+    /// to its viscous part), with the plant held by a zero-order hold between samples.
+    pub fn sampled_loop(&self, plant: &DriveParams) -> Result<SampledLoop, String> {
+        let runtime = self
+            .runtime
+            .as_ref()
+            .ok_or("the controller was not initialised after a parameter change")?;
+        let ts = self.params.sample_time;
+        let rate = LinearDrive::new(plant)
+            .map_err(|e| e.to_string())?
+            .rate_loop(plant, self.params.feedback.sensor());
+        let continuous = StateSpace::new(rate.a, rate.b, rate.c, DMatrix::zeros(1, 1))
+            .map_err(|e| format!("plant model: {e}"))?;
+        let g =
+            c2d(&continuous, ts, Discretization::Zoh).map_err(|e| format!("sample_time: {e}"))?;
+        let (np, ones) = (g.order(), DMatrix::from_element(1, 1, 1.0));
+        let discrete = |a, b, c, d| StateSpace {
+            a,
+            b,
+            c,
+            d,
+            dt: Some(ts),
+        };
+        match runtime {
+            Runtime::Classical {
+                filter,
+                integral_gain,
+                gain,
+            } => {
+                // States: the filter's, then the integral before this sample's increment.
+                let nf = MAX_FILTER_ORDER;
+                let (ki, gain) = (*integral_gain, *gain);
+                let mut a = DMatrix::zeros(nf + 1, nf + 1);
+                let mut c = DMatrix::zeros(1, nf + 1);
+                for j in 0..nf {
+                    for i in 0..nf {
+                        a[(i, j)] = filter.a[(i, j)];
+                    }
+                    a[(nf, j)] = ki * filter.c[(0, j)];
+                    c[(0, j)] = gain * (1.0 + ki) * filter.c[(0, j)];
+                }
+                a[(nf, nf)] = 1.0;
+                c[(0, nf)] = gain;
+                let mut b = DMatrix::zeros(nf + 1, 1);
+                for i in 0..nf {
+                    b[(i, 0)] = filter.b[i];
+                }
+                b[(nf, 0)] = ki * filter.d;
+                let law = discrete(a, b, c, &ones * (gain * (1.0 + ki) * filter.d));
+                let loop_transfer = law.series(&g);
+                let closed_loop = loop_transfer
+                    .unity_feedback()
+                    .map_err(|e| format!("closed loop: {e}"))?;
+                Ok(SampledLoop {
+                    loop_transfer,
+                    closed_loop,
+                })
+            }
+            Runtime::StateFeedback {
+                observer,
+                bd,
+                ld,
+                k,
+                n_ref,
+            } => {
+                // States: the plant's, then the observer's; the observer hears the command and
+                // the plant's measured rate.
+                let n = np + NO;
+                let mut a = DMatrix::zeros(n, n);
+                a.view_mut((0, 0), (np, np)).copy_from(&g.a);
+                let observer = DMatrix::from_fn(NO, NO, |i, j| observer[(i, j)]);
+                let bd = DMatrix::from_fn(NO, 1, |i, _| bd[i]);
+                let ld = DMatrix::from_fn(NO, 1, |i, _| ld[i]);
+                let k = DMatrix::from_fn(1, NO, |_, j| k[(0, j)]);
+                a.view_mut((np, 0), (NO, np)).copy_from(&(&ld * &g.c));
+                a.view_mut((np, np), (NO, NO)).copy_from(&observer);
+                let mut b = DMatrix::zeros(n, 1);
+                b.view_mut((0, 0), (np, 1)).copy_from(&g.b);
+                b.view_mut((np, 0), (NO, 1)).copy_from(&bd);
+                let mut c = DMatrix::zeros(1, n);
+                c.view_mut((0, np), (1, NO)).copy_from(&k);
+                let loop_transfer = discrete(a.clone(), b.clone(), c, DMatrix::zeros(1, 1));
+                // Closed: u = n r − K x̂.
+                let mut a_closed = a;
+                let minus_bk = -(&b * &k);
+                let mut block = a_closed.view_mut((0, np), (n, NO));
+                block += &minus_bk;
+                let mut c_closed = DMatrix::zeros(1, n);
+                c_closed.view_mut((0, 0), (1, np)).copy_from(&g.c);
+                let closed_loop = discrete(a_closed, b * *n_ref, c_closed, DMatrix::zeros(1, 1));
+                Ok(SampledLoop {
+                    loop_transfer,
+                    closed_loop,
+                })
+            }
+        }
+    }
+
     /// A controller with these parameters (checked by [`RateController::initialize`]).
     pub fn new(params: ControllerParams) -> Self {
         Self {
@@ -904,5 +1014,60 @@ mod tests {
             ..Default::default()
         });
         assert!(c.initialize().unwrap_err().contains("lqr"));
+    }
+
+    /// The sampled loop's closed-loop model against the controller itself stepping on the
+    /// discretised plant: a small step keeps the output unsaturated, so both must agree.
+    #[test]
+    fn sampled_loop_is_the_controller_on_the_linear_plant() {
+        let plant = DriveParams::default();
+        for law in [Law::Classical, Law::PolePlacement, Law::Lqr] {
+            let c0 = ready(ControllerParams {
+                law,
+                ..Default::default()
+            });
+            let sampled = c0.sampled_loop(&plant).unwrap();
+            let ts = c0.params().sample_time;
+            let rate = LinearDrive::new(&plant)
+                .unwrap()
+                .rate_loop(&plant, RateSensor::Encoder);
+            let g = c2d(
+                &StateSpace::new(rate.a, rate.b, rate.c, DMatrix::zeros(1, 1)).unwrap(),
+                ts,
+                Discretization::Zoh,
+            )
+            .unwrap();
+            let (r, mut c) = (1e-3, c0.clone());
+            let mut x = DVector::zeros(g.order());
+            let closed = &sampled.closed_loop;
+            let mut xc = DVector::zeros(closed.order());
+            for k in 0..400 {
+                let y = (&g.c * &x)[0];
+                let y_model = (&closed.c * &xc)[0];
+                assert!(
+                    (y - y_model).abs() <= 1e-9 * r,
+                    "{law:?} sample {k}: controller {y}, model {y_model}"
+                );
+                c.step(0.0, k as f64 * ts, ts, r, y).unwrap();
+                assert!(!c.saturated());
+                x = &g.a * &x + &g.b * c.output();
+                xc = &closed.a * &xc + &closed.b * r;
+            }
+            // The loop transfer closes into the same closed loop: T = N G / (1 + L), with
+            // N G = L for the classical law (its error is r − y).
+            for w in [0.3, 3.0, 30.0, 300.0, 3000.0] {
+                let l = sampled.loop_transfer.freqresp(w);
+                let ng = match law {
+                    Law::Classical => l,
+                    _ => g.freqresp(w) * c0.gains().n_ref,
+                };
+                let t = sampled.closed_loop.freqresp(w);
+                let expected = ng / (l + 1.0);
+                assert!(
+                    (t - expected).norm() <= 1e-9 * expected.norm(),
+                    "{law:?} at {w} rad/s"
+                );
+            }
+        }
     }
 }

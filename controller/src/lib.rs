@@ -6,5 +6,5 @@ mod laws;
 
 pub use laws::{
     choice_value, ClassicalParams, ClassicalPreset, ControllerParams, DesignModel, Feedback,
-    Filterset, Gains, Law, RateController, MAX_DESIGN_ORDER, STATE_LEN,
+    Filterset, Gains, Law, RateController, SampledLoop, MAX_DESIGN_ORDER, STATE_LEN,
 };

@@ -11,7 +11,9 @@ pub mod state;
 pub mod units;
 pub mod xml;
 
-pub use model::{Accessor, BaseType, Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
+pub use model::{
+    set_by_name, Accessor, BaseType, Causality, DefaultExperiment, FmuModel, ModelInfo, Variable,
+};
 pub use units::{BaseUnit, DisplayUnit, UnitDef};
 
 pub mod ffi;

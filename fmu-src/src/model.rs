@@ -395,3 +395,34 @@ pub trait FmuModel: Clone + Send + 'static {
     /// Restore what [`FmuModel::write_state`] wrote (parameters and inputs are already set).
     fn read_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError>;
 }
+
+/// Set the parameter or input `name` of `model` through the variable table, as a master's
+/// `fmi2SetReal`/`fmi2SetInteger`/`fmi2SetBoolean` would (an Integer takes a whole number, a
+/// Boolean 0 or 1), for importers that run the model's code in-process; bounds are left to
+/// the model's `initialize`. Errors name the variable.
+pub fn set_by_name<M: FmuModel>(model: &mut M, name: &str, value: f64) -> Result<(), String> {
+    let var = M::variables()
+        .iter()
+        .find(|v| v.name == name)
+        .ok_or_else(|| format!("{}: no variable {name:?}", M::info().model_name))?;
+    let whole = |what: &str| {
+        (value.fract() == 0.0 && value.abs() <= i32::MAX as f64)
+            .then_some(value as i32)
+            .ok_or_else(|| format!("{name} = {value}: {what}"))
+    };
+    match &var.accessor {
+        Accessor::Real { set: Some(set), .. } if value.is_finite() => set(model, value),
+        Accessor::Integer { set: Some(set), .. } => set(model, whole("not an Integer")?),
+        Accessor::Boolean { set: Some(set), .. } if value == 0.0 || value == 1.0 => {
+            set(model, value == 1.0)
+        }
+        Accessor::Real { set: Some(_), .. } => {
+            return Err(format!("{name} = {value} is not a finite number"))
+        }
+        Accessor::Boolean { set: Some(_), .. } => {
+            return Err(format!("{name} = {value}: a Boolean is 0 or 1"))
+        }
+        _ => return Err(format!("{name} is not a parameter or an input")),
+    }
+    Ok(())
+}

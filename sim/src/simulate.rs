@@ -1,6 +1,8 @@
 //! A rate step through the closed loop of both FMUs, recorded, with its step-response metrics.
 
-use control_design::step_info;
+use std::f64::consts::TAU;
+
+use control_design::{bandwidth_on, margin_on, step_info};
 use serde::Serialize;
 
 use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
@@ -334,5 +336,41 @@ pub fn metrics(test: &StepTest, trace: &Trace) -> Result<Metrics> {
         peak_current_a: trace.current.iter().map(|c| c.abs()).fold(0.0, f64::max),
         saturated: trace.amp_saturated.iter().any(|s| *s),
         final_rate_rad_s: *trace.omega.last().unwrap_or(&f64::NAN),
+    })
+}
+
+/// The loop's linear figures: margins of the sampled loop broken at the plant input and the
+/// closed loop's bandwidth, on the plant's linearisation at rest with the run's parameters
+/// (`gimbal simulate --margins`). Not the nonlinear run's: saturation and friction are absent.
+#[derive(Serialize, Debug, Clone, Copy, PartialEq)]
+pub struct LoopMetrics {
+    /// Phase margin (deg) at the gain crossover; null when the loop gain never crosses 1.
+    pub phase_margin_deg: f64,
+    /// Gain margin (dB) at the phase crossover; null when the phase never crosses −180°.
+    pub gain_margin_db: f64,
+    /// Gain crossover (Hz).
+    pub crossover_hz: f64,
+    /// −3 dB bandwidth of the closed loop from rate command to measured rate (Hz).
+    pub bandwidth_hz: f64,
+}
+
+/// Frequencies searched for the loop's crossings before they are refined to full precision:
+/// enough for the plant's modes (checked against the fine grid of `margin` in the tests), and
+/// a few milliseconds per run in a study.
+pub const LOOP_GRID_POINTS: usize = 1000;
+
+/// [`LoopMetrics`] of `test`: the controller the FMU would run with its settings, on the plant
+/// with its parameters.
+pub fn loop_metrics(fmus: &Fmus, test: &StepTest) -> Result<LoopMetrics> {
+    let (plant, extra) = route(fmus, &test.set)?;
+    let settings = controller_settings(test.law, test.filterset, &extra);
+    let controller = gimbal_rate_controller::rate_controller(&settings)?;
+    let sampled = controller.sampled_loop(&crate::parameters::plant_params(&plant)?)?;
+    let m = margin_on(&sampled.loop_transfer, LOOP_GRID_POINTS);
+    Ok(LoopMetrics {
+        phase_margin_deg: m.phase_margin_deg,
+        gain_margin_db: 20.0 * m.gain_margin.log10(),
+        crossover_hz: m.gain_crossover / TAU,
+        bandwidth_hz: bandwidth_on(&sampled.closed_loop, -3.0, LOOP_GRID_POINTS) / TAU,
     })
 }

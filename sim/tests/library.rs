@@ -167,3 +167,30 @@ fn a_record_of_the_model_replays_exactly_and_a_heavier_coulomb_friction_is_named
     assert!((named[0].1 / 0.4025 - 1.0).abs() < 0.01, "{named:?}");
     assert!(outcome.diagnosis.gain.in_sample.extended_fit_percent > 99.0);
 }
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
+fn loop_metrics_on_the_coarse_grid_are_those_of_the_fine_grid() {
+    let fmus = fmus();
+    for law in [Law::Classical, Law::PolePlacement, Law::Lqr] {
+        let test = StepTest::new(law, Filterset::Gimbal, 2.0);
+        let m = gimbal_sim::simulate::loop_metrics(&fmus, &test).unwrap();
+        let settings = controller_settings(law, Filterset::Gimbal, &[]);
+        let controller = gimbal_rate_controller::rate_controller(&settings).unwrap();
+        let plant = plant_params(&test.set).unwrap();
+        let sampled = controller.sampled_loop(&plant).unwrap();
+        let fine = control_design::margin(&sampled.loop_transfer);
+        let bw = control_design::bandwidth(&sampled.closed_loop, -3.0) / std::f64::consts::TAU;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+        assert!(
+            close(m.phase_margin_deg, fine.phase_margin_deg),
+            "{law:?}: {m:?} vs {fine:?}"
+        );
+        assert!(close(m.bandwidth_hz, bw), "{law:?}: {m:?} vs {bw}");
+        assert!(m.phase_margin_deg > 30.0, "{law:?}: {m:?}");
+        assert!(
+            m.bandwidth_hz > 0.1 && m.bandwidth_hz < 100.0,
+            "{law:?}: {m:?}"
+        );
+    }
+}

@@ -1,0 +1,134 @@
+//! The `gimbal` command line as a library: argument parsing, text and JSON reports, and plots
+//! over the gimbal-sim library. The `gimbal` binary and the Python package (`gimbal_fmi`) run
+//! the same commands through [`run`], so both print the same numbers and the same errors.
+
+mod analyze_cmd;
+mod args;
+mod design_cmd;
+mod diagnose_cmd;
+mod fmu_cache;
+mod frf_cmd;
+mod plot;
+mod records_report;
+mod reproduce_cmd;
+mod simulate_cmd;
+
+pub use simulate_cmd::simulate_with_trace;
+
+use clap::{Parser, Subcommand};
+
+/// The command line: one subcommand.
+#[derive(Parser)]
+#[command(
+    name = "gimbal",
+    version,
+    about = "Control design and analysis for the gimbal azimuth drive FMUs"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// State-feedback and observer design with checks (controllability, observability, Riccati residual).
+    Design(design_cmd::DesignArgs),
+    /// Poles, DC gain, rank tests, gain/phase margins and -3 dB bandwidth of a SISO model (JSON).
+    Analyze(analyze_cmd::AnalyzeArgs),
+    /// Rise time (10-90 %), settling time (2 %) and overshoot of a recorded step response (JSON).
+    StepInfo(analyze_cmd::StepInfoArgs),
+    /// Discretise a model by zero-order hold or (pre-warped) Tustin (JSON).
+    C2d(analyze_cmd::C2dArgs),
+    /// Run the plant and controller FMUs in closed loop and measure the rate step response.
+    Simulate(simulate_cmd::SimulateArgs),
+    /// The plant's frequency response (analytic or stepped-sine through the FMU), as CSV.
+    Frf(frf_cmd::FrfArgs),
+    /// Compare a measured frequency response with the model: errors, named causes, the gain.
+    Diagnose(diagnose_cmd::DiagnoseArgs),
+    /// The thesis's Tables 3.2 and 3.3 next to this project's numbers, plots, and the pole search.
+    Reproduce(reproduce_cmd::ReproduceArgs),
+    /// Write the closed loop as an SSP package (SystemStructure.ssd with both FMUs as resources).
+    Ssp(SspArgs),
+}
+
+/// Arguments of `gimbal ssp`.
+#[derive(clap::Args, Debug)]
+struct SspArgs {
+    /// The .ssp file to write.
+    #[arg(short = 'o', long, default_value = "build/GimbalRateLoop.ssp")]
+    output: std::path::PathBuf,
+    /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
+    #[arg(long, default_value = "build/fmus")]
+    fmu_dir: std::path::PathBuf,
+    /// The control law and filterset bound in the package.
+    #[command(flatten)]
+    law: args::LawArgs,
+    /// Give the system its own connectors (rate_cmd in; omega, omega_meas, u_cmd out), for
+    /// masters that drive inputs only through them, like fmpy's simulate_ssp. libcosim and Ecos
+    /// load only the package without them.
+    #[arg(long)]
+    system_inputs: bool,
+}
+
+/// Pretty JSON of a result, or its error's message.
+fn json<T: serde::Serialize>(result: gimbal_sim::Result<T>) -> Result<String, String> {
+    result
+        .map(|v| serde_json::to_string_pretty(&v).expect("results serialise"))
+        .map_err(|e| e.to_string())
+}
+
+/// Run a parsed command line; returns the text to print or the error's message.
+pub fn run(cli: Cli) -> Result<String, String> {
+    use gimbal_sim::analysis;
+    match cli.command {
+        Command::Design(args) => design_cmd::run(&args),
+        Command::Analyze(a) => json(analysis::analyze(&a.model, &a.set)),
+        Command::StepInfo(a) => json(analysis::step_metrics(
+            &a.csv,
+            &a.time,
+            &a.signal,
+            a.final_value,
+        )),
+        Command::C2d(a) => json(analysis::discretise(&a.model, a.ts, a.method, a.prewarp_hz)),
+        Command::Reproduce(args) => reproduce_cmd::run(&args),
+        Command::Frf(args) => frf_cmd::run(&args),
+        Command::Diagnose(args) => diagnose_cmd::run(&args),
+        Command::Ssp(args) => {
+            let (law, filterset) = args.law.resolve(&[])?;
+            let params = vec![
+                (
+                    "law".to_string(),
+                    gimbal_sim::ssp::Value::Integer(law as i32),
+                ),
+                (
+                    "classical.filterset".to_string(),
+                    gimbal_sim::ssp::Value::Integer(filterset as i32),
+                ),
+            ];
+            gimbal_sim::ssp::write_ssp(&args.output, &args.fmu_dir, &params, args.system_inputs)?;
+            Ok(format!("wrote {}", args.output.display()))
+        }
+        Command::Simulate(args) => simulate_cmd::run(&args),
+    }
+}
+
+/// Parse `argv` (without the program name) and run it, as `gimbal ARGV...` would; a parse error
+/// is clap's message, without its `error: ` prefix.
+pub fn run_args<I, T>(argv: I) -> Result<String, String>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let argv =
+        std::iter::once(std::ffi::OsString::from("gimbal")).chain(argv.into_iter().map(Into::into));
+    run(Cli::try_parse_from(argv).map_err(parse_error)?)
+}
+
+/// A parse error's message as the command line prints it, without clap's `error: ` prefix.
+fn parse_error(e: clap::Error) -> String {
+    let text = e.render().to_string();
+    text.strip_prefix("error: ")
+        .unwrap_or(&text)
+        .trim_end()
+        .to_string()
+}

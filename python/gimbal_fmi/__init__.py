@@ -1,0 +1,221 @@
+"""The gimbal azimuth drive's FMUs from Python.
+
+Each function runs the `gimbal` command of the same name in-process (the Rust code of the
+command line, through the native module), with keyword arguments for its options: results are
+those `gimbal ... --json` prints, bit for bit, and a refused input raises `GimbalError` with the
+command line's message. The FMUs are loaded once per process.
+
+    >>> import gimbal_fmi
+    >>> gimbal_fmi.simulate(law="lqr", params={"load.inertia": 0.3})["rise_time_s"]
+
+Units are SI: rad/s, s, A, V, Hz for frequencies.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ._native import GimbalError, run as _run, simulate_traced as _simulate_traced
+
+__all__ = ["GimbalError", "simulate", "design", "frf", "diagnose", "fmu_folder"]
+
+_PACKAGED_FMUS = Path(__file__).with_name("fmus")
+
+
+def fmu_folder(path: str | os.PathLike | None = None) -> str:
+    """The folder the FMUs are loaded from: `path`, else $GIMBAL_FMU_DIR, else the FMUs packaged
+    with this module, else `build/fmus` of the working directory (the repository's)."""
+    if path is not None:
+        return os.fspath(path)
+    if os.environ.get("GIMBAL_FMU_DIR"):
+        return os.environ["GIMBAL_FMU_DIR"]
+    if (_PACKAGED_FMUS / "GimbalAzimuthPlant.fmu").is_file():
+        return str(_PACKAGED_FMUS)
+    return "build/fmus"
+
+
+def _number(value: float | int | bool | str) -> str:
+    """A value as the command line reads it: floats by their shortest exact repr, so the
+    Rust side parses the very same double; choice names pass as they are."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (bool, np.bool_)):
+        return "1" if value else "0"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    return repr(float(value))
+
+
+def _sets(params: Mapping[str, float | int | bool | str] | None) -> list[str]:
+    out: list[str] = []
+    for name, value in (params or {}).items():
+        out += ["--set", f"{name}={_number(value)}"]
+    return out
+
+
+def _list(values: Sequence[float]) -> str:
+    """A list option's value, given as `--option=a,b,c` (a leading minus is then no flag)."""
+    return ",".join(_number(v) for v in values)
+
+
+def simulate(
+    law: str | int | None = None,
+    params: Mapping[str, float | int | bool | str] | None = None,
+    *,
+    step: float = 1.0,
+    rate_cmd: str | None = None,
+    duration: float = 2.0,
+    step_size: float | None = None,
+    master: str = "gauss-seidel",
+    filterset: str | int | None = None,
+    redesign: bool = False,
+    params_file: str | os.PathLike | None = None,
+    margins: bool = False,
+    arrays: bool = False,
+    fmu_dir: str | os.PathLike | None = None,
+) -> dict:
+    """A rate step (or `rate_cmd`) through the closed loop of both FMUs: `gimbal simulate --json`.
+
+    law: classical, pole_placement or lqr (any spelling the command line takes, or 1, 2, 3).
+    params: plant or controller parameters by name (SI units), as `--set NAME=VALUE`.
+    step: commanded step (rad/s); rate_cmd: `sine:A:F`, `ramp:S`, `step:R` or a CSV path instead.
+    duration, step_size: simulated time and communication step (s).
+    margins: add `linear` (phase and gain margins, crossover and bandwidth of the sampled loop
+    on the plant's linearisation with these parameters).
+    arrays: add `trace`, a dict of numpy arrays (time, rate_cmd, omega, omega_meas, u_cmd,
+    current, amp_saturated).
+
+    Returns the metrics: rise_time_s, overshoot_percent, settling_time_s (None when not
+    reached), tracking errors, peak_current_a, saturated, final_rate_rad_s, and
+    design_model_differs.
+    """
+    argv = ["--json", "--duration", _number(duration), "--master", master]
+    argv += ["--fmu-dir", fmu_folder(fmu_dir)]
+    argv += ["--step", _number(step)] if rate_cmd is None else ["--rate-cmd", rate_cmd]
+    for option, value in (("--law", law), ("--filterset", filterset), ("--step-size", step_size)):
+        if value is not None:
+            argv += [option, _number(value)]
+    if params_file is not None:
+        argv += ["--params", os.fspath(params_file)]
+    argv += [flag for flag, on in (("--redesign", redesign), ("--margins", margins)) if on]
+    argv += _sets(params)
+    if not arrays:
+        return json.loads(_run(["simulate", *argv]))
+    text, columns = _simulate_traced(argv)
+    result = json.loads(text)
+    result["trace"] = {name: np.asarray(values) for name, values in columns}
+    result["trace"]["amp_saturated"] = result["trace"]["amp_saturated"].astype(bool)
+    return result
+
+
+def design(
+    model: str = "plant",
+    method: str = "place",
+    *,
+    poles_hz: Sequence[float] | None = None,
+    q: Sequence[float] | None = None,
+    r: float | str | None = None,
+    observer_hz: Sequence[float] | None = None,
+    params: Mapping[str, float] | None = None,
+    write_params: str | os.PathLike | None = None,
+) -> dict:
+    """A state-feedback and observer design (`gimbal design --json`): K, L, N, the closed-loop
+    and observer poles, controllability and observability. Poles in Hz (negative, real);
+    `write_params` writes the controller FMU's parameters for the design (.ssv)."""
+    argv = ["design", "--json", "--model", model, "--method", method]
+    if poles_hz is not None:
+        argv.append(f"--poles-hz={_list(poles_hz)}")
+    if q is not None:
+        argv.append(f"--q={_list(q)}")
+    if r is not None:
+        argv += ["--r", _number(r)]
+    if observer_hz is not None:
+        argv.append(f"--observer-hz={_list(observer_hz)}")
+    if write_params is not None:
+        argv += ["--write-params", os.fspath(write_params)]
+    return json.loads(_run(argv + _sets(params)))
+
+
+def frf(
+    from_hz: float,
+    to_hz: float,
+    *,
+    points: int = 100,
+    method: str = "analytic",
+    signal: str = "omega_meas",
+    params: Mapping[str, float] | None = None,
+    fmu_dir: str | os.PathLike | None = None,
+) -> dict:
+    """The plant's frequency response from u_cmd (`gimbal frf`): analytic, or `stepped-sine`
+    through the FMU. Returns numpy arrays freq_hz, mag_db, phase_deg and the `input`/`output`."""
+    argv = ["frf", "--from-hz", _number(from_hz), "--to-hz", _number(to_hz)]
+    argv += ["--points", str(int(points)), "--method", method, "--signal", signal]
+    argv += ["--fmu-dir", fmu_folder(fmu_dir)]
+    text = _run(argv + _sets(params))
+    meta = {}
+    rows = []
+    for line in text.splitlines():
+        if line.startswith("#"):
+            key, _, value = line[1:].partition(":")
+            meta[key.strip()] = value.strip()
+        else:
+            rows.append(line)
+    table = list(csv.reader(io.StringIO("\n".join(rows))))
+    result: dict = dict(meta)
+    for k, name in enumerate(table[0]):
+        result[name] = np.array([float(row[k]) for row in table[1:]])
+    return result
+
+
+def diagnose(
+    measured: str | os.PathLike | Sequence[str | os.PathLike] | Mapping[str, Sequence[float]],
+    *,
+    law: str | int | None = None,
+    params: Mapping[str, float] | None = None,
+    validate: str | os.PathLike | None = None,
+    rerun_fmu: bool = False,
+    write_params: str | os.PathLike | None = None,
+    fmu_dir: str | os.PathLike | None = None,
+) -> dict:
+    """Diagnose a measured frequency response or time records (`gimbal diagnose --json`): what
+    the model gets wrong, the named causes, the extended model and its gain.
+
+    measured: a CSV path (or several records), or columns as arrays by name (freq_hz, mag_db,
+    phase_deg[, coherence] for a response; time with u_cmd or rate_cmd and the measured
+    signals for a record), written to a temporary CSV for the command (`file` is then None)."""
+    with tempfile.TemporaryDirectory() as scratch:
+        if isinstance(measured, Mapping):
+            path = Path(scratch) / "measured.csv"
+            names = list(measured)
+            columns = [np.asarray(measured[n], dtype=float) for n in names]
+            with open(path, "w", newline="") as f:
+                out = csv.writer(f)
+                out.writerow(names)
+                out.writerows(zip(*(map(repr, map(float, c)) for c in columns)))
+            paths = [str(path)]
+        elif isinstance(measured, (str, os.PathLike)):
+            paths = [os.fspath(measured)]
+        else:
+            paths = [os.fspath(p) for p in measured]
+        argv = ["diagnose", "--json", *paths, "--fmu-dir", fmu_folder(fmu_dir)]
+        if law is not None:
+            argv += ["--law", _number(law)]
+        if validate is not None:
+            argv += ["--validate", os.fspath(validate)]
+        if rerun_fmu:
+            argv.append("--rerun-fmu")
+        if write_params is not None:
+            argv += ["--write-params", os.fspath(write_params)]
+        result = json.loads(_run(argv + _sets(params)))
+    if isinstance(measured, Mapping) and "file" in result:
+        result["file"] = None  # the temporary CSV is gone: the data came as arrays
+    return result
+

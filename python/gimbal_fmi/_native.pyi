@@ -1,0 +1,10 @@
+"""Type stubs of the native module (Rust, PyO3): the `gimbal` command line in-process."""
+
+class GimbalError(Exception):
+    """A command refused its input or failed; the message is the command line's."""
+
+def run(argv: list[str]) -> str:
+    """Run `gimbal ARGV...` (without the program name); returns what it prints."""
+
+def simulate_traced(argv: list[str]) -> tuple[str, list[tuple[str, list[float]]]]:
+    """Run `gimbal simulate ARGV...`; returns what it prints and the trace's columns by name."""

@@ -1,0 +1,116 @@
+"""The gimbal_fmi package against the command line: the same inputs give the same numbers to
+the last bit, and the same refusals give the same messages."""
+
+import csv
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import gimbal_fmi
+from conftest import ROOT
+
+GIMBAL = ROOT / "target" / "release" / "gimbal"
+FMUS = str(ROOT / "build" / "fmus")
+
+
+def cli(*args, ok=True):
+    out = subprocess.run([str(GIMBAL), *map(str, args)], capture_output=True, text=True, cwd=ROOT)
+    assert (out.returncode == 0) == ok, out.stderr
+    return out
+
+
+def cli_json(*args):
+    return json.loads(cli(*args, "--fmu-dir", FMUS).stdout)
+
+
+CASES = [
+    ({}, []),
+    ({"law": "lqr", "params": {"load.inertia": 0.3}}, ["--law", "lqr", "--set", "load.inertia=0.3"]),
+    (
+        {"law": "pole-placement", "params": {"motor.kt": 0.1 + 0.2, "amp.gain": 17}, "margins": True},
+        ["--law", "pole-placement", "--set", f"motor.kt={0.1 + 0.2!r}", "--set", "amp.gain=17", "--margins"],
+    ),
+    (
+        {"filterset": "model", "rate_cmd": "sine:0.5:2", "duration": 1.25, "master": "jacobi"},
+        ["--filterset", "model", "--rate-cmd", "sine:0.5:2", "--duration", "1.25", "--master", "jacobi"],
+    ),
+    ({"law": 3, "step": -0.7, "step_size": 5e-4, "redesign": True, "params": {"load.inertia": 1.1}},
+     ["--law", "3", "--step", "-0.7", "--step-size", "5e-4", "--redesign", "--set", "load.inertia=1.1"]),
+]
+
+
+@pytest.mark.parametrize("kwargs,args", CASES)
+def test_simulate_agrees_bit_for_bit_with_the_command_line(plant_fmu, kwargs, args):
+    ours = gimbal_fmi.simulate(fmu_dir=FMUS, **kwargs)
+    theirs = cli_json("simulate", "--json", *args)
+    assert ours == theirs
+    assert json.dumps(ours) == json.dumps(theirs)
+
+
+def test_arrays_are_the_trace_the_command_line_writes(plant_fmu, tmp_path):
+    ours = gimbal_fmi.simulate(law="lqr", params={"motor.resistance": 6.0}, arrays=True, fmu_dir=FMUS)
+    out = tmp_path / "trace.csv"
+    cli("simulate", "--law", "lqr", "--set", "motor.resistance=6.0", "-o", out, "--fmu-dir", FMUS)
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    trace = ours.pop("trace")
+    for name, values in trace.items():
+        expected = np.array([float(r[name]) for r in rows])
+        assert np.array_equal(values.astype(float), expected), name
+    assert trace["amp_saturated"].dtype == bool
+    assert ours == gimbal_fmi.simulate(law="lqr", params={"motor.resistance": 6.0}, fmu_dir=FMUS)
+
+
+@pytest.mark.parametrize(
+    "kwargs,args",
+    [
+        ({"duration": -1.0}, ["--duration", "-1.0"]),
+        ({"params": {"load.inerta": 1.0}}, ["--set", "load.inerta=1.0"]),
+        ({"law": "lqr", "params": {"law": 1}}, ["--law", "lqr", "--set", "law=1"]),
+        ({"law": "bang-bang"}, ["--law", "bang-bang"]),
+        ({"master": "sideways"}, ["--master", "sideways"]),
+        ({"params": {"load.inertia": -2.0}}, ["--set", "load.inertia=-2.0"]),
+    ],
+)
+def test_refusals_carry_the_command_lines_message(plant_fmu, kwargs, args):
+    with pytest.raises(gimbal_fmi.GimbalError) as caught:
+        gimbal_fmi.simulate(fmu_dir=FMUS, **kwargs)
+    stderr = cli("simulate", "--json", "--fmu-dir", FMUS, *args, ok=False).stderr.strip()
+    message = str(caught.value)
+    assert message.splitlines()[0] in stderr, (message, stderr)
+    assert stderr.startswith("error: ")
+
+
+def test_design_and_frf_agree_with_the_command_line(plant_fmu):
+    ours = gimbal_fmi.design(method="lqr", q=[1.0, 0.2, 0.1], params={"load.inertia": 0.5})
+    assert ours == json.loads(
+        cli("design", "--json", "--method", "lqr", "--q", "1.0,0.2,0.1", "--set", "load.inertia=0.5").stdout
+    )
+    placed = gimbal_fmi.design(poles_hz=[-12, -18.5, -25], observer_hz=[-400, -410, -420])
+    assert placed == json.loads(
+        cli("design", "--json", "--poles-hz", "-12", "-18.5", "-25", "--observer-hz", "-400", "-410", "-420").stdout
+    )
+    response = gimbal_fmi.frf(1.0, 50.0, points=7, params={"motor.inductance": 0.006})
+    text = cli("frf", "--from-hz", "1.0", "--to-hz", "50.0", "--points", "7", "--set", "motor.inductance=0.006").stdout
+    rows = [line.split(",") for line in text.splitlines() if not line.startswith("#")]
+    for k, name in enumerate(rows[0]):
+        assert np.array_equal(response[name], [float(r[k]) for r in rows[1:]]), name
+    assert response["input"] == "u_cmd" and response["output"] == "omega_meas"
+
+
+def test_diagnose_takes_a_file_or_the_same_columns_as_arrays(plant_fmu, tmp_path):
+    truth = gimbal_fmi.frf(0.5, 80.0, points=60, params={"motor.inductance": 0.02})
+    columns = {k: truth[k] for k in ("freq_hz", "mag_db", "phase_deg")}
+    from_arrays = gimbal_fmi.diagnose(columns)
+    path = tmp_path / "measured.csv"
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        w.writerows(zip(*(map(repr, map(float, c)) for c in columns.values())))
+    from_file = gimbal_fmi.diagnose(path)
+    assert from_file == json.loads(cli("diagnose", "--json", path).stdout)
+    assert from_arrays.pop("file") is None and from_file.pop("file") == str(path)
+    assert from_arrays == from_file
+    assert from_arrays["kind"] == "frf"
