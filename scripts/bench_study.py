@@ -22,6 +22,7 @@ import math
 import os
 import pathlib
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -39,10 +40,10 @@ MARK_START, MARK_END = "<!-- bench-study:start -->", "<!-- bench-study:end -->"
 
 
 def study_rate(s, workers, out):
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     started = time.perf_counter()
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = runner.local_cluster(workers)
     with Client(cluster) as client:
         client.wait_for_workers(workers)
         client.run(lambda: __import__("gimbal_fmi").simulate(duration=0.01))  # load the FMUs
@@ -51,6 +52,40 @@ def study_rate(s, workers, out):
         elapsed = time.perf_counter() - ready
     cluster.close()
     return table, table.num_rows / elapsed, ready - started
+
+
+def _plain(args):
+    s, runs, start = args
+    start.wait()
+    began = time.perf_counter()
+    runner.run_batch(runs, s)
+    return len(runs) / (time.perf_counter() - began)
+
+
+def plain_rates(s, n):
+    """Runs/s of `n` runs in one plain process, and in each of two at once (no Dask): the
+    scaling this machine itself gives two busy processes."""
+    import multiprocessing as mp
+
+    runs = s.plan()[:n]
+    ctx = mp.get_context("spawn")
+    rates = []
+    for processes in (1, 2):
+        with ctx.Manager() as manager, ctx.Pool(processes) as pool:
+            start = manager.Event()
+            pool.map(_plain, [(s, runs[:5], _Ready())] * processes)  # load the FMUs
+            pending = pool.map_async(_plain, [(s, runs, start)] * processes)
+            time.sleep(0.5)
+            start.set()
+            rates.append(sum(pending.get()))
+    return rates
+
+
+class _Ready:
+    """A start signal that is already given."""
+
+    def wait(self):
+        return True
 
 
 def cli_args(s, run):
@@ -105,22 +140,37 @@ def main():
     ap.add_argument("--runs", type=int, default=10_000)
     ap.add_argument("--cli-runs", type=int, default=300)
     ap.add_argument("--fmpy-runs", type=int, default=10)
+    ap.add_argument("--plain-runs", type=int, default=3000, help="runs per plain process (the machine's own scaling)")
+    ap.add_argument("--repeat", type=int, default=3, help="interleaved repetitions (medians are reported)")
     ap.add_argument("--no-readme", action="store_true")
     args = ap.parse_args()
     s = studies.load(STUDY, fmu_dir=str(FMUS))
     s.runs = args.runs
+    ones, twos, clis, starts, plains = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        t1, one, start1 = study_rate(s, 1, pathlib.Path(tmp) / "one.parquet")
-        t2, two, start2 = study_rate(s, 2, pathlib.Path(tmp) / "two.parquet")
-    assert runner.same_rows(t1, t2), "1 and 2 workers must give the same rows"
-    rows = t1.to_pylist()
-    cli = cli_rate(s, rows, args.cli_runs)
+        for k in range(args.repeat):
+            t1, one, start1 = study_rate(s, 1, pathlib.Path(tmp) / "one.parquet")
+            t2, two, start2 = study_rate(s, 2, pathlib.Path(tmp) / "two.parquet")
+            assert runner.same_rows(t1, t2), "1 and 2 workers must give the same rows"
+            rows = t1.to_pylist()
+            clis.append(cli_rate(s, rows, args.cli_runs))
+            plains.append(plain_rates(s, args.plain_runs))
+            ones.append(one)
+            twos.append(two)
+            starts.append((start1, start2))
+            print(f"repetition {k + 1}: {one:.0f} and {two:.0f} runs/s, CLI {clis[-1]:.1f}", file=sys.stderr)
+    one, two, cli = (statistics.median(v) for v in (ones, twos, clis))
+    start1, start2 = (statistics.median(v) for v in zip(*starts))
+    scaling = statistics.median(b / a for a, b in zip(ones, twos))
+    plain_scaling = statistics.median(b / a for a, b in plains)
     fmpy = fmpy_rate(s, rows, args.fmpy_runs)
     cpu = platform.processor() or platform.machine()
     table = "\n".join(
         [
             f"Measured by `.venv/bin/python scripts/bench_study.py --runs {args.runs} --cli-runs {args.cli_runs} "
-            f"--fmpy-runs {args.fmpy_runs}` on {os.cpu_count()} cores ({cpu}), one after another in one run; "
+            f"--fmpy-runs {args.fmpy_runs} --repeat {args.repeat}` on {os.cpu_count()} cores ({cpu}), on "
+            f"{time.strftime('%Y-%m-%d')}: medians of {args.repeat} interleaved repetitions (1 worker, 2 workers, "
+            f"the CLI loop), the fmpy loop once; "
             f"studies/benchmark.toml: {s.stimulus['duration']} s rate steps of the classical law at 1 ms under "
             f"six tolerances, time-domain metrics.",
             "",
@@ -131,7 +181,10 @@ def main():
             f"| Python loop, one `gimbal simulate --json` process per run | {args.cli_runs} | {cli:.1f} | 1× |",
             f"| Python loop, fmpy FMU2Slave driving both FMUs | {args.fmpy_runs} | {fmpy:.2f} | {fmpy / cli:.2f}× |",
             "",
-            f"Scaling from 1 to 2 workers: {two / one:.2f}×. Cluster start-up (not in the rates): "
+            f"Scaling from 1 to 2 workers: {scaling:.2f}× (median of the repetitions' ratios; each: "
+            f"{', '.join(f'{b / a:.2f}×' for a, b in zip(ones, twos))}); two plain processes without Dask, each "
+            f"running {args.plain_runs} of the same runs, give {plain_scaling:.2f}× on this machine, measured between them ("
+            f"{', '.join(f'{b / a:.2f}×' for a, b in plains)}): what the machine itself gives two busy processes. Cluster start-up (not in the rates): "
             f"{start1:.1f} s with 1 worker, {start2:.1f} s with 2. Every row of the CLI loop and every "
             f"final rate of the fmpy loop equal the study's to the last bit (checked by the script).",
         ]

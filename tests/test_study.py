@@ -56,9 +56,9 @@ def write(tmp_path, text, name="study.toml"):
 
 @pytest.fixture(scope="module")
 def client(plant_fmu):
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = runner.local_cluster(2)
     with Client(cluster) as c:
         yield c
     cluster.close()
@@ -143,7 +143,7 @@ def test_a_killed_worker_loses_no_run_and_duplicates_none(client, tmp_path):
     assert sorted(table.column("run").to_pylist()) == list(range(800))
     assert table.num_rows == 800
     # The rows are those of an undisturbed study.
-    clean = runner.run_batch(s.plan()[::97], s)
+    clean = [runner.run_one(r, s) for r in s.plan()[::97]]
     got = {r["run"]: r for r in table.to_pylist()}
     assert all(same(r, got[r["run"]]) for r in clean)
 
@@ -233,6 +233,20 @@ def test_the_command_summarises_with_yield_plots_and_json(plant_fmu, tmp_path):
     assert again.returncode == 2 and "--resume" in again.stderr
 
 
+def test_the_command_runs_on_an_existing_scheduler(client, tmp_path):
+    path = write(tmp_path, TOLERANCES.format(runs=20, seed=9, batch=10))
+    out = subprocess.run(
+        [sys.executable, "-m", "gimbal_fmi.runner", str(path), "--scheduler", client.scheduler.address,
+         "--fmu-dir", FMUS, "-o", str(tmp_path / "remote.parquet")],
+        capture_output=True, text=True, cwd=tmp_path,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "the laws side by side" in out.stdout and "lqr" in out.stdout
+    remote = pq.read_table(tmp_path / "remote.parquet")
+    _, local = run_study(client, path, tmp_path / "local.parquet")
+    assert runner.same_rows(remote, local)
+
+
 def test_the_wilson_interval_is_the_textbook_one():
     # Agresti & Coull's example values: 0 of 10, 5 of 10, 10 of 10 at 95 %.
     assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
@@ -261,3 +275,15 @@ def test_a_malformed_study_is_refused_with_its_key_and_line(plant_fmu, tmp_path,
         studies.load(path, fmu_dir=FMUS)
     message = str(caught.value)
     assert message.startswith(f"{tmp_path}/") and where in message and what in message, message
+
+
+def test_a_draw_is_the_same_gimbal_whatever_the_runs_and_the_other_parameters(plant_fmu, tmp_path):
+    few = studies.load(write(tmp_path, TOLERANCES.format(runs=10, seed=4, batch=5), "few.toml"), fmu_dir=FMUS)
+    many = studies.load(write(tmp_path, TOLERANCES.format(runs=40, seed=4, batch=5), "many.toml"), fmu_dir=FMUS)
+    more = TOLERANCES.format(runs=10, seed=4, batch=5) + '[parameters."amp.gain"]\ntolerance_percent = 5\n'
+    wider = studies.load(write(tmp_path, more, "wider.toml"), fmu_dir=FMUS)
+    a, b, c = few.plan(), many.plan(), wider.plan()
+    for run in a[:10]:
+        assert b[run.run].params == run.params
+        assert {k: v for k, v in c[run.run].params.items() if k != "amp.gain"} == run.params
+    assert len({r.params["load.inertia"] for r in b[:40]}) == 40

@@ -23,7 +23,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ._native import GimbalError, run as _run, simulate_traced as _simulate_traced
+from ._native import GimbalError, run as _run, simulate as _simulate
 
 __all__ = ["GimbalError", "simulate", "design", "frf", "diagnose", "fmu_folder"]
 
@@ -107,12 +107,11 @@ def simulate(
         argv += ["--params", os.fspath(params_file)]
     argv += [flag for flag, on in (("--redesign", redesign), ("--margins", margins)) if on]
     argv += _sets(params)
-    if not arrays:
-        return json.loads(_run(["simulate", *argv]))
-    text, columns = _simulate_traced(argv)
+    text, columns = _simulate(argv, arrays)
     result = json.loads(text)
-    result["trace"] = {name: np.asarray(values) for name, values in columns}
-    result["trace"]["amp_saturated"] = result["trace"]["amp_saturated"].astype(bool)
+    if columns is not None:
+        result["trace"] = {name: np.asarray(values) for name, values in columns}
+        result["trace"]["amp_saturated"] = result["trace"]["amp_saturated"].astype(bool)
     return result
 
 

@@ -6,5 +6,6 @@ class GimbalError(Exception):
 def run(argv: list[str]) -> str:
     """Run `gimbal ARGV...` (without the program name); returns what it prints."""
 
-def simulate_traced(argv: list[str]) -> tuple[str, list[tuple[str, list[float]]]]:
-    """Run `gimbal simulate ARGV...`; returns what it prints and the trace's columns by name."""
+def simulate(argv: list[str], trace: bool) -> tuple[str, list[tuple[str, list[float]]] | None]:
+    """Run `gimbal simulate ARGV...`; returns what it prints and, with `trace`, the trace's
+    columns by name."""

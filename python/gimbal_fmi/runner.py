@@ -19,11 +19,16 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Iterable
 
+import dask
 import pyarrow as pa
 import pyarrow.parquet as pq
+from distributed import Client, LocalCluster, as_completed
+from tqdm import tqdm
 
 from . import GimbalError, simulate
 from .study import LOOP_METRICS, Run, Study, StudyError, load
+from .summary import plots, summarise
+from .summary import table as summary_text
 
 #: Margins the command reports as null when their crossover does not exist: a loop gain that
 #: never reaches 1 has no phase limit, a phase that never reaches -180 deg no gain limit. In
@@ -72,9 +77,10 @@ def run_one(run: Run, study: Study) -> dict:
     return row
 
 
-def run_batch(runs: list[Run], study: Study) -> list[dict]:
-    """One Dask task: the rows of `runs`."""
-    return [run_one(r, study) for r in runs]
+def run_batch(runs: list[Run], study: Study) -> dict[str, list]:
+    """One Dask task: the rows of `runs`, as columns (one list per column: light to send)."""
+    rows = [run_one(r, study) for r in runs]
+    return {name: [row[name] for row in rows] for name in rows[0]} if rows else {}
 
 
 def schema(study: Study) -> pa.Schema:
@@ -131,12 +137,14 @@ class Results:
             shutil.rmtree(self.parts, ignore_errors=True)
         self.parts.mkdir(parents=True, exist_ok=True)
 
-    def add(self, rows: list[dict], key: int) -> None:
-        """Write one finished batch (atomically: a killed client leaves whole parts only)."""
-        table = pa.Table.from_pylist(rows, schema=self.schema)
+    def add(self, columns: dict[str, list], key: int) -> int:
+        """Write one finished batch (atomically: a killed client leaves whole parts only);
+        returns its number of rows."""
+        table = pa.Table.from_pydict(columns, schema=self.schema)
         tmp = self.parts / f".batch-{key:07d}.tmp"
         pq.write_table(table, tmp)
-        os.replace(tmp, self.parts / f"batch-{key:07d}-{rows[0]['run']:09d}.parquet")
+        os.replace(tmp, self.parts / f"batch-{key:07d}-{columns['run'][0]:09d}.parquet")
+        return table.num_rows
 
     def consolidate(self) -> pa.Table:
         """Merge the file and the parts into the one Parquet file, each run once, by run."""
@@ -167,14 +175,14 @@ def same_rows(a: pa.Table, b: pa.Table) -> bool:
     return a.num_rows == b.num_rows and all(map(same_row, a.to_pylist(), b.to_pylist()))
 
 
-#: Most runs in one task: about 0.7 s of simulation, so a worker that dies costs little.
+#: Most runs in one task: about 0.6 s of simulation, so a worker that dies costs little.
 MAX_BATCH = 500
 
 
 def auto_batch(runs: int, workers: int) -> int:
     """Runs per task when the study does not say: about eight tasks per worker (so they end
-    together), at most `MAX_BATCH` runs. Scheduling a task costs about a millisecond; a run
-    about one and a half."""
+    together), at most `MAX_BATCH` runs. Scheduling a task costs a few milliseconds, a 2 s run
+    about 1.2 ms."""
     return max(1, min(MAX_BATCH, math.ceil(runs / (8 * max(1, workers)))))
 
 
@@ -196,9 +204,6 @@ def execute(
 
     Batches are Dask tasks; a worker that dies has its tasks rerun by the scheduler, and each
     batch's rows are written once, when its result arrives."""
-    from distributed import as_completed
-    from tqdm import tqdm
-
     results = Results(output, study)
     results.start(resume, overwrite)
     done = results.done()
@@ -213,9 +218,7 @@ def execute(
     # On a terminal only (None): a log or a pipe gets no bar.
     bar = tqdm(total=total, initial=len(done), unit="run", disable=None if progress else True, file=sys.stderr)
     for future in as_completed(futures):
-        rows = future.result()
-        results.add(rows, futures[future])
-        bar.update(len(rows))
+        bar.update(results.add(future.result(), futures[future]))
         future.release()
     bar.close()
     return results.consolidate()
@@ -224,19 +227,21 @@ def execute(
 def connect(scheduler: str | None, workers: int | None):
     """A Dask client: of the scheduler at `scheduler`, or of a new LocalCluster with one
     single-threaded worker process per core (or `workers`)."""
-    from distributed import Client, LocalCluster
-
     if scheduler:
         return Client(scheduler)
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
-    return Client(cluster)
+    return Client(local_cluster(workers or os.cpu_count() or 1))
+
+
+def local_cluster(workers: int) -> LocalCluster:
+    """`workers` single-threaded worker processes on this machine, without the dashboard and
+    without the workers' statistical profiler (it samples every task thread's stack every 10 ms
+    for the dashboard: a few per cent of a study)."""
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
 
 
 def main(argv: list[str] | None = None) -> int:
     """The `gimbal-study` console command."""
-    from .summary import plots, summarise, table
-
     parser = argparse.ArgumentParser(
         prog="gimbal-study",
         description="Run a tolerance or design study of the gimbal's closed loop on Dask and summarise it.",
@@ -271,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
         summary = summarise(study, table_)
         if args.plots:
             summary["plots"] = [str(p) for p in plots(study, table_, summary, args.plots)]
-        print(json.dumps(summary, indent=2, default=_json_default) if args.json else table(summary))
+        print(json.dumps(summary, indent=2, default=_json_default) if args.json else summary_text(summary))
         return 0
     except StudyError as e:
         print(f"error: {e}", file=sys.stderr)

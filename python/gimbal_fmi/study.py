@@ -51,6 +51,7 @@ import re
 import tomllib
 import xml.etree.ElementTree as ET
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -193,16 +194,17 @@ class Study:
             from SALib.sample import sobol
 
             return sobol.sample(self.problem(), self.runs, calc_second_order=False, seed=self.seed)
-        rows = []
-        for draw in range(self.runs):
-            rng = np.random.default_rng(np.random.SeedSequence([self.seed, draw]))
-            rows.append(
-                [
-                    rng.normal(d.a, d.b) if d.kind == "normal" else rng.uniform(d.a, d.b)
-                    for d in self.random
-                ]
-            )
-        return np.array(rows)
+        # One stream per parameter, seeded by the study's seed and the parameter's name, read
+        # in draw order: draw k of a parameter is the same whatever the number of runs and
+        # whatever other parameters the study varies.
+        columns = []
+        for d in self.random:
+            rng = np.random.default_rng([self.seed, zlib.crc32(d.name.encode())])
+            if d.kind == "normal":
+                columns.append(d.a + d.b * rng.standard_normal(self.runs))
+            else:
+                columns.append(d.a + (d.b - d.a) * rng.random(self.runs))
+        return np.column_stack(columns)
 
     def plan(self) -> list[Run]:
         """Every run: each law, each grid point (the product of the parameter grids and the

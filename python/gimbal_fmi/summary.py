@@ -185,9 +185,34 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def comparison(summary: dict) -> list[str]:
+    """The laws side by side, one row each: the yield and every metric's median."""
+    laws = summary["laws"]
+    metrics = list(next(iter(laws.values()))["metrics"])
+    head = ["law", "yield % (95 % CI)", *(m if m == "saturated" else f"{m} p50" for m in metrics)]
+    rows = []
+    for law, s in laws.items():
+        y = s.get("yield")
+        cell = "-"
+        if y and y["fraction"] is not None:
+            lo, hi = y["ci95"]
+            cell = f"{y['fraction'] * 100:.1f} ({lo * 100:.1f}-{hi * 100:.1f})"
+        values = []
+        for m in metrics:
+            st = s["metrics"][m]
+            values.append(f"{st['mean'] * 100:.0f} %" if m == "saturated" and st.get("mean") is not None else _fmt(st.get("p50")))
+        rows.append([law, cell, *values])
+    widths = [max(len(r[k]) for r in [head, *rows]) for k in range(len(head))]
+    line = lambda r: "  " + "  ".join(c.rjust(w) if k else c.ljust(w) for k, (c, w) in enumerate(zip(r, widths)))
+    return [line(head), *map(line, rows)]
+
+
 def table(summary: dict) -> str:
-    """The summary as text: one block per law, a line per metric."""
+    """The summary as text: the laws side by side (with more than one), then one block per law,
+    a line per metric."""
     lines = [f"study {summary['study']}: {summary['runs']} runs ({summary['sampler']})"]
+    if len(summary["laws"]) > 1:
+        lines += ["", "the laws side by side (medians; saturated: share of the runs):", *comparison(summary)]
     for law, s in summary["laws"].items():
         head = f"\n{law}: {s['runs']} runs"
         if s["refused"]:

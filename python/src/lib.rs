@@ -24,34 +24,38 @@ fn run(py: Python<'_>, argv: Vec<String>) -> PyResult<String> {
 /// A trace's columns by name.
 type Columns = Vec<(String, Vec<f64>)>;
 
-/// Run `gimbal simulate ARGV...`; returns what it prints and the trace's columns by name
-/// (time, rate_cmd, omega, omega_meas, u_cmd, current, amp_saturated).
+/// Run `gimbal simulate ARGV...` (only that command's arguments are parsed, which saves a
+/// study's runs the whole command line's); returns what it prints and, with `trace`, the
+/// trace's columns by name (time, rate_cmd, omega, omega_meas, u_cmd, current, amp_saturated).
 #[pyfunction]
-fn simulate_traced(py: Python<'_>, argv: Vec<String>) -> PyResult<(String, Columns)> {
-    let (text, trace) = py
+fn simulate(py: Python<'_>, argv: Vec<String>, trace: bool) -> PyResult<(String, Option<Columns>)> {
+    let (text, recorded) = py
         .detach(|| gimbal_cli::simulate_with_trace(argv))
         .map_err(GimbalError::new_err)?;
-    let saturated = trace
+    if !trace {
+        return Ok((text, None));
+    }
+    let saturated = recorded
         .amp_saturated
         .iter()
         .map(|s| *s as u8 as f64)
         .collect();
     let columns = vec![
-        ("time".to_string(), trace.time),
-        ("rate_cmd".to_string(), trace.rate_cmd),
-        ("omega".to_string(), trace.omega),
-        ("omega_meas".to_string(), trace.omega_meas),
-        ("u_cmd".to_string(), trace.u_cmd),
-        ("current".to_string(), trace.current),
+        ("time".to_string(), recorded.time),
+        ("rate_cmd".to_string(), recorded.rate_cmd),
+        ("omega".to_string(), recorded.omega),
+        ("omega_meas".to_string(), recorded.omega_meas),
+        ("u_cmd".to_string(), recorded.u_cmd),
+        ("current".to_string(), recorded.current),
         ("amp_saturated".to_string(), saturated),
     ];
-    Ok((text, columns))
+    Ok((text, Some(columns)))
 }
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate_traced, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("GimbalError", m.py().get_type::<GimbalError>())?;
     Ok(())
 }
