@@ -72,6 +72,7 @@ def test_arrays_are_the_trace_the_command_line_writes(plant_fmu, tmp_path):
         ({"law": "bang-bang"}, ["--law", "bang-bang"]),
         ({"master": "sideways"}, ["--master", "sideways"]),
         ({"params": {"load.inertia": -2.0}}, ["--set", "load.inertia=-2.0"]),
+        ({"params": {"extension.delay": 0.002}, "margins": True}, ["--set", "extension.delay=0.002", "--margins"]),
     ],
 )
 def test_refusals_carry_the_command_lines_message(plant_fmu, kwargs, args):

@@ -560,6 +560,13 @@ impl RateController {
             .runtime
             .as_ref()
             .ok_or("the controller was not initialised after a parameter change")?;
+        if plant.extension.delay > 0.0 {
+            return Err(format!(
+                "extension.delay = {} s: a pure delay has no finite linear model here, and margins \
+                 without it would overstate the loop's",
+                plant.extension.delay
+            ));
+        }
         let ts = self.params.sample_time;
         let rate = LinearDrive::new(plant)
             .map_err(|e| e.to_string())?

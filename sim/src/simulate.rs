@@ -365,7 +365,9 @@ pub fn loop_metrics(fmus: &Fmus, test: &StepTest) -> Result<LoopMetrics> {
     let (plant, extra) = route(fmus, &test.set)?;
     let settings = controller_settings(test.law, test.filterset, &extra);
     let controller = gimbal_rate_controller::rate_controller(&settings)?;
-    let sampled = controller.sampled_loop(&crate::parameters::plant_params(&plant)?)?;
+    let sampled = controller
+        .sampled_loop(&crate::parameters::plant_params(&plant)?)
+        .map_err(|e| format!("--margins: {e}"))?;
     let m = margin_on(&sampled.loop_transfer, LOOP_GRID_POINTS);
     Ok(LoopMetrics {
         phase_margin_deg: m.phase_margin_deg,
