@@ -546,7 +546,9 @@ fn classical_filter(c: &ClassicalParams, ts: f64) -> Result<Discrete<MAX_FILTER_
 #[derive(Clone, Debug, PartialEq)]
 pub struct SampledLoop {
     /// The loop transfer broken at the plant input (`u_cmd`, V to V), negative feedback: its
-    /// margins are the loop's stability margins.
+    /// margins are the loop's stability margins. An observer-based law's observer keeps its
+    /// own command there, as it does in the DSP: the loop is the controller's, not the ideal
+    /// state-feedback loop (whose margins can be far wider).
     pub loop_transfer: StateSpace,
     /// The closed loop from the rate command to the measured rate (rad/s to rad/s).
     pub closed_loop: StateSpace,
@@ -625,31 +627,36 @@ impl RateController {
                 k,
                 n_ref,
             } => {
-                // States: the plant's, then the observer's; the observer hears the command and
-                // the plant's measured rate.
+                // States: the plant's, then the observer's. The observer hears the
+                // controller's own command and the plant's measured rate, as in `sample`.
                 let n = np + NO;
-                let mut a = DMatrix::zeros(n, n);
-                a.view_mut((0, 0), (np, np)).copy_from(&g.a);
                 let observer = DMatrix::from_fn(NO, NO, |i, j| observer[(i, j)]);
                 let bd = DMatrix::from_fn(NO, 1, |i, _| bd[i]);
                 let ld = DMatrix::from_fn(NO, 1, |i, _| ld[i]);
                 let k = DMatrix::from_fn(1, NO, |_, j| k[(0, j)]);
+                let mut a = DMatrix::zeros(n, n);
+                a.view_mut((0, 0), (np, np)).copy_from(&g.a);
                 a.view_mut((np, 0), (NO, np)).copy_from(&(&ld * &g.c));
-                a.view_mut((np, np), (NO, NO)).copy_from(&observer);
-                let mut b = DMatrix::zeros(n, 1);
-                b.view_mut((0, 0), (np, 1)).copy_from(&g.b);
-                b.view_mut((np, 0), (NO, 1)).copy_from(&bd);
+                a.view_mut((np, np), (NO, NO))
+                    .copy_from(&(&observer - &bd * &k));
+                // Broken at the plant input: the test signal drives the plant alone (the
+                // observer keeps its own u), and the loop returns K x̂ = −u.
+                let mut b_plant = DMatrix::zeros(n, 1);
+                b_plant.view_mut((0, 0), (np, 1)).copy_from(&g.b);
                 let mut c = DMatrix::zeros(1, n);
                 c.view_mut((0, np), (1, NO)).copy_from(&k);
-                let loop_transfer = discrete(a.clone(), b.clone(), c, DMatrix::zeros(1, 1));
-                // Closed: u = n r − K x̂.
+                let loop_transfer = discrete(a.clone(), b_plant.clone(), c, DMatrix::zeros(1, 1));
+                // Closed: u = n r − K x̂ drives the plant and the observer alike.
                 let mut a_closed = a;
-                let minus_bk = -(&b * &k);
-                let mut block = a_closed.view_mut((0, np), (n, NO));
-                block += &minus_bk;
+                a_closed
+                    .view_mut((0, np), (np, NO))
+                    .copy_from(&(-(&g.b * &k)));
+                let mut b_ref = b_plant;
+                b_ref.view_mut((np, 0), (NO, 1)).copy_from(&bd);
                 let mut c_closed = DMatrix::zeros(1, n);
                 c_closed.view_mut((0, 0), (1, np)).copy_from(&g.c);
-                let closed_loop = discrete(a_closed, b * *n_ref, c_closed, DMatrix::zeros(1, 1));
+                let closed_loop =
+                    discrete(a_closed, b_ref * *n_ref, c_closed, DMatrix::zeros(1, 1));
                 Ok(SampledLoop {
                     loop_transfer,
                     closed_loop,
@@ -919,6 +926,7 @@ impl RateController {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use control_design::{margin, poles};
 
     fn ready(params: ControllerParams) -> RateController {
         let mut c = RateController::new(params);
@@ -1023,58 +1031,109 @@ mod tests {
         assert!(c.initialize().unwrap_err().contains("lqr"));
     }
 
+    /// A plant other than the controller's design model: the loop's models must hold for the
+    /// plant a study draws, not only for the nominal one.
+    fn off_nominal_plant() -> DriveParams {
+        let mut plant = DriveParams::default();
+        plant.amp_gain *= 1.3;
+        plant.inertia *= 0.8;
+        plant.resistance *= 1.1;
+        plant
+    }
+
+    /// Each law, initialised with its default settings.
+    fn every_law() -> impl Iterator<Item = (Law, RateController)> {
+        [Law::Classical, Law::PolePlacement, Law::Lqr]
+            .map(|law| {
+                let c = ready(ControllerParams {
+                    law,
+                    ..Default::default()
+                });
+                (law, c)
+            })
+            .into_iter()
+    }
+
+    fn discretised(plant: &DriveParams, ts: f64) -> StateSpace {
+        let rate = LinearDrive::new(plant)
+            .unwrap()
+            .rate_loop(plant, RateSensor::Encoder);
+        let continuous = StateSpace::new(rate.a, rate.b, rate.c, DMatrix::zeros(1, 1)).unwrap();
+        c2d(&continuous, ts, Discretization::Zoh).unwrap()
+    }
+
     /// The sampled loop's closed-loop model against the controller itself stepping on the
     /// discretised plant: a small step keeps the output unsaturated, so both must agree.
     #[test]
     fn sampled_loop_is_the_controller_on_the_linear_plant() {
-        let plant = DriveParams::default();
-        for law in [Law::Classical, Law::PolePlacement, Law::Lqr] {
-            let c0 = ready(ControllerParams {
-                law,
-                ..Default::default()
-            });
-            let sampled = c0.sampled_loop(&plant).unwrap();
-            let ts = c0.params().sample_time;
-            let rate = LinearDrive::new(&plant)
-                .unwrap()
-                .rate_loop(&plant, RateSensor::Encoder);
-            let g = c2d(
-                &StateSpace::new(rate.a, rate.b, rate.c, DMatrix::zeros(1, 1)).unwrap(),
-                ts,
-                Discretization::Zoh,
-            )
-            .unwrap();
-            let (r, mut c) = (1e-3, c0.clone());
-            let mut x = DVector::zeros(g.order());
-            let closed = &sampled.closed_loop;
-            let mut xc = DVector::zeros(closed.order());
-            for k in 0..400 {
-                let y = (&g.c * &x)[0];
-                let y_model = (&closed.c * &xc)[0];
-                assert!(
-                    (y - y_model).abs() <= 1e-9 * r,
-                    "{law:?} sample {k}: controller {y}, model {y_model}"
-                );
-                c.step(0.0, k as f64 * ts, ts, r, y).unwrap();
-                assert!(!c.saturated());
-                x = &g.a * &x + &g.b * c.output();
-                xc = &closed.a * &xc + &closed.b * r;
+        for plant in [DriveParams::default(), off_nominal_plant()] {
+            for (law, c0) in every_law() {
+                let sampled = c0.sampled_loop(&plant).unwrap();
+                let ts = c0.params().sample_time;
+                let g = discretised(&plant, ts);
+                let (r, mut c) = (1e-3, c0.clone());
+                let mut x = DVector::zeros(g.order());
+                let closed = &sampled.closed_loop;
+                let mut xc = DVector::zeros(closed.order());
+                for k in 0..400 {
+                    let y = (&g.c * &x)[0];
+                    let y_model = (&closed.c * &xc)[0];
+                    assert!(
+                        (y - y_model).abs() <= 1e-9 * r,
+                        "{law:?} sample {k}: controller {y}, model {y_model}"
+                    );
+                    c.step(0.0, k as f64 * ts, ts, r, y).unwrap();
+                    assert!(!c.saturated());
+                    x = &g.a * &x + &g.b * c.output();
+                    xc = &closed.a * &xc + &closed.b * r;
+                }
             }
-            // The loop transfer closes into the same closed loop: T = N G / (1 + L), with
-            // N G = L for the classical law (its error is r − y).
+        }
+    }
+
+    /// Broken at the plant input, the loop scales with the plant's gain and nothing else: the
+    /// controller's observer keeps its own command, whatever the plant does.
+    #[test]
+    fn loop_transfer_is_linear_in_the_plant_gain() {
+        for (law, c) in every_law() {
+            let plant = off_nominal_plant();
+            let mut doubled = plant;
+            doubled.amp_gain *= 2.0;
+            let l1 = c.sampled_loop(&plant).unwrap().loop_transfer;
+            let l2 = c.sampled_loop(&doubled).unwrap().loop_transfer;
             for w in [0.3, 3.0, 30.0, 300.0, 3000.0] {
-                let l = sampled.loop_transfer.freqresp(w);
-                let ng = match law {
-                    Law::Classical => l,
-                    _ => g.freqresp(w) * c0.gains().n_ref,
-                };
-                let t = sampled.closed_loop.freqresp(w);
-                let expected = ng / (l + 1.0);
-                assert!(
-                    (t - expected).norm() <= 1e-9 * expected.norm(),
-                    "{law:?} at {w} rad/s"
-                );
+                let (a, b) = (l1.freqresp(w) * 2.0, l2.freqresp(w));
+                assert!((a - b).norm() <= 1e-9 * a.norm(), "{law:?} at {w} rad/s");
             }
+        }
+    }
+
+    /// The gain margin is where the loop goes unstable: the closed loop on the plant with its
+    /// amplifier gain scaled by the margin, 1 % short of it and 1 % past it, has its largest
+    /// pole inside and outside the unit circle.
+    #[test]
+    fn gain_margin_is_the_plant_gain_that_destabilises_the_loop() {
+        for (law, c) in every_law() {
+            let plant = off_nominal_plant();
+            let gm = margin(&c.sampled_loop(&plant).unwrap().loop_transfer).gain_margin;
+            assert!(gm.is_finite() && gm > 1.0, "{law:?}: gain margin {gm}");
+            let largest_pole = |scale: f64| {
+                let mut p = plant;
+                p.amp_gain *= scale;
+                let closed = c.sampled_loop(&p).unwrap().closed_loop;
+                poles(&closed.a)
+                    .iter()
+                    .map(|z| z.norm())
+                    .fold(0.0, f64::max)
+            };
+            assert!(
+                largest_pole(0.99 * gm) < 1.0,
+                "{law:?} below its margin {gm}"
+            );
+            assert!(
+                largest_pole(1.01 * gm) > 1.0,
+                "{law:?} past its margin {gm}"
+            );
         }
     }
 }
