@@ -12,12 +12,13 @@ import textwrap
 import threading
 import time
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
 from conftest import ROOT
 from gimbal_fmi import runner, study as studies
-from gimbal_fmi.summary import wilson
+from gimbal_fmi.summary import spearman, wilson
 
 GIMBAL = ROOT / "target" / "release" / "gimbal"
 FMUS = str(ROOT / "build" / "fmus")
@@ -252,6 +253,16 @@ def test_the_wilson_interval_is_the_textbook_one():
     assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
     assert wilson(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
     assert wilson(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
+
+
+def test_rank_correlation_with_ties_does_not_depend_on_the_rows_order():
+    # A metric that often takes the same value (an overshoot of 0, a saturation flag): tied
+    # values share their mean rank. x = 1..6, y's ranks (2, 2, 2, 4.5, 4.5, 6): rho = 0.9258.
+    x, y = np.arange(1.0, 7.0), np.array([0.0, 0, 0, 1, 1, 2])
+    assert spearman(x, y) == pytest.approx(0.9258201, abs=1e-7)
+    for order in ([2, 0, 1, 5, 3, 4], [5, 4, 3, 2, 1, 0]):
+        assert spearman(x[order], y[order]) == pytest.approx(spearman(x, y), abs=1e-12)
+    assert spearman(x, np.zeros(6)) is None
 
 
 BAD = [
