@@ -5,6 +5,7 @@ use std::path::Path;
 use gimbal_sim::analysis::read_columns;
 use gimbal_sim::design::Method;
 use gimbal_sim::parameters::last_value;
+use gimbal_sim::records::{ColumnMap, Layout, RECORD_SIGNALS};
 use gimbal_sim::simulate::{choice_value, Filterset, Law, RateCommand};
 
 /// Parse `NAME=VALUE` (for `--set`); `true` and `false` are 1 and 0, and a controller choice
@@ -24,6 +25,43 @@ pub fn parse_assignment(text: &str) -> Result<(String, f64), String> {
             .map_err(|_| format!("--set {name}: {v:?} is not a number"))?,
     };
     Ok((name.to_string(), value))
+}
+
+/// Where a record's signals are in its file: the columns named after signals, or a map.
+#[derive(clap::Args, Debug, Default)]
+pub struct RecordLayoutArgs {
+    /// Which column is which signal: SIGNAL=COLUMN[*SCALE],... with SIGNAL time, u_cmd,
+    /// rate_cmd, tau_ext, omega_base, theta, theta_meas, omega, omega_meas or current; COLUMN a
+    /// CSV header (or its number from 1 without a header), a MATLAB variable, or VAR[:,K] for
+    /// column K of a matrix; SCALE the factor into the SI unit.
+    #[arg(long)]
+    pub columns: Option<String>,
+    /// The sample interval (s), for a file without a time column.
+    #[arg(long, allow_negative_numbers = true)]
+    pub sample_time: Option<f64>,
+}
+
+impl RecordLayoutArgs {
+    /// The parsed `--columns`, if given.
+    pub fn column_map(&self) -> Result<Option<ColumnMap>, String> {
+        self.columns
+            .as_deref()
+            .map(|c| ColumnMap::parse(c, RECORD_SIGNALS).map_err(|e| format!("--columns: {e}")))
+            .transpose()
+    }
+
+    /// The layout, with the map parsed by [`Self::column_map`].
+    pub fn layout<'a>(&self, columns: Option<&'a ColumnMap>) -> Layout<'a> {
+        Layout {
+            columns,
+            sample_time: self.sample_time,
+        }
+    }
+
+    /// Whether either was given.
+    pub fn given(&self) -> bool {
+        self.columns.is_some() || self.sample_time.is_some()
+    }
 }
 
 /// A control law as a user types it (`classical`, `pole-placement`, `pole_placement`, `place`,

@@ -6,13 +6,13 @@ use std::path::{Path, PathBuf};
 use control_design::Complex;
 use gimbal_sim::frf_diagnosis::{diagnose_frf, ErrorReport, FrfDataFinding, FrfDiagnosis};
 use gimbal_sim::parameters::{split_plant_controller, with_file};
-use gimbal_sim::records::{diagnose_records, RecordJob};
+use gimbal_sim::records::{diagnose_records, Layout, RecordJob};
 use gimbal_sim::simulate::controller_settings;
 use gimbal_sim::ssp;
 use gimbal_sim::Diagnosis;
 use identify::frf::Frf;
 
-use crate::args::{parse_assignment, LawArgs};
+use crate::args::{parse_assignment, LawArgs, RecordLayoutArgs};
 use crate::frf_cmd::sine_progress;
 use crate::plot::{self, Panel, Series};
 use crate::records_report;
@@ -25,6 +25,9 @@ pub struct DiagnoseArgs {
     /// `rate_cmd`) that the fit calibrates on together.
     #[arg(required = true)]
     pub measured: Vec<PathBuf>,
+    /// Where the signals are in the record files (CSV or MATLAB).
+    #[command(flatten)]
+    pub layout: RecordLayoutArgs,
     /// A time record held out of the fit: the gain is measured on it too.
     #[arg(long)]
     pub validate: Option<PathBuf>,
@@ -84,10 +87,12 @@ pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
 /// Diagnose a frequency response or, when the files have a `time` column, time records.
 fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
     let first = &args.measured[0];
-    let contents =
-        std::fs::read_to_string(first).map_err(|e| format!("{}: {e}", first.display()))?;
+    let contents = std::fs::read(first).map_err(|e| format!("{}: {e}", first.display()))?;
     let parameters = with_file(args.params.as_deref(), &args.set).map_err(text)?;
-    if !identify::record::TimeRecord::looks_like(&contents) {
+    let is_frf = !args.layout.given()
+        && std::str::from_utf8(&contents)
+            .is_ok_and(|t| !identify::record::TimeRecord::looks_like(t));
+    if is_frf {
         if args.measured.len() > 1 || args.validate.is_some() {
             return Err(format!(
                 "{}: a frequency response is diagnosed alone (several files and --validate are for time records)",
@@ -122,12 +127,17 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
     let (plant, controller) = split_plant_controller(&parameters);
     let (law, filterset) = args.law.resolve(&controller)?;
     let settings = controller_settings(law, filterset, &controller);
+    let columns = args.layout.column_map()?;
     let outcome = diagnose_records(&RecordJob {
         records: &args.measured,
         validate: args.validate.as_deref(),
         plant: &plant,
         controller: &settings,
         fmu_dir: &args.fmu_dir,
+        layout: Layout {
+            columns: columns.as_ref(),
+            sample_time: args.layout.sample_time,
+        },
     })
     .map_err(text)?;
     write_params(args.write_params.as_deref(), &outcome.calibrated)?;

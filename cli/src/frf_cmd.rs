@@ -74,7 +74,7 @@ pub fn run(args: &FrfArgs) -> Result<String, String> {
     let text = frf.to_csv();
     Ok(match &args.output {
         Some(path) => {
-            std::fs::write(path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
+            gimbal_sim::output::write_file(path, &text)?;
             format!("wrote {}", path.display())
         }
         None => text,

@@ -8,6 +8,7 @@ mod design_cmd;
 mod diagnose_cmd;
 mod fmu_cache;
 mod frf_cmd;
+mod frf_estimate_cmd;
 mod plot;
 mod records_report;
 mod reproduce_cmd;
@@ -43,6 +44,9 @@ enum Command {
     Simulate(simulate_cmd::SimulateArgs),
     /// The plant's frequency response (analytic or stepped-sine through the FMU), as CSV.
     Frf(frf_cmd::FrfArgs),
+    /// A frequency response from a time record (H1 with coherence: Welch, or whole periods),
+    /// written as the CSV that `diagnose` reads.
+    FrfEstimate(frf_estimate_cmd::FrfEstimateArgs),
     /// Compare a measured frequency response with the model: errors, named causes, the gain.
     Diagnose(diagnose_cmd::DiagnoseArgs),
     /// The thesis's Tables 3.2 and 3.3 next to this project's numbers, plots, and the pole search.
@@ -92,6 +96,7 @@ pub fn run(cli: Cli) -> Result<String, String> {
         Command::C2d(a) => json(analysis::discretise(&a.model, a.ts, a.method, a.prewarp_hz)),
         Command::Reproduce(args) => reproduce_cmd::run(&args),
         Command::Frf(args) => frf_cmd::run(&args),
+        Command::FrfEstimate(args) => frf_estimate_cmd::run(&args),
         Command::Diagnose(args) => diagnose_cmd::run(&args),
         Command::Ssp(args) => {
             let (law, filterset) = args.law.resolve(&[])?;

@@ -214,11 +214,21 @@ pub fn panels(path: &Path, title: &str, x_label: &str, panels: &[Panel]) -> Resu
 /// (one column per record of a diagnosis, say).
 pub fn grid(path: &Path, title: &str, columns: &[(&str, &[Panel])]) -> Result<(), String> {
     ensure_font()?;
+    gimbal_sim::output::write_atomically(path, |partial| draw_grid(partial, path, title, columns))
+}
+
+/// [`grid`] into the file `partial`, errors naming `path`.
+fn draw_grid(
+    partial: &Path,
+    path: &Path,
+    title: &str,
+    columns: &[(&str, &[Panel])],
+) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let rows = columns.iter().map(|c| c.1.len()).max().unwrap_or(1).max(1);
     let width = 1000 + 700 * (columns.len().max(1) as u32 - 1);
     let root =
-        BitMapBackend::new(path, (width, PANEL_HEIGHT * rows as u32 + 40)).into_drawing_area();
+        BitMapBackend::new(partial, (width, PANEL_HEIGHT * rows as u32 + 40)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let root = root
         .titled(title, ("sans-serif", 22))

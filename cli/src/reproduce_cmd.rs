@@ -187,12 +187,11 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
         search(with_os),
         search(without_os)
     );
-    std::fs::write(args.output.join("tables.md"), &md).map_err(|e| e.to_string())?;
-    std::fs::write(
-        args.output.join("tables.json"),
+    gimbal_sim::output::write_file(&args.output.join("tables.md"), &md)?;
+    gimbal_sim::output::write_file(
+        &args.output.join("tables.json"),
         serde_json::to_string_pretty(&r.tables).expect("tables serialise"),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     md += &format!(
         "\nwrote {}/tables.md, tables.json, bode_classical.png, step_linear.png, step_plant.png\n",
         args.output.display()

@@ -190,8 +190,13 @@ struct Report<'a> {
 
 /// Write the trace as CSV.
 pub fn write_csv(path: &Path, trace: &Trace) -> Result<(), String> {
+    gimbal_sim::output::write_atomically(path, |partial| write_trace(partial, path, trace))
+}
+
+/// [`write_csv`] into the file `partial`, errors naming `path`.
+fn write_trace(partial: &Path, path: &Path, trace: &Trace) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
+    let mut w = csv::Writer::from_path(partial).map_err(|e| err(&e))?;
     w.write_record([
         "time",
         "rate_cmd",

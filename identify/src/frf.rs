@@ -2,8 +2,10 @@
 //! lines before the header (`# input: u_cmd`, `# output: omega_meas`). Every refusal names the
 //! file, line and column; nothing is written on a refusal.
 
-use std::fmt;
 use std::path::Path;
+
+use measured::RowUnit;
+pub use measured::{read_text, DataError};
 
 use nalgebra::Complex;
 
@@ -25,44 +27,6 @@ pub struct Frf {
     pub input: String,
     /// Output signal name (`omega_meas` unless the file says otherwise).
     pub output: String,
-}
-
-/// Why a file was refused.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DataError {
-    /// The file.
-    pub file: String,
-    /// 1-based line, if the problem is on one.
-    pub line: Option<usize>,
-    /// Column name, if the problem is in one.
-    pub column: Option<String>,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for DataError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let Some(line) = self.line {
-            write!(f, ", line {line}")?;
-        }
-        if let Some(column) = &self.column {
-            write!(f, ", column {column}")?;
-        }
-        write!(f, ": {}", self.message)
-    }
-}
-
-impl std::error::Error for DataError {}
-
-/// The text of a data file; a failure names the file.
-pub fn read_text(path: &Path) -> Result<String, DataError> {
-    std::fs::read_to_string(path).map_err(|e| DataError {
-        file: path.display().to_string(),
-        line: None,
-        column: None,
-        message: e.to_string(),
-    })
 }
 
 /// Wrap phases into a continuous curve (steps above 180° are taken as wraps).
@@ -107,11 +71,16 @@ impl Frf {
 
     /// Parse the text of a file called `file`.
     pub fn parse(file: &str, text: &str) -> Result<Self, DataError> {
-        let err = |line: Option<usize>, column: Option<&str>, message: String| DataError {
-            file: file.to_string(),
-            line,
-            column: column.map(str::to_string),
-            message,
+        let err = |line: Option<usize>, column: Option<&str>, message: String| {
+            let e = DataError::file(file, message);
+            let e = match line {
+                Some(l) => e.at(l, RowUnit::Line),
+                None => e,
+            };
+            match column {
+                Some(c) => e.in_column(c),
+                None => e,
+            }
         };
         let (mut input, mut output) = ("u_cmd".to_string(), "omega_meas".to_string());
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim()));

@@ -1,9 +1,12 @@
-//! Time records: a CSV file with a `time` column (s, strictly increasing; sampling may be
-//! non-uniform and have gaps) and columns named after FMU variables (`u_cmd`, `rate_cmd`,
-//! `theta`, `omega_meas`, `current`). NaN or non-numeric cells and records too short to say
-//! anything are refused with an error naming the file, line and column.
+//! Time records: the signals of a file (delimited text or a MATLAB file, see [`measured`]) with
+//! their sample times (s, strictly increasing; sampling may be non-uniform and have gaps),
+//! named after FMU variables (`u_cmd`, `rate_cmd`, `theta`, `omega_meas`, `current`): by the
+//! file's own names, or by a [`ColumnMap`] with scale factors. Non-numeric or NaN cells, a time
+//! that does not increase and records too short to say anything are refused with an error
+//! naming the file, the line (text) or row (matrix) and the column.
 
-use crate::frf::{read_text, DataError};
+pub use measured::{ColumnMap, RowUnit};
+use measured::{DataError, Signals, Source};
 
 /// Fewer samples than this say nothing about friction, bias or latency.
 pub const MIN_SAMPLES: usize = 50;
@@ -13,17 +16,21 @@ pub const MIN_SAMPLES: usize = 50;
 pub struct TimeRecord {
     /// Sample times (s).
     pub time: Vec<f64>,
-    /// Other columns by name, in file order.
+    /// The signals by name, in the file's (or the column map's) order.
     pub columns: Vec<(String, Vec<f64>)>,
-    /// The file line of each sample.
+    /// The file line (text) or matrix row of each sample.
     pub lines: Vec<usize>,
+    /// Whether `lines` are lines of text or rows of a matrix.
+    pub unit: RowUnit,
+    /// Where each signal came from (`data[:,4]*0.001`; the time's `--sample-time 0.001`).
+    pub sources: Vec<(String, String)>,
 }
 
 /// A stretch of a record without samples: what was applied in it is unknown (a replay holds the
 /// command of the sample before).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gap {
-    /// File line of the sample after the gap.
+    /// File line (or row) of the sample after the gap.
     pub line: usize,
     /// Time of the sample before (s).
     pub from: f64,
@@ -34,6 +41,16 @@ pub struct Gap {
 /// An interval longer than this many times the median one is a gap.
 const GAP_FACTOR: f64 = 10.0;
 
+/// How to find a record's signals in its file.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Layout<'a> {
+    /// Which column is which signal; without it, columns and variables named after a signal
+    /// (`time` among them) are that signal, and others are ignored.
+    pub columns: Option<&'a ColumnMap>,
+    /// The sample interval (s), for a file without a time column.
+    pub sample_time: Option<f64>,
+}
+
 impl TimeRecord {
     /// The column called `name`.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
@@ -43,91 +60,74 @@ impl TimeRecord {
             .map(|(_, v)| v.as_slice())
     }
 
-    /// Parse the text of a file called `file`.
-    pub fn parse(file: &str, text: &str) -> Result<Self, DataError> {
-        let err = |line: Option<usize>, column: Option<&str>, message: String| DataError {
-            file: file.to_string(),
-            line,
-            column: column.map(str::to_string),
-            message,
-        };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim()))
-            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (header_line, header) = lines
-            .next()
-            .ok_or_else(|| err(None, None, "no header row".into()))?;
-        let names: Vec<&str> = header.split(',').map(str::trim).collect();
-        let time_index = names.iter().position(|n| *n == "time").ok_or_else(|| {
-            err(
-                Some(header_line),
-                None,
-                format!("no time column in {header:?}"),
-            )
-        })?;
-        let mut time = Vec::new();
-        let mut sample_lines = Vec::new();
-        let mut columns: Vec<(String, Vec<f64>)> = names
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != time_index)
-            .map(|(_, n)| (n.to_string(), Vec::new()))
-            .collect();
-        for (n, l) in lines {
-            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-            if cells.len() != names.len() {
-                return Err(err(
-                    Some(n),
-                    None,
-                    format!("{} cells, the header has {}", cells.len(), names.len()),
-                ));
-            }
-            let mut others = columns.iter_mut();
-            for (i, (cell, name)) in cells.iter().zip(&names).enumerate() {
-                let value = cell
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        err(
-                            Some(n),
-                            Some(name),
-                            format!("{cell:?} is not a finite number"),
-                        )
-                    })?;
-                if i == time_index {
-                    if time.last().is_some_and(|&last| value <= last) {
-                        return Err(err(
-                            Some(n),
-                            Some("time"),
-                            format!("{value} s does not increase"),
-                        ));
-                    }
-                    time.push(value);
-                    sample_lines.push(n);
-                } else {
-                    others
-                        .next()
-                        .expect("one column per non-time cell")
-                        .1
-                        .push(value);
-                }
-            }
-        }
-        if time.len() < MIN_SAMPLES {
-            return Err(err(
-                None,
-                None,
-                format!("{} samples; at least {MIN_SAMPLES} are needed", time.len()),
+    /// A record of checked signals, refused when it is too short.
+    pub fn from_signals(s: Signals) -> Result<Self, DataError> {
+        if s.time.len() < MIN_SAMPLES {
+            return Err(DataError::file(
+                &s.file,
+                format!(
+                    "{} samples; at least {MIN_SAMPLES} are needed",
+                    s.time.len()
+                ),
             ));
         }
         Ok(Self {
-            time,
-            columns,
-            lines: sample_lines,
+            time: s.time,
+            columns: s.columns,
+            lines: s.lines,
+            unit: s.unit,
+            sources: s.sources,
         })
+    }
+
+    /// The record in `source`, laid out as `layout` says; `signals` are the names a signal may
+    /// have (with `time`).
+    pub fn from_source(
+        source: &Source,
+        layout: Layout,
+        signals: &[&str],
+    ) -> Result<Self, DataError> {
+        let by_name;
+        let map = match layout.columns {
+            Some(map) => map,
+            None => {
+                by_name = ColumnMap::by_name(source, signals);
+                if by_name.entries.is_empty() {
+                    return Err(DataError::file(
+                        &source.file,
+                        format!(
+                            "no column is named after a signal ({}); the file has {}: map them with --columns SIGNAL=COLUMN",
+                            signals.join(", "),
+                            source.inventory()
+                        ),
+                    ));
+                }
+                &by_name
+            }
+        };
+        Self::from_signals(map.select(source, layout.sample_time)?)
+    }
+
+    /// Read the record in `path`.
+    pub fn load(
+        path: &std::path::Path,
+        layout: Layout,
+        signals: &[&str],
+    ) -> Result<Self, DataError> {
+        Self::from_source(&Source::read(path)?, layout, signals)
+    }
+
+    /// Parse the text of a CSV file called `file` whose header names every column.
+    pub fn parse(file: &str, text: &str) -> Result<Self, DataError> {
+        let source = Source::parse(file, text.as_bytes())?;
+        let names: Vec<&str> = source.variables.iter().map(|v| v.name.as_str()).collect();
+        if !names.contains(&"time") {
+            return Err(DataError::file(
+                file,
+                format!("no time column (the file has {})", source.inventory()),
+            ));
+        }
+        Self::from_source(&source, Layout::default(), &names)
     }
 
     /// Intervals over [`GAP_FACTOR`] times the median interval.
@@ -145,11 +145,6 @@ impl TimeRecord {
                 to: w[1],
             })
             .collect()
-    }
-
-    /// Read a file.
-    pub fn read(path: &std::path::Path) -> Result<Self, DataError> {
-        Self::parse(&path.display().to_string(), &read_text(path)?)
     }
 
     /// Whether the text of a file looks like a time record (its header names `time`).

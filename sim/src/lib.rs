@@ -9,7 +9,8 @@
 //!   the analysis functions; [`reproduce`]: the thesis's Chapter 3 tables;
 //! - [`effects`]: the effects a diagnosis can name, their causes and plant parameters;
 //!   [`frf_diagnosis`] and [`records`]: the diagnoses of a measured response and of time records;
-//! - [`parameters`] and [`ssp`]: parameter assignments and SSP files.
+//! - [`parameters`] and [`ssp`]: parameter assignments and SSP files; [`output`]: files
+//!   written whole or not at all.
 
 pub mod analysis;
 pub mod cosim;
@@ -19,6 +20,7 @@ pub mod effects;
 pub mod error;
 pub mod frf;
 pub mod frf_diagnosis;
+pub mod output;
 pub mod parameters;
 pub mod records;
 pub mod reproduce;

@@ -90,8 +90,7 @@ pub fn plant_values(assignments: &[(String, f64)]) -> Vec<(String, Value)> {
 
 /// Write a parameter set to `path`.
 pub fn write_ssv(path: &Path, name: &str, parameters: &[(String, Value)]) -> Result<(), String> {
-    std::fs::write(path, parameter_set(name, parameters))
-        .map_err(|e| format!("{}: {e}", path.display()))
+    crate::output::write_file(path, parameter_set(name, parameters))
 }
 
 /// A connector of the system or of a component: name, kind.
@@ -264,8 +263,21 @@ pub fn write_ssp(
     parameters: &[(String, Value)],
     system_inputs: bool,
 ) -> Result<(), String> {
+    crate::output::write_atomically(out, |partial| {
+        write_package(partial, out, fmu_dir, parameters, system_inputs)
+    })
+}
+
+/// [`write_ssp`] into the file `partial`, errors naming `out`.
+fn write_package(
+    partial: &Path,
+    out: &Path,
+    fmu_dir: &Path,
+    parameters: &[(String, Value)],
+    system_inputs: bool,
+) -> Result<(), String> {
     let err = |e: String| format!("{}: {e}", out.display());
-    let file = std::fs::File::create(out).map_err(|e| err(e.to_string()))?;
+    let file = std::fs::File::create(partial).map_err(|e| err(e.to_string()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let prefixed: Vec<(String, Value)> = parameters

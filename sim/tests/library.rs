@@ -151,6 +151,7 @@ fn a_record_of_the_model_replays_exactly_and_a_heavier_coulomb_friction_is_named
         plant: &[],
         controller: &settings,
         fmu_dir: &fmu_dir(),
+        layout: Default::default(),
     })
     .unwrap();
     let named: Vec<(&str, f64)> = outcome

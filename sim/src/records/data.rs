@@ -265,6 +265,8 @@ mod tests {
                 .map(|(n, v)| (n.to_string(), v))
                 .collect(),
             lines: (2..n + 2).collect(),
+            unit: identify::record::RowUnit::Line,
+            sources: Vec::new(),
         }
     }
 

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use identify::diagnose::{central_band, NOISE_RATIO};
-use identify::record::TimeRecord;
+use identify::record::{Layout, TimeRecord};
 
 use super::data::{self, DataFinding};
 use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
@@ -13,6 +13,24 @@ use crate::error::Result;
 
 /// Plant outputs a record may hold.
 pub const PLANT_SIGNALS: &[&str] = &["theta", "theta_meas", "omega", "omega_meas", "current"];
+
+/// The signals a record's columns may be: its time, the plant's and the controller's inputs and
+/// the measured outputs (what `--columns SIGNAL=COLUMN` accepts).
+pub const RECORD_SIGNALS: &[&str] = &[
+    "time",
+    "u_cmd",
+    "rate_cmd",
+    "tau_ext",
+    "omega_base",
+    "theta",
+    "theta_meas",
+    "omega",
+    "omega_meas",
+    "current",
+];
+
+/// Inputs a record may carry that a replay does not drive yet.
+const UNREPLAYED_INPUTS: &[&str] = &["tau_ext", "omega_base"];
 
 /// How a record was taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -79,10 +97,26 @@ const SENSORS: &[&str] = PLANT_SIGNALS;
 const ANGLES: &[&str] = &["theta", "theta_meas"];
 
 impl Experiment {
-    /// Read `path` and work out what it is: a `rate_cmd` column makes it closed loop (its
-    /// `u_cmd`, if any, is then a measured signal), else it needs `u_cmd`.
+    /// Read `path`, its columns named after the signals, and work out what it is.
     pub fn read(path: &Path) -> Result<Self> {
-        let mut record = TimeRecord::read(path).map_err(|e| e.to_string())?;
+        Self::load(path, Layout::default())
+    }
+
+    /// Read `path` laid out as `layout` says and work out what it is: a `rate_cmd` column makes
+    /// it closed loop (its `u_cmd`, if any, is then a measured signal), else it needs `u_cmd`.
+    pub fn load(path: &Path, layout: Layout) -> Result<Self> {
+        let mut record =
+            TimeRecord::load(path, layout, RECORD_SIGNALS).map_err(|e| e.to_string())?;
+        if let Some(input) = UNREPLAYED_INPUTS
+            .iter()
+            .find(|s| record.column(s).is_some())
+        {
+            return Err(format!(
+                "{}: {input} is a disturbance input that the replay does not drive yet: leave it out of the record (frf-estimate takes it)",
+                path.display()
+            )
+            .into());
+        }
         let mut data_findings = align(&mut record);
         data_findings.extend(record.gaps().iter().map(|g| DataFinding::Gap {
             signal: "time",

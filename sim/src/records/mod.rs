@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use gimbal_physics::DriveParams;
 use identify::record::{breakaway, nrmse, Breakaway};
+pub use identify::record::{ColumnMap, Layout};
 use identify::timefit::{self, Settings};
 use serde::Serialize;
 
@@ -21,6 +22,7 @@ use crate::effects::TwoMass;
 use crate::error::Result;
 use crate::parameters::{last_wins, plant_params, Assignments};
 use data::DataFinding;
+pub use experiment::RECORD_SIGNALS;
 use experiment::{where_in_time, Experiment, Loop, Unexplained};
 use vocabulary::{vocabulary, Meaning, BIAS_CAUSE};
 
@@ -41,6 +43,8 @@ pub struct RecordJob<'a> {
     pub controller: &'a [(String, f64)],
     /// Folder with the FMUs.
     pub fmu_dir: &'a Path,
+    /// Where the signals are in the files (the same for every record).
+    pub layout: Layout<'a>,
 }
 
 /// How well a replay fits one measured signal.
@@ -415,14 +419,18 @@ fn gain(records: &[&RecordReport]) -> Gain {
 }
 
 /// Read the records; gaps are reported on stderr as they are found.
-fn read_all(paths: impl Iterator<Item = impl AsRef<Path>>) -> Result<Vec<Experiment>> {
+fn read_all(
+    paths: impl Iterator<Item = impl AsRef<Path>>,
+    layout: Layout,
+) -> Result<Vec<Experiment>> {
     paths
         .map(|p| {
-            let e = Experiment::read(p.as_ref())?;
+            let e = Experiment::load(p.as_ref(), layout)?;
             for g in e.record.gaps() {
                 eprintln!(
-                    "{}: line {}: no samples from {} s to {} s; the replay takes the command on a straight line across the gap",
+                    "{}: {} {}: no samples from {} s to {} s; the replay takes the command on a straight line across the gap",
                     e.path.display(),
+                    e.record.unit.word(),
                     g.line,
                     g.from,
                     g.to
@@ -488,8 +496,8 @@ fn finding(
 
 /// Diagnose time records.
 pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
-    let mut experiments = read_all(job.records.iter())?;
-    let held_out = read_all(job.validate.into_iter())?.pop();
+    let mut experiments = read_all(job.records.iter(), job.layout)?;
+    let held_out = read_all(job.validate.into_iter(), job.layout)?.pop();
     let plant = with_the_records_encoder(job.plant, experiments.iter().chain(held_out.iter()))?;
     let params = plant_params(&plant)?;
     let closed = experiments
