@@ -135,17 +135,14 @@ pub fn run(args: &FrfEstimateArgs) -> Result<String, String> {
                 .ok_or_else(|| format!("--points {p:?}: a number of points, or all"))?,
         ),
     };
-    let band_hz = match (args.from_hz, args.to_hz) {
-        (None, None) => None,
-        (from, to) => Some((from.unwrap_or(0.0), to.unwrap_or(f64::INFINITY))),
-    };
     let request = Request {
         input: args.input.clone(),
         output: args.output.clone(),
         averaging,
         differentiate: args.differentiate,
         points,
-        band_hz,
+        from_hz: args.from_hz,
+        to_hz: args.to_hz,
     };
     let source = args.record.display().to_string();
     let estimate = estimate(&record, &request).map_err(|e| format!("{source}: {e}"))?;

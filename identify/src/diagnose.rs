@@ -30,7 +30,14 @@ pub struct Residual {
     /// The model's mechanical pole (Hz), when it has a single real one the data can move:
     /// then [`Kind::MechanicalPole`] is searched too.
     pub model_pole_hz: Option<f64>,
+    /// The gain the search's gain ranges are centred on: 1, or for a drive far from the model
+    /// the rigid body's gain ratio read off the data first ([`Residual::rigid_body_gain`]).
+    pub gain_centre: f64,
 }
+
+/// A model within this factor of the data's gain is searched around itself; beyond it the
+/// gain ranges are centred on the data's ([`Residual::rigid_body_gain`]).
+pub const GAIN_RANGE: f64 = 10.0;
 
 /// RMS errors of a residual.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,7 +147,40 @@ impl Residual {
             log,
             weight,
             model_pole_hz: None,
+            gain_centre: 1.0,
         }
+    }
+
+    /// The data's gain over the model's, as a robust linear estimate: the weighted median of
+    /// the log gain ratio over the band. The rigid body dominates most of a drive's band, and a
+    /// median is not moved by the resonances on either side.
+    pub fn rigid_body_gain(&self) -> f64 {
+        let mut points: Vec<(f64, f64)> = self
+            .log
+            .iter()
+            .zip(&self.weight)
+            .map(|(z, w)| (z.re, *w))
+            .collect();
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let total: f64 = points.iter().map(|p| p.1).sum();
+        let mut acc = 0.0;
+        for (value, w) in &points {
+            acc += w;
+            if acc >= total / 2.0 {
+                return value.exp();
+            }
+        }
+        1.0
+    }
+
+    /// The same residual with its gain ranges centred on the data's rigid-body gain when the
+    /// model is more than [`GAIN_RANGE`] away from it (a drive nowhere near the model's).
+    pub fn centred_on_the_data(mut self) -> Self {
+        let g = self.rigid_body_gain();
+        if !(1.0 / GAIN_RANGE..=GAIN_RANGE).contains(&g) {
+            self.gain_centre = g;
+        }
+        self
     }
 
     /// The same residual, with the model's mechanical pole (Hz) known to the search.
@@ -252,8 +292,9 @@ impl Residual {
 
 /// Physical range of each parameter of `kind` for a band `[f0, f1]` Hz: frequencies within a
 /// factor 5 of the band, dampings in [0.005, 1] (above 1 a "complex" pole is two real ones), delays
-/// up to 5 periods of the top frequency, gains within a factor 20.
-fn bounds(kind: Kind, f0: f64, f1: f64) -> Vec<(f64, f64)> {
+/// up to 5 periods of the top frequency, gains within a factor 20 of `g` (1, or the data's
+/// rigid-body gain for a drive far from the model).
+fn bounds(kind: Kind, f0: f64, f1: f64, g: f64) -> Vec<(f64, f64)> {
     let freq = (f0 / 5.0, f1 * 5.0);
     let zeta = (0.005, 1.0);
     match kind {
@@ -261,8 +302,8 @@ fn bounds(kind: Kind, f0: f64, f1: f64) -> Vec<(f64, f64)> {
         Kind::ComplexPole => vec![freq, zeta],
         Kind::RealPole | Kind::RealZero | Kind::RhpZero | Kind::HighPass => vec![freq],
         Kind::TimeDelay => vec![(1e-7, 5.0 / f1)],
-        Kind::Gain => vec![(0.05, 20.0)],
-        Kind::MechanicalPole => vec![(0.05, 20.0), (f0 / 50.0, f1 * 5.0)],
+        Kind::Gain => vec![(g / 20.0, g * 20.0)],
+        Kind::MechanicalPole => vec![(g / 20.0, g * 20.0), (f0 / 50.0, f1 * 5.0)],
     }
 }
 
@@ -382,12 +423,16 @@ fn candidates(kind: Kind, residual: &Residual) -> Vec<Vec<f64>> {
             out.extend(grid(40, f0 * 0.3, f1 * 3.0).into_iter().map(|f| vec![f]))
         }
         Kind::TimeDelay => out.extend(grid(30, 0.005 / f1, 0.5 / f1).into_iter().map(|d| vec![d])),
-        Kind::Gain => out.extend([0.5, 0.8, 1.25, 2.0].into_iter().map(|g| vec![g])),
+        Kind::Gain => out.extend(
+            [0.5, 0.8, 1.25, 2.0]
+                .into_iter()
+                .map(|g| vec![g * residual.gain_centre]),
+        ),
         Kind::MechanicalPole => {
             let model = residual.model_pole_hz.expect("searched only with it");
             for f in grid(20, f0 / 20.0, f1) {
                 for g in [0.5, 0.8, 1.25, 2.0] {
-                    out.push(vec![g, f, model]);
+                    out.push(vec![g * residual.gain_centre, f, model]);
                 }
             }
         }
@@ -418,7 +463,7 @@ pub fn refine(residual: &Residual, effects: &[Effect]) -> (Vec<Effect>, f64) {
     );
     let ranges: Vec<(f64, f64)> = effects
         .iter()
-        .flat_map(|e| bounds(e.kind, f0, f1))
+        .flat_map(|e| bounds(e.kind, f0, f1, residual.gain_centre))
         .collect();
     let values: Vec<f64> = effects
         .iter()
@@ -474,11 +519,11 @@ struct Candidate {
 
 /// Whether a fitted parameter sits on the edge of its range: the class is then likely wrong
 /// (a "complex" pole pinned at ζ = 1 is two real poles), so the candidate is not used.
-fn at_bound(effects: &[Effect], f0: f64, f1: f64) -> bool {
+fn at_bound(effects: &[Effect], f0: f64, f1: f64, g: f64) -> bool {
     effects.iter().any(|e| {
         e.params
             .iter()
-            .zip(bounds(e.kind, f0, f1))
+            .zip(bounds(e.kind, f0, f1, g))
             .any(|(p, (lo, hi))| (p / lo).ln().abs() < 1e-3 || (p / hi).ln().abs() < 1e-3)
     })
 }
@@ -496,7 +541,7 @@ fn fit_set(residual: &Residual, base: &[Effect], kinds: &[Kind]) -> Option<Candi
         start.push(best_start(kind, &left));
     }
     let (effects, sse) = refine(residual, &start);
-    if !sse.is_finite() || at_bound(&effects, f0, f1) {
+    if !sse.is_finite() || at_bound(&effects, f0, f1, residual.gain_centre) {
         return None;
     }
     let k = effects.iter().map(|e| e.kind.n_params()).sum();

@@ -33,8 +33,10 @@ pub struct Request {
     pub differentiate: bool,
     /// Log-spaced points to reduce the bins to; `None` keeps every bin.
     pub points: Option<usize>,
-    /// The band kept (Hz); `None` from the first bin above 0 to the Nyquist frequency.
-    pub band_hz: Option<(f64, f64)>,
+    /// The lowest frequency kept (Hz); `None` for the first bin above 0.
+    pub from_hz: Option<f64>,
+    /// The highest frequency kept (Hz); `None` for the Nyquist frequency.
+    pub to_hz: Option<f64>,
 }
 
 /// How the estimate was made, for the file's comments and the report.
@@ -192,9 +194,10 @@ pub fn estimate(record: &TimeRecord, request: &Request) -> Result<Estimate, Stri
         })
         .collect();
     let nyquist = fs / 2.0;
-    let (from, to) = request
-        .band_hz
-        .unwrap_or((spectra.freq_hz.get(1).copied().unwrap_or(nyquist), nyquist));
+    let from = request
+        .from_hz
+        .unwrap_or_else(|| spectra.freq_hz.get(1).copied().unwrap_or(nyquist));
+    let to = request.to_hz.unwrap_or(nyquist);
     if !(from > 0.0 && to > from) {
         return Err(format!("the band {from} to {to} Hz is empty"));
     }

@@ -179,6 +179,13 @@ pub struct FrfOutcome {
     pub calibrated: Assignments,
 }
 
+/// Whether plant `parameters` act on `output`: the `extension.*` parameters shape the measured
+/// rate `omega_meas` alone, so a response of `omega` or `current` keeps such an effect as an
+/// extension of the response instead (the extended model then still explains what it found).
+fn carried_by(parameters: &[(&str, f64)], output: &str) -> bool {
+    output == "omega_meas" || !parameters.iter().any(|(n, _)| n.starts_with("extension."))
+}
+
 /// Diagnose the response in `path` against the plant with parameters `plant`; with `rerun`,
 /// also measure the calibrated plant FMU in that folder by stepped sines (`progress` hears of
 /// each point).
@@ -204,7 +211,9 @@ pub fn diagnose_frf(
     // move (a drive heavier, more damped or with other motor constants than modelled).
     let rate = measured.output != "current";
     let model_pole = (rate && base.inductance == 0.0).then(|| base.mechanical_pole_hz());
-    let residual = Residual::new(&measured, &model).with_model_pole(model_pole);
+    let residual = Residual::new(&measured, &model)
+        .with_model_pole(model_pole)
+        .centred_on_the_data();
     let baseline = residual.errors();
     let band = (
         measured.freq_hz[0],
@@ -222,7 +231,10 @@ pub fn diagnose_frf(
         let cause = effect.cause_within(&extended, band);
         let physical = effect.two_mass(&extended);
         let reading = effect.reading(&extended, band);
-        let parameters = effect.plant_parameters(&extended).unwrap_or_default();
+        let parameters = effect
+            .plant_parameters(&extended)
+            .filter(|p| carried_by(p, &measured.output))
+            .unwrap_or_default();
         if parameters.is_empty() {
             unmapped.push(f.effect.clone());
         }
