@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{fc204c60-7618-5592-8015-d406f1ea25e3}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{2418b511-a55d-5528-bb7e-3fe90793d7e7}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="V">
@@ -102,7 +102,7 @@
     <ScalarVariable name="current" valueReference="11" description="Winding current (A)" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="v_motor" valueReference="12" description="Voltage across the winding after bus saturation (V)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="v_motor" valueReference="12" description="Voltage across the winding: after bus saturation, or what a current amplifier applies, R*i + Kb*N*omega (V)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
     <ScalarVariable name="motor_torque" valueReference="13" description="Motor shaft torque Kt*i before the drive (N.m)" causality="output" variability="continuous" initial="calculated">
@@ -111,16 +111,16 @@
     <ScalarVariable name="friction_torque" valueReference="14" description="Friction torque opposing the load; while stuck, the torque holding it (N.m)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m" displayUnit="oz.in"/>
     </ScalarVariable>
-    <ScalarVariable name="saturated" valueReference="15" description="True while the amplifier output is at the bus voltage" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="saturated" valueReference="15" description="True while the amplifier output is at its limit: the bus voltage, or a current amplifier&apos;s current limit" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
     <ScalarVariable name="stuck" valueReference="16" description="True while static friction holds the load at rest" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="amp.gain" valueReference="17" description="Servo amplifier voltage gain, 28 V / 1.5 V (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="amp.gain" valueReference="17" description="Servo amplifier gain: V/V for a voltage amplifier (28 V / 1.5 V), A/V for a current amplifier (amp.mode = 2) (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="18.666666666666668"/>
     </ScalarVariable>
-    <ScalarVariable name="amp.bus_voltage" valueReference="18" description="Bus voltage: the amplifier output saturates at plus or minus this (V)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="amp.bus_voltage" valueReference="18" description="Bus voltage: a voltage amplifier&apos;s output saturates at plus or minus this (V)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" min="0.0" start="28.0"/>
     </ScalarVariable>
     <ScalarVariable name="motor.kt" valueReference="19" description="Motor torque constant, 44.5 oz.in/A (N.m/A)" causality="parameter" variability="fixed" initial="exact">
@@ -150,7 +150,7 @@
     <ScalarVariable name="friction.viscous" valueReference="27" description="Viscous friction coefficient, numerically equal to static friction (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
-    <ScalarVariable name="current.bias" valueReference="28" description="Current-loop bias: offset current at standstill, entered as R*bias at the amplifier output (A)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="current.bias" valueReference="28" description="Current-loop bias: offset current at standstill, entered as R*bias at a voltage amplifier&apos;s output, added to a current amplifier&apos;s (A)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" displayUnit="mA" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="compliance.enabled" valueReference="29" description="Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path" causality="parameter" variability="fixed" initial="exact">
@@ -219,10 +219,10 @@
     <ScalarVariable name="extension.backlash" valueReference="50" description="Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" min="0.0" max="0.1" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="motor.max_current" valueReference="51" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="motor.max_current" valueReference="51" description="Maximum current at full bus voltage and standstill, thesis eq. 2.4; a current amplifier&apos;s limit (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.breakaway_torque" valueReference="52" description="Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="friction.breakaway_torque" valueReference="52" description="Torque that must be exceeded to leave standstill: max(static, Coulomb), the larger direction&apos;s with asymmetric friction (N.m)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N.m" displayUnit="oz.in"/>
     </ScalarVariable>
     <ScalarVariable name="friction.breakaway_current" valueReference="53" description="Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)" causality="calculatedParameter" variability="fixed" initial="calculated">
@@ -242,6 +242,21 @@
     </ScalarVariable>
     <ScalarVariable name="solver.max_substep" valueReference="58" description="Longest internal sub-step of the exact-discretisation solver (s)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="s"/>
+    </ScalarVariable>
+    <ScalarVariable name="amp.mode" valueReference="59" description="What the amplifier controls: 1 = voltage, 2 = current" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="amp.current_limit" valueReference="60" description="Current amplifier (amp.mode = 2): the winding current saturates at plus or minus this (A)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A" min="0.0" start="5.490196078431373"/>
+    </ScalarVariable>
+    <ScalarVariable name="friction.asymmetric" valueReference="61" description="Friction that differs with the direction of motion: 0 = the same both ways, 1 = friction.coulomb_neg and friction.viscous_neg act in the negative direction (static friction stays one value)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="friction.coulomb_neg" valueReference="62" description="Coulomb friction in the negative direction, with friction.asymmetric = 1 (N.m)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" displayUnit="oz.in" min="0.0" start="0.2875398692810458"/>
+    </ScalarVariable>
+    <ScalarVariable name="friction.viscous_neg" valueReference="63" description="Viscous friction in the negative direction, with friction.asymmetric = 1 (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

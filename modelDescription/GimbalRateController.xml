@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{ae702c5a-5da8-5bfa-bb72-0af43ad40c6a}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{c46f0ef8-3d43-5724-b830-5b03b38d8ae1}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -278,6 +278,15 @@
     </ScalarVariable>
     <ScalarVariable name="gain.n" valueReference="74" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.amp.mode" valueReference="75" description="What the amplifier of the plant design model controls: 1 = voltage (V/V gain, back-EMF through the winding), 2 = current (A/V gain, no back-EMF): 1 = voltage, 2 = current" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.friction.asymmetric" valueReference="76" description="Friction of the plant design model differs with direction: 0 = no, 1 = the design linearises on the mean of friction.viscous and friction.viscous_neg" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.friction.viscous_neg" valueReference="77" description="Viscous friction in the negative direction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -270,3 +270,44 @@ def test_diagnose_reads_a_daq_record_through_columns(plant_fmu, tmp_path):
     assert a["findings"] and a["findings"][0]["name"] == "friction.coulomb", a["findings"]
     assert a["findings"] == b["findings"]
     assert a["records"][0]["signals"] == b["records"][0]["signals"]
+
+
+def test_the_python_package_reads_the_same_files(tmp_path):
+    """gimbal_fmi.frf_estimate and diagnose(columns=...) run the command line's code: the same
+    numbers as the CSV it writes."""
+    import gimbal_fmi
+    record = TUE / "setup18_motor_side_v0.3.mat"
+    est = gimbal_fmi.frf_estimate(record, "u_cmd", "theta", columns={"u_cmd": "result[:,1]", "theta": "result[:,2]"},
+                                  sample_time=1 / FS_TUE, differentiate=True, to_hz=300)
+    out = tmp_path / "frf.csv"
+    run("frf-estimate", record, "--columns", "u_cmd=result[:,1],theta=result[:,2]", "--sample-time",
+        1 / FS_TUE, "--input", "u_cmd", "--output", "theta", "--differentiate", "--to-hz", 300, "--spectra",
+        "-o", out)
+    cli = read_estimate(out)
+    for name in ("freq_hz", "mag_db", "phase_deg", "coherence", "pxx"):
+        assert np.array_equal(est[name], cli[name]), name
+    assert est["output"] == "omega"
+    with pytest.raises(gimbal_fmi.GimbalError, match="out of range"):
+        gimbal_fmi.frf_estimate(record, "u_cmd", "theta", columns="u_cmd=result[:,3],theta=result[:,2]",
+                                sample_time=1 / FS_TUE)
+
+
+@pytest.mark.parametrize("stem, u, z", [("DATAUNIF", "u11", "z11"), ("DATAPRBS", "u1", "z1")])
+def test_a_matlab_file_and_its_csv_as_the_ced_report_ships_them(tmp_path, stem, u, z):
+    """The CE8 coupled electric drives (Wigren and Schoukens, Uppsala 2017): DATAUNIF.MAT is a
+    MATLAB v4 file, DATAPRBS.MAT a v5 one, each beside a CSV with quoted names and a trailing
+    comma that holds the same samples to five significant digits; 500 samples at 50 Hz (20 ms,
+    stated). Read through --columns, each pair gives the same estimate to that precision."""
+    ced = REALDATA / "ced_coupled_electric_drives"
+    estimates = []
+    for suffix in (".MAT", ".csv"):
+        out = tmp_path / f"{stem}{suffix}.frf"
+        run("frf-estimate", ced / f"{stem}{suffix}", "--columns", f"u_cmd={u},omega={z}",
+            "--sample-time", 0.02, "--input", "u_cmd", "--output", "omega", "--segment", 128,
+            "--points", "all", "-o", out)
+        estimates.append(read_estimate(out))
+    mat, csv = estimates
+    assert len(mat["freq_hz"]) == 64 and np.array_equal(mat["freq_hz"], csv["freq_hz"])
+    h_mat, h_csv = complex_response(mat), complex_response(csv)
+    assert np.max(np.abs(h_mat - h_csv)) < 1e-3 * np.max(np.abs(h_mat))
+    assert np.max(np.abs(mat["coherence"] - csv["coherence"])) < 1e-3

@@ -99,3 +99,74 @@ def test_a_drive_1000x_the_thesis_s_is_diagnosed_blind(tmp_path):
     scale = found.get("gain", found.get("mechanical_pole"))["params"]
     factor = scale.get("factor", scale.get("dc_gain_ratio"))
     assert abs(factor / 1000 - 1) < 0.03, scale
+
+
+HSM = REALDATA / "hsm150_torque_steps"
+HSM_COLUMNS = "time=data[:,1],u_cmd=data[:,5],omega=data[:,4]"
+# The drive's stated catalog values (stored in each file: J, B) behind a current amplifier whose
+# command is the torque (1 A/V on a 1 N.m/A motor): the user's own baseline.
+HSM_BASE = ["--set", "amp.mode=current", "--set", "amp.gain=1", "--set", "motor.kt=1",
+            "--set", "load.inertia=1.2e-4", "--set", "friction.viscous=7.03e-5"]
+
+
+def steady_speeds(name):
+    """Mean measured speed over the last 3 s before the torque step (t = 10 s) and after it."""
+    d = scipy.io.loadmat(HSM / f"{name}.mat")["data"]
+    t, torque, w = d[:, 0], d[:, 4], d[:, 3]
+    before, after = (t > 7) & (t < 10), t > 17
+    return (torque[before].mean(), w[before].mean()), (torque[after].mean(), w[after].mean())
+
+
+def friction_by_hand(name):
+    """tau = c + b w at both steady speeds, solved for c and b."""
+    (t1, w1), (t2, w2) = steady_speeds(name)
+    b = (t2 - t1) / (w2 - w1)
+    return t1 - b * w1, b
+
+
+def calibrated(result):
+    return {p["name"]: p for p in result["uncertainty"]["parameters"]}
+
+
+@pytest.mark.parametrize("name", ["idf_pos_0.06_1", "idf_pos_0.06_2"])
+def test_torque_steps_give_the_friction_solved_by_hand(name):
+    """HSM150 (malik-robert/HSM150-data): commanded torque steps from an operating point. The
+    catalog viscous friction alone would run the drive 4-5x faster than measured; the diagnosis
+    names Coulomb friction, and its Coulomb and viscous friction are the steady speeds' by hand,
+    inside the reported 95 % intervals and within 3 %; the inertia within 25 % of the catalog's."""
+    (t1, w1), _ = steady_speeds(name)
+    assert 4 < t1 / 7.03e-5 / w1 < 6
+    c, b = friction_by_hand(name)
+    result = json.loads(run("diagnose", HSM / f"{name}.mat", "--columns", HSM_COLUMNS, *HSM_BASE,
+                            "--json").stdout)
+    assert result["rigid_body"]["fit_starts_here"] is True
+    found = calibrated(result)
+    for pname, truth in [("friction.coulomb", c), ("friction.viscous", b)]:
+        p = found[pname]
+        assert p["ci95"][0] <= truth <= p["ci95"][1], (pname, p, truth)
+        assert abs(p["value"] / truth - 1) < 0.03, (pname, p, truth)
+        assert set(p) >= {"name", "value", "std", "ci95"} and p["identifiable"]
+    assert abs(found["load.inertia"]["value"] / 1.2e-4 - 1) < 0.25, found["load.inertia"]
+    assert result["gain"]["in_sample"]["extended_fit_percent"] > 95
+    assert result["records"][0]["extended"]["omega"]["fit_percent"] > 95
+
+
+def test_both_directions_give_asymmetric_friction_and_say_what_they_cannot_explain():
+    """A positive and a negative record together on an asymmetric baseline: Coulomb friction
+    differs by direction beyond both intervals; the positive direction's values cover the ones
+    solved by hand. The negative run's two steady speeds, solved by hand for tau = c + b w, ask
+    for a negative Coulomb friction, which no physical drive has: friction there is not linear
+    in speed, and the diagnosis reports that record as not explained instead of claiming a fit."""
+    pos, neg = "idf_pos_0.06_1", "idf_neg_0.04_1"
+    result = json.loads(run("diagnose", HSM / f"{pos}.mat", HSM / f"{neg}.mat", "--columns",
+                            HSM_COLUMNS, *HSM_BASE, "--set", "friction.asymmetric=1", "--json").stdout)
+    found = calibrated(result)
+    forward, backward = found["friction.coulomb"], found["friction.coulomb_neg"]
+    assert forward["ci95"][0] > backward["ci95"][1] or backward["ci95"][0] > forward["ci95"][1], (forward, backward)
+    c, b = friction_by_hand(pos)
+    assert forward["ci95"][0] <= c <= forward["ci95"][1], (forward, c)
+    assert found["friction.viscous"]["ci95"][0] <= b <= found["friction.viscous"]["ci95"][1]
+    c_neg, _ = friction_by_hand(neg)
+    assert c_neg > 0, "tau = c + b w with tau and w negative: Coulomb friction -c_neg < 0"
+    negative = next(r for r in result["records"] if neg in r["file"])
+    assert negative["unexplained"] is not None

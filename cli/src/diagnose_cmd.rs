@@ -116,7 +116,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
                 &outcome.extended_model,
             )?;
         }
-        return Ok(Diagnosis::Frf(outcome.diagnosis));
+        return Ok(Diagnosis::Frf(Box::new(outcome.diagnosis)));
     }
     if args.rerun_fmu {
         return Err(format!(
@@ -144,7 +144,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
     if let Some(path) = &args.plot {
         records_report::draw(path, &outcome.replayed)?;
     }
-    Ok(Diagnosis::Time(outcome.diagnosis))
+    Ok(Diagnosis::Time(Box::new(outcome.diagnosis)))
 }
 
 fn draw(

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use gimbal_sim::records::data::DataFinding;
+use gimbal_sim::records::uncertainty::Uncertainty;
 use gimbal_sim::records::{Gain, RecordDiagnosis, RecordFinding, RecordReport, Replayed};
 
 use crate::plot::{self, Panel, Series};
@@ -31,8 +32,12 @@ pub fn report(d: &RecordDiagnosis) -> String {
     for f in &d.findings {
         out += &match f {
             RecordFinding::Parameter(p) => format!(
-                "  finding: {} = {:.5} (baseline {:.5}): {}\n",
-                p.name, p.value, p.baseline, p.cause
+                "  finding: {} = {} (baseline {}) from the {}: {}\n",
+                p.name,
+                number(p.value),
+                number(p.baseline),
+                p.source,
+                p.cause
             ),
             RecordFinding::Structural(s) => format!(
                 "  finding: {} {}: {}\n",
@@ -45,6 +50,23 @@ pub fn report(d: &RecordDiagnosis) -> String {
     if !all_explained && !d.findings.is_empty() {
         out += "  with errors left above the noise, the findings are the vocabulary's closest approximation, not identified causes\n";
     }
+    if let Some(r) = &d.rigid_body {
+        out += &format!(
+            "  rigid body by inverse dynamics ({} sliding samples; the equation explains {:.1} % of the commanded torque{}):\n",
+            r.samples,
+            r.equation_fit_percent,
+            if r.fit_starts_here {
+                "; the baseline was beyond the fit's reach, so the fit started here"
+            } else {
+                ""
+            }
+        );
+        out += &intervals(&r.estimate);
+    }
+    if let Some(u) = &d.uncertainty {
+        out += "  calibrated parameters with 95 % intervals (the fit's Jacobian; the residual's colour counted):\n";
+        out += &intervals(u);
+    }
     let gain = |g: &Gain, what: &str| {
         format!(
             "  gain {what}: mean fit {:.1} % -> {:.1} % ({:+.1} points)\n",
@@ -55,6 +77,41 @@ pub fn report(d: &RecordDiagnosis) -> String {
     if let Some(held_out) = &d.gain.held_out {
         out += &gain(held_out, "held-out  ");
     }
+    out
+}
+
+/// A value to four significant figures, in the notation that reads best at its size.
+fn number(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e4).contains(&v.abs()) {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.5}")
+    }
+}
+
+/// Each value ± its 95 % half-width, and what the data cannot separate.
+fn intervals(u: &Uncertainty) -> String {
+    let mut out = String::new();
+    for q in &u.parameters {
+        out += &format!(
+            "    {:24} {} +/- {}{}\n",
+            q.name,
+            number(q.value),
+            number(1.96 * q.std),
+            if q.identifiable {
+                ""
+            } else {
+                "   (not identifiable from these records)"
+            }
+        );
+    }
+    for n in &u.not_identifiable {
+        out += &format!("    {n}\n");
+    }
+    out += &format!(
+        "    condition number {:.1}; the residual carries one independent sample in {:.0}\n",
+        u.condition_number, u.residual_correlation_samples
+    );
     out
 }
 

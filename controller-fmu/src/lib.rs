@@ -92,7 +92,7 @@ macro_rules! gain {
     };
 }
 
-static VARIABLES: [V; 75] = [
+static VARIABLES: [V; 78] = [
     V::real("rate_cmd", Input, "Commanded azimuth rate (rad/s)", |m| {
         m.rate_cmd
     })
@@ -321,6 +321,19 @@ static VARIABLES: [V; 75] = [
     gain!("gain.l6", "Discrete observer gain entry 6: the design states, then the disturbance estimate (1)", l, 5),
     gain!("gain.l7", "Discrete observer gain entry 7: the design states, then the disturbance estimate (1)", l, 6),
     V::real("gain.n", Calculated, "Reference scaling H_k(0)^-1 of the state-feedback laws (1)", |m| m.ctl.gains().n_ref),
+    // Mirrors added since: at the end, so that every earlier value reference stays what it was
+    V::choice("design.plant.amp.mode", Parameter, "What the amplifier of the plant design model controls: 1 = voltage (V/V gain, back-EMF through the winding), 2 = current (A/V gain, no back-EMF)", PLANT_AMP_MODES, |m| m.ctl.params().design_plant.amp_mode)
+        .set_integer(|m, v| m.ctl.params_mut().design_plant.amp_mode = v),
+    V::integer("design.plant.friction.asymmetric", Parameter, "Friction of the plant design model differs with direction: 0 = no, 1 = the design linearises on the mean of friction.viscous and friction.viscous_neg", |m| m.ctl.params().design_plant.friction_asymmetric as i32)
+        .int_range(0, 1)
+        .set_integer(|m, v| m.ctl.params_mut().design_plant.friction_asymmetric = v != 0),
+    plant_param!("design.plant.friction.viscous_neg", "Viscous friction in the negative direction of the plant design model (N.m.s/rad)", Some("N.m.s/rad"), viscous_friction_neg),
+];
+
+/// The values of `design.plant.amp.mode`, as the plant names them.
+const PLANT_AMP_MODES: &[(&str, &str)] = &[
+    ("voltage", "a voltage amplifier"),
+    ("current", "a current (torque) amplifier"),
 ];
 
 impl FmuModel for ControllerFmu {

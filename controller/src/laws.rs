@@ -186,6 +186,13 @@ pub fn choice_value(name: &str, text: &str) -> Option<Result<i32, String>> {
             DesignModel::spellings(),
             name,
         ),
+        "amp.mode" | "design.plant.amp.mode" => read(
+            gimbal_physics::params::amp_mode_named,
+            |x| x,
+            text,
+            "voltage (1), current (2)".into(),
+            name,
+        ),
         _ => return None,
     })
 }

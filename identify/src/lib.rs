@@ -10,5 +10,6 @@ pub mod diagnose;
 pub mod effects;
 pub mod estimate;
 pub mod frf;
+pub mod inverse_dynamics;
 pub mod record;
 pub mod timefit;

@@ -243,25 +243,14 @@ pub fn period(x: &[f64]) -> Option<usize> {
     if energy == 0.0 {
         return None;
     }
-    let m = (2 * n).next_power_of_two();
-    let mut planner = FftPlanner::new();
-    let mut buf: Vec<Complex<f64>> = centred
-        .iter()
-        .map(|v| Complex::new(*v, 0.0))
-        .chain(std::iter::repeat(Complex::new(0.0, 0.0)))
-        .take(m)
-        .collect();
-    planner.plan_fft_forward(m).process(&mut buf);
-    buf.iter_mut()
-        .for_each(|z| *z = Complex::new(z.norm_sqr(), 0.0));
-    planner.plan_fft_inverse(m).process(&mut buf);
+    let lagged = autocorrelation(&centred);
     // Σ_{k<n−P} x[k]² and Σ_{k≥P} x[k]² from running sums.
     let mut head = vec![0.0; n + 1];
     for k in 0..n {
         head[k + 1] = head[k] + centred[k] * centred[k];
     }
     let mismatch = |p: usize| {
-        let r = buf[p].re / m as f64;
+        let r = lagged[p];
         let (early, late) = (head[n - p], head[n] - head[p]);
         (early + late - 2.0 * r) / (early + late).max(f64::MIN_POSITIVE)
     };
@@ -377,6 +366,49 @@ pub fn bins(s: &CrossSpectra, from_hz: f64, to_hz: f64, keep: &[bool]) -> CrossS
     }
 }
 
+/// Σ_k x[k]·x[k+p] for every lag p of `x` (zero-padded, so not circular), from one FFT.
+fn autocorrelation(x: &[f64]) -> Vec<f64> {
+    let m = (2 * x.len()).next_power_of_two();
+    let mut planner = FftPlanner::new();
+    let mut buf: Vec<Complex<f64>> = x
+        .iter()
+        .map(|v| Complex::new(*v, 0.0))
+        .chain(std::iter::repeat(Complex::new(0.0, 0.0)))
+        .take(m)
+        .collect();
+    planner.plan_fft_forward(m).process(&mut buf);
+    buf.iter_mut()
+        .for_each(|z| *z = Complex::new(z.norm_sqr(), 0.0));
+    planner.plan_fft_inverse(m).process(&mut buf);
+    buf.iter().take(x.len()).map(|z| z.re / m as f64).collect()
+}
+
+/// The integrated autocorrelation time of `x` in samples, 1 + 2 Σ ρ_k, summed over the lags
+/// while the autocorrelation stays positive (the initial positive sequence): how many samples
+/// of a coloured series carry one sample's worth of information. A least-squares variance
+/// from such residuals is this many times what independent residuals would give. The
+/// autocorrelation comes from one FFT.
+pub fn integrated_autocorrelation(x: &[f64]) -> f64 {
+    let n = x.len();
+    if n < 3 {
+        return 1.0;
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let centred: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let lagged = autocorrelation(&centred);
+    let zero = lagged[0];
+    if zero <= 0.0 {
+        return 1.0;
+    }
+    let tau = 1.0
+        + 2.0
+            * (1..n / 2)
+                .map(|k| lagged[k] / zero)
+                .take_while(|rho| *rho > 0.0)
+                .sum::<f64>();
+    tau.max(1.0)
+}
+
 /// The factor that turns a response to the first difference (y[k+1] − y[k]) / T of an output
 /// into the response to its derivative: jωT / (e^{jωT} − 1), exactly, at `freq_hz`.
 pub fn difference_to_derivative(freq_hz: f64, dt: f64) -> Complex<f64> {
@@ -456,6 +488,29 @@ mod tests {
         let total: f64 = b.pxx.iter().sum();
         assert_eq!(total, 100.0);
         assert_eq!(b.h1()[3], Complex::new(1.0, 1.0));
+    }
+
+    #[test]
+    fn integrated_autocorrelation_of_white_and_ar1_noise() {
+        let mut seed = 3u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let white: Vec<f64> = (0..100_000).map(|_| next()).collect();
+        assert!(integrated_autocorrelation(&white) < 1.1);
+        // AR(1) with a = 0.9: 1 + 2 a / (1 - a) = 19.
+        let mut y = 0.0;
+        let ar: Vec<f64> = (0..200_000)
+            .map(|_| {
+                y = 0.9 * y + next();
+                y
+            })
+            .collect();
+        let tau = integrated_autocorrelation(&ar);
+        assert!((tau / 19.0 - 1.0).abs() < 0.15, "{tau}");
     }
 
     #[test]

@@ -122,6 +122,16 @@ impl Motion {
         }
     }
 
+    /// Index of the motion's dynamics: stuck, forward, reverse (reverse is forward's unless
+    /// friction is asymmetric).
+    fn index(self) -> usize {
+        match self {
+            Motion::Stuck => 0,
+            Motion::Forward => 1,
+            Motion::Reverse => 2,
+        }
+    }
+
     fn toward(torque: f64) -> Motion {
         if torque >= 0.0 {
             Motion::Forward
@@ -220,17 +230,19 @@ struct WholeMode {
     events: [EventRow; MAX_WHOLE_SUBSTEPS],
 }
 
-/// [`WholeMode`] for both friction modes (stuck, sliding), for steps of `substeps` sub-steps.
+/// [`WholeMode`] for each motion (stuck, forward, reverse), for steps of `substeps` sub-steps.
 #[derive(Clone, Copy, Debug)]
 struct WholeStep {
     substeps: usize,
-    modes: [WholeMode; 2],
+    modes: [WholeMode; 3],
 }
 
 /// Matrices that depend only on the parameters, built once at [`Drive::prepare`].
 #[derive(Clone, Copy, Debug)]
 struct Prepared {
+    /// Sliding forward, and in reverse (the same unless friction is asymmetric).
     sliding: ModeDynamics,
+    reverse: ModeDynamics,
     stuck: ModeDynamics,
     /// Torque applied to the load before friction, as `row · x + row_u · u`.
     applied_x: Row,
@@ -241,6 +253,7 @@ struct Prepared {
     /// Sub-step length the cached propagators are for (s); 0 before the first step.
     cached_h: f64,
     sliding_step: Propagator,
+    reverse_step: Propagator,
     stuck_step: Propagator,
     /// The whole-step propagation for the cached sub-step, if a step of that many sub-steps
     /// was asked for.
@@ -303,12 +316,13 @@ pub struct Drive {
     base_accel: f64,
 }
 
-/// Propagators over dt/2, dt/4, … for both friction modes (stuck, sliding), for sub-steps of `h`.
+/// Propagators over dt/2, dt/4, … for each motion (stuck, forward, reverse), for sub-steps of
+/// `h`.
 #[derive(Clone, Debug)]
 struct Ladder {
     /// The sub-step they are for (s); 0 before the first event.
     h: f64,
-    steps: [[Propagator; LADDER]; 2],
+    steps: [[Propagator; LADDER]; 3],
 }
 
 impl Default for Drive {
@@ -334,7 +348,7 @@ impl Drive {
                 steps: [[Propagator {
                     phi: StateMatrix::identity(),
                     gamma: InputMatrix::zeros(),
-                }; LADDER]; 2],
+                }; LADDER]; 3],
             }),
         }
     }
@@ -400,6 +414,7 @@ impl Drive {
     pub fn prepare(&mut self) -> Result<(), ParamError> {
         self.params.validate()?;
         let (sliding, stuck, applied_x, applied_u) = build_dynamics(&self.params);
+        let reverse = reverse_dynamics(&self.params, &sliding);
         let (measured_row, measured_input) = measured_rows(&self.params, &sliding);
         let unset = Propagator {
             phi: StateMatrix::identity(),
@@ -407,11 +422,13 @@ impl Drive {
         };
         self.prepared = Some(Prepared {
             sliding,
+            reverse,
             stuck,
             applied_x,
             applied_u,
             cached_h: 0.0,
             sliding_step: unset,
+            reverse_step: unset,
             stuck_step: unset,
             whole: None,
             measured_row,
@@ -423,10 +440,27 @@ impl Drive {
         Ok(())
     }
 
-    /// Winding voltage after the amplifier, the current-loop bias and bus saturation (V).
-    pub fn winding_voltage(&self, u_cmd: f64) -> f64 {
+    /// The amplifier's output for the command `u_cmd` (V): the winding voltage after the
+    /// current-loop bias and bus saturation (V), or for a current amplifier the winding current
+    /// after its bias and limit (A).
+    pub fn amplifier_output(&self, u_cmd: f64) -> f64 {
         let p = &self.params;
-        (p.amp_gain * u_cmd + p.resistance * p.current_bias).clamp(-p.bus_voltage, p.bus_voltage)
+        if p.current_amplifier() {
+            (p.amp_gain * u_cmd + p.current_bias).clamp(-p.current_limit, p.current_limit)
+        } else {
+            (p.amp_gain * u_cmd + p.resistance * p.current_bias)
+                .clamp(-p.bus_voltage, p.bus_voltage)
+        }
+    }
+
+    /// The limit of the amplifier's output: the bus voltage (V) or the current limit (A).
+    fn amplifier_limit(&self) -> f64 {
+        let p = &self.params;
+        if p.current_amplifier() {
+            p.current_limit
+        } else {
+            p.bus_voltage
+        }
     }
 
     /// Where the encoder shaft is once the load is at the current angle: it follows the load
@@ -507,7 +541,7 @@ impl Drive {
         }
         let dt = h / substeps;
         self.cache_propagators(dt, substeps as usize);
-        let v = self.winding_voltage(u_cmd);
+        let v = self.amplifier_output(u_cmd);
         if self.whole_step(v, tau_ext, substeps as usize, dt) {
             return self.finite();
         }
@@ -539,12 +573,22 @@ impl Drive {
         // in 1e9 of the step is reused, so the time simulated is off by at most that fraction.
         if (p.cached_h - dt).abs() > PROPAGATOR_REUSE * dt {
             p.sliding_step = p.sliding.propagator(dt);
+            p.reverse_step = if self.params.friction_asymmetric {
+                p.reverse.propagator(dt)
+            } else {
+                p.sliding_step
+            };
             p.stuck_step = p.stuck.propagator(dt);
             p.cached_h = dt;
             p.whole = None;
         }
         if substeps <= MAX_WHOLE_SUBSTEPS && p.whole.as_ref().is_none_or(|w| w.substeps != substeps)
         {
+            let rate = |x: &StateMatrix, u: &InputMatrix| EventRow {
+                x: x.row(W).into_owned(),
+                u: u.row(W).into_owned(),
+            };
+            let forward = whole_mode(&p.sliding_step, substeps, rate);
             p.whole = Some(WholeStep {
                 substeps,
                 modes: [
@@ -552,10 +596,12 @@ impl Drive {
                         x: p.applied_x * x,
                         u: p.applied_x * u + p.applied_u,
                     }),
-                    whole_mode(&p.sliding_step, substeps, |x, u| EventRow {
-                        x: x.row(W).into_owned(),
-                        u: u.row(W).into_owned(),
-                    }),
+                    forward,
+                    if self.params.friction_asymmetric {
+                        whole_mode(&p.reverse_step, substeps, rate)
+                    } else {
+                        forward
+                    },
                 ],
             });
         }
@@ -583,13 +629,16 @@ impl Drive {
         let motion = self.motion;
         let u = self.inputs(v, tau_ext, motion);
         let whole = self.prepared.as_ref().and_then(|p| p.whole.as_ref());
-        let mode = &whole.expect("checked above").modes[(motion != Motion::Stuck) as usize];
+        let mode = &whole.expect("checked above").modes[motion.index()];
         if !self.frictionless() {
-            let breakaway = self.params.breakaway_torque();
+            let (forward, backward) = (
+                self.params.breakaway_toward(1.0),
+                self.params.breakaway_toward(-1.0),
+            );
             for row in &mode.events[..substeps] {
                 let e = (row.x * self.x)[0] + (row.u * u)[0];
                 let event = match motion {
-                    Motion::Stuck => e.abs() >= breakaway,
+                    Motion::Stuck => e >= forward || -e >= backward,
                     sliding => -sliding.sign() * e >= 0.0,
                 };
                 if event {
@@ -610,7 +659,8 @@ impl Drive {
     }
 
     fn frictionless(&self) -> bool {
-        self.params.static_friction == 0.0 && self.params.coulomb_friction == 0.0
+        let p = &self.params;
+        p.static_friction == 0.0 && p.coulomb_toward(1.0) == 0.0 && p.coulomb_toward(-1.0) == 0.0
     }
 
     fn applied_torque(&self, x: &State, u: &Inputs) -> f64 {
@@ -631,7 +681,7 @@ impl Drive {
         }
         let u = self.inputs(v, tau_ext, Motion::Stuck);
         let torque = self.applied_torque(&self.x, &u);
-        self.motion = if torque.abs() > self.params.breakaway_torque() {
+        self.motion = if torque.abs() > self.params.breakaway_toward(torque) {
             Motion::toward(torque)
         } else {
             self.x[W] = 0.0;
@@ -643,7 +693,7 @@ impl Drive {
     fn event_value(&self, motion: Motion, x: &State, u: &Inputs, torque_sign: f64) -> f64 {
         match motion {
             Motion::Stuck => {
-                torque_sign * self.applied_torque(x, u) - self.params.breakaway_torque()
+                torque_sign * self.applied_torque(x, u) - self.params.breakaway_toward(torque_sign)
             }
             sliding => -sliding.sign() * x[W],
         }
@@ -657,10 +707,10 @@ impl Drive {
             let u = self.inputs(v, tau_ext, motion);
             let p = self.prepared.as_ref().expect("prepared");
             let end = if remaining == dt {
-                let step = if motion == Motion::Stuck {
-                    &p.stuck_step
-                } else {
-                    &p.sliding_step
+                let step = match motion {
+                    Motion::Stuck => &p.stuck_step,
+                    Motion::Forward => &p.sliding_step,
+                    Motion::Reverse => &p.reverse_step,
                 };
                 step.apply(&self.x, &u)
             } else {
@@ -699,13 +749,18 @@ impl Drive {
                     *step = dynamics.propagator(ladder_length(dt, j));
                 }
             }
+            l.steps[2] = if self.params.friction_asymmetric {
+                std::array::from_fn(|j| p.reverse.propagator(ladder_length(dt, j)))
+            } else {
+                l.steps[1]
+            };
             l.h = dt;
         }
     }
 
     /// The ladder of `motion`'s dynamics (after [`Drive::ensure_ladder`]).
     fn ladder(&self, motion: Motion) -> &[Propagator; LADDER] {
-        &self.ladder.steps[(motion != Motion::Stuck) as usize]
+        &self.ladder.steps[motion.index()]
     }
 
     /// The state `h` (< `dt`) seconds on in `motion`'s dynamics: the ladder's steps for the
@@ -723,10 +778,10 @@ impl Drive {
         }
         if left > 1e-12 * dt {
             let p = self.prepared.as_ref().expect("prepared");
-            let dynamics = if motion == Motion::Stuck {
-                &p.stuck
-            } else {
-                &p.sliding
+            let dynamics = match motion {
+                Motion::Stuck => &p.stuck,
+                Motion::Forward => &p.sliding,
+                Motion::Reverse => &p.reverse,
             };
             x = dynamics.propagator(left).apply(&x, u);
         }
@@ -773,13 +828,21 @@ impl Drive {
     /// The drive's signals for the inputs now applied.
     pub fn outputs(&self, u_cmd: f64, tau_ext: f64) -> DriveOutputs {
         let p = &self.params;
-        let v = self.winding_voltage(u_cmd);
+        let v = self.amplifier_output(u_cmd);
         let tau = self.relative_torque(tau_ext);
         let x = &self.x;
-        let current = if p.inductance > 0.0 {
+        let current = if p.current_amplifier() {
+            v
+        } else if p.winding_state() {
             x[I]
         } else {
             (v - p.kb * p.drive_ratio * x[W]) / p.resistance
+        };
+        // A current amplifier drives the winding with what its current and the back-EMF ask.
+        let v_motor = if p.current_amplifier() {
+            p.resistance * current + p.kb * p.drive_ratio * x[W]
+        } else {
+            v
         };
         // The prepared rows, or the same rows built from the parameters before preparation.
         let u = self.inputs(v, tau, self.motion);
@@ -797,12 +860,13 @@ impl Drive {
             }
         };
         let stuck = self.motion == Motion::Stuck && !self.frictionless();
+        let sign = self.motion.sign();
         let friction = if stuck {
-            applied.clamp(-p.breakaway_torque(), p.breakaway_torque())
+            applied.clamp(-p.breakaway_toward(-1.0), p.breakaway_toward(1.0))
         } else {
-            self.motion.sign() * p.coulomb_friction + p.viscous_friction * x[W]
+            sign * p.coulomb_toward(sign) + p.viscous_toward(sign) * x[W]
         };
-        let alpha = if stuck && applied.abs() <= p.breakaway_torque() {
+        let alpha = if stuck && applied.abs() <= p.breakaway_toward(applied) {
             0.0
         } else {
             (applied - friction) / p.inertia
@@ -814,8 +878,8 @@ impl Drive {
             omega_meas: self.delay.value(self.elapsed, measured),
             alpha,
             current,
-            v_motor: v,
-            saturated: v.abs() >= p.bus_voltage,
+            v_motor,
+            saturated: v.abs() >= self.amplifier_limit(),
             motor_torque: p.kt * current,
             friction_torque: friction,
             stuck,
@@ -964,7 +1028,9 @@ fn compliance_coefficients(p: &DriveParams) -> (f64, f64, f64, f64, f64) {
 fn motor_torque_rows(p: &DriveParams) -> (Row, InputRow) {
     let mut rx = Row::zeros();
     let mut ru = InputRow::zeros();
-    if p.inductance > 0.0 {
+    if p.current_amplifier() {
+        ru[U_V] = p.kt;
+    } else if p.winding_state() {
         rx[I] = p.kt;
     } else {
         rx[W] = -p.kt * p.kb * p.drive_ratio / p.resistance;
@@ -998,7 +1064,7 @@ fn applied_torque_of(p: &DriveParams, x: &State, v: f64, tau: f64) -> f64 {
 fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow) {
     let mut a = StateMatrix::zeros();
     let mut b = InputMatrix::zeros();
-    if p.inductance > 0.0 {
+    if p.winding_state() {
         a[(I, I)] = -p.resistance / p.inductance;
         a[(I, W)] = -p.kb * p.drive_ratio / p.inductance;
         b[(I, U_V)] = 1.0 / p.inductance;
@@ -1061,6 +1127,17 @@ fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow
     (sliding, stuck, applied_x, applied_u)
 }
 
+/// The dynamics of sliding in reverse: `sliding`'s, with the negative direction's Coulomb and
+/// viscous friction when friction is asymmetric.
+fn reverse_dynamics(p: &DriveParams, sliding: &ModeDynamics) -> ModeDynamics {
+    let mut reverse = *sliding;
+    if p.friction_asymmetric {
+        reverse.a[(W, W)] += (p.viscous_friction - p.viscous_friction_neg) / p.inertia;
+        reverse.b[(W, U_SIGN)] = -p.coulomb_friction_neg / p.inertia;
+    }
+    reverse
+}
+
 /// The rate loop's design model: `x' = A x + B u_cmd`, `omega_meas = C x`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RateLoopModel {
@@ -1110,6 +1187,9 @@ impl LinearDrive {
         params.validate()?;
         let mut p = *params;
         p.encoder_counts_per_rev = 0;
+        // At rest friction has no direction: an asymmetric drive is linearised on the mean.
+        p.viscous_friction = p.viscous_at_rest();
+        p.friction_asymmetric = false;
         let (sliding, _, _, _) = build_dynamics(&p);
         let mut b = SMatrix::<f64, N_DRIVE, 2>::zeros();
         let drive_b = sliding.b.fixed_rows::<N_DRIVE>(0);
@@ -1121,7 +1201,9 @@ impl LinearDrive {
         c[(0, TH)] = 1.0;
         c[(1, W)] = 1.0;
         c.set_row(2, &measured_rate_rows(&p).0.fixed_columns::<N_DRIVE>(0));
-        if p.inductance > 0.0 {
+        if p.current_amplifier() {
+            d[(3, 0)] = p.amp_gain;
+        } else if p.winding_state() {
             c[(3, I)] = 1.0;
         } else {
             c[(3, W)] = -p.kb * p.drive_ratio / p.resistance;
@@ -1145,7 +1227,7 @@ impl LinearDrive {
     pub fn rate_loop(&self, params: &DriveParams, sensor: RateSensor) -> RateLoopModel {
         // Local order: the drive states, then the sensor's.
         let mut states: Vec<(usize, &'static str)> = Vec::new();
-        if params.inductance > 0.0 {
+        if params.winding_state() {
             states.push((I, "current"));
         }
         states.push((W, "omega"));

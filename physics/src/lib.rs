@@ -13,7 +13,10 @@ pub use drive::{
     Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, RateSensor, StepError, MAX_SUBSTEP,
     N_STATES,
 };
-pub use params::{Compliance, DriveParams, Extension, ParamError, UnknownParameter};
+pub use params::{
+    Compliance, DriveParams, Extension, ParamError, UnknownParameter, CURRENT_AMPLIFIER,
+    VOLTAGE_AMPLIFIER,
+};
 
 #[cfg(test)]
 mod tests;

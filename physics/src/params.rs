@@ -65,13 +65,35 @@ pub struct Extension {
     pub backlash: f64,
 }
 
-/// Every physical parameter of the drive.
+/// `amp.mode` of a voltage amplifier: the winding sees `amp.gain`·u_cmd (V), saturated at the
+/// bus voltage; back-EMF and the winding shape the current (the thesis's drive).
+pub const VOLTAGE_AMPLIFIER: i32 = 1;
+/// `amp.mode` of a current (torque) amplifier, the common case in servo drives: its current
+/// loop forces the winding current to `amp.gain`·u_cmd + `current.bias` (A), limited to
+/// ±`amp.current_limit`; back-EMF and the winding do not act on it.
+pub const CURRENT_AMPLIFIER: i32 = 2;
+
+/// The `amp.mode` a user names: `voltage` or `current` in any case, or the value 1 or 2.
+pub fn amp_mode_named(text: &str) -> Option<i32> {
+    match text.trim().to_ascii_lowercase().as_str() {
+        "voltage" | "1" => Some(VOLTAGE_AMPLIFIER),
+        "current" | "torque" | "2" => Some(CURRENT_AMPLIFIER),
+        _ => None,
+    }
+}
+
+/// Every physical parameter of the drive. A linear axis is its rotary equivalent: metres for
+/// radians, kg for kg·m², N for N·m (and N/A, V·s/m for the motor constants).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveParams {
-    /// Servo amplifier voltage gain (V/V).
+    /// What the amplifier controls: [`VOLTAGE_AMPLIFIER`] or [`CURRENT_AMPLIFIER`].
+    pub amp_mode: i32,
+    /// Servo amplifier gain: V/V for a voltage amplifier, A/V for a current amplifier.
     pub amp_gain: f64,
-    /// Bus voltage: the amplifier output saturates at ± this (V).
+    /// Bus voltage: a voltage amplifier's output saturates at ± this (V).
     pub bus_voltage: f64,
+    /// A current amplifier's output limit: the winding current saturates at ± this (A).
+    pub current_limit: f64,
     /// Motor torque constant (N·m/A).
     pub kt: f64,
     /// Motor back-EMF constant (V·s/rad).
@@ -90,6 +112,13 @@ pub struct DriveParams {
     pub coulomb_friction: f64,
     /// Viscous friction coefficient (N·m·s/rad).
     pub viscous_friction: f64,
+    /// Whether friction differs with the direction of motion: then `coulomb_friction_neg` and
+    /// `viscous_friction_neg` act in the negative direction (static friction stays one value).
+    pub friction_asymmetric: bool,
+    /// Coulomb friction in the negative direction, with `friction_asymmetric` (N·m).
+    pub coulomb_friction_neg: f64,
+    /// Viscous friction in the negative direction, with `friction_asymmetric` (N·m·s/rad).
+    pub viscous_friction_neg: f64,
     /// Current-loop bias (A): an offset current at standstill (thesis Fig. 2.11).
     pub current_bias: f64,
     /// The pseudo-dynamics compliance pair.
@@ -112,8 +141,10 @@ pub struct DriveParams {
 impl Default for DriveParams {
     fn default() -> Self {
         Self {
+            amp_mode: VOLTAGE_AMPLIFIER,
             amp_gain: 28.0 / 1.5,
             bus_voltage: BUS_VOLTAGE_DEFAULT,
+            current_limit: BUS_VOLTAGE_DEFAULT / RESISTANCE_DEFAULT,
             kt: KT_DEFAULT,
             kb: KT_DEFAULT,
             resistance: RESISTANCE_DEFAULT,
@@ -123,6 +154,9 @@ impl Default for DriveParams {
             static_friction: STATIC_FRICTION_DEFAULT,
             coulomb_friction: STATIC_FRICTION_DEFAULT * 2.0 / 3.0,
             viscous_friction: STATIC_FRICTION_DEFAULT,
+            friction_asymmetric: false,
+            coulomb_friction_neg: STATIC_FRICTION_DEFAULT * 2.0 / 3.0,
+            viscous_friction_neg: STATIC_FRICTION_DEFAULT,
             current_bias: 0.0,
             compliance: Compliance {
                 enabled: false,
@@ -248,6 +282,11 @@ impl DriveParams {
         "extension.highpass_freq",
         "extension.delay",
         "extension.backlash",
+        "amp.mode",
+        "amp.current_limit",
+        "friction.asymmetric",
+        "friction.coulomb_neg",
+        "friction.viscous_neg",
     ];
 
     /// The real-valued parameter called `name`.
@@ -256,6 +295,7 @@ impl DriveParams {
         Some(match name {
             "amp.gain" => &mut self.amp_gain,
             "amp.bus_voltage" => &mut self.bus_voltage,
+            "amp.current_limit" => &mut self.current_limit,
             "motor.kt" => &mut self.kt,
             "motor.kb" => &mut self.kb,
             "motor.resistance" => &mut self.resistance,
@@ -265,6 +305,8 @@ impl DriveParams {
             "friction.static" => &mut self.static_friction,
             "friction.coulomb" => &mut self.coulomb_friction,
             "friction.viscous" => &mut self.viscous_friction,
+            "friction.coulomb_neg" => &mut self.coulomb_friction_neg,
+            "friction.viscous_neg" => &mut self.viscous_friction_neg,
             "current.bias" => &mut self.current_bias,
             "compliance.zero_freq" => &mut c.zero_freq,
             "compliance.zero_damping" => &mut c.zero_damping,
@@ -304,13 +346,28 @@ impl DriveParams {
         DriveParams::default().switch(name).is_some()
     }
 
-    /// Set a parameter by its dotted name (switches: non-zero is on; counts are rounded).
+    /// The whole-number parameter called `name` (an Integer of the plant FMU).
+    fn integer(&mut self, name: &str) -> Option<&mut i32> {
+        Some(match name {
+            "amp.mode" => &mut self.amp_mode,
+            "encoder.counts_per_rev" => &mut self.encoder_counts_per_rev,
+            _ => return None,
+        })
+    }
+
+    /// Whether the parameter called `name` is a whole number (an Integer of the plant FMU).
+    pub fn is_integer(name: &str) -> bool {
+        name == "friction.asymmetric" || DriveParams::default().integer(name).is_some()
+    }
+
+    /// Set a parameter by its dotted name (switches: non-zero is on; whole numbers are rounded).
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
         if let Some(switch) = self.switch(name) {
             *switch = value != 0.0;
-        } else if name == "encoder.counts_per_rev" {
-            self.encoder_counts_per_rev =
-                value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
+        } else if name == "friction.asymmetric" {
+            self.friction_asymmetric = value != 0.0;
+        } else if let Some(integer) = self.integer(name) {
+            *integer = value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
         } else {
             *self
                 .real_field(name)
@@ -325,21 +382,74 @@ impl DriveParams {
         if let Some(switch) = copy.switch(name) {
             return Some(*switch as u8 as f64);
         }
-        if name == "encoder.counts_per_rev" {
-            return Some(self.encoder_counts_per_rev as f64);
+        if name == "friction.asymmetric" {
+            return Some(self.friction_asymmetric as u8 as f64);
+        }
+        if let Some(integer) = copy.integer(name) {
+            return Some(*integer as f64);
         }
         copy.real_field(name).map(|v| *v)
     }
 
-    /// Maximum winding current at full bus voltage and standstill (A), thesis eq. 2.4.
+    /// Whether the amplifier forces the current ([`CURRENT_AMPLIFIER`]).
+    pub fn current_amplifier(&self) -> bool {
+        self.amp_mode == CURRENT_AMPLIFIER
+    }
+
+    /// Whether the winding current is a state: a voltage amplifier driving a winding with
+    /// inductance (a current amplifier's loop forces the current).
+    pub fn winding_state(&self) -> bool {
+        self.inductance > 0.0 && !self.current_amplifier()
+    }
+
+    /// Coulomb friction when moving in the direction of `sign` (N·m).
+    pub fn coulomb_toward(&self, sign: f64) -> f64 {
+        if self.friction_asymmetric && sign < 0.0 {
+            self.coulomb_friction_neg
+        } else {
+            self.coulomb_friction
+        }
+    }
+
+    /// Viscous friction when moving in the direction of `sign` (N·m·s/rad).
+    pub fn viscous_toward(&self, sign: f64) -> f64 {
+        if self.friction_asymmetric && sign < 0.0 {
+            self.viscous_friction_neg
+        } else {
+            self.viscous_friction
+        }
+    }
+
+    /// The torque that must be exceeded to leave standstill toward `sign` (N·m).
+    pub fn breakaway_toward(&self, sign: f64) -> f64 {
+        self.static_friction.max(self.coulomb_toward(sign))
+    }
+
+    /// The viscous friction a linearisation at rest takes: the mean of both directions' (one
+    /// value without asymmetry) (N·m·s/rad).
+    pub fn viscous_at_rest(&self) -> f64 {
+        if self.friction_asymmetric {
+            0.5 * (self.viscous_friction + self.viscous_friction_neg)
+        } else {
+            self.viscous_friction
+        }
+    }
+
+    /// Maximum winding current (A): at full bus voltage and standstill for a voltage amplifier
+    /// (thesis eq. 2.4), the current limit for a current amplifier.
     pub fn max_current(&self) -> f64 {
-        self.bus_voltage / self.resistance
+        if self.current_amplifier() {
+            self.current_limit
+        } else {
+            self.bus_voltage / self.resistance
+        }
     }
 
     /// The force that must be exceeded to leave standstill (N·m): the larger of static and
-    /// Coulomb friction, so the model cannot chatter when Coulomb exceeds static.
+    /// Coulomb friction, so the model cannot chatter when Coulomb exceeds static (the larger
+    /// of both directions' with asymmetric friction).
     pub fn breakaway_torque(&self) -> f64 {
-        self.static_friction.max(self.coulomb_friction)
+        self.breakaway_toward(1.0).max(self.breakaway_toward(-1.0))
     }
 
     /// Acceleration at full bus voltage from standstill, friction ignored (rad/s²), as the
@@ -348,42 +458,76 @@ impl DriveParams {
         self.drive_ratio * self.kt * self.max_current() / self.inertia
     }
 
-    /// Steady rate at full bus voltage, limited by back-EMF and Coulomb plus viscous
-    /// friction (rad/s); thesis Fig. 2.13.
+    /// Steady rate forward at full output, limited by back-EMF and Coulomb plus viscous
+    /// friction (rad/s); thesis Fig. 2.13. For a current amplifier, by friction alone.
     pub fn max_rate(&self) -> f64 {
         let n_kt = self.drive_ratio * self.kt;
-        let rate = (self.bus_voltage - self.resistance * self.coulomb_friction / n_kt)
-            / (self.kb * self.drive_ratio + self.resistance * self.viscous_friction / n_kt);
+        let rate = if self.current_amplifier() {
+            (n_kt * self.current_limit - self.coulomb_friction) / self.viscous_friction
+        } else {
+            (self.bus_voltage - self.resistance * self.coulomb_friction / n_kt)
+                / (self.kb * self.drive_ratio + self.resistance * self.viscous_friction / n_kt)
+        };
         rate.max(0.0)
     }
 
     /// The rigid drive's DC gain from the amplifier command to the rate with friction reduced
-    /// to its viscous part (rad/s per V): Ka·Kt·N / (R·b + N²·Kt·Kb).
+    /// to its viscous part (rad/s per V): Ka·Kt·N / (R·b + N²·Kt·Kb) for a voltage amplifier,
+    /// Ka·Kt·N / b for a current amplifier.
     pub fn dc_gain(&self) -> f64 {
         self.amp_gain * self.kt * self.drive_ratio / self.rate_damping()
     }
 
-    /// The rigid drive's acceleration per volt of command at rest (rad/s² per V), Ka·Kt·N/(R·J):
-    /// what a response above the mechanical pole determines.
+    /// The rigid drive's acceleration per volt of command at rest (rad/s² per V), Ka·Kt·N/(R·J)
+    /// (Ka·Kt·N/J for a current amplifier): what a response above the mechanical pole
+    /// determines.
     pub fn acceleration_gain(&self) -> f64 {
-        self.amp_gain * self.kt * self.drive_ratio / (self.resistance * self.inertia)
+        self.amp_gain * self.kt * self.drive_ratio / (self.winding_resistance() * self.inertia)
     }
 
-    /// The static-motor drive's mechanical pole (Hz): (R·b + N²·Kt·Kb) / (2π R J).
+    /// The static-motor drive's mechanical pole (Hz): (R·b + N²·Kt·Kb) / (2π R J), or b / (2π J)
+    /// for a current amplifier.
     pub fn mechanical_pole_hz(&self) -> f64 {
-        self.rate_damping() / (std::f64::consts::TAU * self.resistance * self.inertia)
+        self.rate_damping() / (std::f64::consts::TAU * self.winding_resistance() * self.inertia)
     }
 
-    /// R·b + N²·Kt·Kb: how the viscous friction and the back-EMF brake the rate (N·m·Ω·s/rad).
+    /// R·b + N²·Kt·Kb: how the viscous friction and the back-EMF brake the rate (N·m·Ω·s/rad);
+    /// b alone for a current amplifier, whose loop cancels the back-EMF.
     fn rate_damping(&self) -> f64 {
-        self.resistance * self.viscous_friction
-            + self.drive_ratio * self.drive_ratio * self.kt * self.kb
+        if self.current_amplifier() {
+            self.viscous_at_rest()
+        } else {
+            self.resistance * self.viscous_at_rest()
+                + self.drive_ratio * self.drive_ratio * self.kt * self.kb
+        }
+    }
+
+    /// The resistance that turns the command's voltage into current (Ω): the winding's, or 1 for
+    /// a current amplifier, whose command already is a current.
+    fn winding_resistance(&self) -> f64 {
+        if self.current_amplifier() {
+            1.0
+        } else {
+            self.resistance
+        }
     }
 
     /// Check every value against its physical bounds; the error names the parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
         let c = &self.compliance;
+        require(
+            "amp.mode",
+            self.amp_mode as f64,
+            matches!(self.amp_mode, VOLTAGE_AMPLIFIER | CURRENT_AMPLIFIER),
+            "1 (voltage amplifier) or 2 (current amplifier)",
+        )?;
         require("amp.gain", self.amp_gain, self.amp_gain > 0.0, "> 0")?;
+        require(
+            "amp.current_limit",
+            self.current_limit,
+            self.current_limit > 0.0,
+            "> 0",
+        )?;
         require(
             "amp.bus_voltage",
             self.bus_voltage,
@@ -427,6 +571,18 @@ impl DriveParams {
             "friction.viscous",
             self.viscous_friction,
             self.viscous_friction >= 0.0,
+            ">= 0",
+        )?;
+        require(
+            "friction.coulomb_neg",
+            self.coulomb_friction_neg,
+            self.coulomb_friction_neg >= 0.0,
+            ">= 0",
+        )?;
+        require(
+            "friction.viscous_neg",
+            self.viscous_friction_neg,
+            self.viscous_friction_neg >= 0.0,
             ">= 0",
         )?;
         require("current.bias", self.current_bias, true, "finite")?;

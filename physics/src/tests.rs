@@ -385,15 +385,12 @@ fn whole_steps_follow_the_sub_step_loop_through_stick_slip() {
 fn every_parameter_name_reads_back_what_was_set() {
     let mut p = DriveParams::default();
     for (k, name) in DriveParams::NAMES.iter().enumerate() {
-        let value = if DriveParams::is_switch(name) {
+        let value = if DriveParams::is_switch(name) || *name == "friction.asymmetric" {
             1.0
+        } else if DriveParams::is_integer(name) {
+            k as f64
         } else {
             k as f64 + 0.5
-        };
-        let value = if *name == "encoder.counts_per_rev" {
-            4096.0
-        } else {
-            value
         };
         p.set(name, value).unwrap();
         assert_eq!(p.get(name), Some(value), "{name}");
@@ -756,4 +753,123 @@ fn the_gyro_rate_loop_model_reads_the_load_rate_through_the_gyro() {
             "{f} Hz: {y} vs {expected}"
         );
     }
+}
+
+/// An HSM150-like servo drive behind a current amplifier (1 A/V, torque constant 1 N·m/A, so the
+/// command is the torque; a tenth of its inertia, to settle sooner): steady rates at two commands give the friction back by hand.
+fn current_amplified() -> DriveParams {
+    let mut p = DriveParams::default();
+    p.amp_mode = CURRENT_AMPLIFIER;
+    p.amp_gain = 1.0;
+    p.kt = 1.0;
+    p.inertia = 1.2e-5;
+    p.static_friction = 0.02;
+    p.coulomb_friction = 0.015;
+    p.viscous_friction = 7e-5;
+    p.current_limit = 0.39;
+    p
+}
+
+fn steady_rate(p: DriveParams, u: f64) -> f64 {
+    // Five seconds: thirty time constants J/b.
+    let mut d = prepared(p);
+    for _ in 0..5_000 {
+        d.step(u, 0.0, 1e-3).unwrap();
+    }
+    d.outputs(u, 0.0).omega
+}
+
+#[test]
+fn a_current_amplifier_forces_the_current_and_ignores_back_emf_and_winding() {
+    let p = current_amplified();
+    // (Kt i - Tc) / b at two torques, and the current is the command.
+    for u in [0.05, 0.06] {
+        let omega = steady_rate(p, u);
+        assert!(
+            (omega - (u - p.coulomb_friction) / p.viscous_friction).abs() < 1e-6,
+            "{omega}"
+        );
+    }
+    let mut other = p;
+    other.kb = 0.5;
+    other.inductance = 0.01;
+    other.resistance = 100.0;
+    assert_eq!(steady_rate(p, 0.05), steady_rate(other, 0.05));
+    let d = prepared(p);
+    let o = d.outputs(0.05, 0.0);
+    assert_eq!(o.current, 0.05);
+    assert!(!o.saturated);
+    let limited = d.outputs(2.0, 0.0);
+    assert_eq!(limited.current, p.current_limit);
+    assert!(limited.saturated);
+    // The linearisation: DC gain Ka Kt N / b, the mechanical pole b / (2 pi J), current = Ka u.
+    let lin = LinearDrive::new(&p).unwrap();
+    let dc = lin.frequency_response(1e-6, 1, 0).norm();
+    assert!((dc / p.dc_gain() - 1.0).abs() < 1e-6 && (p.dc_gain() - 1.0 / 7e-5).abs() < 1e-6);
+    assert!((p.mechanical_pole_hz() - 7e-5 / (std::f64::consts::TAU * 1.2e-5)).abs() < 1e-12);
+    assert!((lin.frequency_response(10.0, 3, 0).re - 1.0).abs() < 1e-12);
+    assert!((p.acceleration_gain() - 1.0 / 1.2e-5).abs() < 1e-6);
+}
+
+#[test]
+fn asymmetric_friction_acts_in_the_negative_direction_only() {
+    let mut p = current_amplified();
+    let forward = steady_rate(p, 0.05);
+    p.friction_asymmetric = true;
+    p.coulomb_friction_neg = 0.025;
+    p.viscous_friction_neg = 9e-5;
+    assert_eq!(steady_rate(p, 0.05), forward, "forward is untouched");
+    let reverse = steady_rate(p, -0.05);
+    assert!((reverse - (-0.05 + 0.025) / 9e-5).abs() < 1e-6, "{reverse}");
+    // Breakaway: the static friction (0.02) forward, the larger Coulomb friction (0.025) backward.
+    let moves = |u: f64| {
+        let mut d = prepared(p);
+        for _ in 0..200 {
+            d.step(u, 0.0, 1e-3).unwrap();
+        }
+        !d.outputs(u, 0.0).stuck
+    };
+    assert!(moves(0.021) && !moves(-0.024) && moves(-0.026));
+    // Asymmetry switched on with equal values changes nothing, to the bit.
+    let mut same = current_amplified();
+    let plain: Vec<f64> = sine_run(same);
+    same.friction_asymmetric = true;
+    same.coulomb_friction_neg = same.coulomb_friction;
+    same.viscous_friction_neg = same.viscous_friction;
+    let differing = sine_run(same)
+        .iter()
+        .zip(&plain)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differing, 0);
+}
+
+/// The rate through 3 s of a sine that sticks and reverses.
+fn sine_run(p: DriveParams) -> Vec<f64> {
+    let mut d = prepared(p);
+    (0..3000)
+        .map(|k| {
+            let u = 0.04 * (k as f64 * 4e-3).sin();
+            d.step(u, 0.0, 1e-3).unwrap();
+            d.outputs(u, 0.0).omega
+        })
+        .collect()
+}
+
+#[test]
+fn whole_steps_follow_the_sub_step_loop_with_asymmetric_friction() {
+    let mut p = current_amplified();
+    p.friction_asymmetric = true;
+    p.coulomb_friction_neg = 0.025;
+    p.viscous_friction_neg = 9e-5;
+    let whole = sine_run(p);
+    p.extension.delay = 1e-6;
+    let sub_stepped = sine_run(p);
+    for (k, (a, b)) in whole.iter().zip(&sub_stepped).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+            "step {k}: {a} vs {b}"
+        );
+    }
+    assert!(whole.iter().any(|w| *w < -1.0) && whole.iter().any(|w| *w > 1.0));
 }

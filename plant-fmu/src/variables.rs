@@ -10,7 +10,7 @@ use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
 type V = Variable<PlantFmu>;
 
 /// Every variable of the plant FMU.
-pub static VARIABLES: [Variable<PlantFmu>; 59] = [
+pub static VARIABLES: [Variable<PlantFmu>; 64] = [
     // Inputs
     V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
         .unit("V", None)
@@ -43,7 +43,7 @@ pub static VARIABLES: [Variable<PlantFmu>; 59] = [
     V::real("current", Output, "Winding current (A)", |m| m.outputs.current)
         .unit("A", None)
         .depends_on(&["u_cmd"]),
-    V::real("v_motor", Output, "Voltage across the winding after bus saturation (V)", |m| m.outputs.v_motor)
+    V::real("v_motor", Output, "Voltage across the winding: after bus saturation, or what a current amplifier applies, R*i + Kb*N*omega (V)", |m| m.outputs.v_motor)
         .unit("V", None)
         .depends_on(&["u_cmd"]),
     V::real("motor_torque", Output, "Motor shaft torque Kt*i before the drive (N.m)", |m| m.outputs.motor_torque)
@@ -52,14 +52,14 @@ pub static VARIABLES: [Variable<PlantFmu>; 59] = [
     V::real("friction_torque", Output, "Friction torque opposing the load; while stuck, the torque holding it (N.m)", |m| m.outputs.friction_torque)
         .unit("N.m", Some("oz.in"))
         .depends_on(&["u_cmd", "tau_ext"]),
-    V::boolean("saturated", Output, "True while the amplifier output is at the bus voltage", |m| m.outputs.saturated)
+    V::boolean("saturated", Output, "True while the amplifier output is at its limit: the bus voltage, or a current amplifier's current limit", |m| m.outputs.saturated)
         .depends_on(&["u_cmd"]),
     V::boolean("stuck", Output, "True while static friction holds the load at rest", |m| m.outputs.stuck),
     // Parameters
-    V::real("amp.gain", Parameter, "Servo amplifier voltage gain, 28 V / 1.5 V (1)", |m| m.drive.params().amp_gain)
+    V::real("amp.gain", Parameter, "Servo amplifier gain: V/V for a voltage amplifier (28 V / 1.5 V), A/V for a current amplifier (amp.mode = 2) (1)", |m| m.drive.params().amp_gain)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().amp_gain = v),
-    V::real("amp.bus_voltage", Parameter, "Bus voltage: the amplifier output saturates at plus or minus this (V)", |m| m.drive.params().bus_voltage)
+    V::real("amp.bus_voltage", Parameter, "Bus voltage: a voltage amplifier's output saturates at plus or minus this (V)", |m| m.drive.params().bus_voltage)
         .unit("V", None)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().bus_voltage = v),
@@ -98,7 +98,7 @@ pub static VARIABLES: [Variable<PlantFmu>; 59] = [
         .unit("N.m.s/rad", None)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().viscous_friction = v),
-    V::real("current.bias", Parameter, "Current-loop bias: offset current at standstill, entered as R*bias at the amplifier output (A)", |m| m.drive.params().current_bias)
+    V::real("current.bias", Parameter, "Current-loop bias: offset current at standstill, entered as R*bias at a voltage amplifier's output, added to a current amplifier's (A)", |m| m.drive.params().current_bias)
         .unit("A", Some("mA"))
         .set_real(|m, v| m.drive.params_mut().current_bias = v),
     V::boolean("compliance.enabled", Parameter, "Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path", |m| m.drive.params().compliance.enabled)
@@ -175,9 +175,9 @@ pub static VARIABLES: [Variable<PlantFmu>; 59] = [
         .max(0.1)
         .set_real(|m, v| m.drive.params_mut().extension.backlash = v),
     // Calculated parameters: the thesis's headline numbers for the chosen parameters
-    V::real("motor.max_current", Calculated, "Maximum current at full bus voltage and standstill, thesis eq. 2.4 (A)", |m| m.drive.params().max_current())
+    V::real("motor.max_current", Calculated, "Maximum current at full bus voltage and standstill, thesis eq. 2.4; a current amplifier's limit (A)", |m| m.drive.params().max_current())
         .unit("A", None),
-    V::real("friction.breakaway_torque", Calculated, "Torque that must be exceeded to leave standstill: max(static, Coulomb) (N.m)", |m| m.drive.params().breakaway_torque())
+    V::real("friction.breakaway_torque", Calculated, "Torque that must be exceeded to leave standstill: max(static, Coulomb), the larger direction's with asymmetric friction (N.m)", |m| m.drive.params().breakaway_torque())
         .unit("N.m", Some("oz.in")),
     V::real("friction.breakaway_current", Calculated, "Motor current that breaks the load away, breakaway torque / (ratio*Kt) (A)", |m| {
         let p = m.drive.params();
@@ -199,4 +199,28 @@ pub static VARIABLES: [Variable<PlantFmu>; 59] = [
     }),
     V::real("solver.max_substep", Calculated, "Longest internal sub-step of the exact-discretisation solver (s)", |_| gimbal_physics::MAX_SUBSTEP)
         .unit("s", None),
+    // Parameters added since: at the end, so that every earlier value reference stays what it was
+    V::choice("amp.mode", Parameter, "What the amplifier controls", AMP_MODES, |m| m.drive.params().amp_mode)
+        .set_integer(|m, v| m.drive.params_mut().amp_mode = v),
+    V::real("amp.current_limit", Parameter, "Current amplifier (amp.mode = 2): the winding current saturates at plus or minus this (A)", |m| m.drive.params().current_limit)
+        .unit("A", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().current_limit = v),
+    V::integer("friction.asymmetric", Parameter, "Friction that differs with the direction of motion: 0 = the same both ways, 1 = friction.coulomb_neg and friction.viscous_neg act in the negative direction (static friction stays one value)", |m| m.drive.params().friction_asymmetric as i32)
+        .int_range(0, 1)
+        .set_integer(|m, v| m.drive.params_mut().friction_asymmetric = v != 0),
+    V::real("friction.coulomb_neg", Parameter, "Coulomb friction in the negative direction, with friction.asymmetric = 1 (N.m)", |m| m.drive.params().coulomb_friction_neg)
+        .unit("N.m", Some("oz.in"))
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().coulomb_friction_neg = v),
+    V::real("friction.viscous_neg", Parameter, "Viscous friction in the negative direction, with friction.asymmetric = 1 (N.m.s/rad)", |m| m.drive.params().viscous_friction_neg)
+        .unit("N.m.s/rad", None)
+        .min(0.0)
+        .set_real(|m, v| m.drive.params_mut().viscous_friction_neg = v),
+];
+
+/// The values of `amp.mode`.
+const AMP_MODES: &[(&str, &str)] = &[
+    ("voltage", "a voltage amplifier: the winding sees amp.gain * u_cmd (V), saturated at the bus voltage; back-EMF and the winding shape the current (the thesis's drive)"),
+    ("current", "a current (torque) amplifier: its current loop forces the winding current to amp.gain * u_cmd + current.bias (A), limited to amp.current_limit; back-EMF and the winding do not act on it"),
 ];

@@ -25,7 +25,7 @@ import numpy as np
 
 from ._native import GimbalError, run as _run, simulate as _simulate
 
-__all__ = ["GimbalError", "simulate", "design", "frf", "diagnose", "fmu_folder"]
+__all__ = ["GimbalError", "simulate", "design", "frf", "frf_estimate", "diagnose", "fmu_folder"]
 
 _PACKAGED_FMUS = Path(__file__).with_name("fmus")
 
@@ -158,7 +158,58 @@ def frf(
     argv = ["frf", "--from-hz", _number(from_hz), "--to-hz", _number(to_hz)]
     argv += ["--points", str(int(points)), "--method", method, "--signal", signal]
     argv += ["--fmu-dir", fmu_folder(fmu_dir)]
-    text = _run(argv + _sets(params))
+    return _table(_run(argv + _sets(params)))
+
+
+def _layout(columns: str | Mapping[str, str] | None, sample_time: float | None) -> list[str]:
+    """`--columns` and `--sample-time` from keyword arguments: columns as the command line's
+    text, or a mapping SIGNAL -> COLUMN[*SCALE]."""
+    argv: list[str] = []
+    if columns is not None:
+        text = columns if isinstance(columns, str) else ",".join(f"{k}={v}" for k, v in columns.items())
+        argv += ["--columns", text]
+    if sample_time is not None:
+        argv += ["--sample-time", _number(sample_time)]
+    return argv
+
+
+def frf_estimate(
+    record: str | os.PathLike,
+    input: str,
+    output: str,
+    *,
+    columns: str | Mapping[str, str] | None = None,
+    sample_time: float | None = None,
+    differentiate: bool = False,
+    window: str = "hann",
+    segment: int | None = None,
+    overlap: int | None = None,
+    periodic: str | int = "auto",
+    points: str | int = 200,
+    from_hz: float | None = None,
+    to_hz: float | None = None,
+) -> dict:
+    """A frequency response from a time record (`gimbal frf-estimate`): H1 with coherence, by
+    Welch's averaging or over whole periods of a periodic input. `record` is a CSV or MATLAB
+    (v4, v5, v7.3) file; `columns` maps signals to its columns. Returns numpy arrays freq_hz,
+    mag_db, phase_deg, coherence and the spectra pxx, pyy, pxy_re, pxy_im, with `input`,
+    `output` and `estimated from` (how)."""
+    argv = ["frf-estimate", os.fspath(record), "--input", input, "--output", output, "--spectra"]
+    argv += _layout(columns, sample_time)
+    argv += ["--window", window, "--periodic", str(periodic), "--points", str(points)]
+    for flag, value in [("--segment", segment), ("--overlap", overlap)]:
+        if value is not None:
+            argv += [flag, str(int(value))]
+    for flag, value in [("--from-hz", from_hz), ("--to-hz", to_hz)]:
+        if value is not None:
+            argv += [flag, _number(value)]
+    if differentiate:
+        argv.append("--differentiate")
+    return _table(_run(argv))
+
+
+def _table(text: str) -> dict:
+    """A CSV with `# key: value` comment lines as a dict of those and numpy columns."""
     meta = {}
     rows = []
     for line in text.splitlines():
@@ -182,23 +233,26 @@ def diagnose(
     validate: str | os.PathLike | None = None,
     rerun_fmu: bool = False,
     write_params: str | os.PathLike | None = None,
+    columns: str | Mapping[str, str] | None = None,
+    sample_time: float | None = None,
     fmu_dir: str | os.PathLike | None = None,
 ) -> dict:
     """Diagnose a measured frequency response or time records (`gimbal diagnose --json`): what
     the model gets wrong, the named causes, the extended model and its gain.
 
-    measured: a CSV path (or several records), or columns as arrays by name (freq_hz, mag_db,
-    phase_deg[, coherence] for a response; time with u_cmd or rate_cmd and the measured
-    signals for a record), written to a temporary CSV for the command (`file` is then None)."""
+    measured: a CSV or MATLAB path (or several records), or columns as arrays by name (freq_hz,
+    mag_db, phase_deg[, coherence] for a response; time with u_cmd or rate_cmd and the measured
+    signals for a record), written to a temporary CSV for the command (`file` is then None).
+    columns, sample_time: where the signals are in the files (`--columns`, `--sample-time`)."""
     with tempfile.TemporaryDirectory() as scratch:
         if isinstance(measured, Mapping):
             path = Path(scratch) / "measured.csv"
             names = list(measured)
-            columns = [np.asarray(measured[n], dtype=float) for n in names]
+            arrays = [np.asarray(measured[n], dtype=float) for n in names]
             with open(path, "w", newline="") as f:
                 out = csv.writer(f)
                 out.writerow(names)
-                out.writerows(zip(*(map(repr, map(float, c)) for c in columns)))
+                out.writerows(zip(*(map(repr, map(float, c)) for c in arrays)))
             paths = [str(path)]
         elif isinstance(measured, (str, os.PathLike)):
             paths = [os.fspath(measured)]
@@ -213,6 +267,7 @@ def diagnose(
             argv.append("--rerun-fmu")
         if write_params is not None:
             argv += ["--write-params", os.fspath(write_params)]
+        argv += _layout(columns, sample_time)
         result = json.loads(_run(argv + _sets(params)))
     if isinstance(measured, Mapping) and "file" in result:
         result["file"] = None  # the temporary CSV is gone: the data came as arrays

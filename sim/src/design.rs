@@ -62,6 +62,9 @@ const MIRRORED: &[&str] = &[
     "compliance.pole_damping",
     "encoder.filter_freq",
     "encoder.filter_damping",
+    "amp.mode",
+    "friction.asymmetric",
+    "friction.viscous_neg",
 ];
 
 /// The controller FMU parameters (names as in its modelDescription) that run `args`.
@@ -117,6 +120,8 @@ pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::V
             .expect("mirrored names are plant parameters");
         let value = if *name == "compliance.enabled" {
             Boolean(value != 0.0)
+        } else if gimbal_physics::DriveParams::is_integer(name) {
+            Integer(value as i32)
         } else {
             Real(value)
         };

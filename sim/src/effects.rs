@@ -274,7 +274,7 @@ impl Effect {
     /// Whether a first-order lag at `pole_hz` reads as the motor's electrical pole: the
     /// baseline has no winding inductance and the corner is where a winding's would be.
     fn is_electrical_pole(pole_hz: f64, base: &DriveParams) -> bool {
-        base.inductance == 0.0 && (20.0..5000.0).contains(&pole_hz)
+        base.inductance == 0.0 && !base.current_amplifier() && (20.0..5000.0).contains(&pole_hz)
     }
 
     /// The plant FMU parameters that put the effect into the model on top of `base`, or `None`
@@ -507,23 +507,41 @@ fn rigid_drive_calibration(
     pole_hz: f64,
 ) -> Vec<(&'static str, f64)> {
     let p = base;
-    let (n, kt, kb, r) = (p.drive_ratio, p.kt, p.kb, p.resistance);
     let dc = dc_gain_ratio * p.dc_gain();
+    if p.current_amplifier() {
+        // No back-EMF: DC gain Ka·Kt·N / b, pole b / (2π J).
+        let viscous = p.amp_gain * p.kt * p.drive_ratio / dc;
+        return with_viscous(p, viscous, viscous / (TAU * pole_hz));
+    }
+    let (n, kt, kb, r) = (p.drive_ratio, p.kt, p.kb, p.resistance);
     let back_emf = n * n * kt * kb;
     let viscous = (p.amp_gain * kt * n / dc - back_emf) / r;
     let inertia = |viscous: f64| (r * viscous + back_emf) / (r * TAU * pole_hz);
     if viscous >= 0.0 {
-        vec![
-            ("friction.viscous", viscous),
-            ("load.inertia", inertia(viscous)),
-        ]
+        with_viscous(p, viscous, inertia(viscous))
     } else {
-        vec![
-            ("amp.gain", dc * n * kb),
-            ("friction.viscous", 0.0),
-            ("load.inertia", inertia(0.0)),
-        ]
+        let mut out = vec![("amp.gain", dc * n * kb)];
+        out.extend(with_viscous(p, 0.0, inertia(0.0)));
+        out
     }
+}
+
+/// The viscous friction (at rest: both directions' mean) and the inertia as plant parameters;
+/// an asymmetric drive keeps the difference between its directions, which a linear response
+/// cannot see.
+fn with_viscous(p: &DriveParams, viscous: f64, inertia: f64) -> Vec<(&'static str, f64)> {
+    if !p.friction_asymmetric {
+        return vec![("friction.viscous", viscous), ("load.inertia", inertia)];
+    }
+    let shift = viscous - p.viscous_at_rest();
+    vec![
+        ("friction.viscous", (p.viscous_friction + shift).max(0.0)),
+        (
+            "friction.viscous_neg",
+            (p.viscous_friction_neg + shift).max(0.0),
+        ),
+        ("load.inertia", inertia),
+    ]
 }
 
 #[cfg(test)]

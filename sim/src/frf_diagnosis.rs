@@ -210,7 +210,7 @@ pub fn diagnose_frf(
     // The rate's response carries the static-motor drive's mechanical pole, which the data can
     // move (a drive heavier, more damped or with other motor constants than modelled).
     let rate = measured.output != "current";
-    let model_pole = (rate && base.inductance == 0.0).then(|| base.mechanical_pole_hz());
+    let model_pole = (rate && !base.winding_state()).then(|| base.mechanical_pole_hz());
     let residual = Residual::new(&measured, &model)
         .with_model_pole(model_pole)
         .centred_on_the_data();

@@ -35,8 +35,8 @@ pub use error::{Error, Result};
 pub enum Diagnosis {
     /// Of a measured frequency response.
     #[serde(rename = "frf")]
-    Frf(frf_diagnosis::FrfDiagnosis),
+    Frf(Box<frf_diagnosis::FrfDiagnosis>),
     /// Of time records.
     #[serde(rename = "time")]
-    Time(records::RecordDiagnosis),
+    Time(Box<records::RecordDiagnosis>),
 }

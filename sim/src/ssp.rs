@@ -78,7 +78,7 @@ pub fn plant_values(assignments: &[(String, f64)]) -> Vec<(String, Value)> {
         .map(|(n, x)| {
             let value = if gimbal_physics::DriveParams::is_switch(n) {
                 Value::Boolean(*x != 0.0)
-            } else if n == "encoder.counts_per_rev" {
+            } else if gimbal_physics::DriveParams::is_integer(n) {
                 Value::Integer(x.round() as i32)
             } else {
                 Value::Real(*x)

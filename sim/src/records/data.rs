@@ -179,10 +179,17 @@ pub fn shifted_back(y: &[f64], lag: usize) -> Vec<f64> {
 /// the first, the step being the smallest change between samples or a fraction of it (a moving
 /// encoder may never change by a single count), and the changes of more than one size.
 pub fn quantum(y: &[f64]) -> Option<f64> {
+    let (lo, hi) = y
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    // Steps at the rounding of the values themselves are arithmetic, not a sensor's grid.
+    let rounding = 1e-9 * (hi - lo).max(lo.abs()).max(hi.abs());
     let smallest = differences(y)
         .into_iter()
         .map(f64::abs)
-        .filter(|d| *d > 0.0)
+        .filter(|d| *d > rounding)
         .fold(f64::INFINITY, f64::min);
     if !smallest.is_finite() {
         return None;

@@ -332,6 +332,24 @@ impl Experiment {
             .sum()
     }
 
+    /// The errors of a replay `simulated` over each signal's noise, (y − ŷ)/σ, signal after
+    /// signal, on the samples the fit uses: what [`Experiment::cost`] sums the squares of.
+    pub fn weighted_residuals(&self, simulated: &[Vec<f64>]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.residuals());
+        for (i, (sim, (_, weight_var))) in simulated.iter().zip(&self.noise).enumerate() {
+            let sigma = weight_var.sqrt();
+            let error = self.error(i, sim);
+            out.extend(
+                error
+                    .iter()
+                    .zip(&self.included[i])
+                    .filter(|(_, keep)| **keep)
+                    .map(|(e, _)| e / sigma),
+            );
+        }
+        out
+    }
+
     /// The cost a perfect model would leave: the measurement noise, in the units of
     /// [`Experiment::cost`] (one per sample, less for a noise-free record).
     pub fn noise_floor(&self) -> f64 {

@@ -5,6 +5,8 @@
 
 pub mod data;
 pub mod experiment;
+pub mod rigid_body;
+pub mod uncertainty;
 pub mod vocabulary;
 
 use std::collections::BTreeMap;
@@ -224,6 +226,11 @@ pub struct RecordDiagnosis {
     /// The held-out record.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validation: Option<RecordReport>,
+    /// The rigid body by inverse dynamics, with its uncertainty (records that show a command
+    /// and a rate).
+    pub rigid_body: Option<rigid_body::RigidBody>,
+    /// Every value the output-error fit calibrated, with its uncertainty.
+    pub uncertainty: Option<uncertainty::Uncertainty>,
     /// The cost a perfect model would leave.
     pub noise_floor_cost: f64,
     /// Replays the fit ran.
@@ -317,7 +324,14 @@ fn breakaway_report(
     }
     let commanded: Vec<f64> = u
         .iter()
-        .map(|v| v * params.amp_gain / params.resistance)
+        .map(|v| {
+            let per_volt = if params.current_amplifier() {
+                1.0
+            } else {
+                params.resistance
+            };
+            v * params.amp_gain / per_volt
+        })
         .collect();
     let analyse = |th: &[f64]| {
         breakaway(th, &commanded, MOTION_THRESHOLD).map(|b: Breakaway| BreakawayCurrents {
@@ -516,8 +530,27 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
         .map(|(e, sim)| breakaway_report(e, sim, &params))
         .collect();
 
+    let rigid = rigid_body::estimate(&experiments, &params);
     let mut base = plant.clone();
     let mut seeded_params = params;
+    let started: Vec<(&'static str, f64)> = match &rigid {
+        Some(r) if r.fit_starts_here => r.start(&params),
+        _ => Vec::new(),
+    };
+    if !started.is_empty() {
+        eprintln!(
+            "the baseline is beyond the fit's reach of the records (inverse dynamics gives {}): the fit starts from that estimate",
+            started
+                .iter()
+                .map(|(n, v)| format!("{n} = {v:.4e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    for &(name, value) in &started {
+        base.push((name.to_string(), value));
+        seeded_params.set(name, value).map_err(|e| e.to_string())?;
+    }
     let seed = breakaways
         .iter()
         .flatten()
@@ -526,12 +559,11 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
         base.push(("current.bias".to_string(), bias));
         seeded_params.current_bias = bias;
     }
-    let seeded: &[&str] = if seed.is_some() {
-        &["current.bias"]
-    } else {
-        &[]
-    };
-    let vocabulary = vocabulary(&seeded_params, &experiments, seeded);
+    let mut seeded: Vec<&str> = started.iter().map(|(n, _)| *n).collect();
+    if seed.is_some() {
+        seeded.push("current.bias");
+    }
+    let vocabulary = vocabulary(&seeded_params, &experiments, &seeded);
     let replays = AtomicUsize::new(0);
     let cost = |extra: &[(String, f64)]| -> std::result::Result<f64, String> {
         replays.fetch_add(1, Ordering::Relaxed);
@@ -565,6 +597,15 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     extended_assignments.extend(fit.assignments());
     let calibrated = last_wins(extended_assignments);
     let extended = replay_all(&experiments, &fmus, controller, &calibrated)?;
+    // Every value calibrated here: the inverse dynamics' start and the fit's findings.
+    let mut found: Assignments = started.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+    found.extend(fit.assignments());
+    let fitted: Assignments = last_wins(found)
+        .into_iter()
+        .filter(|(n, _)| !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
+        .collect();
+    let uncertainty =
+        uncertainty::of_the_fit(&experiments, &fmus, controller, &calibrated, &fitted)?;
 
     let refined_bias = fit.assignments().iter().any(|(n, _)| n == "current.bias");
     let mut findings: Vec<RecordFinding> = Vec::new();
@@ -578,6 +619,19 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
             within_band: true,
             delta_bic: None,
             source: "breakaway analysis (thesis eq. 2.2)",
+        }));
+    }
+    let refined = |name: &str| fit.assignments().iter().any(|(n, _)| n == name);
+    for &(name, value) in started.iter().filter(|(n, _)| !refined(n)) {
+        findings.push(RecordFinding::Parameter(ParameterFinding {
+            effect: "parameter",
+            name,
+            value,
+            baseline: params.get(name).expect("a plant parameter"),
+            cause: rigid_body::cause(name),
+            within_band: true,
+            delta_bic: None,
+            source: "inverse dynamics",
         }));
     }
     findings.extend(fit.findings.iter().map(|f| {
@@ -636,6 +690,8 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
             held_out: validation.as_ref().map(|v| gain(&[v])),
         },
         validation,
+        rigid_body: rigid,
+        uncertainty,
         noise_floor_cost: noise,
         fit_replays: replays.load(Ordering::Relaxed),
         cost: Costs {

@@ -10,7 +10,7 @@ use crate::effects::Effect;
 
 /// A plant parameter is searched as a factor on its baseline, from 1/4 to 4 (log-uniform): past
 /// the 0.3–3 a diagnosis is asked to recover, so the truth is never at the edge.
-const FACTOR_RANGE: f64 = 4.0;
+pub(crate) const FACTOR_RANGE: f64 = 4.0;
 /// The current-loop bias is searched within ± this (A).
 const BIAS_RANGE: f64 = 0.5;
 /// Scan points of an axis: most plant parameters and the modes have smooth costs; latency and
@@ -40,6 +40,16 @@ const PARAMETERS: &[(&str, &str, usize)] = &[
     (
         "friction.viscous",
         "viscous friction: torque growing with the rate",
+        COARSE_SCAN,
+    ),
+    (
+        "friction.coulomb_neg",
+        "Coulomb friction in the negative direction: the sliding torque moving backward",
+        COARSE_SCAN,
+    ),
+    (
+        "friction.viscous_neg",
+        "viscous friction in the negative direction: torque growing with the rate backward",
         COARSE_SCAN,
     ),
     ("current.bias", BIAS_CAUSE, COARSE_SCAN),
@@ -110,6 +120,10 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str
         meanings: Vec::new(),
     };
     for &(name, cause, points) in PARAMETERS {
+        // The negative direction's friction is its own parameter only on an asymmetric baseline.
+        if name.ends_with("_neg") && !base.friction_asymmetric {
+            continue;
+        }
         let baseline = base.get(name).expect("a plant parameter");
         let (axis, to_value): (Axis, Box<dyn Fn(f64) -> f64 + Sync>) = if name == "current.bias" {
             (
