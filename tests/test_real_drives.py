@@ -170,3 +170,17 @@ def test_both_directions_give_asymmetric_friction_and_say_what_they_cannot_expla
     assert c_neg > 0, "tau = c + b w with tau and w negative: Coulomb friction -c_neg < 0"
     negative = next(r for r in result["records"] if neg in r["file"])
     assert negative["unexplained"] is not None
+
+
+def test_a_linear_axis_report_reads_in_linear_units(tmp_path):
+    """--units linear relabels the report (a linear axis as its rotary equivalent): the same
+    numbers, in kg, N/m and N instead of kg.m2, N.m/rad and N.m."""
+    frf = tmp_path / "axis.csv"
+    run("frf", "--from-hz", 0.5, "--to-hz", 150, "--points", 100, "--set", "load.inertia=1.3",
+        "--set", "compliance.enabled=true", "-o", frf)
+    rotary = run("diagnose", frf).stdout
+    linear = run("diagnose", frf, "--units", "linear").stdout
+    assert "kg.m2" in rotary and "N.m/rad" in rotary
+    assert "kg.m2" not in linear and "N.m" not in linear and " kg" in linear and " N/m" in linear
+    numbers = lambda t: [w for w in t.replace(",", " ").split() if w[:1].isdigit()]
+    assert numbers(rotary) == numbers(linear)

@@ -44,6 +44,11 @@ pub struct DiagnoseArgs {
     /// Print one JSON object instead of a report.
     #[arg(long)]
     pub json: bool,
+    /// Units of the text report: `rotary` (rad, N.m, kg.m2) or `linear`, for a linear axis
+    /// modelled as its rotary equivalent (m, N, kg). The numbers are the same SI values; JSON
+    /// and .ssv files keep the rotary names.
+    #[arg(long, value_enum, default_value = "rotary")]
+    pub units: Units,
     /// Draw measured, baseline and extended responses (PNG).
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -71,16 +76,71 @@ fn write_params(path: Option<&Path>, calibrated: &[(String, f64)]) -> Result<(),
     }
 }
 
+/// The units a text report is printed in.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Units {
+    /// rad, rad/s, N.m, kg.m2.
+    Rotary,
+    /// m, m/s, N, kg: a linear axis as its rotary equivalent.
+    Linear,
+}
+
+/// Rotary units and their linear counterparts, longest first so that `N.m.s/rad` is read
+/// before `N.m`.
+const LINEAR_UNITS: &[(&str, &str)] = &[
+    ("N.m.s/rad", "N.s/m"),
+    ("N.m/rad", "N/m"),
+    ("kg.m2", "kg"),
+    ("rad/s2", "m/s2"),
+    ("rad/s", "m/s"),
+    ("N.m", "N"),
+    ("mrad", "mm"),
+    ("rad", "m"),
+];
+
+/// `text` with every rotary unit that stands as a word (after a digit, a space or a bracket,
+/// not inside a name) in its linear form.
+fn in_linear_units(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    'scan: while !rest.is_empty() {
+        let before = out.chars().last();
+        let starts_a_word = before.is_none_or(|c| !c.is_ascii_alphabetic() && c != '_' && c != '.');
+        if starts_a_word {
+            for (rotary, linear) in LINEAR_UNITS {
+                if let Some(after) = rest.strip_prefix(rotary) {
+                    let ends_a_word = after
+                        .chars()
+                        .next()
+                        .is_none_or(|c| !c.is_ascii_alphanumeric() && c != '_');
+                    if ends_a_word {
+                        out.push_str(linear);
+                        rest = after;
+                        continue 'scan;
+                    }
+                }
+            }
+        }
+        let c = rest.chars().next().expect("not empty");
+        out.push(c);
+        rest = &rest[c.len_utf8()..];
+    }
+    out
+}
+
 /// Run `gimbal diagnose`; returns the text to print.
 pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
     let diagnosis = diagnose(args)?;
-    Ok(if args.json {
-        serde_json::to_string_pretty(&diagnosis).expect("diagnoses serialise")
-    } else {
-        match &diagnosis {
-            Diagnosis::Frf(d) => report(d),
-            Diagnosis::Time(d) => records_report::report(d),
-        }
+    if args.json {
+        return Ok(serde_json::to_string_pretty(&diagnosis).expect("diagnoses serialise"));
+    }
+    let text = match &diagnosis {
+        Diagnosis::Frf(d) => report(d),
+        Diagnosis::Time(d) => records_report::report(d),
+    };
+    Ok(match args.units {
+        Units::Rotary => text,
+        Units::Linear => in_linear_units(&text),
     })
 }
 
@@ -300,4 +360,20 @@ pub fn report(d: &FrfDiagnosis) -> String {
         json_of(&d.extended_parameters)
     );
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::in_linear_units;
+
+    #[test]
+    fn linear_units_replace_units_not_names() {
+        assert_eq!(
+            in_linear_units(
+                "0.36 + 0.29 kg.m2 and 1599 N.m/rad, 3 N.m.s/rad, 2 rad/s, omega_rad 5 mrad"
+            ),
+            "0.36 + 0.29 kg and 1599 N/m, 3 N.s/m, 2 m/s, omega_rad 5 mm"
+        );
+        assert_eq!(in_linear_units("radius 2 rad"), "radius 2 m");
+    }
 }
