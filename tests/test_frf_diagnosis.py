@@ -252,3 +252,34 @@ def test_diagnose_reruns_the_extended_fmu(plant_fmu):
     assert abs(fmu["mag_rms_db"] - linear["mag_rms_db"]) < 0.01
     assert abs(fmu["phase_rms_deg"] - linear["phase_rms_deg"]) < 0.1
     assert fmu["mag_rms_db"] < 0.2  # the generator's 0.15 dB noise
+
+
+def test_the_thesis_published_model_read_as_data_is_reproduced_by_its_calibrated_plant(tmp_path):
+    """Issue 18 §7: the thesis's published linear model (docs/MODEL.md §3) with the encoder's
+    60 Hz Butterworth filter, diagnosed as a measurement. The effects name the pseudo-dynamics
+    pair 8 / 60 Hz and the rigid drive (DC gain 1.758x, mechanical pole 0.533 Hz); the calibrated
+    plant, refitted on its own response where the effect-to-parameter map is not exact (the pair
+    sits inside the back-EMF loop), explains the data as well as the effects do, and its inertia
+    and viscous friction are the like-for-like reading of MODEL.md §3 (J 0.0766, b 0.237)."""
+    a = np.array([[0, 1, 0, 0], [0, -3.36, -457.8, -4.3098e5], [0, -0.0038, -188.5, -1.4212e5], [0, 0, 1, 0]])
+    b = np.array([0, 844.8, 273.63, 0])
+    f = np.logspace(np.log10(0.5), np.log10(150), 200)
+    wc = 2 * np.pi * 60
+    s = 2j * np.pi * f
+    h = np.array([np.linalg.solve(si * np.eye(4) - a, b)[1] for si in s]) * wc**2 / (s * s + 2 * 0.7071 * wc * s + wc**2)
+    path = tmp_path / "published.csv"
+    rows = "".join(f"{float(x)!r},{float(m)!r},{float(p)!r}\n"
+                   for x, m, p in zip(f, 20 * np.log10(abs(h)), np.degrees(np.unwrap(np.angle(h)))))
+    path.write_text("# input: u_cmd\n# output: omega_meas\nfreq_hz,mag_db,phase_deg\n" + rows)
+    d = json.loads(run("diagnose", path, "--json").stdout)
+    found = {x["effect"]: x for x in d["findings"]}
+    pair = found["resonance_pair"]["params"]
+    assert abs(pair["zero_hz"] / 8.0 - 1) < 0.002 and abs(pair["pole_hz"] / 60.0 - 1) < 0.002, pair
+    rigid = found["mechanical_pole"]["params"]
+    assert abs(rigid["dc_gain_ratio"] / 1.758 - 1) < 0.005 and abs(rigid["pole_hz"] / 0.533 - 1) < 0.005
+    last = d["findings"][-1]
+    assert d["extended"]["mag_rms_db"] <= 1.5 * last["mag_rms_db_after"] + 0.005, (d["extended"], last)
+    assert d["extended"]["phase_rms_deg"] <= 1.5 * last["phase_rms_deg_after"] + 0.03, (d["extended"], last)
+    calibrated = d["extended_parameters"]
+    assert abs(calibrated["load.inertia"] / 0.0766 - 1) < 0.01, calibrated
+    assert abs(calibrated["friction.viscous"] / 0.237 - 1) < 0.01, calibrated

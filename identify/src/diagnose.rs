@@ -280,8 +280,19 @@ impl Residual {
         self.noise_ratio(noise) <= NOISE_RATIO
     }
 
+    /// The weighted residual as one real vector: log gains, then phases.
+    pub fn weighted(&self) -> Vec<f64> {
+        let n = self.log.len();
+        (0..2 * n)
+            .map(|i| {
+                let (z, w) = (self.log[i % n], self.weight[i % n]);
+                w * if i < n { z.re } else { z.im }
+            })
+            .collect()
+    }
+
     /// Weighted sum of squares.
-    fn sse(&self) -> f64 {
+    pub fn sse(&self) -> f64 {
         self.log
             .iter()
             .zip(&self.weight)
@@ -488,6 +499,67 @@ pub fn refine(residual: &Residual, effects: &[Effect]) -> (Vec<Effect>, f64) {
         (effects, sse)
     } else {
         (effects, f64::INFINITY)
+    }
+}
+
+/// Positive values `x0` that minimise the sum of squares of `residuals(x)`, by Levenberg–
+/// Marquardt on their logarithms (so they stay positive) with a numerical Jacobian; `x0` itself
+/// when no step improves on it. For refitting a model's own parameters to what effects found.
+pub fn positive_least_squares(
+    residuals: &(dyn Fn(&[f64]) -> Option<Vec<f64>> + Sync),
+    x0: &[f64],
+) -> Vec<f64> {
+    struct Problem<'a> {
+        residuals: &'a (dyn Fn(&[f64]) -> Option<Vec<f64>> + Sync),
+        theta: DVector<f64>,
+    }
+    impl Problem<'_> {
+        fn at(&self, theta: &DVector<f64>) -> Option<DVector<f64>> {
+            let x: Vec<f64> = theta.iter().map(|t| t.exp()).collect();
+            let r = (self.residuals)(&x)?;
+            r.iter()
+                .all(|v| v.is_finite())
+                .then(|| DVector::from_vec(r))
+        }
+    }
+    impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+        type ResidualStorage = Owned<f64, Dyn>;
+        type JacobianStorage = Owned<f64, Dyn, Dyn>;
+        type ParameterStorage = Owned<f64, Dyn>;
+        fn set_params(&mut self, x: &DVector<f64>) {
+            self.theta.copy_from(x);
+        }
+        fn params(&self) -> DVector<f64> {
+            self.theta.clone()
+        }
+        fn residuals(&self) -> Option<DVector<f64>> {
+            self.at(&self.theta)
+        }
+        fn jacobian(&self) -> Option<DMatrix<f64>> {
+            let base = self.at(&self.theta)?;
+            let mut j = DMatrix::zeros(base.len(), self.theta.len());
+            for c in 0..self.theta.len() {
+                let h = 1e-6;
+                let (mut up, mut down) = (self.theta.clone(), self.theta.clone());
+                up[c] += h;
+                down[c] -= h;
+                j.set_column(c, &((self.at(&up)? - self.at(&down)?) / (2.0 * h)));
+            }
+            Some(j)
+        }
+    }
+    let theta = DVector::from_iterator(x0.len(), x0.iter().map(|x| x.ln()));
+    let sse =
+        |theta: &DVector<f64>, p: &Problem| p.at(theta).map_or(f64::INFINITY, |r| r.norm_squared());
+    let problem = Problem { residuals, theta };
+    let before = sse(&problem.theta, &problem);
+    let (fitted, _) = LevenbergMarquardt::new()
+        .with_patience(100)
+        .minimize(problem);
+    if sse(&fitted.theta, &fitted) < before {
+        fitted.theta.iter().map(|t| t.exp()).collect()
+    } else {
+        x0.to_vec()
     }
 }
 

@@ -6,7 +6,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use control_design::Complex;
-use identify::diagnose::{search, Errors, Noise, Residual};
+use gimbal_physics::DriveParams;
+use identify::diagnose::{positive_least_squares, search, Errors, Noise, Residual};
 use identify::effects::Effect as FrfEffect;
 use identify::frf::Frf;
 use serde::Serialize;
@@ -186,6 +187,59 @@ fn carried_by(parameters: &[(&str, f64)], output: &str) -> bool {
     output == "omega_meas" || !parameters.iter().any(|(n, _)| n.starts_with("extension."))
 }
 
+/// The effects multiply the response, but the plant's parameters do not always do what the
+/// effect they were read from does (a compliance pair inside the back-EMF loop; a mechanical pole
+/// and a pair read off one product). When the extended plant explains the data clearly worse
+/// than its effects (`explained`, their weighted sum of squares), its calibrated values are
+/// refitted on the plant's own response (`model_of`), starting from the mapped ones; returns the
+/// plant and the values that changed.
+fn refit_on_the_plant(
+    measured: &Frf,
+    extended: DriveParams,
+    calibrated: &BTreeMap<String, f64>,
+    explained: f64,
+    model_of: &(dyn Fn(&DriveParams) -> Result<Vec<Complex<f64>>> + Sync),
+) -> (DriveParams, Vec<(String, f64)>) {
+    let weighted = |plant: &DriveParams| -> Option<Vec<f64>> {
+        plant.validate().ok()?;
+        Some(Residual::new(measured, &model_of(plant).ok()?).weighted())
+    };
+    let sse = |plant: &DriveParams| {
+        weighted(plant).map_or(f64::INFINITY, |r| r.iter().map(|v| v * v).sum())
+    };
+    let refittable: Vec<(&String, f64)> = calibrated
+        .iter()
+        .filter(|(n, v)| **v > 0.0 && !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
+        .map(|(n, v)| (n, *v))
+        .collect();
+    if refittable.is_empty() || sse(&extended) <= REFIT_MARGIN * explained.max(f64::MIN_POSITIVE) {
+        return (extended, Vec::new());
+    }
+    let with = |values: &[f64]| {
+        let mut plant = extended;
+        for ((name, _), v) in refittable.iter().zip(values) {
+            plant.set(name, *v).ok()?;
+        }
+        Some(plant)
+    };
+    let x0: Vec<f64> = refittable.iter().map(|(_, v)| *v).collect();
+    let x = positive_least_squares(&|values: &[f64]| weighted(&with(values)?), &x0);
+    match with(&x) {
+        Some(plant) if sse(&plant) < sse(&extended) => (
+            plant,
+            refittable
+                .iter()
+                .zip(&x)
+                .map(|((n, _), v)| (n.to_string(), *v))
+                .collect(),
+        ),
+        _ => (extended, Vec::new()),
+    }
+}
+
+/// The extended plant is refitted when it leaves more than this times what its effects leave.
+const REFIT_MARGIN: f64 = 1.2;
+
 /// Diagnose the response in `path` against the plant with parameters `plant`; with `rerun`,
 /// also measure the calibrated plant FMU in that folder by stepped sines (`progress` hears of
 /// each point).
@@ -224,7 +278,9 @@ pub fn diagnose_frf(
     let mut unmapped: Vec<FrfEffect> = Vec::new();
     let mut calibrated = BTreeMap::new();
     let mut findings = Vec::new();
-    for f in &search(&residual) {
+    let search_findings = search(&residual);
+    let found_effects: Vec<FrfEffect> = search_findings.iter().map(|f| f.effect.clone()).collect();
+    for f in &search_findings {
         // Each finding is read, and put into the plant, on top of the ones before it: a second
         // lag is a filter, not a second winding.
         let effect = Effect::from_frf(&f.effect);
@@ -262,11 +318,20 @@ pub fn diagnose_frf(
     }
     let with_unmapped =
         |h: Complex<f64>, f: f64| unmapped.iter().fold(h, |acc, e| acc * e.response(f));
-    let extended_model: Vec<Complex<f64>> = analytic(&extended, output, &measured.freq_hz)?
-        .iter()
-        .zip(&measured.freq_hz)
-        .map(|(h, &f)| with_unmapped(*h, f))
-        .collect();
+    let model_of = |plant: &DriveParams| -> Result<Vec<Complex<f64>>> {
+        Ok(analytic(plant, output, &measured.freq_hz)?
+            .iter()
+            .zip(&measured.freq_hz)
+            .map(|(h, &f)| with_unmapped(*h, f))
+            .collect())
+    };
+    let explained = residual.without(&found_effects).sse();
+    let (extended, refit) =
+        refit_on_the_plant(&measured, extended, &calibrated, explained, &model_of);
+    for (name, value) in &refit {
+        calibrated.insert(name.clone(), *value);
+    }
+    let extended_model = model_of(&extended)?;
     let left = Residual::new(&measured, &extended_model);
     let after = left.errors();
     // The roughness of what the extension leaves: the fitted effects take the smooth part (a
