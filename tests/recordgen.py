@@ -57,17 +57,23 @@ def held(times, values, t):
     return np.interp(t, times, values)
 
 
-def open_loop(plant_fmu, times, command, stop, dt=4e-3, truth=None, outputs=("theta", "current")):
+def open_loop(plant_fmu, times, command, stop, dt=4e-3, truth=None, outputs=("theta", "current"),
+              read_first=False):
     """Drive the plant with u_cmd; returns {name: array} with time and u_cmd (the command applied
-    from each sample on)."""
+    from each sample on). Each row holds the outputs with its command applied, or with
+    `read_first` those at the end of the step before, read ahead of the command (as fmpy's and
+    libcosim's loops and most DSP logs record them)."""
     t = np.arange(0.0, stop + dt / 2, dt)
     u = held(times, command, t)
     plant = Instance(plant_fmu, "truth plant", truth or {})
     out = {name: [] for name in outputs}
     for k in range(len(t)):
-        plant.set("u_cmd", u[k])
+        if not read_first:
+            plant.set("u_cmd", u[k])
         for name in outputs:
             out[name].append(plant.get(name))
+        if read_first:
+            plant.set("u_cmd", u[k])
         if k + 1 < len(t):
             plant.slave.doStep(t[k], t[k + 1] - t[k])
     plant.close()

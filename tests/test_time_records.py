@@ -214,3 +214,25 @@ def test_written_parameters_reproduce_the_extended_fit(embedded_job):
                            "--json").stdout)
     for name, s in again["records"][0]["signals"].items():
         assert abs(s["fit_percent"] - result["validation"]["extended"][name]["fit_percent"]) < 1e-6, name
+
+
+@pytest.mark.parametrize("read_first, convention", [(False, "same_row"), (True, "end_of_step")])
+def test_both_row_conventions_replay_the_model_exactly(plant_fmu, tmp_path, read_first, convention):
+    """Issue 18 §2: a current that answers its command at once (no winding inductance) is logged
+    either with its row's command applied (this project's records) or at the end of the step
+    before, ahead of the command (fmpy's and libcosim's loops, most DSP logs). Each way, a record
+    of the model itself is read as what it is, said in the report, and replayed exactly."""
+    levels = [0.0, 0.9, -0.7, 0.4, -0.2]
+    times = [t for k in range(len(levels)) for t in (float(k), k + 0.9999)]
+    steps = [u for u in levels for _ in (0, 1)]
+    r = recordgen.open_loop(plant_fmu, times, steps, 5.0, read_first=read_first)
+    path = tmp_path / f"{convention}.csv"
+    recordgen.write(path, r, f"model record, {convention}")
+    result = json.loads(run("diagnose", path, "--json").stdout)
+    record = result["records"][0]
+    assert record["row_convention"]["convention"] == convention, record["row_convention"]
+    assert record["row_convention"]["signal"] == "current"
+    assert record["signals"]["current"]["nrmse"] < 1e-9, record["signals"]
+    assert result["findings"] == [], result["findings"]
+    text = run("diagnose", path).stdout
+    assert "rows: current moves " in text

@@ -139,6 +139,9 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
             s.error_window_s[1],
         );
     }
+    if let Some(rows) = &r.row_convention {
+        out += &format!("  rows: {}\n", rows.why);
+    }
     for (name, u) in r.unexplained.iter().flatten() {
         out += &format!(
             "  not explained by any effect: {name} {:.3e} RMS against a noise of {:.3e}, mostly in [{:.3}, {:.3}] s (worst at {:.3} s)\n",

@@ -350,6 +350,28 @@ pub fn record(
     command: impl Fn(usize) -> f64,
     probes: &[Probe],
 ) -> Result<Recording> {
+    record_read(rig, times, command, probes, Read::AfterCommand)
+}
+
+/// When a row's outputs are read against its command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Read {
+    /// Once the row's command is set: an output that feeds through shows it at once.
+    AfterCommand,
+    /// Before the row's command is set: the end of the step before, as fmpy's and libcosim's
+    /// loops and most DSP logs record (open loop; a closed loop reads before its controller
+    /// acts either way).
+    BeforeCommand,
+}
+
+/// [`record`], reading each row's outputs as `read` says.
+pub fn record_read(
+    rig: &mut Rig,
+    times: &[f64],
+    command: impl Fn(usize) -> f64,
+    probes: &[Probe],
+    read: Read,
+) -> Result<Recording> {
     let n = times.len();
     let reals: Vec<RealRef> = probes
         .iter()
@@ -364,7 +386,9 @@ pub fn record(
         u_cmd: Vec::with_capacity(n),
     };
     for k in 0..n {
-        rig.set_command(command(k))?;
+        if read == Read::AfterCommand {
+            rig.set_command(command(k))?;
+        }
         rig.read(&reals, &mut values)?;
         let mut real = values.iter();
         for (column, probe) in recording.columns.iter_mut().zip(probes) {
@@ -372,6 +396,9 @@ pub fn record(
                 Probe::Real(_) => *real.next().expect("one value per Real probe"),
                 Probe::Boolean(b) => rig.plant.get_boolean(*b)? as u8 as f64,
             });
+        }
+        if read == Read::BeforeCommand {
+            rig.set_command(command(k))?;
         }
         let u = match times.get(k + 1) {
             Some(&next) => rig.advance_to(next)?,

@@ -133,21 +133,51 @@ fn onset(d: &[f64], k: usize) -> Option<usize> {
     window.into_iter().find(|&j| d[j].abs() > threshold)
 }
 
-/// How many samples sooner than `lag` after `command` the `response` starts to move: at each
-/// step of the command, where the response starts against where the command does, the median
-/// over the steps. A command logged late shows its steps after the response has started.
-fn lead(command: &[f64], response: &[f64], lag: isize) -> Option<usize> {
+/// How many samples after `command` the `response` starts to move: at each step of the command,
+/// where the response starts against where the command does, the median over the steps.
+fn response_lag(command: &[f64], response: &[f64]) -> Option<f64> {
     let (dc, dy) = (differences(command), differences(response));
     let lags: Vec<f64> = steps(&dc)
         .into_iter()
         .filter(|&k| k >= 3 * MAX_LAG && k + MAX_LAG < dy.len())
         .filter_map(|k| Some(onset(&dy, k)? as f64 - onset(&dc, k)? as f64))
         .collect();
-    if lags.is_empty() {
-        return None;
-    }
-    let early = lag as f64 - median(lags);
+    (!lags.is_empty()).then(|| median(lags))
+}
+
+/// How many samples sooner than `lag` after `command` the `response` starts to move. A command
+/// logged late shows its steps after the response has started.
+fn lead(command: &[f64], response: &[f64], lag: isize) -> Option<usize> {
+    let early = lag as f64 - response_lag(command, response)?;
     (early > 0.0).then_some(early as usize)
+}
+
+/// Which output a row of an open-loop record holds beside its command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RowConvention {
+    /// Row k holds the outputs with row k's command applied (this project's records).
+    SameRow,
+    /// Row k holds the outputs at the end of the step before, ahead of row k's command (what
+    /// fmpy and libcosim record, and most DSP logs).
+    EndOfStep,
+}
+
+/// The row convention of an open-loop record, from a signal that answers its command at once
+/// (the current of a static motor or a current amplifier): a current that moves in the row of
+/// its command's step was read after the command, one that moves a row later before it.
+/// Returns the convention and the signal that told, or `None` when no signal can tell.
+pub fn row_convention(record: &TimeRecord) -> Option<(RowConvention, &'static str)> {
+    let (command, current) = (record.column("u_cmd")?, record.column("current")?);
+    let lag = response_lag(command, current)?;
+    Some((
+        if lag >= 0.5 {
+            RowConvention::EndOfStep
+        } else {
+            RowConvention::SameRow
+        },
+        "current",
+    ))
 }
 
 /// The late command columns of `record` and by how many samples.

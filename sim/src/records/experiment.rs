@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use identify::diagnose::{central_band, NOISE_RATIO};
 use identify::record::{Layout, TimeRecord};
 
-use super::data::{self, DataFinding};
-use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
+use super::data::{self, DataFinding, RowConvention};
+use crate::cosim::{record_read, Coupling, Exchange, Fmus, Order, Probe, Read, Rig};
 use crate::error::Result;
 
 /// Plant outputs a record may hold.
@@ -87,6 +87,8 @@ pub struct Experiment {
     recorded: Vec<usize>,
     /// Faults of the data found in the record, compensated.
     pub data_findings: Vec<DataFinding>,
+    /// Which outputs a row holds beside its command (open loop), and the signal that told.
+    pub row_convention: Option<(RowConvention, &'static str)>,
 }
 
 /// Signals a sensor measures, which may clip (the logged DSP command saturates at its own
@@ -178,6 +180,10 @@ impl Experiment {
             .map(|g| record.time.partition_point(|t| *t < g.to))
             .collect();
         let (replay_times, replay_command, recorded) = bridged(&record.time, &command, &after_gaps);
+        let row_convention = match kind {
+            Loop::Open => data::row_convention(&record),
+            Loop::Closed => None,
+        };
         Ok(Self {
             path: path.to_path_buf(),
             record,
@@ -191,6 +197,7 @@ impl Experiment {
             replay_command,
             recorded,
             data_findings,
+            row_convention,
         })
     }
 
@@ -273,7 +280,11 @@ impl Experiment {
             .filter(|s| **s != "u_cmd")
             .map(|s| rig.plant_real(s).map(Probe::Real))
             .collect::<Result<_>>()?;
-        let recording = record(&mut rig, t, |k| self.replay_command[k], &probes)?;
+        let read = match self.row_convention {
+            Some((RowConvention::EndOfStep, _)) => Read::BeforeCommand,
+            _ => Read::AfterCommand,
+        };
+        let recording = record_read(&mut rig, t, |k| self.replay_command[k], &probes, read)?;
         let at_samples =
             |column: &[f64]| -> Vec<f64> { self.recorded.iter().map(|&k| column[k]).collect() };
         let mut columns = recording.columns.iter();

@@ -126,6 +126,21 @@ pub struct RecordReport {
     /// The breakaway analysis, for a slow ramp both ways.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub breakaway: Option<BreakawayReport>,
+    /// Which outputs a row holds beside its command, and why that was read (open-loop records
+    /// with a signal that answers its command at once).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub row_convention: Option<RowConventionReport>,
+}
+
+/// The row convention a record was replayed with.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RowConventionReport {
+    /// `same_row` or `end_of_step`.
+    pub convention: data::RowConvention,
+    /// The signal that told.
+    pub signal: &'static str,
+    /// Why, in words.
+    pub why: String,
 }
 
 /// A named effect.
@@ -415,6 +430,18 @@ fn record_report(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -
             .map(|u| u.into_iter().map(|(n, v)| (n.to_string(), v)).collect()),
         data_findings: e.data_findings.clone(),
         breakaway: None,
+        row_convention: e.row_convention.map(|(convention, signal)| RowConventionReport {
+            convention,
+            signal,
+            why: match convention {
+                data::RowConvention::SameRow => format!(
+                    "{signal} moves in the row of each step of u_cmd: a row holds the outputs with its command applied"
+                ),
+                data::RowConvention::EndOfStep => format!(
+                    "{signal} moves one row after each step of u_cmd: a row holds the outputs at the end of the step before, ahead of its command (as fmpy and libcosim record, and most DSP logs); replayed so"
+                ),
+            },
+        }),
     }
 }
 
