@@ -311,3 +311,18 @@ def test_a_matlab_file_and_its_csv_as_the_ced_report_ships_them(tmp_path, stem, 
     h_mat, h_csv = complex_response(mat), complex_response(csv)
     assert np.max(np.abs(h_mat - h_csv)) < 1e-3 * np.max(np.abs(h_mat))
     assert np.max(np.abs(mat["coherence"] - csv["coherence"])) < 1e-3
+
+
+def test_ctrl_c_leaves_no_file(tmp_path):
+    """Interrupted mid-fit (SIGINT, as Ctrl-C sends), a diagnosis exits with 130 and leaves neither
+    its outputs nor a partial file."""
+    import signal
+    import time
+    ssv, png = tmp_path / "calibrated.ssv", tmp_path / "plot.png"
+    proc = subprocess.Popen([str(GIMBAL), "diagnose", ROOT / "data" / "open_loop_steps.csv",
+                             ROOT / "data" / "breakaway_ramp.csv", "--write-params", ssv, "--plot", png],
+                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=30) == 130
+    assert list(tmp_path.iterdir()) == []

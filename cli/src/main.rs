@@ -6,6 +6,12 @@ use clap::Parser;
 use gimbal_cli::{run, Cli};
 
 fn main() -> ExitCode {
+    // Ctrl-C: the file being written is removed, not left half-written (the outputs themselves
+    // appear only when complete).
+    let _ = ctrlc::set_handler(|| {
+        gimbal_sim::output::remove_partial_files();
+        std::process::exit(130);
+    });
     match run(Cli::parse()) {
         Ok(text) => {
             println!("{}", text.trim_end());

@@ -1,8 +1,22 @@
 //! Files written whole or not at all: every command writes its outputs through
 //! [`write_atomically`], so a refusal, an error half-way or a crash never leaves a partial file
-//! where the output should be (nor replaces a good one with it).
+//! where the output should be (nor replaces a good one with it); and an interrupted command
+//! removes the temporary file it was writing ([`remove_partial_files`], for a Ctrl-C handler).
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The temporary files being written now.
+static PARTIAL: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Remove every temporary file still being written: what an interrupted command calls before it
+/// exits, so that Ctrl-C leaves no partial file either.
+pub fn remove_partial_files() {
+    let partial = PARTIAL.lock().unwrap_or_else(|e| e.into_inner());
+    for path in partial.iter() {
+        let _ = std::fs::remove_file(path);
+    }
+}
 
 /// A hidden file beside `path` with the same extension (plotters picks the image format from
 /// it), unique to this process.
@@ -25,12 +39,15 @@ pub fn write_atomically(
     write: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), String> {
     let partial = partial_path(path);
+    let registry = || PARTIAL.lock().unwrap_or_else(|e| e.into_inner());
+    registry().push(partial.clone());
     let outcome = write(&partial).and_then(|()| {
         std::fs::rename(&partial, path).map_err(|e| format!("{}: {e}", path.display()))
     });
     if outcome.is_err() {
         let _ = std::fs::remove_file(&partial);
     }
+    registry().retain(|p| p != &partial);
     outcome
 }
 
