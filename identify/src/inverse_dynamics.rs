@@ -46,13 +46,6 @@ pub struct Coefficient {
     pub std: f64,
 }
 
-impl Coefficient {
-    /// The 95 % interval.
-    pub fn ci95(&self) -> [f64; 2] {
-        [self.value - 1.96 * self.std, self.value + 1.96 * self.std]
-    }
-}
-
 /// The estimate with what the data say of it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {

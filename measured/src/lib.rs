@@ -156,16 +156,6 @@ pub enum Format {
 }
 
 impl Format {
-    /// How reports name it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Format::Text => "text",
-            Format::MatV4 => "MATLAB v4",
-            Format::MatV5 => "MATLAB v5",
-            Format::MatV73 => "MATLAB v7.3 (HDF5)",
-        }
-    }
-
     /// How its rows are counted in messages.
     pub fn unit(self) -> RowUnit {
         match self {
