@@ -357,12 +357,7 @@ impl Fit<'_> {
     }
 
     fn residual_vector(&self, theta: &DVector<f64>) -> DVector<f64> {
-        let left = self.residual.without(&self.effects_at(theta));
-        let n = left.log.len();
-        DVector::from_fn(2 * n, |i, _| {
-            let (z, w) = (left.log[i % n], left.weight[i % n]);
-            w * if i < n { z.re } else { z.im }
-        })
+        DVector::from_vec(self.residual.without(&self.effects_at(theta)).weighted())
     }
 }
 
@@ -385,18 +380,27 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Fit<'_> {
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
-        let m = 2 * self.residual.log.len();
-        let mut j = DMatrix::zeros(m, self.theta.len());
-        for c in 0..self.theta.len() {
-            let h = 1e-6;
-            let (mut up, mut down) = (self.theta.clone(), self.theta.clone());
+        central_jacobian(&self.theta, &|theta| Some(self.residual_vector(theta)))
+    }
+}
+
+/// The Jacobian of `f` at `theta` by central differences (steps of 1e-6 in the coordinates),
+/// or `None` when `f` fails or any entry is not finite.
+fn central_jacobian(
+    theta: &DVector<f64>,
+    f: &dyn Fn(&DVector<f64>) -> Option<DVector<f64>>,
+) -> Option<DMatrix<f64>> {
+    let h = 1e-6;
+    let columns = (0..theta.len())
+        .map(|c| {
+            let (mut up, mut down) = (theta.clone(), theta.clone());
             up[c] += h;
             down[c] -= h;
-            let d = (self.residual_vector(&up) - self.residual_vector(&down)) / (2.0 * h);
-            j.set_column(c, &d);
-        }
-        j.iter().all(|v| v.is_finite()).then_some(j)
-    }
+            Some((f(&up)? - f(&down)?) / (2.0 * h))
+        })
+        .collect::<Option<Vec<_>>>()?;
+    let j = DMatrix::from_columns(&columns);
+    j.iter().all(|v| v.is_finite()).then_some(j)
 }
 
 /// Starting points for one effect on the current residual: a coarse grid over the band.
@@ -536,16 +540,7 @@ pub fn positive_least_squares(
             self.at(&self.theta)
         }
         fn jacobian(&self) -> Option<DMatrix<f64>> {
-            let base = self.at(&self.theta)?;
-            let mut j = DMatrix::zeros(base.len(), self.theta.len());
-            for c in 0..self.theta.len() {
-                let h = 1e-6;
-                let (mut up, mut down) = (self.theta.clone(), self.theta.clone());
-                up[c] += h;
-                down[c] -= h;
-                j.set_column(c, &((self.at(&up)? - self.at(&down)?) / (2.0 * h)));
-            }
-            Some(j)
+            central_jacobian(&self.theta, &|theta| self.at(theta))
         }
     }
     let theta = DVector::from_iterator(x0.len(), x0.iter().map(|x| x.ln()));

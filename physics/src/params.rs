@@ -502,6 +502,12 @@ impl DriveParams {
         }
     }
 
+    /// The winding current the amplifier asks for at rest for a command of `u_cmd` volts (A):
+    /// Ka·u/R, or Ka·u for a current amplifier (bias and limits aside).
+    pub fn commanded_current(&self, u_cmd: f64) -> f64 {
+        u_cmd * self.amp_gain / self.winding_resistance()
+    }
+
     /// The resistance that turns the command's voltage into current (Ω): the winding's, or 1 for
     /// a current amplifier, whose command already is a current.
     fn winding_resistance(&self) -> f64 {

@@ -337,17 +337,7 @@ fn breakaway_report(
     if e.kind != Loop::Open || !both_ways || slope >= MAX_RAMP_RATE {
         return None;
     }
-    let commanded: Vec<f64> = u
-        .iter()
-        .map(|v| {
-            let per_volt = if params.current_amplifier() {
-                1.0
-            } else {
-                params.resistance
-            };
-            v * params.amp_gain / per_volt
-        })
-        .collect();
+    let commanded: Vec<f64> = u.iter().map(|v| params.commanded_current(*v)).collect();
     let analyse = |th: &[f64]| {
         breakaway(th, &commanded, MOTION_THRESHOLD).map(|b: Breakaway| BreakawayCurrents {
             current_positive_a: b.current_positive,

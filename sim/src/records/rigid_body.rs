@@ -51,13 +51,12 @@ fn torque_and_rate(e: &Experiment, p: &DriveParams) -> Option<(Vec<f64>, Vec<f64
     let rate = ["omega", "omega_meas"]
         .into_iter()
         .find_map(|s| e.record.column(s))?;
-    let per_volt = p.drive_ratio * p.kt * p.amp_gain
-        / if p.current_amplifier() {
-            1.0
-        } else {
-            p.resistance
-        };
-    Some((u.iter().map(|v| v * per_volt).collect(), rate.to_vec()))
+    let per_amp = p.drive_ratio * p.kt;
+    let torque = u
+        .iter()
+        .map(|v| per_amp * p.commanded_current(*v))
+        .collect();
+    Some((torque, rate.to_vec()))
 }
 
 /// The back-EMF's share of the viscous term (N·m·s/rad): N²·Kt·Kb/R for a voltage amplifier.
