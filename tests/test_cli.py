@@ -67,7 +67,6 @@ def test_model_file_errors_name_the_file_and_field(tmp_path):
 
 def test_reproduce_writes_the_tables_and_keeps_the_published_agreements(plant_fmu, tmp_path):
     out = run("reproduce", "--out", tmp_path)
-    assert "[7/8] pole-placement search" in out.stderr  # progress is shown
     for name in ["tables.md", "tables.json", "bode_classical.png", "step_linear.png", "step_plant.png"]:
         assert (tmp_path / name).stat().st_size > 0
     data = json.loads((tmp_path / "tables.json").read_text())

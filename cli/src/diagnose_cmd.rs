@@ -15,6 +15,7 @@ use identify::frf::Frf;
 use crate::args::{parse_assignment, LawArgs, RecordLayoutArgs};
 use crate::frf_cmd::sine_progress;
 use crate::plot::{self, Panel, Series};
+use crate::progress::Progress;
 use crate::records_report;
 
 /// Arguments of `gimbal diagnose`.
@@ -160,11 +161,12 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
             ));
         }
         let rerun = args.rerun_fmu.then_some(args.fmu_dir.as_path());
+        let progress = Progress::on_stderr();
         let outcome = diagnose_frf(
             first,
             &parameters,
             rerun,
-            &sine_progress("rerunning the FMU at "),
+            &sine_progress(&progress, "rerunning the calibrated FMU"),
         )
         .map_err(text)?;
         write_params(args.write_params.as_deref(), &outcome.calibrated)?;
@@ -188,6 +190,10 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
     let (law, filterset) = args.law.resolve(&controller)?;
     let settings = controller_settings(law, filterset, &controller);
     let columns = args.layout.column_map()?;
+    let bar = Progress::on_stderr();
+    let progress = |done: usize, total: usize, stage: &str| {
+        bar.update(done, total, &format!("fitting: {stage}"), "")
+    };
     let outcome = diagnose_records(&RecordJob {
         records: &args.measured,
         validate: args.validate.as_deref(),
@@ -198,6 +204,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
             columns: columns.as_ref(),
             sample_time: args.layout.sample_time,
         },
+        progress: &progress,
     })
     .map_err(text)?;
     write_params(args.write_params.as_deref(), &outcome.calibrated)?;

@@ -6,6 +6,7 @@ use gimbal_sim::frf::{FrfRequest, Method};
 use gimbal_sim::parameters::{plant_params, with_file};
 
 use crate::args::parse_assignment;
+use crate::progress::Progress;
 
 /// Arguments of `gimbal frf`.
 #[derive(clap::Args, Debug)]
@@ -39,13 +40,12 @@ pub struct FrfArgs {
     pub fmu_dir: PathBuf,
 }
 
-/// Progress of a stepped-sine measurement on stderr, every 20 points and at the last.
-pub fn sine_progress(what: &'static str) -> impl Fn(usize, usize, f64) {
-    move |k, n, f| {
-        if k % 20 == 0 || k + 1 == n {
-            eprintln!("[{}/{n}] {what}{f:.3} Hz", k + 1);
-        }
-    }
+/// Progress of a stepped-sine measurement of `stage` on `progress`: point k of n at f Hz.
+pub fn sine_progress<'a>(
+    progress: &'a Progress,
+    stage: &'static str,
+) -> impl Fn(usize, usize, f64) + 'a {
+    move |k, n, f| progress.update(k, n, stage, &format!("at {f:.3} Hz"))
 }
 
 /// Run `gimbal frf`; returns the CSV, or where it was written.
@@ -69,8 +69,13 @@ pub fn run(args: &FrfArgs) -> Result<String, String> {
             );
         }
     }
-    let frf = gimbal_sim::frf::frf(&request, &args.fmu_dir, &sine_progress(""))
-        .map_err(|e| e.to_string())?;
+    let progress = Progress::on_stderr();
+    let frf = gimbal_sim::frf::frf(
+        &request,
+        &args.fmu_dir,
+        &sine_progress(&progress, "stepped sine"),
+    )
+    .map_err(|e| e.to_string())?;
     let text = frf.to_csv();
     Ok(match &args.output {
         Some(path) => {

@@ -10,6 +10,7 @@ mod fmu_cache;
 mod frf_cmd;
 mod frf_estimate_cmd;
 mod plot;
+mod progress;
 mod records_report;
 mod reproduce_cmd;
 mod simulate_cmd;

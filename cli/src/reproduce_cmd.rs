@@ -8,6 +8,7 @@ use gimbal_sim::cosim::Fmus;
 use gimbal_sim::reproduce::{reproduce, Row, SearchResult, STEPS};
 
 use crate::plot::{self, Panel, Reference, Series};
+use crate::progress::Progress;
 
 /// Arguments of `gimbal reproduce`.
 #[derive(clap::Args, Debug)]
@@ -23,10 +24,6 @@ pub struct ReproduceArgs {
     /// Folder with the FMUs.
     #[arg(long, default_value = "build/fmus")]
     pub fmu_dir: PathBuf,
-}
-
-fn progress(step: usize, total: usize, what: &str) {
-    eprintln!("[{step}/{total}] {what}");
 }
 
 fn fmt_cell(v: Option<f64>) -> String {
@@ -67,8 +64,12 @@ fn table(rows: &[Row]) -> String {
 pub fn run(args: &ReproduceArgs) -> Result<String, String> {
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
     let fmus = Fmus::load(&args.fmu_dir, true).map_err(|e| e.to_string())?;
-    let r = reproduce(&fmus, &progress).map_err(|e| e.to_string())?;
-    progress(STEPS, STEPS, "plots");
+    let progress = Progress::on_stderr();
+    let step = |done: usize, total: usize, what: &str| {
+        progress.update(done - 1, total, "reproducing the thesis's tables:", what)
+    };
+    let r = reproduce(&fmus, &step).map_err(|e| e.to_string())?;
+    step(STEPS, STEPS, "plots");
     let (bode, linear_curves, plant_curves) = (&r.bode, &r.linear_steps, &r.plant_steps);
     let rows = &r.tables.rows;
     let results_len = r.tables.search.designs;

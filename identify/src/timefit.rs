@@ -8,6 +8,7 @@
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// One coordinate of a candidate, in the space it is searched in (for example the log of a factor
 /// on a baseline value).
@@ -68,6 +69,10 @@ pub struct Candidate<'a> {
 
 /// Normalised squared error of the simulation with extra assignments (lower is better).
 pub type Cost<'a> = dyn Fn(&[(String, f64)]) -> Result<f64, String> + Sync + 'a;
+
+/// Hears how far the search is: `(done, total, stage)`, the candidates fitted of a round's
+/// total, or `(runs, 0, stage)` for a stage of unknown length (the joint refinement).
+pub type Progress<'a> = dyn Fn(usize, usize, &str) + Sync + 'a;
 
 /// How hard the search looks and what it demands of a finding.
 #[derive(Clone, Copy, Debug)]
@@ -218,13 +223,15 @@ fn minimise(
 }
 
 /// The greedy search over `candidates`; `samples` is the number of residuals behind the cost,
-/// `noise_floor` the cost a perfect model would leave (measurement noise alone).
+/// `noise_floor` the cost a perfect model would leave (measurement noise alone); `progress`
+/// hears of every candidate fitted and of each refinement.
 pub fn search(
     candidates: &[Candidate],
     cost: &Cost,
     samples: usize,
     noise_floor: f64,
     settings: &Settings,
+    progress: &Progress,
 ) -> Result<Fit, String> {
     let n = samples.max(1) as f64;
     let floor = 1e-12 * n;
@@ -233,14 +240,31 @@ pub fn search(
     let mut current = baseline_cost;
     let mut findings: Vec<Finding> = Vec::new();
     let excess = |c: f64| (c - noise_floor).max(0.0);
+    let refinements = AtomicUsize::new(0);
+    let refining = |a: &[(String, f64)]| {
+        let done = refinements.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(done, 0, "refining the kept effects together");
+        cost(a)
+    };
     while findings.len() < settings.max_findings && current > NOISE_MARGIN * noise_floor {
         let kept = findings_assignments(&findings);
         let open: Vec<usize> = (0..candidates.len())
             .filter(|i| !findings.iter().any(|f| f.candidate == *i))
             .collect();
+        let stage = format!(
+            "effect {} of at most {}",
+            findings.len() + 1,
+            settings.max_findings
+        );
+        let done = AtomicUsize::new(0);
+        progress(0, open.len(), &stage);
         let fitted: Vec<(usize, Vec<f64>, f64)> = open
             .par_iter()
-            .map(|&i| minimise(&candidates[i], &kept, cost, settings).map(|(x, v)| (i, x, v)))
+            .map(|&i| {
+                let fitted = minimise(&candidates[i], &kept, cost, settings);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, open.len(), &stage);
+                fitted.map(|(x, v)| (i, x, v))
+            })
             .collect::<Result<_, String>>()?;
         let mut scored: Vec<(usize, Vec<f64>, f64)> = fitted;
         scored.sort_by(|a, b| a.2.total_cmp(&b.2));
@@ -263,7 +287,7 @@ pub fn search(
                     x,
                     delta_bic: 0.0,
                 });
-                let refined = refine(candidates, &mut tentative, cost)?;
+                let refined = refine(candidates, &mut tentative, &refining)?;
                 Ok((tentative, refined))
             })
             .collect::<Result<_, String>>()?;
@@ -294,7 +318,7 @@ pub fn search(
                     // Converge what is kept, so the next candidate is credited only with what
                     // it adds, not with what the kept ones still had to move.
                     findings = tentative;
-                    current = refine(candidates, &mut findings, cost)?;
+                    current = refine(candidates, &mut findings, &refining)?;
                 } else {
                     break;
                 }
@@ -472,7 +496,15 @@ mod tests {
     #[test]
     fn finds_one_effect_and_nothing_more() {
         let cost = toy((1.7, 0.0));
-        let fit = search(&candidates(), &cost, 200, 1e-3, &Settings::default()).unwrap();
+        let fit = search(
+            &candidates(),
+            &cost,
+            200,
+            1e-3,
+            &Settings::default(),
+            &|_, _, _| {},
+        )
+        .unwrap();
         assert_eq!(fit.findings.len(), 1, "{fit:?}");
         assert_eq!(fit.findings[0].candidate, 0);
         assert!((fit.findings[0].x[0] - 1.7).abs() < 1e-3, "{fit:?}");
@@ -481,7 +513,15 @@ mod tests {
     #[test]
     fn finds_two_effects_and_refines_the_first() {
         let cost = toy((1.4, 0.8));
-        let fit = search(&candidates(), &cost, 200, 1e-3, &Settings::default()).unwrap();
+        let fit = search(
+            &candidates(),
+            &cost,
+            200,
+            1e-3,
+            &Settings::default(),
+            &|_, _, _| {},
+        )
+        .unwrap();
         assert_eq!(fit.findings.len(), 2, "{fit:?}");
         let value = |name: &str| {
             fit.assignments()
@@ -497,7 +537,15 @@ mod tests {
     #[test]
     fn the_baseline_itself_gives_nothing() {
         let cost = toy((1.0, 0.0));
-        let fit = search(&candidates(), &cost, 200, 1e-3, &Settings::default()).unwrap();
+        let fit = search(
+            &candidates(),
+            &cost,
+            200,
+            1e-3,
+            &Settings::default(),
+            &|_, _, _| {},
+        )
+        .unwrap();
         assert!(fit.findings.is_empty(), "{fit:?}");
     }
 }

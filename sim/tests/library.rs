@@ -152,6 +152,7 @@ fn a_record_of_the_model_replays_exactly_and_a_heavier_coulomb_friction_is_named
         controller: &settings,
         fmu_dir: &fmu_dir(),
         layout: Default::default(),
+        progress: &|_, _, _| {},
     })
     .unwrap();
     let named: Vec<(&str, f64)> = outcome

@@ -47,6 +47,8 @@ pub struct RecordJob<'a> {
     pub fmu_dir: &'a Path,
     /// Where the signals are in the files (the same for every record).
     pub layout: Layout<'a>,
+    /// Hears how far the fit is (see [`timefit::Progress`]).
+    pub progress: &'a timefit::Progress<'a>,
 }
 
 /// How well a replay fits one measured signal.
@@ -609,6 +611,7 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
         samples,
         noise,
         &Settings::default(),
+        job.progress,
     )?;
     let mut extended_assignments = base.clone();
     extended_assignments.extend(fit.assignments());
