@@ -111,6 +111,58 @@ def closed_loop(plant_fmu, controller_fmu, times, rate, stop, truth=None, contro
     return result
 
 
+# The drive held by a position loop of the README and tests/test_position_loop.py: heavier than the
+# baseline, less Coulomb friction, a current bias, and viscous friction 43x below the baseline's.
+POSITION_LOOP_TRUTH = {"load.inertia": 1.03, "friction.coulomb": 0.2, "friction.viscous": 0.01,
+                       "current.bias": 0.02}
+
+
+def position_loop(plant_fmu, stop, seed, truth=None, dt=1e-3, bandwidth_hz=2.0,
+                  outputs=("theta_meas", "omega_meas", "current")):
+    """The plant held by a PID position loop at `dt` (its gains set for the thesis's drive, a
+    `bandwidth_hz` loop, the command clipped at the DSP's +/-1.5 V), following random angle steps
+    every 0.4 s; returns {name: array} with time, the u_cmd it computed (an input of the record:
+    the loop is the user's, not the project's controller) and the plant outputs. Replayed open
+    loop, such a plant is an integrator: its free run drifts."""
+    rng = np.random.default_rng(seed)
+    plant = Instance(plant_fmu, "truth plant", truth or {})
+    volts_to_torque = baseline(plant_fmu, "motor.kt") * baseline(plant_fmu, "amp.gain") / baseline(
+        plant_fmu, "motor.resistance")
+    inertia = baseline(plant_fmu, "load.inertia")
+    wn = 2 * np.pi * bandwidth_hz
+    kp, kd, ki = (inertia * wn ** 2 / volts_to_torque, 1.4 * wn * inertia / volts_to_torque,
+                  0.1 * inertia * wn ** 3 / volts_to_torque)
+    t = np.arange(0.0, stop + dt / 2, dt)
+    hold = int(round(0.4 / dt))
+    reference = np.repeat(rng.uniform(-0.03, 0.03, len(t) // hold + 1), hold)[:len(t)]
+    out = {name: [] for name in outputs}
+    u_log, integral = [], 0.0
+    for k in range(len(t)):
+        error = reference[k] - plant.get("theta_meas")
+        integral += error * dt
+        u = float(np.clip(kp * error - kd * plant.get("omega_meas") + ki * integral, -1.5, 1.5))
+        plant.set("u_cmd", u)
+        for name in outputs:
+            out[name].append(plant.get(name))
+        u_log.append(u)
+        if k + 1 < len(t):
+            plant.slave.doStep(t[k], dt)
+    plant.close()
+    return {"time": t, "u_cmd": np.array(u_log), **{k: np.array(v) for k, v in out.items()}}
+
+
+def position_loop_records(plant_fmu, directory, stop=8.0):
+    """Two noisy records of the POSITION_LOOP_TRUTH drive in its loop, `stop` seconds each, as
+    loop1.csv and loop2.csv in `directory`; returns their paths."""
+    paths = []
+    for k in (1, 2):
+        record = position_loop(plant_fmu, stop, seed=k, truth=POSITION_LOOP_TRUTH)
+        path = directory / f"loop{k}.csv"
+        write(path, with_noise(record, seed=k + 10), "SYNTHETIC: a drive held by a position loop")
+        paths.append(path)
+    return paths
+
+
 def with_noise(record, seed, scale=1.0):
     """The record with white measurement noise on its measured signals (NOISE × scale)."""
     rng = np.random.default_rng(seed)

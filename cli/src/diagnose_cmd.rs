@@ -32,6 +32,11 @@ pub struct DiagnoseArgs {
     /// A time record held out of the fit: the gain is measured on it too.
     #[arg(long)]
     pub validate: Option<PathBuf>,
+    /// Replay open-loop records in segments of this many seconds, each started from the motion
+    /// measured at its start (multiple shooting), instead of one free run: for a drive held by
+    /// a position or rate loop, whose free run drifts away whatever the parameters.
+    #[arg(long, value_name = "SECONDS")]
+    pub segments: Option<f64>,
     /// The control law and filterset that ran a closed-loop record.
     #[command(flatten)]
     pub law: LawArgs,
@@ -205,6 +210,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
             sample_time: args.layout.sample_time,
         },
         progress: &progress,
+        segments: args.segments,
     })
     .map_err(text)?;
     write_params(args.write_params.as_deref(), &outcome.calibrated)?;

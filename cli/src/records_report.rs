@@ -3,8 +3,11 @@
 use std::path::Path;
 
 use gimbal_sim::records::data::DataFinding;
+use gimbal_sim::records::shooting::Replay;
 use gimbal_sim::records::uncertainty::Uncertainty;
-use gimbal_sim::records::{Gain, RecordDiagnosis, RecordFinding, RecordReport, Replayed};
+use gimbal_sim::records::{
+    Beside, Gain, RecordDiagnosis, RecordFinding, RecordReport, Replayed, SignalFit,
+};
 
 use crate::plot::{self, Panel, Series};
 
@@ -62,6 +65,11 @@ pub fn report(d: &RecordDiagnosis) -> String {
             }
         );
         out += &intervals(&r.estimate);
+        for name in &r.not_physical {
+            out += &format!(
+                "    {name}: negative beyond its interval, which no drive is: the rigid body's equation lacks what moves this drive (inside a loop, the lag of a filtered rate; compliance; a delay), so the value is not used\n"
+            );
+        }
     }
     if let Some(u) = &d.uncertainty {
         out += "  calibrated parameters with 95 % intervals (the fit's Jacobian; the residual's colour counted):\n";
@@ -115,9 +123,41 @@ fn intervals(u: &Uncertainty) -> String {
     out
 }
 
+/// A free run's drift: the extended model fits its records this many points better over
+/// segments than in one run.
+const DRIFT_POINTS: f64 = 10.0;
+
+/// The fits replayed the other way, and a drifting free run named.
+fn beside(r: &RecordReport, b: &Beside) -> String {
+    let mut out = String::new();
+    for (name, s) in &b.signals {
+        out += &format!(
+            "  {name:11} fit {:6.1} % -> {:6.1} % extended   over {}\n",
+            s.fit_percent,
+            b.extended[name].fit_percent,
+            b.replay.describe()
+        );
+    }
+    let mean = |fits: &std::collections::BTreeMap<String, SignalFit>| {
+        fits.values().map(|f| f.fit_percent).sum::<f64>() / fits.len().max(1) as f64
+    };
+    let (free, segments) = match b.replay {
+        Replay::Segments { seconds, .. } => (mean(&r.extended), Some((mean(&b.extended), seconds))),
+        Replay::FreeRun => (mean(&b.extended), None),
+    };
+    if let Some((over_segments, seconds)) = segments {
+        if over_segments - free > DRIFT_POINTS {
+            out += &format!(
+                "  the free run drifts: the extended model fits {over_segments:.1} % over segments, {free:.1} % run free; a drive held by a loop? --segments {seconds} fits it in segments from the measured motion\n"
+            );
+        }
+    }
+    out
+}
+
 fn record_report(r: &RecordReport, held_out: bool) -> String {
     let mut out = format!(
-        "{} ({}-loop time record{}, {} samples, {:.2} s), replayed through the FMUs\n",
+        "{} ({}-loop time record{}, {} samples, {:.2} s), replayed through the FMUs{}\n",
         r.file,
         r.kind.as_str(),
         if held_out {
@@ -126,7 +166,11 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
             ""
         },
         r.points,
-        r.duration_s
+        r.duration_s,
+        match r.replay {
+            Replay::FreeRun => String::new(),
+            other => format!(" in {}", other.describe()),
+        }
     );
     for (name, s) in &r.signals {
         out += &format!(
@@ -138,6 +182,9 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
             s.error_window_s[0],
             s.error_window_s[1],
         );
+    }
+    if let Some(b) = &r.beside {
+        out += &beside(r, b);
     }
     if let Some(rows) = &r.row_convention {
         out += &format!("  rows: {}\n", rows.why);

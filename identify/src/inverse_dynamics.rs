@@ -98,6 +98,18 @@ pub fn zero_phase_lowpass(x: &[f64], corner_hz: f64, fs: f64) -> Vec<f64> {
     backward
 }
 
+/// The derivative of `x` sampled at `time` by central differences (one-sided at the ends): a
+/// rate from an angle, an acceleration from a rate.
+pub fn central_difference(time: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            (x[b] - x[a]) / (time[b] - time[a])
+        })
+        .collect()
+}
+
 /// One record's filtered signals, ready for the regression.
 struct Filtered {
     rate: Vec<f64>,
@@ -124,12 +136,7 @@ impl Filtered {
         let mapped =
             |f: fn(f64) -> f64| filter(&data.rate.iter().map(|w| f(*w)).collect::<Vec<_>>());
         let rate = filter(data.rate);
-        let accel = (0..n)
-            .map(|k| {
-                let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-                (rate[b] - rate[a]) / (data.time[b] - data.time[a])
-            })
-            .collect();
+        let accel = central_difference(data.time, &rate);
         let fastest = rate.iter().fold(0.0f64, |m, w| m.max(w.abs()));
         // Near standstill the load may be stuck, where the equation does not hold.
         let edge = ((fs / corner) as usize * 2).min(n / 10);

@@ -378,6 +378,44 @@ impl Drive {
         self.encoder_angle = self.x[TH];
     }
 
+    /// Start the drive as `init.theta` and `init.omega` say: the load at that angle (rad) and
+    /// rate (rad/s), sliding in the rate's direction, with the measurement chain (encoder
+    /// filter, extension filters, gyro) settled on that steady motion; the winding current,
+    /// the compliance pair and the measurement delay start at rest. The initial condition of
+    /// one segment of a measured record, for a fit whose replays start again from the
+    /// measured motion (multiple shooting). Both 0 (the default) is the drive at rest.
+    pub fn start_moving(&mut self) {
+        let (theta, omega) = (self.params.init_theta, self.params.init_omega);
+        let mut x = State::zeros();
+        x[TH] = theta;
+        x[W] = omega;
+        let wc = std::f64::consts::TAU * self.params.encoder_filter_freq;
+        // On a ramp the 2nd-order filter's angle lags by 2ζω/ωc and its rate is the ramp's.
+        x[Z1] = theta - 2.0 * self.params.encoder_filter_damping * omega / wc;
+        x[Z2] = omega;
+        let (sliding, ..) = build_dynamics(&self.params);
+        let followers: Vec<usize> = [EM1, EM2, EL, EH, G1, G2]
+            .into_iter()
+            .filter(|&r| sliding.a.row(r).iter().any(|v| *v != 0.0))
+            .collect();
+        let m = followers.len();
+        let a = DMatrix::from_fn(m, m, |i, j| sliding.a[(followers[i], followers[j])]);
+        let drive = DMatrix::from_fn(m, 1, |i, _| -(sliding.a.row(followers[i]) * x)[0]);
+        if let Some(settled) = a.lu().solve(&drive) {
+            for (i, &r) in followers.iter().enumerate() {
+                x[r] = settled[i];
+            }
+        }
+        self.x = x;
+        self.motion = match omega {
+            w if w > 0.0 => Motion::Forward,
+            w if w < 0.0 => Motion::Reverse,
+            _ => Motion::Stuck,
+        };
+        self.encoder_angle = theta;
+        self.base_accel = 0.0;
+    }
+
     /// Put the drive on a base turning steadily at `omega_base` (rad/s), the load turning with
     /// it at its present relative rate and the gyro settled: the initial condition of a run on
     /// a moving base.

@@ -136,6 +136,12 @@ pub struct DriveParams {
     pub gyro_damping: f64,
     /// The measurement-side extension (off in the physics-based model).
     pub extension: Extension,
+    /// The load angle at the start (rad): the initial condition of a run that starts moving,
+    /// such as one segment of a measured record.
+    pub init_theta: f64,
+    /// The load rate relative to the base at the start (rad/s), the encoder filter and the
+    /// gyro settled on it; 0 starts the drive at rest.
+    pub init_omega: f64,
 }
 
 impl Default for DriveParams {
@@ -184,6 +190,8 @@ impl Default for DriveParams {
                 delay: 0.0,
                 backlash: 0.0,
             },
+            init_theta: 0.0,
+            init_omega: 0.0,
         }
     }
 }
@@ -287,6 +295,8 @@ impl DriveParams {
         "friction.asymmetric",
         "friction.coulomb_neg",
         "friction.viscous_neg",
+        "init.theta",
+        "init.omega",
     ];
 
     /// The real-valued parameter called `name`.
@@ -323,6 +333,8 @@ impl DriveParams {
             "extension.highpass_freq" => &mut self.extension.highpass_freq,
             "extension.delay" => &mut self.extension.delay,
             "extension.backlash" => &mut self.extension.backlash,
+            "init.theta" => &mut self.init_theta,
+            "init.omega" => &mut self.init_omega,
             _ => return None,
         })
     }
@@ -592,6 +604,8 @@ impl DriveParams {
             ">= 0",
         )?;
         require("current.bias", self.current_bias, true, "finite")?;
+        require("init.theta", self.init_theta, true, "finite")?;
+        require("init.omega", self.init_omega, true, "finite")?;
         require(
             "compliance.zero_freq",
             c.zero_freq,

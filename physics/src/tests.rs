@@ -873,3 +873,44 @@ fn whole_steps_follow_the_sub_step_loop_with_asymmetric_friction() {
     }
     assert!(whole.iter().any(|w| *w < -1.0) && whole.iter().any(|w| *w > 1.0));
 }
+
+#[test]
+fn a_drive_started_moving_holds_its_rate_with_every_filter_settled() {
+    // A current amplifier commanding exactly the friction torque at the initial rate: the load
+    // keeps turning at that rate, and every measured rate reads it from the first step.
+    let mut p = DriveParams::default();
+    p.amp_mode = crate::params::CURRENT_AMPLIFIER;
+    p.amp_gain = 1.0;
+    p.extension.mode_enabled = true;
+    p.extension.lag_enabled = true;
+    (p.init_theta, p.init_omega) = (0.3, -0.8);
+    let torque = -(p.coulomb_friction + p.viscous_friction * 0.8);
+    let u = torque / p.kt;
+    let mut d = prepared(p);
+    d.start_moving();
+    for _ in 0..200 {
+        d.step(u, 0.0, 1e-3).unwrap();
+        let o = d.outputs(u, 0.0);
+        assert!((o.omega + 0.8).abs() < 1e-9, "rate {}", o.omega);
+        assert!(
+            (o.omega_meas + 0.8).abs() < 1e-6,
+            "measured {}",
+            o.omega_meas
+        );
+        assert!((o.omega_gyro + 0.8).abs() < 1e-6, "gyro {}", o.omega_gyro);
+    }
+    let o = d.outputs(u, 0.0);
+    assert!(
+        (o.theta - (0.3 - 0.8 * 0.2)).abs() < 1e-9,
+        "angle {}",
+        o.theta
+    );
+}
+
+#[test]
+fn a_drive_started_at_zero_rate_is_the_drive_at_rest() {
+    let mut moved = prepared(DriveParams::default());
+    moved.start_moving();
+    let rest = prepared(DriveParams::default());
+    assert_eq!(moved.state(), rest.state());
+}

@@ -60,6 +60,7 @@ impl FmuModel for PlantFmu {
 
     fn initialize(&mut self) -> Result<(), String> {
         self.drive.prepare().map_err(|e| e.to_string())?;
+        self.drive.start_moving();
         self.drive.set_base_rate(self.omega_base);
         self.prepared = true;
         Ok(())

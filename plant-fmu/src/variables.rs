@@ -10,7 +10,7 @@ use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
 type V = Variable<PlantFmu>;
 
 /// Every variable of the plant FMU.
-pub static VARIABLES: [Variable<PlantFmu>; 64] = [
+pub static VARIABLES: [Variable<PlantFmu>; 66] = [
     // Inputs
     V::real("u_cmd", Input, "Analog command from the DSP to the servo amplifier (V)", |m| m.u_cmd)
         .unit("V", None)
@@ -217,6 +217,12 @@ pub static VARIABLES: [Variable<PlantFmu>; 64] = [
         .unit("N.m.s/rad", None)
         .min(0.0)
         .set_real(|m, v| m.drive.params_mut().viscous_friction_neg = v),
+    V::real("init.theta", Parameter, "Load angle at the start, the initial condition of a run that starts moving, such as one segment of a measured record (rad)", |m| m.drive.params().init_theta)
+        .unit("rad", Some("deg"))
+        .set_real(|m, v| m.drive.params_mut().init_theta = v),
+    V::real("init.omega", Parameter, "Load rate relative to the base at the start, sliding that way with the encoder filter and the gyro settled on it; 0 starts the drive at rest (rad/s)", |m| m.drive.params().init_omega)
+        .unit("rad/s", Some("deg/s"))
+        .set_real(|m, v| m.drive.params_mut().init_omega = v),
 ];
 
 /// The values of `amp.mode`.

@@ -235,6 +235,7 @@ def diagnose(
     write_params: str | os.PathLike | None = None,
     columns: str | Mapping[str, str] | None = None,
     sample_time: float | None = None,
+    segments: float | None = None,
     fmu_dir: str | os.PathLike | None = None,
 ) -> dict:
     """Diagnose a measured frequency response or time records (`gimbal diagnose --json`): what
@@ -243,7 +244,9 @@ def diagnose(
     measured: a CSV or MATLAB path (or several records), or columns as arrays by name (freq_hz,
     mag_db, phase_deg[, coherence] for a response; time with u_cmd or rate_cmd and the measured
     signals for a record), written to a temporary CSV for the command (`file` is then None).
-    columns, sample_time: where the signals are in the files (`--columns`, `--sample-time`)."""
+    columns, sample_time: where the signals are in the files (`--columns`, `--sample-time`).
+    segments: replay open-loop records in segments of this many seconds, each from the measured
+    motion (`--segments`: multiple shooting, for a drive held by a loop)."""
     with tempfile.TemporaryDirectory() as scratch:
         if isinstance(measured, Mapping):
             path = Path(scratch) / "measured.csv"
@@ -267,6 +270,8 @@ def diagnose(
             argv.append("--rerun-fmu")
         if write_params is not None:
             argv += ["--write-params", os.fspath(write_params)]
+        if segments is not None:
+            argv += ["--segments", _number(segments)]
         argv += _layout(columns, sample_time)
         result = json.loads(_run(argv + _sets(params)))
     if isinstance(measured, Mapping) and "file" in result:

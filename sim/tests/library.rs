@@ -153,6 +153,7 @@ fn a_record_of_the_model_replays_exactly_and_a_heavier_coulomb_friction_is_named
         fmu_dir: &fmu_dir(),
         layout: Default::default(),
         progress: &|_, _, _| {},
+        segments: None,
     })
     .unwrap();
     let named: Vec<(&str, f64)> = outcome

@@ -8,8 +8,10 @@ use identify::diagnose::{central_band, NOISE_RATIO};
 use identify::record::{Layout, TimeRecord};
 
 use super::data::{self, DataFinding, RowConvention};
+use super::shooting::{Replay, Segments};
 use crate::cosim::{record_read, Coupling, Exchange, Fmus, Order, Probe, Read, Rig};
 use crate::error::Result;
+use crate::parameters::Assignments;
 
 /// Plant outputs a record may hold.
 pub const PLANT_SIGNALS: &[&str] = &["theta", "theta_meas", "omega", "omega_meas", "current"];
@@ -89,6 +91,8 @@ pub struct Experiment {
     pub data_findings: Vec<DataFinding>,
     /// Which outputs a row holds beside its command (open loop), and the signal that told.
     pub row_convention: Option<(RowConvention, &'static str)>,
+    /// Where the replay starts again from the measured motion (`None`: one free run).
+    segments: Option<Segments>,
 }
 
 /// Signals a sensor measures, which may clip (the logged DSP command saturates at its own
@@ -198,7 +202,41 @@ impl Experiment {
             recorded,
             data_findings,
             row_convention,
+            segments: None,
         })
+    }
+
+    /// Segments of about `seconds` for this record, each to start from the measured motion
+    /// (a measured rate lagging it by `rate_lag_s`); only an open-loop record can be replayed
+    /// so (a closed loop's controller has states of its own that the record does not show).
+    pub fn segments_of(&self, seconds: f64, rate_lag_s: f64) -> Result<Segments> {
+        if self.kind == Loop::Closed {
+            return Err(format!(
+                "{}: --segments replays a record whose command drove the plant (u_cmd); a closed-loop record (rate_cmd) runs the controller FMU, whose states no record shows",
+                self.path.display()
+            )
+            .into());
+        }
+        Segments::of(
+            &self.record,
+            &self.after_gaps,
+            seconds,
+            rate_lag_s,
+            &self.path.display().to_string(),
+        )
+    }
+
+    /// Replay this record in segments of about `seconds` from now on (multiple shooting).
+    pub fn shoot(&mut self, seconds: f64, rate_lag_s: f64) -> Result<()> {
+        self.segments = Some(self.segments_of(seconds, rate_lag_s)?);
+        Ok(())
+    }
+
+    /// How [`Experiment::replay`] replays this record.
+    pub fn replay_kind(&self) -> Replay {
+        self.segments
+            .as_ref()
+            .map_or(Replay::FreeRun, Segments::replay)
     }
 
     /// Leave out of the fit every sensor signal's samples flat at a limit the baseline model's
@@ -262,14 +300,77 @@ impl Experiment {
     }
 
     /// The simulated signals (in the order of [`Experiment::signals`]) with the plant
-    /// parameters `plant`, the controller that ran taking `controller`.
+    /// parameters `plant`, the controller that ran taking `controller`: in the record's
+    /// segments where [`Experiment::shoot`] set them, else one free run.
     pub fn replay(
         &self,
         fmus: &Fmus,
         controller: &[(String, f64)],
         plant: &[(String, f64)],
     ) -> Result<Vec<Vec<f64>>> {
+        self.replay_as(fmus, controller, plant, self.segments.as_ref())
+    }
+
+    /// [`Experiment::replay`] in the segments `segments` (`None`: one free run).
+    pub fn replay_as(
+        &self,
+        fmus: &Fmus,
+        controller: &[(String, f64)],
+        plant: &[(String, f64)],
+        segments: Option<&Segments>,
+    ) -> Result<Vec<Vec<f64>>> {
         let t = &self.replay_times;
+        // Each run: its first and one-past-last replay point, and the plant it starts.
+        let runs: Vec<(usize, usize, Assignments)> = match segments {
+            None => vec![(0, t.len(), plant.to_vec())],
+            Some(s) => {
+                let ends = s.starts.iter().skip(1).map(|&k| self.recorded[k]);
+                s.starts
+                    .iter()
+                    .map(|&k| self.recorded[k])
+                    .zip(ends.chain([t.len()]))
+                    .zip(&s.initial)
+                    .map(|((from, to), &(theta, omega))| {
+                        let mut set = plant.to_vec();
+                        set.push(("init.theta".into(), theta));
+                        set.push(("init.omega".into(), omega));
+                        (from, to, set)
+                    })
+                    .collect()
+            }
+        };
+        let mut u_cmd = Vec::with_capacity(t.len());
+        let mut columns: Vec<Vec<f64>> = Vec::new();
+        for (from, to, set) in &runs {
+            let recording = self.run(fmus, controller, set, *from..*to)?;
+            u_cmd.extend_from_slice(&recording.u_cmd);
+            columns.resize_with(recording.columns.len(), Vec::new);
+            for (all, part) in columns.iter_mut().zip(&recording.columns) {
+                all.extend_from_slice(part);
+            }
+        }
+        let at_samples =
+            |column: &[f64]| -> Vec<f64> { self.recorded.iter().map(|&k| column[k]).collect() };
+        let mut columns = columns.iter();
+        Ok(self
+            .signals
+            .iter()
+            .map(|s| match *s {
+                "u_cmd" => at_samples(&u_cmd),
+                _ => at_samples(columns.next().expect("one column per plant signal")),
+            })
+            .collect())
+    }
+
+    /// One run of the FMUs through the replay's points `points`, from the start of the first.
+    fn run(
+        &self,
+        fmus: &Fmus,
+        controller: &[(String, f64)],
+        plant: &[(String, f64)],
+        points: std::ops::Range<usize>,
+    ) -> Result<crate::cosim::Recording> {
+        let t = &self.replay_times[points.clone()];
         let mut rig = match self.kind {
             Loop::Open => Rig::open_loop(fmus, plant, t[0])?,
             Loop::Closed => Rig::closed_loop(fmus, plant, controller, REPLAY, t[0])?,
@@ -284,18 +385,8 @@ impl Experiment {
             Some((RowConvention::EndOfStep, _)) => Read::BeforeCommand,
             _ => Read::AfterCommand,
         };
-        let recording = record_read(&mut rig, t, |k| self.replay_command[k], &probes, read)?;
-        let at_samples =
-            |column: &[f64]| -> Vec<f64> { self.recorded.iter().map(|&k| column[k]).collect() };
-        let mut columns = recording.columns.iter();
-        Ok(self
-            .signals
-            .iter()
-            .map(|s| match *s {
-                "u_cmd" => at_samples(&recording.u_cmd),
-                _ => at_samples(columns.next().expect("one column per plant signal")),
-            })
-            .collect())
+        let command = &self.replay_command[points];
+        record_read(&mut rig, t, |k| command[k], &probes, read)
     }
 
     /// The error y − ŷ of signal `i` of a replay whose signal is `simulated`, 0 at the samples

@@ -6,6 +6,7 @@
 pub mod data;
 pub mod experiment;
 pub mod rigid_body;
+pub mod shooting;
 pub mod uncertainty;
 pub mod vocabulary;
 
@@ -26,7 +27,8 @@ use crate::parameters::{last_wins, plant_params, Assignments};
 use data::DataFinding;
 pub use experiment::RECORD_SIGNALS;
 use experiment::{where_in_time, Experiment, Loop, Unexplained};
-use vocabulary::{vocabulary, Meaning, BIAS_CAUSE};
+use shooting::{Replay, Segments};
+use vocabulary::{vocabulary, Meaning, Vocabulary, BIAS_CAUSE};
 
 /// A breakaway ramp changes the command slowly: at most this (V/s), 1.2 A/s of commanded current.
 const MAX_RAMP_RATE: f64 = 0.33;
@@ -49,6 +51,9 @@ pub struct RecordJob<'a> {
     pub layout: Layout<'a>,
     /// Hears how far the fit is (see [`timefit::Progress`]).
     pub progress: &'a timefit::Progress<'a>,
+    /// Replay every record in segments of this length (s), each from the measured motion
+    /// (multiple shooting), instead of one free run: for a drive held by a loop.
+    pub segments: Option<f64>,
 }
 
 /// How well a replay fits one measured signal.
@@ -132,6 +137,24 @@ pub struct RecordReport {
     /// with a signal that answers its command at once).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub row_convention: Option<RowConventionReport>,
+    /// How the fits above were replayed: one free run, or segments from the measured motion.
+    pub replay: Replay,
+    /// The same two models replayed the other way, so that a drift can be told from a model
+    /// error: the free run beside a fit in segments; segments beside a free run (open-loop
+    /// records with a measured motion).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beside: Option<Beside>,
+}
+
+/// The fits of the baseline and the extended model replayed as `replay` says.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Beside {
+    /// How.
+    pub replay: Replay,
+    /// Fit of the baseline model per signal.
+    pub signals: BTreeMap<String, SignalFit>,
+    /// Fit of the extended model per signal.
+    pub extended: BTreeMap<String, SignalFit>,
 }
 
 /// The row convention a record was replayed with.
@@ -397,9 +420,50 @@ fn replay_all(
         .collect()
 }
 
+/// How long the encoder's 2nd-order rate filter of `p` delays a measured rate (s): 2ζ/ωc.
+fn encoder_lag(p: &DriveParams) -> f64 {
+    2.0 * p.encoder_filter_damping / (std::f64::consts::TAU * p.encoder_filter_freq)
+}
+
+/// The segments a free run's drift is measured over: a second, or a tenth of a shorter record.
+const DRIFT_SEGMENT_S: f64 = 1.0;
+
+/// The baseline `plant` and the `calibrated` plant replayed on `e` the other way than the fit
+/// replays it (see [`RecordReport::beside`]); `None` where there is no other way.
+fn beside(
+    e: &Experiment,
+    rate_lag: f64,
+    fmus: &Fmus,
+    controller: &[(String, f64)],
+    plant: &[(String, f64)],
+    calibrated: &[(String, f64)],
+) -> Result<Option<Beside>> {
+    let t = &e.record.time;
+    let other = match e.replay_kind() {
+        Replay::Segments { .. } => None,
+        Replay::FreeRun => {
+            let seconds = DRIFT_SEGMENT_S.min((t[t.len() - 1] - t[0]) / 10.0);
+            match e.segments_of(seconds, rate_lag) {
+                Ok(segments) => Some(segments),
+                Err(_) => return Ok(None),
+            }
+        }
+    };
+    let replay = other.as_ref().map_or(Replay::FreeRun, Segments::replay);
+    let baseline = e.replay_as(fmus, controller, plant, other.as_ref())?;
+    let extended = e.replay_as(fmus, controller, calibrated, other.as_ref())?;
+    Ok(Some(Beside {
+        replay,
+        signals: signal_fits(e, &baseline),
+        extended: signal_fits(e, &extended),
+    }))
+}
+
 fn record_report(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -> RecordReport {
     let t = &e.record.time;
     RecordReport {
+        replay: e.replay_kind(),
+        beside: None,
         file: e.path.display().to_string(),
         kind: e.kind,
         points: t.len(),
@@ -490,6 +554,30 @@ fn with_the_records_encoder<'a>(
 }
 
 /// The finding of a fitted candidate.
+/// How many times the search may start again from parameters it took to the end of their range.
+const MAX_WIDENINGS: usize = 4;
+
+/// The parameters `fit` found at an end of the range `vocabulary` searched them in, with their
+/// values: the data ask for more than the range allowed.
+fn at_the_edge(
+    fit: &timefit::Fit,
+    vocabulary: &Vocabulary,
+) -> Vec<(&'static str, f64, &'static str)> {
+    fit.findings
+        .iter()
+        .filter_map(|f| {
+            let Meaning::Parameter(name, cause) = vocabulary.meanings[f.candidate] else {
+                return None;
+            };
+            let axis = &vocabulary.candidates[f.candidate].axes[0];
+            let margin = 0.02 * (axis.hi - axis.lo);
+            let at_end = f.x[0] <= axis.lo + margin || f.x[0] >= axis.hi - margin;
+            let value = f.assignments.iter().find(|(n, _)| n == name)?.1;
+            at_end.then_some((name, value, cause))
+        })
+        .collect()
+}
+
 fn finding(
     meaning: Meaning,
     f: &timefit::Finding,
@@ -530,7 +618,13 @@ fn finding(
 /// Diagnose time records.
 pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     let mut experiments = read_all(job.records.iter(), job.layout)?;
-    let held_out = read_all(job.validate.into_iter(), job.layout)?.pop();
+    let mut held_out = read_all(job.validate.into_iter(), job.layout)?.pop();
+    let rate_lag = encoder_lag(&plant_params(job.plant)?);
+    if let Some(seconds) = job.segments {
+        for e in experiments.iter_mut().chain(held_out.iter_mut()) {
+            e.shoot(seconds, rate_lag)?;
+        }
+    }
     let plant = with_the_records_encoder(job.plant, experiments.iter().chain(held_out.iter()))?;
     let params = plant_params(&plant)?;
     let closed = experiments
@@ -582,43 +676,69 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     if seed.is_some() {
         seeded.push("current.bias");
     }
-    let vocabulary = vocabulary(&seeded_params, &experiments, &seeded);
     let replays = AtomicUsize::new(0);
-    let cost = |extra: &[(String, f64)]| -> std::result::Result<f64, String> {
-        replays.fetch_add(1, Ordering::Relaxed);
-        let mut a = base.clone();
-        a.extend_from_slice(extra);
-        experiments
-            .iter()
-            .map(|e| {
-                e.replay(&fmus, controller, &a)
-                    .map(|sim| e.cost(&sim))
-                    .map_err(|e| e.to_string())
-            })
-            .sum()
-    };
     let samples: usize = experiments.iter().map(Experiment::residuals).sum();
     let noise: f64 = experiments.iter().map(Experiment::noise_floor).sum();
-    eprintln!(
-        "fitting the plant FMU to {} record(s): {} candidate effects, repeated replays on {} threads...",
-        experiments.len(),
-        vocabulary.candidates.len(),
-        rayon::current_num_threads()
-    );
-    let fit = timefit::search(
-        &vocabulary.candidates,
-        &cost,
-        samples,
-        noise,
-        &Settings::default(),
-        job.progress,
-    )?;
+    // Parameters the fit took to the end of their range, searched again from there.
+    let mut widened: Vec<(&'static str, f64, &'static str)> = Vec::new();
+    let mut widenings = 0;
+    let (fit, vocabulary) = loop {
+        let vocabulary = vocabulary(&seeded_params, &experiments, &seeded);
+        let cost = |extra: &[(String, f64)]| -> std::result::Result<f64, String> {
+            replays.fetch_add(1, Ordering::Relaxed);
+            let mut a = base.clone();
+            a.extend_from_slice(extra);
+            experiments
+                .iter()
+                .map(|e| {
+                    e.replay(&fmus, controller, &a)
+                        .map(|sim| e.cost(&sim))
+                        .map_err(|e| e.to_string())
+                })
+                .sum()
+        };
+        eprintln!(
+            "fitting the plant FMU to {} record(s): {} candidate effects, repeated replays on {} threads...",
+            experiments.len(),
+            vocabulary.candidates.len(),
+            rayon::current_num_threads()
+        );
+        let fit = timefit::search(
+            &vocabulary.candidates,
+            &cost,
+            samples,
+            noise,
+            &Settings::default(),
+            job.progress,
+        )?;
+        let at_edge = at_the_edge(&fit, &vocabulary);
+        if at_edge.is_empty() || widenings == MAX_WIDENINGS {
+            break (fit, vocabulary);
+        }
+        widenings += 1;
+        for (name, value, cause) in at_edge {
+            eprintln!(
+                "{name} = {value:.4e} is at the end of the range searched around {:.4e}: searched again from there",
+                seeded_params.get(name).unwrap_or(f64::NAN)
+            );
+            base.push((name.to_string(), value));
+            seeded_params.set(name, value).map_err(|e| e.to_string())?;
+            seeded.push(name);
+            widened.push((name, value, cause));
+        }
+    };
     let mut extended_assignments = base.clone();
     extended_assignments.extend(fit.assignments());
     let calibrated = last_wins(extended_assignments);
     let extended = replay_all(&experiments, &fmus, controller, &calibrated)?;
-    // Every value calibrated here: the inverse dynamics' start and the fit's findings.
-    let mut found: Assignments = started.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+    // Every value calibrated here: the inverse dynamics' start, the values searched again
+    // from the end of their range, and the fit's findings.
+    let mut found: Assignments = started
+        .iter()
+        .copied()
+        .chain(widened.iter().map(|&(n, v, _)| (n, v)))
+        .map(|(n, v)| (n.to_string(), v))
+        .collect();
     found.extend(fit.assignments());
     let fitted: Assignments = last_wins(found)
         .into_iter()
@@ -654,6 +774,25 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
             source: "inverse dynamics",
         }));
     }
+    // The last value each parameter was searched again from, unless the fit refined it since.
+    let mut kept_widened: Vec<(&str, f64, &str)> = Vec::new();
+    for &(name, value, cause) in widened.iter().rev() {
+        if !refined(name) && !kept_widened.iter().any(|(n, ..)| *n == name) {
+            kept_widened.push((name, value, cause));
+        }
+    }
+    for (name, value, cause) in kept_widened {
+        findings.push(RecordFinding::Parameter(ParameterFinding {
+            effect: "parameter",
+            name,
+            value,
+            baseline: params.get(name).expect("a plant parameter"),
+            cause,
+            within_band: true,
+            delta_bic: None,
+            source: "fit, searched again from the end of its first range",
+        }));
+    }
     findings.extend(fit.findings.iter().map(|f| {
         finding(
             vocabulary.meanings[f.candidate],
@@ -668,11 +807,14 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
         .zip(&baseline)
         .zip(&extended)
         .zip(&breakaways)
-        .map(|(((e, b), x), brk)| RecordReport {
-            breakaway: *brk,
-            ..record_report(e, b, x)
+        .map(|(((e, b), x), brk)| {
+            Ok(RecordReport {
+                breakaway: *brk,
+                beside: beside(e, rate_lag, &fmus, controller, &plant, &calibrated)?,
+                ..record_report(e, b, x)
+            })
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let in_sample = gain(&records.iter().collect::<Vec<_>>());
     let mut replayed: Vec<Replayed> = experiments
         .into_iter()
@@ -690,7 +832,15 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
             let baseline = experiment.replay(&fmus, controller, &plant)?;
             experiment.exclude_clipping(&baseline);
             let extended = experiment.replay(&fmus, controller, &calibrated)?;
-            let report = record_report(&experiment, &baseline, &extended);
+            let mut report = record_report(&experiment, &baseline, &extended);
+            report.beside = beside(
+                &experiment,
+                rate_lag,
+                &fmus,
+                controller,
+                &plant,
+                &calibrated,
+            )?;
             replayed.push(Replayed {
                 experiment,
                 baseline,

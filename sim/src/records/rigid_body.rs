@@ -38,6 +38,9 @@ pub struct RigidBody {
     pub equation_fit_percent: f64,
     /// Whether the output-error fit started from this estimate instead of the baseline.
     pub fit_starts_here: bool,
+    /// Values no drive can have (a negative inertia or friction, beyond their intervals): the
+    /// equation lacks what moves this drive, and they are neither used nor believed.
+    pub not_physical: Vec<String>,
 }
 
 /// The commanded drive torque (N·m) and the rate (rad/s) of a record, when it shows both: the
@@ -139,7 +142,14 @@ pub fn estimate(experiments: &[Experiment], p: &DriveParams) -> Option<RigidBody
             q.value > 0.0
                 && (baseline <= 0.0 || (q.value / baseline).ln().abs() > FACTOR_RANGE.ln())
         });
+    let not_physical = estimate
+        .parameters
+        .iter()
+        .filter(|q| q.name != "current.bias" && q.ci95[1] < 0.0)
+        .map(|q| q.name.clone())
+        .collect();
     Some(RigidBody {
+        not_physical,
         estimate,
         samples: est.samples,
         equation_fit_percent: est.fit_percent,

@@ -130,6 +130,17 @@ fn weighted_residuals(
     Ok(out)
 }
 
+/// The size a parameter's finite-difference step is a thousandth of, where its own value is
+/// smaller: a bias is additive, and one of a few microamps would step across no breakaway, so
+/// the derivative would come from the kink of one stick-slip event alone (SI).
+fn step_scale(name: &str, p: &gimbal_physics::DriveParams) -> f64 {
+    match name {
+        "current.bias" => p.breakaway_torque() / (p.drive_ratio * p.kt),
+        _ => 1e-9,
+    }
+    .max(1e-9)
+}
+
 /// The uncertainty of the output-error fit's values `fitted` (numerical plant parameters) at
 /// the calibrated plant `calibrated`; `None` when there is nothing to perturb or the problem is
 /// singular.
@@ -154,9 +165,10 @@ pub fn of_the_fit(
     if m <= p {
         return Ok(None);
     }
+    let params = crate::parameters::plant_params(calibrated)?;
     let mut jacobian = DMatrix::zeros(m, p);
     for (c, (name, value)) in fitted.iter().enumerate() {
-        let h = 1e-3 * value.abs().max(1e-9);
+        let h = 1e-3 * value.abs().max(step_scale(name, &params));
         let up = at(&[(name.clone(), value + h)])?;
         let down = at(&[(name.clone(), value - h)])?;
         for k in 0..m {
