@@ -58,16 +58,20 @@ def held(times, values, t):
 
 
 def open_loop(plant_fmu, times, command, stop, dt=4e-3, truth=None, outputs=("theta", "current"),
-              read_first=False):
+              read_first=False, tau_ext=None):
     """Drive the plant with u_cmd; returns {name: array} with time and u_cmd (the command applied
     from each sample on). Each row holds the outputs with its command applied, or with
     `read_first` those at the end of the step before, read ahead of the command (as fmpy's and
-    libcosim's loops and most DSP logs record them)."""
+    libcosim's loops and most DSP logs record them). `tau_ext`, (times, values), is a known
+    external torque on the load (N.m), applied and recorded like the command."""
     t = np.arange(0.0, stop + dt / 2, dt)
     u = held(times, command, t)
+    tau = held(*tau_ext, t) if tau_ext is not None else None
     plant = Instance(plant_fmu, "truth plant", truth or {})
     out = {name: [] for name in outputs}
     for k in range(len(t)):
+        if tau is not None:
+            plant.set("tau_ext", tau[k])
         if not read_first:
             plant.set("u_cmd", u[k])
         for name in outputs:
@@ -77,7 +81,8 @@ def open_loop(plant_fmu, times, command, stop, dt=4e-3, truth=None, outputs=("th
         if k + 1 < len(t):
             plant.slave.doStep(t[k], t[k + 1] - t[k])
     plant.close()
-    return {"time": t, "u_cmd": u, **{k: np.array(v) for k, v in out.items()}}
+    disturbance = {"tau_ext": tau} if tau is not None else {}
+    return {"time": t, "u_cmd": u, **disturbance, **{k: np.array(v) for k, v in out.items()}}
 
 
 def closed_loop(plant_fmu, controller_fmu, times, rate, stop, truth=None, controller=None,
@@ -167,7 +172,7 @@ def with_noise(record, seed, scale=1.0):
     """The record with white measurement noise on its measured signals (NOISE × scale)."""
     rng = np.random.default_rng(seed)
     noisy = dict(record)
-    inputs = {"time", "rate_cmd"} | ({"u_cmd"} if "rate_cmd" not in record else set())
+    inputs = {"time", "rate_cmd", "tau_ext"} | ({"u_cmd"} if "rate_cmd" not in record else set())
     for name, values in record.items():
         if name not in inputs:
             noisy[name] = values + rng.normal(0.0, NOISE[name] * scale, len(values))

@@ -236,3 +236,20 @@ def test_both_row_conventions_replay_the_model_exactly(plant_fmu, tmp_path, read
     assert result["findings"] == [], result["findings"]
     text = run("diagnose", path).stdout
     assert "rows: current moves " in text
+
+
+def test_a_known_disturbance_torque_is_replayed(plant_fmu, tmp_path):
+    """A record with the external torque on the load (`tau_ext`, e.g. a load cell or a coupled
+    structure's reaction) replays exactly with it; without it the same record is a misfit."""
+    record = recordgen.open_loop(plant_fmu, [0.0, 1.0, 1.0, 4.0], [0.0, 0.0, 0.8, 0.8], 4.0,
+                                 outputs=("theta", "omega", "current"),
+                                 tau_ext=([0.0, 2.0, 2.0, 3.0, 3.0, 4.0], [0.0, 0.0, -0.5, -0.5, 0.3, 0.3]))
+    with_tau = tmp_path / "with_tau.csv"
+    recordgen.write(with_tau, record, "synthetic record with a disturbance torque")
+    without_tau = tmp_path / "without_tau.csv"
+    recordgen.write(without_tau, {k: v for k, v in record.items() if k != "tau_ext"}, "the same, no torque column")
+    replayed = json.loads(run("diagnose", with_tau, "--json").stdout)
+    assert all(f["fit_percent"] > 99.99 for f in replayed["records"][0]["signals"].values())
+    assert replayed["findings"] == []
+    blind = json.loads(run("diagnose", without_tau, "--json").stdout)
+    assert blind["records"][0]["signals"]["omega"]["fit_percent"] < 90.0

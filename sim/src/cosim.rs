@@ -87,6 +87,7 @@ pub struct Coupling {
 /// The plant variables the engine uses.
 struct PlantPorts {
     u_cmd: RealRef,
+    tau_ext: RealRef,
     /// `omega_meas`, `omega_gyro` and `theta`, what the controller reads.
     measured: [RealRef; 3],
 }
@@ -141,6 +142,7 @@ impl<'f> Rig<'f> {
         let md = fmus.plant.description();
         let ports = PlantPorts {
             u_cmd: md.real("u_cmd")?,
+            tau_ext: md.real("tau_ext")?,
             measured: [
                 md.real("omega_meas")?,
                 md.real("omega_gyro")?,
@@ -225,6 +227,11 @@ impl<'f> Rig<'f> {
             self.plant.set_real(self.ports.u_cmd, value)?;
         }
         Ok(())
+    }
+
+    /// The external torque on the load from now on (N·m): a known disturbance a record shows.
+    pub fn set_tau_ext(&mut self, value: f64) -> Result<()> {
+        Ok(self.plant.set_real(self.ports.tau_ext, value)?)
     }
 
     /// Run to `end`; returns the `u_cmd` the plant applied from the start of the interval.
@@ -350,7 +357,7 @@ pub fn record(
     command: impl Fn(usize) -> f64,
     probes: &[Probe],
 ) -> Result<Recording> {
-    record_read(rig, times, command, probes, Read::AfterCommand)
+    record_read(rig, times, command, None, probes, Read::AfterCommand)
 }
 
 /// When a row's outputs are read against its command.
@@ -364,11 +371,13 @@ pub enum Read {
     BeforeCommand,
 }
 
-/// [`record`], reading each row's outputs as `read` says.
+/// [`record`], reading each row's outputs as `read` says, with the external torque `tau_ext[k]`
+/// (N·m) on the load from `times[k]` on where it is given.
 pub fn record_read(
     rig: &mut Rig,
     times: &[f64],
     command: impl Fn(usize) -> f64,
+    tau_ext: Option<&[f64]>,
     probes: &[Probe],
     read: Read,
 ) -> Result<Recording> {
@@ -386,6 +395,9 @@ pub fn record_read(
         u_cmd: Vec::with_capacity(n),
     };
     for k in 0..n {
+        if let Some(tau) = tau_ext {
+            rig.set_tau_ext(tau[k])?;
+        }
         if read == Read::AfterCommand {
             rig.set_command(command(k))?;
         }

@@ -32,7 +32,7 @@ pub const RECORD_SIGNALS: &[&str] = &[
 ];
 
 /// Inputs a record may carry that a replay does not drive yet.
-const UNREPLAYED_INPUTS: &[&str] = &["tau_ext", "omega_base"];
+const UNREPLAYED_INPUTS: &[&str] = &["omega_base"];
 
 /// How a record was taken.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -86,6 +86,8 @@ pub struct Experiment {
     replay_times: Vec<f64>,
     /// The command at those times, and which of them are the record's samples.
     replay_command: Vec<f64>,
+    /// The known external torque on the load at those times (N·m), where the record has it.
+    replay_tau_ext: Option<Vec<f64>>,
     recorded: Vec<usize>,
     /// Faults of the data found in the record, compensated.
     pub data_findings: Vec<DataFinding>,
@@ -184,6 +186,9 @@ impl Experiment {
             .map(|g| record.time.partition_point(|t| *t < g.to))
             .collect();
         let (replay_times, replay_command, recorded) = bridged(&record.time, &command, &after_gaps);
+        let replay_tau_ext = record
+            .column("tau_ext")
+            .map(|tau| bridged(&record.time, tau, &after_gaps).1);
         let row_convention = match kind {
             Loop::Open => data::row_convention(&record),
             Loop::Closed => None,
@@ -199,6 +204,7 @@ impl Experiment {
             after_gaps,
             replay_times,
             replay_command,
+            replay_tau_ext,
             recorded,
             data_findings,
             row_convention,
@@ -385,8 +391,9 @@ impl Experiment {
             Some((RowConvention::EndOfStep, _)) => Read::BeforeCommand,
             _ => Read::AfterCommand,
         };
-        let command = &self.replay_command[points];
-        record_read(&mut rig, t, |k| command[k], &probes, read)
+        let command = &self.replay_command[points.clone()];
+        let tau_ext = self.replay_tau_ext.as_ref().map(|tau| &tau[points]);
+        record_read(&mut rig, t, |k| command[k], tau_ext, &probes, read)
     }
 
     /// The error y − ŷ of signal `i` of a replay whose signal is `simulated`, 0 at the samples

@@ -43,9 +43,10 @@ pub struct RigidBody {
     pub not_physical: Vec<String>,
 }
 
-/// The commanded drive torque (N·m) and the rate (rad/s) of a record, when it shows both: the
+/// The torque on the load (N·m) and the rate (rad/s) of a record, when it shows both: the
 /// command `u_cmd` (the input of an open-loop record, a logged signal of a closed-loop one)
-/// through the baseline's amplifier and motor constants, and the measured rate.
+/// through the baseline's amplifier and motor constants, plus the known external torque
+/// `tau_ext` where the record has it, and the measured rate.
 fn torque_and_rate(e: &Experiment, p: &DriveParams) -> Option<(Vec<f64>, Vec<f64>)> {
     let u = match e.kind {
         Loop::Open => e.command(),
@@ -55,9 +56,11 @@ fn torque_and_rate(e: &Experiment, p: &DriveParams) -> Option<(Vec<f64>, Vec<f64
         .into_iter()
         .find_map(|s| e.record.column(s))?;
     let per_amp = p.drive_ratio * p.kt;
+    let tau_ext = e.record.column("tau_ext");
     let torque = u
         .iter()
-        .map(|v| per_amp * p.commanded_current(*v))
+        .enumerate()
+        .map(|(k, v)| per_amp * p.commanded_current(*v) + tau_ext.map_or(0.0, |tau| tau[k]))
         .collect();
     Some((torque, rate.to_vec()))
 }
