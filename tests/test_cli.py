@@ -77,6 +77,14 @@ def test_reproduce_writes_the_tables_and_keeps_the_published_agreements(plant_fm
     assert lqr["linear"][3] < 1e-9 and abs(lqr["linear"][2] - 0.12) < 0.03
     assert data["search"]["designs"] == 120
     assert all(r["note"] for r in data["rows"])
+    # Issue 18 §7: on the plant calibrated to the published model, the thesis's PP -10/-15/-20 Hz
+    # design tracks as Table 3.3 says (0.067 s, 0 %) once the rate is measured without the
+    # encoder's filter, which the published model lacks; through that filter it does not.
+    pp10 = next(r for c, r in rows.items() if "PP −10" in c)
+    unfiltered = pp10["calibrated_unfiltered"]
+    assert abs(unfiltered["final_rate"] - 1) < 0.02 and unfiltered["overshoot_percent"] < 2.0
+    assert abs(unfiltered["rise_s"] / 0.067 - 1) < 0.2
+    assert abs(pp10["calibrated"]["final_rate"] - 1) > 0.2
 
 
 @pytest.mark.parametrize("law, command", [("classical", []), ("pole-placement", []), ("lqr", []),

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use gimbal_sim::cosim::Fmus;
-use gimbal_sim::reproduce::{reproduce, Row, SearchResult, STEPS};
+use gimbal_sim::reproduce::{reproduce, Row, SearchResult, StepOutcome, STEPS};
 
 use crate::plot::{self, Panel, Reference, Series};
 use crate::progress::Progress;
@@ -38,7 +38,7 @@ fn fmt_cell(v: Option<f64>) -> String {
 
 fn table(rows: &[Row]) -> String {
     let mut out = String::from(
-        "| case | thesis bw (Hz) | PM (°) | rise (s) | OS (%) | linear bw | PM | rise | OS | plant FMU bw | PM | rise | OS | final (rad/s) | why they differ |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| case | thesis bw (Hz) | PM (°) | rise (s) | OS (%) | linear bw | PM | rise | OS | plant FMU bw | PM | rise | OS | final (rad/s) | calibrated plant rise | OS | final | unfiltered rate: rise | OS | final | why they differ |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let cells: Vec<String> = r
@@ -48,12 +48,22 @@ fn table(rows: &[Row]) -> String {
             .chain(&r.plant)
             .map(|v| fmt_cell(*v))
             .collect();
+        let outcome = |o: &StepOutcome| {
+            format!(
+                "{} | {} | {:.3}",
+                fmt_cell(o.rise_s),
+                fmt_cell(o.overshoot_percent),
+                o.final_rate
+            )
+        };
         let _ = writeln!(
             out,
-            "| {} | {} | {:.3} | {} |",
+            "| {} | {} | {:.3} | {} | {} | {} |",
             r.case,
             cells.join(" | "),
             r.plant_final,
+            outcome(&r.calibrated),
+            outcome(&r.calibrated_unfiltered),
             r.note
         );
     }

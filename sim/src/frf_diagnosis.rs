@@ -250,6 +250,17 @@ pub fn diagnose_frf(
     progress: &dyn Fn(usize, usize, f64),
 ) -> Result<FrfOutcome> {
     let measured = Frf::read(path).map_err(|e| e.to_string())?;
+    diagnose_response(measured, path, plant, rerun, progress)
+}
+
+/// [`diagnose_frf`] on a response `measured` already read, from `path` (a name for the report).
+pub fn diagnose_response(
+    measured: Frf,
+    path: &Path,
+    plant: &[(String, f64)],
+    rerun: Option<&Path>,
+    progress: &dyn Fn(usize, usize, f64),
+) -> Result<FrfOutcome> {
     if measured.input != "u_cmd" {
         return Err(format!(
             "{}: input {:?}: only u_cmd is modelled",

@@ -15,7 +15,10 @@ use serde::Serialize;
 use crate::cosim::Fmus;
 use crate::design_model as models;
 use crate::error::Result;
+use crate::frf_diagnosis::diagnose_response;
+use crate::parameters::Assignments;
 use crate::simulate::{self, Filterset, Law, StepTest, Trace};
+use identify::frf::Frf;
 
 const RATE_TO_VOLTS: f64 = 1.5 / 2.5;
 
@@ -38,9 +41,29 @@ pub struct Row {
     pub plant: [Option<f64>; 4],
     /// Rate at the end of the plant FMU run (rad/s): whether the design tracks at all.
     pub plant_final: f64,
+    /// On the plant FMU calibrated to the published model (the project's diagnosis of that
+    /// model's response, read as data).
+    pub calibrated: StepOutcome,
+    /// The same with the encoder's rate filter moved out of the way (5 kHz): the rate measured
+    /// without lag, as the published model, which has no such filter, assumes.
+    pub calibrated_unfiltered: StepOutcome,
     /// Why the numbers differ.
     pub note: String,
 }
+
+/// A 1 rad/s step on the plant FMU.
+#[derive(Serialize, Debug, Clone, Copy)]
+pub struct StepOutcome {
+    /// 10–90 % rise time (s).
+    pub rise_s: Option<f64>,
+    /// Overshoot (%).
+    pub overshoot_percent: Option<f64>,
+    /// Rate at the end of the run (rad/s): whether the design tracks at all.
+    pub final_rate: f64,
+}
+
+/// The encoder filter's corner (Hz) that puts its lag out of the rate loop's way.
+const UNFILTERED_HZ: f64 = 5000.0;
 
 /// Outcome of the pole-placement search.
 #[derive(Serialize, Debug, Clone)]
@@ -60,6 +83,35 @@ fn finite(v: f64) -> Option<f64> {
 /// The thesis's published rate-loop model from u_cmd (V) to rate (rad/s).
 fn thesis_model() -> StateSpace {
     models::thesis_linear().ss
+}
+
+/// The plant FMU's parameters calibrated to the published model: the model's rate response
+/// through the encoder's filter (what a measured `omega_meas` would be), 200 points from 0.5 to
+/// 150 Hz, diagnosed as data by the project's frequency-response diagnosis.
+pub fn published_plant() -> Result<Assignments> {
+    let model = thesis_model();
+    let p = gimbal_physics::DriveParams::default();
+    let wc = TAU * p.encoder_filter_freq;
+    let freq_hz: Vec<f64> = (0..200)
+        .map(|k| 0.5 * (150.0f64 / 0.5).powf(k as f64 / 199.0))
+        .collect();
+    let h: Vec<Complex<f64>> = freq_hz
+        .iter()
+        .map(|f| {
+            let s = Complex::new(0.0, TAU * f);
+            let filter = wc * wc / (s * s + 2.0 * p.encoder_filter_damping * wc * s + wc * wc);
+            model.freqresp(TAU * f) * filter
+        })
+        .collect();
+    let measured = Frf::from_complex(freq_hz, &h, "u_cmd", "omega_meas");
+    let outcome = diagnose_response(
+        measured,
+        std::path::Path::new("the published model"),
+        &[],
+        None,
+        &|_, _, _| {},
+    )?;
+    Ok(outcome.calibrated)
 }
 
 /// Loop transfer `C(s) G(s)` of the classical law on `plant`.
@@ -104,6 +156,33 @@ fn plant_run(
     let trace = simulate::run(fmus, &test)?;
     let info = step_info(&trace.time, &trace.omega, Some(1.0)).ok_or("zero step")?;
     Ok((trace, info))
+}
+
+/// A step of `law` with the controller settings `set` on the plant calibrated to the published
+/// model (`published`), with its encoder filter and without.
+fn on_published_plant(
+    fmus: &Fmus,
+    law: Law,
+    filterset: Filterset,
+    set: &[(String, f64)],
+    published: &[(String, f64)],
+) -> Result<[StepOutcome; 2]> {
+    let run = |extra: &[(String, f64)]| -> Result<StepOutcome> {
+        let mut all = set.to_vec();
+        all.extend_from_slice(published);
+        all.extend_from_slice(extra);
+        let (trace, info) = plant_run(fmus, law, filterset, all)?;
+        let [rise_s, overshoot_percent] = metrics(&info);
+        Ok(StepOutcome {
+            rise_s,
+            overshoot_percent,
+            final_rate: *trace.omega.last().unwrap_or(&f64::NAN),
+        })
+    };
+    Ok([
+        run(&[])?,
+        run(&[("encoder.filter_freq".to_string(), UNFILTERED_HZ)])?,
+    ])
 }
 
 /// The rate of a trace against time.
@@ -199,6 +278,7 @@ pub const STEPS: usize = 8;
 pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<Reproduction> {
     let total = STEPS;
     let thesis = thesis_model();
+    let published = published_plant()?;
     let plant_design = models::plant(&[])?.ss;
     let mut rows = Vec::new();
     let mut linear_curves: Vec<(String, Curve)> = Vec::new();
@@ -236,6 +316,8 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
         let mp = margin(&lp);
         let bwp = bandwidth(&lp.unity_feedback().map_err(|e| e.to_string())?, -3.0) / TAU;
         let (trace, pinfo) = plant_run(fmus, Law::Classical, *set, vec![])?;
+        let [calibrated, calibrated_unfiltered] =
+            on_published_plant(fmus, Law::Classical, *set, &[], &published)?;
         if step < 2 {
             let w: Vec<f64> = (0..400)
                 .map(|k| 10f64.powf(-1.0 + 3.5 * k as f64 / 399.0))
@@ -267,6 +349,8 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
             ],
             plant: [finite(bwp), finite(mp.phase_margin_deg), prise, pos],
             plant_final: *trace.omega.last().unwrap_or(&f64::NAN),
+            calibrated,
+            calibrated_unfiltered,
             note: String::new(),
         });
     }
@@ -313,6 +397,8 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
                 set.push((format!("pole_placement.pole{}_freq", i + 1), *f));
             }
         }
+        let [calibrated, calibrated_unfiltered] =
+            on_published_plant(fmus, *law, Filterset::Gimbal, &set, &published)?;
         let (trace, pinfo) = plant_run(fmus, *law, Filterset::Gimbal, set)?;
         linear_curves.push((case.to_string(), t.iter().copied().zip(y).collect()));
         plant_curves.push((case.to_string(), rate_curve(&trace)));
@@ -324,10 +410,12 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
             linear: [None, None, rise, os],
             plant: [None, None, prise, pos],
             plant_final: *trace.omega.last().unwrap_or(&f64::NAN),
+            calibrated,
+            calibrated_unfiltered,
             note: String::new(),
         });
     }
-    annotate(&mut rows);
+    annotate(&mut rows, &published);
 
     progress(7, total, "pole-placement search (120 designs, all cores)");
     let results = pole_search();
@@ -349,28 +437,62 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
     })
 }
 
-/// A sentence per row on why a number differs from the thesis.
-fn annotate(rows: &mut [Row]) {
-    let b_model = thesis_model().b[(0, 0)];
+/// What a step outcome says, in words.
+fn tracking(o: &StepOutcome) -> String {
+    let cell = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.3}"));
+    if (o.final_rate - 1.0).abs() < 0.02 {
+        format!(
+            "tracks (rise {} s, overshoot {} %)",
+            cell(o.rise_s),
+            cell(o.overshoot_percent)
+        )
+    } else {
+        format!("does not track (final rate {:.3} rad/s)", o.final_rate)
+    }
+}
+
+/// A sentence per row on why a number differs from the thesis; `published` is the plant
+/// calibrated to the published model.
+fn annotate(rows: &mut [Row], published: &[(String, f64)]) {
+    let value = |name: &str| {
+        published
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+    };
     let p = gimbal_physics::DriveParams::default();
-    let b_physics = p.amp_gain * p.kt * p.drive_ratio / (p.resistance * p.inertia);
-    let scale = format!(
-        "the published model's input gain B = {b_model} rad/s² per V is {:.0}× what the component values give (Ka·Kt·N/(R·J) = {b_physics:.3})",
-        b_model / b_physics
+    let reading = format!(
+        "read as data by the project's diagnosis, the published model is the thesis's drive with J = {:.4} kg·m² (component value {}), b = {:.3} N·m·s/rad ({:.3}) and the pseudo-dynamics pair {:.2} / {:.2} Hz",
+        value("load.inertia").unwrap_or(p.inertia),
+        p.inertia,
+        value("friction.viscous").unwrap_or(p.viscous_friction),
+        p.viscous_friction,
+        value("compliance.zero_freq").unwrap_or(f64::NAN),
+        value("compliance.pole_freq").unwrap_or(f64::NAN),
     );
     for r in rows.iter_mut() {
-        r.note = if r.case.starts_with("3.2 gimbal") {
-            format!("The thesis's 6.5 Hz / 30° / 0.3 s are the real gimbal's (its 4 Hz ring and 90 Hz mode, Fig. 3.4, are in no model); on the linear model the loop is faster because {scale}; on the plant FMU the 1.5 V output limit and the bus saturate the step, which sets the 0.43 s rise.")
+        let calibrated = format!(
+            "On the plant FMU calibrated to it it {}; with the rate measured without the encoder's {} Hz filter, which the published model lacks, it {}.",
+            tracking(&r.calibrated),
+            p.encoder_filter_freq,
+            tracking(&r.calibrated_unfiltered)
+        );
+        let why = if r.case.starts_with("3.2 gimbal") {
+            "The thesis's 6.5 Hz / 30° / 0.3 s are the real gimbal's (its 4 Hz ring and 90 Hz mode, Fig. 3.4, are in no model); on the plant FMU (component values) the 1.5 V output limit and the bus saturate the step, which sets the 0.43 s rise.".to_string()
         } else if r.case.starts_with("3.2 model") {
             "On the published model K = 9 with the model filterset leaves 9° of phase margin (68 % overshoot), far from the thesis's 60°: the thesis's loop cannot have had this gain at this input point; on the plant FMU (component values) the same filterset gives 57° and 1.9 % overshoot, close to the thesis's 60° / 8 %.".into()
         } else if r.case.starts_with("3.3 model") {
             "Table 3.3 repeats the design with 0.03 s / 2 %; neither reading matches the published model (0.010 s / 69 %); the plant FMU's 1.9 % overshoot supports Table 3.3's overshoot, not its rise time, which saturation limits to 0.45 s.".into()
         } else if r.case.contains("PP −30") {
-            format!("The overshoot matches the thesis (371 vs 370 %) though our K is python-control's (thesis K3 = −493.87 vs −558.47); the design does not transfer to the plant FMU (it saturates and settles near 0) because {scale}.")
+            "The overshoot matches the thesis (371 vs 370 %) though our K is python-control's (thesis K3 = −493.87 vs −558.47); on the plant FMU with the component values it saturates and settles near 0.".into()
         } else if r.case.contains("PP −10") {
-            format!("No overshoot, as in the thesis, but 10× faster; on the plant FMU it does not track because {scale}; the same poles designed on the plant's own model do (gimbal simulate --law pole-placement).")
+            "No overshoot, as in the thesis, but 10× faster on the ideal linear loop; on the plant FMU with the component values it does not track; the same poles designed on the plant's own model do (gimbal simulate --law pole-placement).".into()
         } else {
-            format!("Rise time and zero overshoot agree with the thesis (0.137 vs 0.12 s) although the thesis prints two LQR gains (§3.4, Table 3.3) that are not python-control's; on the plant FMU it does not track because {scale}.")
+            "Rise time and zero overshoot agree with the thesis (0.137 vs 0.12 s) although the thesis prints two LQR gains (§3.4, Table 3.3) that are not python-control's; on the plant FMU with the component values it does not track.".into()
         };
+        r.note = format!(
+            "{why} The component values are not the published model's: {reading}. {calibrated}"
+        );
     }
 }
