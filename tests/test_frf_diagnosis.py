@@ -183,6 +183,16 @@ def test_embedded_data_is_diagnosed_as_its_generator_made_it():
     assert abs(effects["complex_pole"]["params"]["pole_hz"] / 90 - 1) < 0.03
     assert result["baseline"]["mag_rms_db"] > 10 * result["extended"]["mag_rms_db"]
     assert result["extended_parameters"]["compliance.enabled"] == 1.0
+    # Issue 18 §3: every calibrated value with its 95 % interval, which holds the generator's
+    # value (scripts/make_frf_data.py) and is narrower than 10 % of it.
+    truth = {"compliance.zero_freq": 8.0, "compliance.zero_damping": 0.4, "compliance.pole_freq": 60.0,
+             "compliance.pole_damping": 0.25, "extension.mode_freq": 90.0, "extension.mode_damping": 0.03}
+    intervals = {p["name"]: p for p in result["uncertainty"]["parameters"]}
+    assert set(intervals) == set(truth)
+    for name, value in truth.items():
+        lo, hi = intervals[name]["ci95"]
+        assert lo < value < hi and hi - lo < 0.1 * value, (name, lo, hi)
+        assert intervals[name]["value"] == result["extended_parameters"][name]
 
 
 def test_stepped_sine_through_the_fmu_agrees_with_the_analytic_response(plant_fmu, tmp_path):

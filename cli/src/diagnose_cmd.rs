@@ -372,6 +372,10 @@ pub fn report(d: &FrfDiagnosis) -> String {
         "  calibrated parameters  {}\n",
         json_of(&d.extended_parameters)
     );
+    if let Some(u) = &d.uncertainty {
+        out += "  with 95 % intervals (the Jacobian of the extended plant's weighted errors; their colour counted):\n";
+        out += &records_report::intervals(u);
+    }
     out
 }
 

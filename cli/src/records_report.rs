@@ -98,7 +98,8 @@ fn number(v: f64) -> String {
 }
 
 /// Each value ± its 95 % half-width, and what the data cannot separate.
-fn intervals(u: &Uncertainty) -> String {
+/// Each value ± its 95 % half-width, what the data cannot determine, and the condition.
+pub(crate) fn intervals(u: &Uncertainty) -> String {
     let mut out = String::new();
     for q in &u.parameters {
         out += &format!(
@@ -109,7 +110,7 @@ fn intervals(u: &Uncertainty) -> String {
             if q.identifiable {
                 ""
             } else {
-                "   (not identifiable from these records)"
+                "   (not identifiable from this data)"
             }
         );
     }

@@ -386,7 +386,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Fit<'_> {
 
 /// The Jacobian of `f` at `theta` by central differences (steps of 1e-6 in the coordinates),
 /// or `None` when `f` fails or any entry is not finite.
-fn central_jacobian(
+pub fn central_jacobian(
     theta: &DVector<f64>,
     f: &dyn Fn(&DVector<f64>) -> Option<DVector<f64>>,
 ) -> Option<DMatrix<f64>> {

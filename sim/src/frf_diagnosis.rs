@@ -7,7 +7,9 @@ use std::path::Path;
 
 use control_design::Complex;
 use gimbal_physics::DriveParams;
-use identify::diagnose::{positive_least_squares, search, Errors, Noise, Residual};
+use identify::diagnose::{
+    central_jacobian, positive_least_squares, search, Errors, Noise, Residual,
+};
 use identify::effects::Effect as FrfEffect;
 use identify::frf::Frf;
 use serde::Serialize;
@@ -17,6 +19,8 @@ use crate::effects::{Combination, Effect, TwoMass};
 use crate::error::Result;
 use crate::frf::{analytic, output_index, stepped_sine};
 use crate::parameters::{plant_params, Assignments};
+use crate::records::uncertainty::{self, Uncertainty};
+use nalgebra::DVector;
 
 /// RMS errors of a response against a measurement.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -164,6 +168,9 @@ pub struct FrfDiagnosis {
     pub extension_effects: Vec<&'static str>,
     /// Faults of the measurement itself (empty when clean).
     pub data_findings: Vec<FrfDataFinding>,
+    /// What the response says of the calibrated values (std, 95 % interval, correlations), from
+    /// the Jacobian of the extended plant's weighted errors; `None` with nothing calibrated.
+    pub uncertainty: Option<Uncertainty>,
 }
 
 /// The diagnosis with what its plot shows and the calibrated parameters.
@@ -235,6 +242,47 @@ fn refit_on_the_plant(
         ),
         _ => (extended, Vec::new()),
     }
+}
+
+/// The uncertainty of the calibrated values of `extended` (its positive real parameters among
+/// `calibrated`) on the response `measured`: the Jacobian of the weighted errors of the plant's
+/// own response (`model_of`), in the values' logarithms and mapped back.
+fn calibrated_uncertainty(
+    measured: &Frf,
+    extended: &DriveParams,
+    calibrated: &BTreeMap<String, f64>,
+    model_of: &(dyn Fn(&DriveParams) -> Result<Vec<Complex<f64>>> + Sync),
+) -> Option<Uncertainty> {
+    let fitted: Vec<(String, f64)> = calibrated
+        .iter()
+        .filter(|(n, v)| **v > 0.0 && !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
+        .map(|(n, _)| {
+            (
+                n.clone(),
+                extended.get(n).expect("a calibrated plant parameter"),
+            )
+        })
+        .collect();
+    if fitted.is_empty() {
+        return None;
+    }
+    let weighted = |theta: &DVector<f64>| -> Option<DVector<f64>> {
+        let mut plant = *extended;
+        for ((name, _), t) in fitted.iter().zip(theta.iter()) {
+            plant.set(name, t.exp()).ok()?;
+        }
+        plant.validate().ok()?;
+        let r = Residual::new(measured, &model_of(&plant).ok()?).weighted();
+        Some(DVector::from_vec(r))
+    };
+    let theta = DVector::from_iterator(fitted.len(), fitted.iter().map(|(_, v)| v.ln()));
+    let residual = weighted(&theta)?;
+    let mut jacobian = central_jacobian(&theta, &weighted)?;
+    // d/dx = d/dθ / x.
+    for (c, (_, value)) in fitted.iter().enumerate() {
+        jacobian.column_mut(c).unscale_mut(*value);
+    }
+    uncertainty::from_jacobian(&fitted, &jacobian, &residual)
 }
 
 /// The extended plant is refitted when it leaves more than this times what its effects leave.
@@ -343,6 +391,7 @@ pub fn diagnose_response(
         calibrated.insert(name.clone(), *value);
     }
     let extended_model = model_of(&extended)?;
+    let uncertainty = calibrated_uncertainty(&measured, &extended, &calibrated, &model_of);
     let left = Residual::new(&measured, &extended_model);
     let after = left.errors();
     // The roughness of what the extension leaves: the fitted effects take the smooth part (a
@@ -386,6 +435,7 @@ pub fn diagnose_response(
         extension_effects: unmapped.iter().map(|e| e.kind.name()).collect(),
         extended_parameters: calibrated.clone(),
         data_findings: low_coherence(&measured),
+        uncertainty,
     };
     Ok(FrfOutcome {
         diagnosis,

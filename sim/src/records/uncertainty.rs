@@ -162,9 +162,6 @@ pub fn of_the_fit(
     };
     let r0 = at(&[])?;
     let m = r0.len();
-    if m <= p {
-        return Ok(None);
-    }
     let params = crate::parameters::plant_params(calibrated)?;
     let mut jacobian = DMatrix::zeros(m, p);
     for (c, (name, value)) in fitted.iter().enumerate() {
@@ -175,6 +172,21 @@ pub fn of_the_fit(
             jacobian[(k, c)] = (up[k] - down[k]) / (2.0 * h);
         }
     }
+    Ok(from_jacobian(fitted, &jacobian, &DVector::from_vec(r0)))
+}
+
+/// The uncertainty of least-squares values `fitted` whose weighted residual is `residual` and
+/// its Jacobian in the values `jacobian`: σ² τ (JᵀJ)⁻¹ with σ² the residual's variance and τ its
+/// integrated autocorrelation time; `None` when the problem is singular.
+pub fn from_jacobian(
+    fitted: &[(String, f64)],
+    jacobian: &DMatrix<f64>,
+    residual: &DVector<f64>,
+) -> Option<Uncertainty> {
+    let (m, p) = jacobian.shape();
+    if m <= p {
+        return None;
+    }
     // A value the records do not depend on at all (static friction in records that never
     // stick) is not determined: infinite deviation, left out of the inversion.
     let norms: Vec<f64> = (0..p).map(|c| jacobian.column(c).norm()).collect();
@@ -184,10 +196,7 @@ pub fn of_the_fit(
     let scaled = DMatrix::from_fn(m, q, |k, c| jacobian[(k, seen[c])] / norms[seen[c]]);
     let singular = scaled.clone().svd(false, false).singular_values;
     let condition = singular.max() / singular.min().max(f64::MIN_POSITIVE);
-    let Some(inverse) = (scaled.transpose() * &scaled).try_inverse() else {
-        return Ok(None);
-    };
-    let residual = DVector::from_vec(r0);
+    let inverse = (scaled.transpose() * &scaled).try_inverse()?;
     let sigma2 = residual.norm_squared() / (m - p) as f64;
     let inflation = measured::spectral::integrated_autocorrelation(residual.as_slice());
     let mut covariance = DMatrix::from_element(p, p, 0.0);
@@ -200,11 +209,11 @@ pub fn of_the_fit(
         }
     }
     let values: Vec<f64> = fitted.iter().map(|(_, v)| *v).collect();
-    Ok(Some(Uncertainty::new(
+    Some(Uncertainty::new(
         fitted.iter().map(|(n, _)| n.clone()).collect(),
         &values,
         &covariance,
         condition,
         inflation,
-    )))
+    ))
 }
