@@ -3,7 +3,7 @@
 frf-estimate` on the TU/e motion setup's 160,000-sample record, and of `gimbal diagnose` against
 record length on the HSM150 torque steps (1k, 5k and 20k samples of one run; 25k and 100k
 samples made by joining runs end to end, the time continued), and two 25,000-sample records
-calibrated together. Whole commands, process start included; medians of --repeat runs.
+calibrated together, in one free run and in segments of a second (multiple shooting). Whole commands, process start included; medians of --repeat runs.
 
     .venv/bin/python scripts/bench_real.py [--repeat 3] [--markdown]"""
 
@@ -73,6 +73,8 @@ def main():
         two = [record(25_000, 0, folder), record(25_000, 3, folder)]
         rows.append(("`diagnose`, two HSM150 records together", "2 × 25,000",
                      timed(["diagnose", *two, *BASE], args.repeat)))
+        rows.append(("`diagnose --segments 1`, the same two in segments", "2 × 25,000",
+                     timed(["diagnose", *two, *BASE, "--segments", 1], args.repeat)))
     print(f"Measured by `.venv/bin/python scripts/bench_real.py --repeat {args.repeat}` on "
           f"{os.cpu_count()} cores ({platform.machine()}), {time.strftime('%Y-%m-%d')}: whole commands, "
           f"process start included, medians of {args.repeat} runs.\n")

@@ -13,7 +13,8 @@ const SHOW_AFTER: Duration = Duration::from_secs(2);
 /// Where stderr is not a terminal, a line at most this often.
 const LOG_EVERY: Duration = Duration::from_secs(10);
 
-/// The progress of one command; stages follow each other, each with its own bar.
+/// The progress of one command; stages follow each other, each with its own bar (a stage is
+/// its name and its length).
 pub struct Progress {
     terminal: bool,
     stage: Mutex<Option<Stage>>,
@@ -43,7 +44,11 @@ impl Progress {
             .stage
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner());
-        if guard.as_ref().is_none_or(|s| s.name != stage) {
+        let length = (total > 0).then_some(total as u64);
+        if guard
+            .as_ref()
+            .is_none_or(|s| s.name != stage || s.bar.length().filter(|l| *l > 0) != length)
+        {
             if let Some(old) = guard.take() {
                 self.end(&old);
             }

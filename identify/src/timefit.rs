@@ -5,10 +5,12 @@
 //! [`Settings::bic_margin`] and it removes a real share of the error above the noise, and the
 //! kept effects are then refined together. Knows nothing of the model behind the cost.
 
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::observers::{Observe, ObserverMode};
+use argmin::core::{CostFunction, Executor, State, KV};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 
 /// One coordinate of a candidate, in the space it is searched in (for example the log of a factor
 /// on a baseline value).
@@ -71,7 +73,7 @@ pub struct Candidate<'a> {
 pub type Cost<'a> = dyn Fn(&[(String, f64)]) -> Result<f64, String> + Sync + 'a;
 
 /// Hears how far the search is: `(done, total, stage)`, the candidates fitted of a round's
-/// total, or `(runs, 0, stage)` for a stage of unknown length (the joint refinement).
+/// total, or the joint refinement's iterations of its most.
 pub type Progress<'a> = dyn Fn(usize, usize, &str) + Sync + 'a;
 
 /// How hard the search looks and what it demands of a finding.
@@ -240,12 +242,6 @@ pub fn search(
     let mut current = baseline_cost;
     let mut findings: Vec<Finding> = Vec::new();
     let excess = |c: f64| (c - noise_floor).max(0.0);
-    let refinements = AtomicUsize::new(0);
-    let refining = |a: &[(String, f64)]| {
-        let done = refinements.fetch_add(1, Ordering::Relaxed) + 1;
-        progress(done, 0, "refining the kept effects together");
-        cost(a)
-    };
     while findings.len() < settings.max_findings && current > NOISE_MARGIN * noise_floor {
         let kept = findings_assignments(&findings);
         let open: Vec<usize> = (0..candidates.len())
@@ -287,7 +283,7 @@ pub fn search(
                     x,
                     delta_bic: 0.0,
                 });
-                let refined = refine(candidates, &mut tentative, &refining)?;
+                let refined = refine(candidates, &mut tentative, cost, progress)?;
                 Ok((tentative, refined))
             })
             .collect::<Result<_, String>>()?;
@@ -318,7 +314,7 @@ pub fn search(
                     // Converge what is kept, so the next candidate is credited only with what
                     // it adds, not with what the kept ones still had to move.
                     findings = tentative;
-                    current = refine(candidates, &mut findings, &refining)?;
+                    current = refine(candidates, &mut findings, cost, progress)?;
                 } else {
                     break;
                 }
@@ -343,7 +339,12 @@ fn findings_assignments(findings: &[Finding]) -> Assignments {
 /// Refit every kept effect together (Nelder-Mead over all their coordinates, from where the
 /// greedy search left them, kept inside the bounds): an effect kept early is corrected for the
 /// ones found after it, and effects that trade off against each other move along their ridge.
-fn refine(candidates: &[Candidate], findings: &mut [Finding], cost: &Cost) -> Result<f64, String> {
+fn refine(
+    candidates: &[Candidate],
+    findings: &mut [Finding],
+    cost: &Cost,
+    progress: &Progress,
+) -> Result<f64, String> {
     let current = cost(&findings_assignments(findings))?;
     if findings.is_empty() {
         return Ok(current);
@@ -353,11 +354,16 @@ fn refine(candidates: &[Candidate], findings: &mut [Finding], cost: &Cost) -> Re
         .flat_map(|f| candidates[f.candidate].axes.iter().copied())
         .collect();
     let x0: Vec<f64> = findings.iter().flat_map(|f| f.x.iter().copied()).collect();
+    let max_iterations = REFINE_ITERATIONS_PER_AXIS * axes.len();
+    let iterations = Arc::new(AtomicUsize::new(0));
     let joint = Joint {
         candidates,
         findings,
         axes: &axes,
         cost,
+        progress,
+        iterations: Arc::clone(&iterations),
+        max_iterations,
     };
     let mut simplex = vec![x0.clone()];
     for (j, a) in axes.iter().enumerate() {
@@ -374,7 +380,8 @@ fn refine(candidates: &[Candidate], findings: &mut [Finding], cost: &Cost) -> Re
         .with_sd_tolerance(1e-5 * current.max(1e-300))
         .map_err(|e| e.to_string())?;
     let result = Executor::new(joint, solver)
-        .configure(|state| state.max_iters((REFINE_ITERATIONS_PER_AXIS * axes.len()) as u64))
+        .configure(|state| state.max_iters(max_iterations as u64))
+        .add_observer(IterationCounter(iterations), ObserverMode::Always)
         .run()
         .map_err(|e| e.to_string())?;
     let state = result.state();
@@ -409,11 +416,25 @@ fn clamp_to(axes: &[Axis], x: &[f64]) -> Vec<f64> {
 }
 
 /// The kept effects' joint cost, as argmin sees it.
+/// Counts the solver's iterations where the cost, which reports progress, can read them.
+struct IterationCounter(Arc<AtomicUsize>);
+
+impl<I: State> Observe<I> for IterationCounter {
+    fn observe_iter(&mut self, state: &I, _: &KV) -> Result<(), argmin::core::Error> {
+        self.0.store(state.get_iter() as usize, Ordering::Relaxed);
+        Ok(())
+    }
+}
+
 struct Joint<'a, 'b> {
     candidates: &'a [Candidate<'b>],
     findings: &'a [Finding],
     axes: &'a [Axis],
     cost: &'a Cost<'b>,
+    /// Hears of each run: iterations done of at most `max_iterations`.
+    progress: &'a Progress<'b>,
+    iterations: Arc<AtomicUsize>,
+    max_iterations: usize,
 }
 
 impl CostFunction for Joint<'_, '_> {
@@ -433,6 +454,11 @@ impl CostFunction for Joint<'_, '_> {
             ));
             offset += k;
         }
+        (self.progress)(
+            self.iterations.load(Ordering::Relaxed),
+            self.max_iterations,
+            "refining the kept effects together (iterations, at most)",
+        );
         let c = (self.cost)(&assignments).map_err(argmin::core::Error::msg)?;
         Ok(c * (1.0 + outside))
     }
