@@ -519,18 +519,23 @@ mod tests {
         ]
     }
 
-    #[test]
-    fn finds_one_effect_and_nothing_more() {
-        let cost = toy((1.7, 0.0));
-        let fit = search(
+    /// The search over the toy candidates with default settings and no progress.
+    fn fit_to(cost: &Cost) -> Fit {
+        search(
             &candidates(),
-            &cost,
+            cost,
             200,
             1e-3,
             &Settings::default(),
             &|_, _, _| {},
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn finds_one_effect_and_nothing_more() {
+        let cost = toy((1.7, 0.0));
+        let fit = fit_to(&cost);
         assert_eq!(fit.findings.len(), 1, "{fit:?}");
         assert_eq!(fit.findings[0].candidate, 0);
         assert!((fit.findings[0].x[0] - 1.7).abs() < 1e-3, "{fit:?}");
@@ -539,15 +544,7 @@ mod tests {
     #[test]
     fn finds_two_effects_and_refines_the_first() {
         let cost = toy((1.4, 0.8));
-        let fit = search(
-            &candidates(),
-            &cost,
-            200,
-            1e-3,
-            &Settings::default(),
-            &|_, _, _| {},
-        )
-        .unwrap();
+        let fit = fit_to(&cost);
         assert_eq!(fit.findings.len(), 2, "{fit:?}");
         let value = |name: &str| {
             fit.assignments()
@@ -563,15 +560,7 @@ mod tests {
     #[test]
     fn the_baseline_itself_gives_nothing() {
         let cost = toy((1.0, 0.0));
-        let fit = search(
-            &candidates(),
-            &cost,
-            200,
-            1e-3,
-            &Settings::default(),
-            &|_, _, _| {},
-        )
-        .unwrap();
+        let fit = fit_to(&cost);
         assert!(fit.findings.is_empty(), "{fit:?}");
     }
 }

@@ -87,6 +87,11 @@ fn differences(y: &[f64]) -> Vec<f64> {
     y.windows(2).map(|w| w[1] - w[0]).collect()
 }
 
+/// The median spacing of sample times `time` (s): a record's nominal sample time.
+pub fn median_spacing(time: &[f64]) -> f64 {
+    median(differences(time))
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return 0.0;

@@ -480,9 +480,7 @@ fn bridged(
     command: &[f64],
     after_gaps: &[usize],
 ) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
-    let mut dt: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
-    dt.sort_by(f64::total_cmp);
-    let spacing = dt[dt.len() / 2];
+    let spacing = data::median_spacing(time);
     let (mut times, mut commands, mut recorded) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..time.len() {
         if after_gaps.contains(&k) {
@@ -505,9 +503,7 @@ fn bridged(
 /// what was found.
 fn align(record: &mut TimeRecord) -> Vec<DataFinding> {
     let closed = record.column("rate_cmd").is_some();
-    let mut dt: Vec<f64> = record.time.windows(2).map(|w| w[1] - w[0]).collect();
-    dt.sort_by(f64::total_cmp);
-    let median_dt = dt[dt.len() / 2];
+    let median_dt = data::median_spacing(&record.time);
     data::late_columns(record, closed)
         .into_iter()
         .map(|(name, samples)| {

@@ -398,11 +398,7 @@ fn band(experiments: &[Experiment]) -> (f64, f64) {
         .fold(0.0, f64::max);
     let finest = experiments
         .iter()
-        .map(|e| {
-            let mut dt: Vec<f64> = e.record.time.windows(2).map(|w| w[1] - w[0]).collect();
-            dt.sort_by(f64::total_cmp);
-            dt[dt.len() / 2]
-        })
+        .map(|e| data::median_spacing(&e.record.time))
         .fold(f64::INFINITY, f64::min);
     (1.0 / longest, 0.5 / finest)
 }

@@ -16,6 +16,7 @@ use identify::inverse_dynamics::{central_difference, zero_phase_lowpass};
 use identify::record::TimeRecord;
 use serde::Serialize;
 
+use super::data::median_spacing;
 use crate::error::Result;
 
 /// Fewest samples a segment may have.
@@ -74,9 +75,7 @@ impl Segments {
         if !(seconds.is_finite() && seconds > 0.0) {
             return Err(format!("--segments {seconds}: a segment length must be > 0 s").into());
         }
-        let mut dt: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
-        dt.sort_by(f64::total_cmp);
-        let spacing = dt[dt.len() / 2];
+        let spacing = median_spacing(time);
         let every = (seconds / spacing).round() as usize;
         if every < MIN_SAMPLES {
             return Err(format!(
