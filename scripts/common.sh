@@ -33,12 +33,13 @@ ensure_venv() {
     fi
 }
 
-# Headless Chromium, to render the FMUs' documentation pages to PNG.
+# Headless Chromium and its WebDriver: the FMUs' documentation pages rendered to PNG, the
+# diagnosis reports tested in a real browser.
 ensure_chromium() {
-    if ! command -v chromium >/dev/null; then
-        echo "== installing chromium"
+    if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+        echo "== installing chromium and chromium-driver"
         as_root apt-get update -qq
-        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends chromium >/dev/null
+        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends chromium chromium-driver >/dev/null
     fi
 }
 

@@ -101,6 +101,26 @@ def test_design_and_frf_agree_with_the_command_line(plant_fmu):
     assert response["input"] == "u_cmd" and response["output"] == "omega_meas"
 
 
+def embedded_diagnosis(page):
+    """The diagnosis JSON a report page carries for download."""
+    import base64
+    import re
+    data = re.search(r'download="diagnosis.json" href="data:application/json;base64,([^"]+)"', page).group(1)
+    return json.loads(base64.b64decode(data))
+
+
+def test_diagnose_writes_its_report_page_and_one_that_says_why_it_refused(plant_fmu, tmp_path):
+    page = tmp_path / "report.html"
+    result = gimbal_fmi.diagnose(ROOT / "data" / "measured_frf.csv", report=page)
+    assert embedded_diagnosis(page.read_text()) == result
+    broken = tmp_path / "broken.csv"
+    broken.write_text("freq_hz,mag_db,phase_deg\n1,0,0\n2,x,0\n")
+    with pytest.raises(gimbal_fmi.GimbalError) as caught:
+        gimbal_fmi.diagnose(broken, report=page)
+    html = page.read_text()
+    assert "Diagnosis refused" in html and str(caught.value).split(":")[0] in html
+
+
 def test_diagnose_takes_a_file_or_the_same_columns_as_arrays(plant_fmu, tmp_path):
     truth = gimbal_fmi.frf(0.5, 80.0, points=60, params={"motor.inductance": 0.02})
     columns = {k: truth[k] for k in ("freq_hz", "mag_db", "phase_deg")}

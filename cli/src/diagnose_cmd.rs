@@ -4,9 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use control_design::Complex;
-use gimbal_sim::frf_diagnosis::{diagnose_frf, ErrorReport, FrfDataFinding, FrfDiagnosis};
+use gimbal_sim::frf_diagnosis::{
+    diagnose_frf, ErrorReport, FrfDataFinding, FrfDiagnosis, FrfOutcome,
+};
 use gimbal_sim::parameters::{split_plant_controller, with_file};
-use gimbal_sim::records::{diagnose_records, Layout, RecordJob};
+use gimbal_sim::records::{diagnose_records, Layout, RecordJob, RecordOutcome};
 use gimbal_sim::simulate::controller_settings;
 use gimbal_sim::ssp;
 use gimbal_sim::Diagnosis;
@@ -14,6 +16,7 @@ use identify::frf::Frf;
 
 use crate::args::{parse_assignment, LawArgs, RecordLayoutArgs};
 use crate::frf_cmd::sine_progress;
+use crate::html;
 use crate::plot::{self, Panel, Series};
 use crate::progress::Progress;
 use crate::records_report;
@@ -61,6 +64,11 @@ pub struct DiagnoseArgs {
     /// Write the calibrated plant parameters (SSP parameter values, .ssv).
     #[arg(long)]
     pub write_params: Option<PathBuf>,
+    /// Write the diagnosis as one self-contained HTML page: plots to read values off and zoom,
+    /// the findings and calibrated values with intervals, the files and command it came from.
+    /// Written also when the data are refused, saying why.
+    #[arg(long, value_name = "REPORT.html")]
+    pub report: Option<PathBuf>,
     /// Also rerun the plant FMU with the calibrated parameters, measured by stepped sines at the
     /// data's frequencies (friction's nonlinear part off, as a linear test), and report its error.
     #[arg(long)]
@@ -68,6 +76,9 @@ pub struct DiagnoseArgs {
     /// Folder with the FMUs.
     #[arg(long, default_value = "build/fmus")]
     pub fmu_dir: PathBuf,
+    /// The command line as given, for the report to cite.
+    #[arg(skip)]
+    pub invocation: String,
 }
 
 fn text(e: impl std::fmt::Display) -> String {
@@ -106,7 +117,7 @@ const LINEAR_UNITS: &[(&str, &str)] = &[
 
 /// `text` with every rotary unit that stands as a word (after a digit, a space or a bracket,
 /// not inside a name) in its linear form.
-fn in_linear_units(text: &str) -> String {
+pub(crate) fn in_linear_units(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     'scan: while !rest.is_empty() {
@@ -134,9 +145,22 @@ fn in_linear_units(text: &str) -> String {
     out
 }
 
-/// Run `gimbal diagnose`; returns the text to print.
+/// Run `gimbal diagnose`; returns the text to print. With `--report`, the page is written
+/// whether the diagnosis ran or was refused (then it says why).
 pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
-    let diagnosis = diagnose(args)?;
+    let outcome = diagnose(args);
+    if let Some(path) = &args.report {
+        html::write(path, &page(args, &outcome))?;
+    }
+    let outcome = outcome?;
+    write_params(args.write_params.as_deref(), outcome.calibrated())?;
+    if let Some(path) = &args.plot {
+        match &outcome {
+            Outcome::Frf(o) => draw(path, &o.measured, &o.model, &o.extended_model)?,
+            Outcome::Records(o) => records_report::draw(path, &o.replayed)?,
+        }
+    }
+    let diagnosis = outcome.into_diagnosis();
     if args.json {
         return Ok(serde_json::to_string_pretty(&diagnosis).expect("diagnoses serialise"));
     }
@@ -150,8 +174,72 @@ pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
     })
 }
 
+/// A diagnosis with what its page and plot show.
+enum Outcome {
+    Frf(Box<FrfOutcome>),
+    Records(Box<RecordOutcome>),
+}
+
+impl Outcome {
+    fn calibrated(&self) -> &[(String, f64)] {
+        match self {
+            Outcome::Frf(o) => &o.calibrated,
+            Outcome::Records(o) => &o.calibrated,
+        }
+    }
+
+    fn into_diagnosis(self) -> Diagnosis {
+        match self {
+            Outcome::Frf(o) => Diagnosis::Frf(Box::new(o.diagnosis)),
+            Outcome::Records(o) => Diagnosis::Time(Box::new(o.diagnosis)),
+        }
+    }
+}
+
+/// The report page of `outcome`, or the page that says why the diagnosis was refused.
+fn page(args: &DiagnoseArgs, outcome: &Result<Outcome, String>) -> String {
+    let files = args
+        .measured
+        .iter()
+        .chain(&args.validate)
+        .chain(&args.params)
+        .cloned()
+        .collect();
+    let from = html::Provenance {
+        files,
+        command: args.invocation.clone(),
+    };
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(message) => return html::refusal_page(&from, message),
+    };
+    let ssv = html::Download {
+        name: "calibrated_plant.ssv".into(),
+        media_type: "application/xml",
+        what: "the calibrated plant parameters (SSP parameter values), to load with --params or in a master".into(),
+        bytes: ssp::parameter_set("GimbalAzimuthPlant", &ssp::plant_values(outcome.calibrated())).into_bytes(),
+    };
+    let json = |diagnosis: Diagnosis| html::Download {
+        name: "diagnosis.json".into(),
+        media_type: "application/json",
+        what: "the diagnosis as `gimbal diagnose --json` prints it".into(),
+        bytes: serde_json::to_vec_pretty(&diagnosis).expect("diagnoses serialise"),
+    };
+    let page = match outcome {
+        Outcome::Frf(o) => {
+            let downloads = [ssv, json(Diagnosis::Frf(Box::new(o.diagnosis.clone())))];
+            html::frf_page(o, &from, &downloads)
+        }
+        Outcome::Records(o) => {
+            let downloads = [ssv, json(Diagnosis::Time(Box::new(o.diagnosis.clone())))];
+            html::records_page(o, &from, &downloads)
+        }
+    };
+    page.finish(args.units == Units::Linear)
+}
+
 /// Diagnose a frequency response or, when the files have a `time` column, time records.
-fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
+fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
     let first = &args.measured[0];
     let contents = std::fs::read(first).map_err(|e| format!("{}: {e}", first.display()))?;
     let parameters = with_file(args.params.as_deref(), &args.set).map_err(text)?;
@@ -174,16 +262,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
             &sine_progress(&progress, "rerunning the calibrated FMU"),
         )
         .map_err(text)?;
-        write_params(args.write_params.as_deref(), &outcome.calibrated)?;
-        if let Some(path) = &args.plot {
-            draw(
-                path,
-                &outcome.measured,
-                &outcome.model,
-                &outcome.extended_model,
-            )?;
-        }
-        return Ok(Diagnosis::Frf(Box::new(outcome.diagnosis)));
+        return Ok(Outcome::Frf(Box::new(outcome)));
     }
     if args.rerun_fmu {
         return Err(format!(
@@ -213,11 +292,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
         segments: args.segments,
     })
     .map_err(text)?;
-    write_params(args.write_params.as_deref(), &outcome.calibrated)?;
-    if let Some(path) = &args.plot {
-        records_report::draw(path, &outcome.replayed)?;
-    }
-    Ok(Diagnosis::Time(Box::new(outcome.diagnosis)))
+    Ok(Outcome::Records(Box::new(outcome)))
 }
 
 fn draw(
@@ -313,6 +388,36 @@ fn json_of<T: serde::Serialize>(value: &T) -> String {
     serde_json::to_string(value).expect("maps of numbers serialise")
 }
 
+/// What the extended model leaves, in words: noise, or what no effect explains and what that
+/// means for the findings.
+pub(crate) fn frf_unexplained_sentences(d: &FrfDiagnosis) -> Vec<String> {
+    let Some(u) = &d.unexplained else {
+        return vec!["what remains is noise".into()];
+    };
+    let mut out = vec![format!(
+        "not explained by any effect: {:.2} dB, {:.1} deg RMS, mostly between {:.3} and {:.1} Hz (worst at {:.2} Hz)",
+        u.mag_rms_db, u.phase_rms_deg, u.band_hz[0], u.band_hz[1], u.worst_hz
+    )];
+    if !d.findings.is_empty() {
+        out.push("with that left, the findings are the vocabulary's closest approximation, not identified causes".into());
+    }
+    out
+}
+
+/// A fault of the measured response, in words.
+pub(crate) fn frf_data_sentence(f: &FrfDataFinding) -> String {
+    let FrfDataFinding::LowCoherence {
+        band_hz,
+        min_coherence,
+        points,
+        ..
+    } = f;
+    format!(
+        "low coherence ({min_coherence:.2} at worst) at {points} point(s) from {:.3} to {:.3} Hz, weighted down",
+        band_hz[0], band_hz[1]
+    )
+}
+
 /// The human-readable report.
 pub fn report(d: &FrfDiagnosis) -> String {
     let mut out = format!(
@@ -342,31 +447,14 @@ pub fn report(d: &FrfDiagnosis) -> String {
         );
     }
     out += &format!("  extended model error   {}\n", errors(&d.extended));
-    out += &match &d.unexplained {
-        None => "  what remains is noise\n".to_string(),
-        Some(u) => format!(
-            "  not explained by any effect: {:.2} dB, {:.1} deg RMS, mostly between {:.3} and {:.1} Hz (worst at {:.2} Hz)\n",
-            u.mag_rms_db, u.phase_rms_deg, u.band_hz[0], u.band_hz[1], u.worst_hz
-        ) + if d.findings.is_empty() {
-            ""
-        } else {
-            "  with that left, the findings are the vocabulary's closest approximation, not identified causes\n"
-        },
-    };
+    for sentence in frf_unexplained_sentences(d) {
+        out += &format!("  {sentence}\n");
+    }
     if let Some(fmu) = &d.extended_fmu {
         out += &format!("  rerun FMU error        {}\n", errors(fmu));
     }
     for f in &d.data_findings {
-        let FrfDataFinding::LowCoherence {
-            band_hz,
-            min_coherence,
-            points,
-            ..
-        } = f;
-        out += &format!(
-            "  data: low coherence ({min_coherence:.2} at worst) at {points} point(s) from {:.3} to {:.3} Hz, weighted down\n",
-            band_hz[0], band_hz[1]
-        );
+        out += &format!("  data: {}\n", frf_data_sentence(f));
     }
     out += &format!(
         "  calibrated parameters  {}\n",

@@ -9,6 +9,7 @@ mod diagnose_cmd;
 mod fmu_cache;
 mod frf_cmd;
 mod frf_estimate_cmd;
+mod html;
 mod plot;
 mod progress;
 mod records_report;
@@ -29,6 +30,18 @@ use clap::{Parser, Subcommand};
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The command line as given, quoted as a shell reads it (reports cite it).
+    #[arg(skip)]
+    invocation: String,
+}
+
+impl Cli {
+    /// Parse the process's command line, keeping it for the reports that cite it.
+    pub fn from_env() -> Self {
+        let mut cli = Self::parse();
+        cli.invocation = shell_words::join(std::env::args());
+        cli
+    }
 }
 
 #[derive(Subcommand)]
@@ -98,7 +111,10 @@ pub fn run(cli: Cli) -> Result<String, String> {
         Command::Reproduce(args) => reproduce_cmd::run(&args),
         Command::Frf(args) => frf_cmd::run(&args),
         Command::FrfEstimate(args) => frf_estimate_cmd::run(&args),
-        Command::Diagnose(args) => diagnose_cmd::run(&args),
+        Command::Diagnose(mut args) => {
+            args.invocation = cli.invocation;
+            diagnose_cmd::run(&args)
+        }
         Command::Ssp(args) => {
             let (law, filterset) = args.law.resolve(&[])?;
             let params = vec![
@@ -125,9 +141,12 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let argv =
-        std::iter::once(std::ffi::OsString::from("gimbal")).chain(argv.into_iter().map(Into::into));
-    run(Cli::try_parse_from(argv).map_err(parse_error)?)
+    let argv: Vec<std::ffi::OsString> = std::iter::once(std::ffi::OsString::from("gimbal"))
+        .chain(argv.into_iter().map(Into::into))
+        .collect();
+    let mut cli = Cli::try_parse_from(&argv).map_err(parse_error)?;
+    cli.invocation = shell_words::join(argv.iter().map(|a| a.to_string_lossy()));
+    run(cli)
 }
 
 /// A parse error's message as the command line prints it, without clap's `error: ` prefix.

@@ -2,7 +2,6 @@
 
 use std::process::ExitCode;
 
-use clap::Parser;
 use gimbal_cli::{run, Cli};
 
 fn main() -> ExitCode {
@@ -12,7 +11,7 @@ fn main() -> ExitCode {
         gimbal_sim::output::remove_partial_files();
         std::process::exit(130);
     });
-    match run(Cli::parse()) {
+    match run(Cli::from_env()) {
         Ok(text) => {
             println!("{}", text.trim_end());
             ExitCode::SUCCESS

@@ -26,7 +26,7 @@ fn ensure_font() -> Result<(), String> {
 
 /// The Okabe–Ito palette, distinguishable with every common colour-vision deficiency: black,
 /// orange, sky blue, bluish green, vermillion, blue, reddish purple, yellow.
-const PALETTE: [RGBColor; 8] = [
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 0, 0),
     RGBColor(230, 159, 0),
     RGBColor(86, 180, 233),

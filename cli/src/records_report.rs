@@ -3,10 +3,11 @@
 use std::path::Path;
 
 use gimbal_sim::records::data::DataFinding;
+use gimbal_sim::records::experiment::Unexplained;
 use gimbal_sim::records::shooting::Replay;
 use gimbal_sim::records::uncertainty::Uncertainty;
 use gimbal_sim::records::{
-    Beside, Gain, RecordDiagnosis, RecordFinding, RecordReport, Replayed, SignalFit,
+    Beside, Gain, GapReport, RecordDiagnosis, RecordFinding, RecordReport, Replayed, SignalFit,
 };
 
 use crate::plot::{self, Panel, Series};
@@ -89,7 +90,7 @@ pub fn report(d: &RecordDiagnosis) -> String {
 }
 
 /// A value to four significant figures, in the notation that reads best at its size.
-fn number(v: f64) -> String {
+pub(crate) fn number(v: f64) -> String {
     if v != 0.0 && !(1e-3..1e4).contains(&v.abs()) {
         format!("{v:.4e}")
     } else {
@@ -97,7 +98,6 @@ fn number(v: f64) -> String {
     }
 }
 
-/// Each value ± its 95 % half-width, and what the data cannot separate.
 /// Each value ± its 95 % half-width, what the data cannot determine, and the condition.
 pub(crate) fn intervals(u: &Uncertainty) -> String {
     let mut out = String::new();
@@ -191,49 +191,13 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
         out += &format!("  rows: {}\n", rows.why);
     }
     for (name, u) in r.unexplained.iter().flatten() {
-        out += &format!(
-            "  not explained by any effect: {name} {:.3e} RMS against a noise of {:.3e}, mostly in [{:.3}, {:.3}] s (worst at {:.3} s)\n",
-            u.rms, u.noise, u.window_s[0], u.window_s[1], u.worst_time_s
-        );
+        out += &format!("  {}\n", unexplained_sentence(name, u));
     }
-    for f in &r.data_findings {
-        out += &match f {
-            DataFinding::Misaligned {
-                signal,
-                lag_s,
-                samples,
-            } => format!(
-                "  data: {signal} logged {samples} sample(s) ({:.3} ms) late, the response leading it: shifted back before the fit\n",
-                lag_s * 1e3
-            ),
-            DataFinding::Clipped {
-                signal,
-                limit,
-                limits,
-                samples,
-            } => {
-                let at = match (limit, limits) {
-                    (Some(l), _) => format!("+/-{l:.4}"),
-                    (None, Some([lo, hi])) => format!(
-                        "[{}, {}]",
-                        lo.map_or("-".into(), |v| format!("{v:.4}")),
-                        hi.map_or("-".into(), |v| format!("{v:.4}"))
-                    ),
-                    (None, None) => String::new(),
-                };
-                format!("  data: {signal} clipped at {at}: {samples} samples left out of the fit\n")
-            }
-            DataFinding::Quantized { signal, step } => {
-                format!("  data: {signal} quantized in steps of {step:.4e}\n")
-            }
-            DataFinding::Gap { .. } => String::new(),
-        };
+    for sentence in r.data_findings.iter().filter_map(data_sentence) {
+        out += &format!("  data: {sentence}\n");
     }
     for g in &r.gaps {
-        out += &format!(
-            "  gap: no samples from {:.3} s to {:.3} s (line {}), the command bridged by a straight line\n",
-            g.from_s, g.to_s, g.line
-        );
+        out += &format!("  {}\n", gap_sentence(g));
     }
     if let Some(b) = &r.breakaway {
         for (label, x) in [("measured", Some(&b.measured)), ("model", b.model.as_ref())] {
@@ -249,6 +213,57 @@ fn record_report(r: &RecordReport, held_out: bool) -> String {
         }
     }
     out
+}
+
+/// What the extended model leaves of a signal, in words.
+pub(crate) fn unexplained_sentence(name: &str, u: &Unexplained) -> String {
+    format!(
+        "not explained by any effect: {name} {:.3e} RMS against a noise of {:.3e}, mostly in [{:.3}, {:.3}] s (worst at {:.3} s)",
+        u.rms, u.noise, u.window_s[0], u.window_s[1], u.worst_time_s
+    )
+}
+
+/// A hole in the sampling, in words.
+pub(crate) fn gap_sentence(g: &GapReport) -> String {
+    format!(
+        "gap: no samples from {:.3} s to {:.3} s (line {}), the command bridged by a straight line",
+        g.from_s, g.to_s, g.line
+    )
+}
+
+/// A fault of a record, in words (a gap: [`gap_sentence`], from the record's gaps).
+pub(crate) fn data_sentence(f: &DataFinding) -> Option<String> {
+    Some(match f {
+        DataFinding::Misaligned {
+            signal,
+            lag_s,
+            samples,
+        } => format!(
+            "{signal} logged {samples} sample(s) ({:.3} ms) late, the response leading it: shifted back before the fit",
+            lag_s * 1e3
+        ),
+        DataFinding::Clipped {
+            signal,
+            limit,
+            limits,
+            samples,
+        } => {
+            let at = match (limit, limits) {
+                (Some(l), _) => format!("+/-{l:.4}"),
+                (None, Some([lo, hi])) => format!(
+                    "[{}, {}]",
+                    lo.map_or("-".into(), |v| format!("{v:.4}")),
+                    hi.map_or("-".into(), |v| format!("{v:.4}"))
+                ),
+                (None, None) => String::new(),
+            };
+            format!("{signal} clipped at {at}: {samples} samples left out of the fit")
+        }
+        DataFinding::Quantized { signal, step } => {
+            format!("{signal} quantized in steps of {step:.4e}")
+        }
+        DataFinding::Gap { .. } => return None,
+    })
 }
 
 /// Measured, baseline and extended responses, a panel per signal and record.
@@ -321,7 +336,7 @@ pub fn draw(path: &Path, replayed: &[Replayed]) -> Result<(), String> {
 }
 
 /// The SI unit of a record's signal, for its axis.
-fn unit_of(signal: &str) -> &'static str {
+pub(crate) fn unit_of(signal: &str) -> &'static str {
     match signal {
         "omega" | "omega_meas" | "rate_cmd" | "omega_inertial" | "omega_gyro" => "rad/s",
         "current" => "A",

@@ -236,6 +236,7 @@ def diagnose(
     columns: str | Mapping[str, str] | None = None,
     sample_time: float | None = None,
     segments: float | None = None,
+    report: str | os.PathLike | None = None,
     fmu_dir: str | os.PathLike | None = None,
 ) -> dict:
     """Diagnose a measured frequency response or time records (`gimbal diagnose --json`): what
@@ -246,7 +247,9 @@ def diagnose(
     signals for a record), written to a temporary CSV for the command (`file` is then None).
     columns, sample_time: where the signals are in the files (`--columns`, `--sample-time`).
     segments: replay open-loop records in segments of this many seconds, each from the measured
-    motion (`--segments`: multiple shooting, for a drive held by a loop)."""
+    motion (`--segments`: multiple shooting, for a drive held by a loop).
+    report: write the diagnosis as one self-contained HTML page there (`--report`), also when
+    the data are refused (the page then says why, and the error is raised)."""
     with tempfile.TemporaryDirectory() as scratch:
         if isinstance(measured, Mapping):
             path = Path(scratch) / "measured.csv"
@@ -272,6 +275,8 @@ def diagnose(
             argv += ["--write-params", os.fspath(write_params)]
         if segments is not None:
             argv += ["--segments", _number(segments)]
+        if report is not None:
+            argv += ["--report", os.fspath(report)]
         argv += _layout(columns, sample_time)
         result = json.loads(_run(argv + _sets(params)))
     if isinstance(measured, Mapping) and "file" in result:
