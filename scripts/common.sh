@@ -43,6 +43,16 @@ ensure_chromium() {
     fi
 }
 
+# cmake, to build the FMI standard's Reference FMUs from ../shared/reference-fmus for the
+# master's conformance tests.
+ensure_cmake() {
+    if ! command -v cmake >/dev/null; then
+        echo "== installing cmake"
+        as_root apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq --no-install-recommends cmake >/dev/null
+    fi
+}
+
 # The win64 cross toolchain: Debian's mingw-w64 gcc (the linker, and the C headers fmi-sys's
 # bindgen needs) and Rust's x86_64-pc-windows-gnu target; Wine to run the win64 test master.
 WIN64_TARGET=x86_64-pc-windows-gnu
@@ -65,12 +75,13 @@ win64_missing() {
         || echo "no Rust target $WIN64_TARGET (rustup target add $WIN64_TARGET)"
 }
 
-# Build the release binaries (the gimbal command line, the FMU cdylibs) and package
+# Build the release binaries (the gimbal command line, the FMU cdylibs, the master's fmi-run) and package
 # build/fmus/GimbalAzimuthPlant.fmu and GimbalRateController.fmu, for linux64 and, where the
 # cross toolchain is present, win64 too.
 build_fmus() {
     echo "== building the FMUs and the gimbal command line"
     cargo build --release --quiet -p plant-fmu -p controller-fmu -p plant-fmu-tool -p controller-fmu-tool -p gimbal
+    cargo build --release --quiet -p fmi-master --bin fmi-run
     local plant=(--library target/release/libgimbal_azimuth_plant.so)
     local controller=(--library target/release/libgimbal_rate_controller.so)
     local missing

@@ -76,6 +76,18 @@ pub enum Causality {
 }
 
 impl Causality {
+    /// The attribute's value in modelDescription.xml.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        }
+    }
+
     fn parse(text: &str) -> Option<Causality> {
         Some(match text {
             "parameter" => Causality::Parameter,
@@ -102,6 +114,16 @@ pub struct ScalarVariable {
     pub causality: Causality,
     /// Its description, empty when absent.
     pub description: String,
+    /// Its variability as written (`continuous` when absent, as the standard says).
+    pub variability: String,
+    /// Its `initial` as written, `None` when absent.
+    pub initial: Option<String>,
+    /// Whether its type element has a `start` value.
+    pub has_start: bool,
+    /// For a Real that is a state derivative: the index (from 1) of the state, `derivative`.
+    pub derivative: Option<usize>,
+    /// Its line in modelDescription.xml, for messages.
+    pub line: usize,
 }
 
 /// A Real variable's value reference, checked to be a Real when it was resolved.
@@ -119,9 +141,14 @@ pub struct IntegerRef(pub(crate) u32);
 #[repr(transparent)]
 pub struct BooleanRef(pub(crate) u32);
 
-/// A value of any of the numeric types, for setting a variable whose type is known only at run
-/// time (a parameter named on the command line).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A String variable's value reference, checked when it was resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(transparent)]
+pub struct StringRef(pub(crate) u32);
+
+/// A value of any type, for a variable whose type is known only at run time (a parameter named
+/// on the command line, every output of an FMU).
+#[derive(Clone, Debug, PartialEq)]
 pub enum Value {
     /// For a Real.
     Real(f64),
@@ -129,6 +156,8 @@ pub enum Value {
     Integer(i32),
     /// For a Boolean.
     Boolean(bool),
+    /// For a String.
+    String(String),
 }
 
 impl ScalarVariable {
@@ -172,7 +201,30 @@ pub struct ModelDescription {
     pub log_categories: Vec<String>,
     /// Every variable, in file order.
     pub variables: Vec<ScalarVariable>,
+    /// `<ModelStructure>`: the indices (from 1) listed as outputs, derivatives and initial
+    /// unknowns, with their lines.
+    pub structure: Structure,
     by_name: HashMap<String, usize>,
+}
+
+/// The indices (from 1, into the variables) a `<ModelStructure>` lists, each with its line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Structure {
+    /// `<Outputs>`.
+    pub outputs: Vec<(usize, usize)>,
+    /// `<Derivatives>`.
+    pub derivatives: Vec<(usize, usize)>,
+    /// `<InitialUnknowns>`.
+    pub initial_unknowns: Vec<(usize, usize)>,
+}
+
+impl ModelDescription {
+    /// What breaks the standard's rules, as fmpy's `validate_model_description` checks them
+    /// (unique names, one start value per alias set, causality/variability/initial,
+    /// start values, ModelStructure against the variables); empty when valid.
+    pub fn problems(&self) -> Vec<String> {
+        crate::validate::problems(self)
+    }
 }
 
 /// The value of attribute `key` of an element, unescaped.
@@ -199,16 +251,26 @@ impl ModelDescription {
             can_serialize_state: false,
             log_categories: Vec::new(),
             variables: Vec::new(),
+            structure: Structure::default(),
             by_name: HashMap::new(),
         };
         let (mut version, mut guid, mut co_simulation) = (None, None, false);
-        let mut current: Option<(String, u32, Causality, String)> = None;
+        let lines = LineIndex::new(xml);
+        let mut current: Option<ScalarVariable> = None;
+        let mut section: Option<String> = None;
         loop {
+            let at = lines.line(reader.buffer_position() as usize);
             let event = reader
                 .read_event()
                 .map_err(|e| format!("byte {}: {e}", reader.buffer_position()))?;
             let e = match event {
                 Event::Start(e) | Event::Empty(e) => e,
+                Event::End(e) => {
+                    if section.as_deref() == Some(e.name().as_ref().to_string().as_str()) {
+                        section = None;
+                    }
+                    continue;
+                }
                 Event::Eof => break,
                 _ => continue,
             };
@@ -229,19 +291,30 @@ impl ModelDescription {
                     md.can_serialize_state = flag("canSerializeFMUstate");
                 }
                 "Category" => md.log_categories.extend(attr("name")),
-                "ScalarVariable" => current = Some(scalar_variable(&e)?),
+                "ScalarVariable" => current = Some(scalar_variable(&e, at)?),
+                "Outputs" | "Derivatives" | "InitialUnknowns" => section = Some(element.clone()),
+                "Unknown" => {
+                    let index = attr("index")
+                        .and_then(|i| i.parse().ok())
+                        .ok_or_else(|| format!("line {at}: an Unknown without a valid index"))?;
+                    match section.as_deref() {
+                        Some("Outputs") => md.structure.outputs.push((index, at)),
+                        Some("Derivatives") => md.structure.derivatives.push((index, at)),
+                        Some("InitialUnknowns") => md.structure.initial_unknowns.push((index, at)),
+                        _ => {}
+                    }
+                }
                 kind => {
-                    if let (Some(kind), Some(_)) = (Kind::from_element(kind), &current) {
-                        let (name, value_reference, causality, description) =
-                            current.take().expect("checked");
-                        md.by_name.insert(name.clone(), md.variables.len());
-                        md.variables.push(ScalarVariable {
-                            name,
-                            value_reference,
-                            kind,
-                            causality,
-                            description,
-                        });
+                    if let (Some(kind), Some(mut variable)) =
+                        (Kind::from_element(kind), current.take())
+                    {
+                        variable.kind = kind;
+                        variable.has_start = attr("start").is_some();
+                        variable.derivative = attr("derivative").and_then(|d| d.parse().ok());
+                        md.by_name
+                            .entry(variable.name.clone())
+                            .or_insert(md.variables.len());
+                        md.variables.push(variable);
                     }
                 }
             }
@@ -311,21 +384,57 @@ impl ModelDescription {
         self.typed(name, &[Kind::Boolean], "Boolean")
             .map(BooleanRef)
     }
+
+    /// The String variable called `name`.
+    pub fn string(&self, name: &str) -> Result<StringRef, Error> {
+        self.typed(name, &[Kind::String], "String").map(StringRef)
+    }
 }
 
-/// Name, value reference, causality and description of a `<ScalarVariable>`.
-fn scalar_variable(e: &BytesStart) -> Result<(String, u32, Causality, String), String> {
+/// A `<ScalarVariable>` at line `line`, its type (Real until its type element is read) and
+/// what that element says still to come.
+fn scalar_variable(e: &BytesStart, line: usize) -> Result<ScalarVariable, String> {
     let attr = |key: &str| attribute(e, key);
-    let name = attr("name").ok_or("a ScalarVariable has no name")?;
-    let vr = attr("valueReference")
+    let name = attr("name").ok_or_else(|| format!("line {line}: a ScalarVariable has no name"))?;
+    let value_reference = attr("valueReference")
         .and_then(|v| v.parse().ok())
-        .ok_or_else(|| format!("variable {name:?} has no valid valueReference"))?;
+        .ok_or_else(|| format!("line {line}: variable {name:?} has no valid valueReference"))?;
     let causality = match attr("causality") {
         None => Causality::Local,
         Some(c) => Causality::parse(&c)
-            .ok_or_else(|| format!("variable {name:?}: unknown causality {c:?}"))?,
+            .ok_or_else(|| format!("line {line}: variable {name:?}: unknown causality {c:?}"))?,
     };
-    Ok((name, vr, causality, attr("description").unwrap_or_default()))
+    Ok(ScalarVariable {
+        name,
+        value_reference,
+        kind: Kind::Real,
+        causality,
+        description: attr("description").unwrap_or_default(),
+        variability: attr("variability").unwrap_or_else(|| "continuous".into()),
+        initial: attr("initial"),
+        has_start: false,
+        derivative: None,
+        line,
+    })
+}
+
+/// Line numbers (from 1) of byte offsets in a text.
+struct LineIndex {
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    fn new(text: &str) -> Self {
+        let starts = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        Self { starts }
+    }
+
+    /// The line holding `offset` (the reader stands at an element's `<` before reading it).
+    fn line(&self, offset: usize) -> usize {
+        self.starts.partition_point(|&s| s <= offset)
+    }
 }
 
 /// Up to three of `names` close to `name` (a misspelling, another separator, a missing prefix),

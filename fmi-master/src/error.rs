@@ -108,6 +108,28 @@ pub enum Error {
         value: f64,
     },
     /// A saved state that another instance made.
+    /// The model description breaks a rule of the standard (each problem names the rule, the
+    /// variable and its line).
+    Invalid {
+        /// The FMU.
+        path: PathBuf,
+        /// What is wrong.
+        problems: Vec<String>,
+    },
+    /// A String to set holds a NUL byte, which C strings cannot.
+    BadText {
+        /// The variable.
+        name: String,
+        /// The text.
+        value: String,
+    },
+    /// A call after the instance returned fmi2Fatal: only fmi2FreeInstance may follow.
+    AfterFatal {
+        /// The instance.
+        instance: String,
+        /// The function not called.
+        function: &'static str,
+    },
     ForeignState {
         /// The instance it was given to.
         instance: String,
@@ -169,6 +191,19 @@ impl fmt::Display for Error {
             Error::BadValue { name, kind, value } => {
                 write!(f, "{name} is {}: {value} is not one", kind.with_article())
             }
+            Error::Invalid { path, problems } => write!(
+                f,
+                "{}: modelDescription.xml is not valid FMI 2.0: {}",
+                path.display(),
+                problems.join("; ")
+            ),
+            Error::BadText { name, value } => {
+                write!(f, "{name} is a String: {value:?} holds a NUL byte, which it cannot")
+            }
+            Error::AfterFatal { instance, function } => write!(
+                f,
+                "{instance}: {function} not called: the instance returned fmi2Fatal before, and only fmi2FreeInstance may follow"
+            ),
             Error::ForeignState { instance } => {
                 write!(f, "{instance}: the saved state belongs to another instance")
             }

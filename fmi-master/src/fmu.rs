@@ -1,7 +1,8 @@
 //! A loaded FMU: the unpacked archive, its model description, and its library with the FMI 2.0
 //! functions resolved once.
 
-use std::ffi::c_void;
+use std::ffi::{c_void, CString};
+use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use fmi_sys::fmi2::*;
@@ -39,6 +40,8 @@ pub(crate) type Set<T> =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const T) -> fmi2Status;
 pub(crate) type DoStep =
     unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+pub(crate) type GetStatus<T> =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut T) -> fmi2Status;
 pub(crate) type GetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
 pub(crate) type SetState = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
 pub(crate) type StateSize =
@@ -61,7 +64,15 @@ const _: () = {
     let _: fn(Set<fmi2Real>) -> fmi2SetRealTYPE = Some;
     let _: fn(Set<fmi2Integer>) -> fmi2SetIntegerTYPE = Some;
     let _: fn(Set<fmi2Boolean>) -> fmi2SetBooleanTYPE = Some;
+    let _: fn(Get<fmi2String>) -> fmi2GetStringTYPE = Some;
+    let _: fn(Set<fmi2String>) -> fmi2SetStringTYPE = Some;
     let _: fn(DoStep) -> fmi2DoStepTYPE = Some;
+    let _: fn(Lifecycle) -> fmi2CancelStepTYPE = Some;
+    let _: fn(GetStatus<fmi2Status>) -> fmi2GetStatusTYPE = Some;
+    let _: fn(GetStatus<fmi2Real>) -> fmi2GetRealStatusTYPE = Some;
+    let _: fn(GetStatus<fmi2Integer>) -> fmi2GetIntegerStatusTYPE = Some;
+    let _: fn(GetStatus<fmi2Boolean>) -> fmi2GetBooleanStatusTYPE = Some;
+    let _: fn(GetStatus<fmi2String>) -> fmi2GetStringStatusTYPE = Some;
     let _: fn(GetState) -> fmi2GetFMUstateTYPE = Some;
     let _: fn(SetState) -> fmi2SetFMUstateTYPE = Some;
     let _: fn(GetState) -> fmi2FreeFMUstateTYPE = Some;
@@ -96,7 +107,15 @@ pub(crate) struct Api {
     pub set_real: Set<fmi2Real>,
     pub set_integer: Set<fmi2Integer>,
     pub set_boolean: Set<fmi2Boolean>,
+    pub get_string: Get<fmi2String>,
+    pub set_string: Set<fmi2String>,
     pub do_step: DoStep,
+    pub cancel_step: Lifecycle,
+    pub get_status: GetStatus<fmi2Status>,
+    pub get_real_status: GetStatus<fmi2Real>,
+    pub get_integer_status: GetStatus<fmi2Integer>,
+    pub get_boolean_status: GetStatus<fmi2Boolean>,
+    pub get_string_status: GetStatus<fmi2String>,
     pub states: Option<StateApi>,
 }
 
@@ -105,9 +124,28 @@ pub struct Fmu {
     path: PathBuf,
     description: ModelDescription,
     pub(crate) api: Api,
+    /// The `file:` URI of the unpacked `resources` folder, for fmi2Instantiate.
+    pub(crate) resource_location: CString,
     /// Declared before the folder so that the library is unloaded before the folder goes.
     _library: Library,
     _dir: tempfile::TempDir,
+}
+
+/// `path` as a `file:` URI (`file:///…`), each byte outside the unreserved set and `/`
+/// percent-encoded (RFC 3986), as the standard asks of `fmuResourceLocation`.
+pub fn file_uri(path: &Path) -> String {
+    let mut out = String::from("file://");
+    for b in path.to_string_lossy().bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'/' => {
+                out.push(b as char)
+            }
+            _ => {
+                let _ = write!(out, "%{b:02X}");
+            }
+        }
+    }
+    out
 }
 
 fn resolve<T: Copy>(library: &Library, path: &Path, name: &'static str) -> Result<T, Error> {
@@ -121,8 +159,14 @@ fn resolve<T: Copy>(library: &Library, path: &Path, name: &'static str) -> Resul
 }
 
 impl Fmu {
-    /// Unpack `path`, read its model description and load its library for this platform.
+    /// Unpack `path` into a temporary folder, read its model description, check it, and load
+    /// its library for this platform.
     pub fn load(path: &Path) -> Result<Self, Error> {
+        Self::load_in(path, &std::env::temp_dir())
+    }
+
+    /// [`Fmu::load`], unpacking into a new folder inside `parent` (removed with the `Fmu`).
+    pub fn load_in(path: &Path, parent: &Path) -> Result<Self, Error> {
         let archive_error = |message: String| Error::Archive {
             path: path.to_path_buf(),
             message,
@@ -132,8 +176,8 @@ impl Fmu {
             zip::ZipArchive::new(file).map_err(|e| archive_error(format!("not an FMU: {e}")))?;
         let dir = tempfile::Builder::new()
             .prefix("fmi-master")
-            .tempdir()
-            .map_err(|e| archive_error(e.to_string()))?;
+            .tempdir_in(parent)
+            .map_err(|e| archive_error(format!("{}: {e}", parent.display())))?;
         archive
             .extract(dir.path())
             .map_err(|e| archive_error(e.to_string()))?;
@@ -144,6 +188,15 @@ impl Fmu {
                 path: path.to_path_buf(),
                 message,
             })?;
+        let problems = description.problems();
+        if !problems.is_empty() {
+            return Err(Error::Invalid {
+                path: path.to_path_buf(),
+                problems,
+            });
+        }
+        let resource_location = CString::new(file_uri(&dir.path().join("resources")))
+            .map_err(|_| archive_error("the unpacked folder's path has a NUL byte".into()))?;
         let library = load_library(path, dir.path(), &description.model_identifier)?;
         let states = if description.can_get_and_set_state {
             Some(StateApi {
@@ -172,13 +225,22 @@ impl Fmu {
             set_real: resolve(&library, path, "fmi2SetReal")?,
             set_integer: resolve(&library, path, "fmi2SetInteger")?,
             set_boolean: resolve(&library, path, "fmi2SetBoolean")?,
+            get_string: resolve(&library, path, "fmi2GetString")?,
+            set_string: resolve(&library, path, "fmi2SetString")?,
             do_step: resolve(&library, path, "fmi2DoStep")?,
+            cancel_step: resolve(&library, path, "fmi2CancelStep")?,
+            get_status: resolve(&library, path, "fmi2GetStatus")?,
+            get_real_status: resolve(&library, path, "fmi2GetRealStatus")?,
+            get_integer_status: resolve(&library, path, "fmi2GetIntegerStatus")?,
+            get_boolean_status: resolve(&library, path, "fmi2GetBooleanStatus")?,
+            get_string_status: resolve(&library, path, "fmi2GetStringStatus")?,
             states,
         };
         Ok(Self {
             path: path.to_path_buf(),
             description,
             api,
+            resource_location,
             _library: library,
             _dir: dir,
         })

@@ -7,9 +7,9 @@ use std::sync::Mutex;
 
 use fmi_sys::fmi2::*;
 
-use crate::description::{BooleanRef, IntegerRef, RealRef, ScalarVariable, Value};
+use crate::description::{BooleanRef, IntegerRef, Kind, RealRef, ScalarVariable, StringRef, Value};
 use crate::error::{Error, Status};
-use crate::fmu::{allocator, Fmu, StateApi};
+use crate::fmu::{allocator, Fmu, GetStatus, StateApi};
 
 /// The standard's names for the log categories of warnings and errors; the master enables
 /// those an FMU declares (and no others: `logCalls` would format a message per call).
@@ -87,6 +87,8 @@ pub struct Instance<'a> {
     name: String,
     /// Between fmi2ExitInitializationMode and a failure or fmi2Terminate: fmi2Terminate is due.
     running: bool,
+    /// A call returned fmi2Fatal: nothing but fmi2FreeInstance may follow.
+    fatal: std::cell::Cell<bool>,
     states: Vec<fmi2FMUstate>,
     /// Kept alive for the FMU, which may hold pointers to them until it is freed.
     _callbacks: Box<fmi2CallbackFunctions>,
@@ -121,7 +123,7 @@ impl<'a> Instance<'a> {
                 instance_name.as_ptr(),
                 fmi2Type_fmi2CoSimulation,
                 guid.as_ptr(),
-                c"".as_ptr(),
+                fmu.resource_location.as_ptr(),
                 &*callbacks,
                 0,
                 0,
@@ -138,6 +140,7 @@ impl<'a> Instance<'a> {
             component,
             name: name.to_string(),
             running: false,
+            fatal: std::cell::Cell::new(false),
             states: Vec::new(),
             _callbacks: callbacks,
             sink,
@@ -159,10 +162,18 @@ impl<'a> Instance<'a> {
         }
         let pointers: Vec<fmi2String> = names.iter().map(|c| c.as_ptr()).collect();
         // SAFETY: a live component and an array of NUL-terminated category names.
-        let status = unsafe {
-            (self.fmu.api.set_debug_logging)(self.component, 1, pointers.len(), pointers.as_ptr())
-        };
-        self.check(status, "fmi2SetDebugLogging", String::new)
+        self.call(
+            "fmi2SetDebugLogging",
+            || unsafe {
+                (self.fmu.api.set_debug_logging)(
+                    self.component,
+                    1,
+                    pointers.len(),
+                    pointers.as_ptr(),
+                )
+            },
+            String::new,
+        )
     }
 
     /// The instance name.
@@ -175,54 +186,75 @@ impl<'a> Instance<'a> {
         self.fmu
     }
 
-    /// `Ok` for fmi2OK and fmi2Warning; otherwise the error, with `context` (computed only
-    /// then) and what the FMU logged.
-    fn check(
+    /// Call the FMU (`ffi`, the function called `function`) unless an earlier call returned
+    /// fmi2Fatal; `Ok` for fmi2OK and fmi2Warning, otherwise the error, with `context`
+    /// (computed only then) and what the FMU logged.
+    fn call(
         &self,
-        status: fmi2Status,
         function: &'static str,
+        ffi: impl FnOnce() -> fmi2Status,
         context: impl FnOnce() -> String,
     ) -> Result<(), Error> {
-        match Status::of(status) {
-            None => Ok(()),
-            Some(status) => Err(Error::Call {
+        if self.fatal.get() {
+            return Err(Error::AfterFatal {
                 instance: self.name.clone(),
                 function,
-                context: context(),
-                status,
-                message: self.sink.last_error.lock().ok().and_then(|mut m| m.take()),
-            }),
+            });
+        }
+        match Status::of(ffi()) {
+            None => Ok(()),
+            Some(status) => {
+                if status == Status::Fatal {
+                    self.fatal.set(true);
+                }
+                Err(Error::Call {
+                    instance: self.name.clone(),
+                    function,
+                    context: context(),
+                    status,
+                    message: self.sink.last_error.lock().ok().and_then(|mut m| m.take()),
+                })
+            }
         }
     }
 
     /// fmi2SetupExperiment (no tolerance) from `start`, to `stop` if given.
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
         // SAFETY: a live component of this library.
-        let status = unsafe {
-            (self.fmu.api.setup_experiment)(
-                self.component,
-                0,
-                0.0,
-                start,
-                stop.is_some() as fmi2Boolean,
-                stop.unwrap_or(0.0),
-            )
-        };
-        self.check(status, "fmi2SetupExperiment", || format!("start {start}"))
+        self.call(
+            "fmi2SetupExperiment",
+            || unsafe {
+                (self.fmu.api.setup_experiment)(
+                    self.component,
+                    0,
+                    0.0,
+                    start,
+                    stop.is_some() as fmi2Boolean,
+                    stop.unwrap_or(0.0),
+                )
+            },
+            || format!("start {start}"),
+        )
     }
 
     /// fmi2EnterInitializationMode.
     pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.api.enter_initialization_mode)(self.component) };
-        self.check(status, "fmi2EnterInitializationMode", String::new)
+        self.call(
+            "fmi2EnterInitializationMode",
+            || unsafe { (self.fmu.api.enter_initialization_mode)(self.component) },
+            String::new,
+        )
     }
 
     /// fmi2ExitInitializationMode: the instance is then ready to step.
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.api.exit_initialization_mode)(self.component) };
-        self.check(status, "fmi2ExitInitializationMode", String::new)?;
+        self.call(
+            "fmi2ExitInitializationMode",
+            || unsafe { (self.fmu.api.exit_initialization_mode)(self.component) },
+            String::new,
+        )?;
         self.running = true;
         Ok(())
     }
@@ -231,26 +263,64 @@ impl<'a> Instance<'a> {
     pub fn terminate(&mut self) -> Result<(), Error> {
         self.running = false;
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.api.terminate)(self.component) };
-        self.check(status, "fmi2Terminate", String::new)
+        self.call(
+            "fmi2Terminate",
+            || unsafe { (self.fmu.api.terminate)(self.component) },
+            String::new,
+        )
     }
 
     /// fmi2Reset: back to the state after instantiation.
     pub fn reset(&mut self) -> Result<(), Error> {
         self.running = false;
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.api.reset)(self.component) };
-        self.check(status, "fmi2Reset", String::new)
+        self.call(
+            "fmi2Reset",
+            || unsafe { (self.fmu.api.reset)(self.component) },
+            String::new,
+        )
     }
 
     /// fmi2DoStep from `time` by `step`.
     pub fn do_step(&mut self, time: f64, step: f64) -> Result<(), Error> {
         // SAFETY: a live component of this library.
-        let status = unsafe { (self.fmu.api.do_step)(self.component, time, step, 1) };
-        if status > fmi2Status_fmi2Warning {
-            self.running = false;
+        let outcome = self.call(
+            "fmi2DoStep",
+            || unsafe { (self.fmu.api.do_step)(self.component, time, step, 1) },
+            || format!("t = {time}, step {step}"),
+        );
+        match outcome {
+            Err(Error::Call {
+                status: Status::Pending,
+                instance,
+                function,
+                context,
+                message,
+            }) => {
+                // Steps run synchronously here (canRunAsynchronuously is an option this master
+                // never asks for): a pending step is cancelled and reported.
+                let waiting = self.pending_status().unwrap_or_default();
+                // SAFETY: a live component whose step is pending, as fmi2CancelStep requires.
+                let _ = self.call(
+                    "fmi2CancelStep",
+                    || unsafe { (self.fmu.api.cancel_step)(self.component) },
+                    String::new,
+                );
+                self.running = false;
+                Err(Error::Call {
+                    status: Status::Pending,
+                    instance,
+                    function,
+                    context: format!("{context}; cancelled, the master runs steps synchronously"),
+                    message: message.or((!waiting.is_empty()).then_some(waiting)),
+                })
+            }
+            Err(e) => {
+                self.running = false;
+                Err(e)
+            }
+            Ok(()) => Ok(()),
         }
-        self.check(status, "fmi2DoStep", || format!("t = {time}, step {step}"))
     }
 
     /// The name of the variable with value reference `vr`, for messages.
@@ -274,17 +344,18 @@ impl<'a> Instance<'a> {
     pub fn get_reals(&self, refs: &[RealRef], values: &mut [f64]) -> Result<(), Error> {
         let n = refs.len().min(values.len());
         // SAFETY: RealRef is a transparent u32; both arrays hold `n` elements.
-        let status = unsafe {
-            (self.fmu.api.get_real)(
-                self.component,
-                refs.as_ptr() as *const u32,
-                n,
-                values.as_mut_ptr(),
-            )
-        };
-        self.check(status, "fmi2GetReal", || {
-            self.names(refs.iter().map(|r| r.0))
-        })
+        self.call(
+            "fmi2GetReal",
+            || unsafe {
+                (self.fmu.api.get_real)(
+                    self.component,
+                    refs.as_ptr() as *const u32,
+                    n,
+                    values.as_mut_ptr(),
+                )
+            },
+            || self.names(refs.iter().map(|r| r.0)),
+        )
     }
 
     /// Set one Real.
@@ -296,43 +367,51 @@ impl<'a> Instance<'a> {
     pub fn set_reals(&mut self, refs: &[RealRef], values: &[f64]) -> Result<(), Error> {
         let n = refs.len().min(values.len());
         // SAFETY: RealRef is a transparent u32; both arrays hold `n` elements.
-        let status = unsafe {
-            (self.fmu.api.set_real)(
-                self.component,
-                refs.as_ptr() as *const u32,
-                n,
-                values.as_ptr(),
-            )
-        };
-        self.check(status, "fmi2SetReal", || {
-            assignments(refs.iter().map(|r| self.name_of(r.0)), values)
-        })
+        self.call(
+            "fmi2SetReal",
+            || unsafe {
+                (self.fmu.api.set_real)(
+                    self.component,
+                    refs.as_ptr() as *const u32,
+                    n,
+                    values.as_ptr(),
+                )
+            },
+            || assignments(refs.iter().map(|r| self.name_of(r.0)), values),
+        )
     }
 
     /// One Integer (or Enumeration).
     pub fn get_integer(&self, r: IntegerRef) -> Result<i32, Error> {
         let mut value = 0;
         // SAFETY: one value reference and one output slot.
-        let status = unsafe { (self.fmu.api.get_integer)(self.component, &r.0, 1, &mut value) };
-        self.check(status, "fmi2GetInteger", || self.name_of(r.0))?;
+        self.call(
+            "fmi2GetInteger",
+            || unsafe { (self.fmu.api.get_integer)(self.component, &r.0, 1, &mut value) },
+            || self.name_of(r.0),
+        )?;
         Ok(value)
     }
 
     /// Set one Integer (or Enumeration).
     pub fn set_integer(&mut self, r: IntegerRef, value: i32) -> Result<(), Error> {
         // SAFETY: one value reference and one value.
-        let status = unsafe { (self.fmu.api.set_integer)(self.component, &r.0, 1, &value) };
-        self.check(status, "fmi2SetInteger", || {
-            format!("{} = {value}", self.name_of(r.0))
-        })
+        self.call(
+            "fmi2SetInteger",
+            || unsafe { (self.fmu.api.set_integer)(self.component, &r.0, 1, &value) },
+            || format!("{} = {value}", self.name_of(r.0)),
+        )
     }
 
     /// One Boolean.
     pub fn get_boolean(&self, r: BooleanRef) -> Result<bool, Error> {
         let mut value: fmi2Boolean = 0;
         // SAFETY: one value reference and one output slot.
-        let status = unsafe { (self.fmu.api.get_boolean)(self.component, &r.0, 1, &mut value) };
-        self.check(status, "fmi2GetBoolean", || self.name_of(r.0))?;
+        self.call(
+            "fmi2GetBoolean",
+            || unsafe { (self.fmu.api.get_boolean)(self.component, &r.0, 1, &mut value) },
+            || self.name_of(r.0),
+        )?;
         Ok(value != 0)
     }
 
@@ -340,10 +419,122 @@ impl<'a> Instance<'a> {
     pub fn set_boolean(&mut self, r: BooleanRef, value: bool) -> Result<(), Error> {
         let v = value as fmi2Boolean;
         // SAFETY: one value reference and one value.
-        let status = unsafe { (self.fmu.api.set_boolean)(self.component, &r.0, 1, &v) };
-        self.check(status, "fmi2SetBoolean", || {
-            format!("{} = {value}", self.name_of(r.0))
-        })
+        self.call(
+            "fmi2SetBoolean",
+            || unsafe { (self.fmu.api.set_boolean)(self.component, &r.0, 1, &v) },
+            || format!("{} = {value}", self.name_of(r.0)),
+        )
+    }
+
+    /// One String, as UTF-8 (bytes that are not are replaced).
+    pub fn get_string(&self, r: StringRef) -> Result<String, Error> {
+        let mut value: fmi2String = std::ptr::null();
+        self.call(
+            "fmi2GetString",
+            // SAFETY: one value reference and one output slot.
+            || unsafe { (self.fmu.api.get_string)(self.component, &r.0, 1, &mut value) },
+            || self.name_of(r.0),
+        )?;
+        Ok(owned(value))
+    }
+
+    /// Set one String (a NUL byte in it is refused).
+    pub fn set_string(&mut self, r: StringRef, value: &str) -> Result<(), Error> {
+        let text = CString::new(value).map_err(|_| Error::BadText {
+            name: self.name_of(r.0),
+            value: value.to_string(),
+        })?;
+        let pointer = text.as_ptr();
+        self.call(
+            "fmi2SetString",
+            // SAFETY: one value reference and one NUL-terminated string, alive for the call.
+            || unsafe { (self.fmu.api.set_string)(self.component, &r.0, 1, &pointer) },
+            || format!("{} = {value:?}", self.name_of(r.0)),
+        )
+    }
+
+    /// One value of the fmi2Get*Status family: `get` of status kind `kind` (called `what`).
+    fn status_of<T: Copy>(
+        &self,
+        function: &'static str,
+        get: GetStatus<T>,
+        kind: fmi2StatusKind,
+        what: &'static str,
+        mut value: T,
+    ) -> Result<T, Error> {
+        self.call(
+            function,
+            // SAFETY: a live component and one output slot of the kind's type.
+            || unsafe { get(self.component, kind, &mut value) },
+            || what.into(),
+        )?;
+        Ok(value)
+    }
+
+    /// fmi2GetStatus(fmi2DoStepStatus): how the last (asynchronous) step stands.
+    pub fn do_step_status(&self) -> Result<Option<Status>, Error> {
+        let api = &self.fmu.api;
+        let status = self.status_of(
+            "fmi2GetStatus",
+            api.get_status,
+            fmi2StatusKind_fmi2DoStepStatus,
+            "fmi2DoStepStatus",
+            fmi2Status_fmi2OK,
+        )?;
+        Ok(Status::of(status))
+    }
+
+    /// fmi2GetStringStatus(fmi2PendingStatus): what a pending step waits for.
+    pub fn pending_status(&self) -> Result<String, Error> {
+        let api = &self.fmu.api;
+        let text = self.status_of(
+            "fmi2GetStringStatus",
+            api.get_string_status,
+            fmi2StatusKind_fmi2PendingStatus,
+            "fmi2PendingStatus",
+            std::ptr::null(),
+        )?;
+        Ok(owned(text))
+    }
+
+    /// fmi2GetRealStatus(fmi2LastSuccessfulTime): where the FMU's last step ended, after a
+    /// step it discarded.
+    pub fn last_successful_time(&self) -> Result<f64, Error> {
+        let api = &self.fmu.api;
+        self.status_of(
+            "fmi2GetRealStatus",
+            api.get_real_status,
+            fmi2StatusKind_fmi2LastSuccessfulTime,
+            "fmi2LastSuccessfulTime",
+            0.0,
+        )
+    }
+
+    /// fmi2GetBooleanStatus(fmi2Terminated): whether the FMU ended the simulation (a step it
+    /// discarded because it has nothing left to compute, not because the step failed).
+    pub fn terminated(&self) -> Result<bool, Error> {
+        let api = &self.fmu.api;
+        let value = self.status_of(
+            "fmi2GetBooleanStatus",
+            api.get_boolean_status,
+            fmi2StatusKind_fmi2Terminated,
+            "fmi2Terminated",
+            0,
+        )?;
+        Ok(value != 0)
+    }
+
+    /// fmi2GetIntegerStatus of status kind `kind` (as the header numbers it): no kind of FMI
+    /// 2.0 is an Integer, so an FMU answers fmi2Discard; here to complete the family.
+    pub fn integer_status(&self, kind: fmi2StatusKind) -> Result<i32, Error> {
+        let api = &self.fmu.api;
+        self.status_of(
+            "fmi2GetIntegerStatus",
+            api.get_integer_status,
+            kind,
+            "an Integer status",
+            0,
+        )
     }
 
     /// Set `variable` to `value` through the setter of its type (a mismatch is refused).
@@ -353,6 +544,7 @@ impl<'a> Instance<'a> {
             Value::Real(v) => self.set_real(md.real(&variable.name)?, v),
             Value::Integer(v) => self.set_integer(md.integer(&variable.name)?, v),
             Value::Boolean(v) => self.set_boolean(md.boolean(&variable.name)?, v),
+            Value::String(v) => self.set_string(md.string(&variable.name)?, &v),
         }
     }
 
@@ -362,13 +554,16 @@ impl<'a> Instance<'a> {
         self.set_value(variable, variable.value_of(number)?)
     }
 
-    /// Read `variable` as a value of its type (String variables are refused).
+    /// Read `variable` as a value of its type.
     pub fn get_value(&self, variable: &ScalarVariable) -> Result<Value, Error> {
         let md = self.fmu.description();
         Ok(match variable.kind {
-            crate::Kind::Real => Value::Real(self.get_real(md.real(&variable.name)?)?),
-            crate::Kind::Boolean => Value::Boolean(self.get_boolean(md.boolean(&variable.name)?)?),
-            _ => Value::Integer(self.get_integer(md.integer(&variable.name)?)?),
+            Kind::Real => Value::Real(self.get_real(md.real(&variable.name)?)?),
+            Kind::Boolean => Value::Boolean(self.get_boolean(md.boolean(&variable.name)?)?),
+            Kind::String => Value::String(self.get_string(md.string(&variable.name)?)?),
+            Kind::Integer | Kind::Enumeration => {
+                Value::Integer(self.get_integer(md.integer(&variable.name)?)?)
+            }
         })
     }
 
@@ -402,8 +597,11 @@ impl<'a> Instance<'a> {
         let api = self.state_api()?;
         let mut state: fmi2FMUstate = std::ptr::null_mut();
         // SAFETY: a live component and a slot for the new state.
-        let status = unsafe { (api.get)(self.component, &mut state) };
-        self.check(status, "fmi2GetFMUstate", String::new)?;
+        self.call(
+            "fmi2GetFMUstate",
+            || unsafe { (api.get)(self.component, &mut state) },
+            String::new,
+        )?;
         Ok(self.keep(state))
     }
 
@@ -412,9 +610,13 @@ impl<'a> Instance<'a> {
         let api = self.state_api()?;
         let mut state = self.state(saved)?;
         // SAFETY: a state this instance made, overwritten in place.
-        let status = unsafe { (api.get)(self.component, &mut state) };
+        let outcome = self.call(
+            "fmi2GetFMUstate",
+            || unsafe { (api.get)(self.component, &mut state) },
+            String::new,
+        );
         self.states[saved.index] = state;
-        self.check(status, "fmi2GetFMUstate", String::new)
+        outcome
     }
 
     /// fmi2SetFMUstate: the instance continues from `saved`.
@@ -422,8 +624,11 @@ impl<'a> Instance<'a> {
         let api = self.state_api()?;
         let state = self.state(saved)?;
         // SAFETY: a state this instance made.
-        let status = unsafe { (api.set)(self.component, state) };
-        self.check(status, "fmi2SetFMUstate", String::new)
+        self.call(
+            "fmi2SetFMUstate",
+            || unsafe { (api.set)(self.component, state) },
+            String::new,
+        )
     }
 
     /// fmi2SerializedFMUstateSize and fmi2SerializeFMUstate: the state as bytes.
@@ -432,19 +637,25 @@ impl<'a> Instance<'a> {
         let state = self.state(saved)?;
         let mut size = 0usize;
         // SAFETY: a state this instance made and a slot for its size.
-        let status = unsafe { (api.size)(self.component, state, &mut size) };
-        self.check(status, "fmi2SerializedFMUstateSize", String::new)?;
+        self.call(
+            "fmi2SerializedFMUstateSize",
+            || unsafe { (api.size)(self.component, state, &mut size) },
+            String::new,
+        )?;
         let mut bytes = vec![0u8; size];
         // SAFETY: a buffer of exactly the size the FMU asked for.
-        let status = unsafe {
-            (api.serialize)(
-                self.component,
-                state,
-                bytes.as_mut_ptr() as *mut fmi2Byte,
-                size,
-            )
-        };
-        self.check(status, "fmi2SerializeFMUstate", String::new)?;
+        self.call(
+            "fmi2SerializeFMUstate",
+            || unsafe {
+                (api.serialize)(
+                    self.component,
+                    state,
+                    bytes.as_mut_ptr() as *mut fmi2Byte,
+                    size,
+                )
+            },
+            String::new,
+        )?;
         Ok(bytes)
     }
 
@@ -453,17 +664,18 @@ impl<'a> Instance<'a> {
         let api = self.state_api()?;
         let mut state: fmi2FMUstate = std::ptr::null_mut();
         // SAFETY: `bytes` holds `len` bytes; a slot for the new state.
-        let status = unsafe {
-            (api.deserialize)(
-                self.component,
-                bytes.as_ptr() as *const fmi2Byte,
-                bytes.len(),
-                &mut state,
-            )
-        };
-        self.check(status, "fmi2DeSerializeFMUstate", || {
-            format!("{} bytes", bytes.len())
-        })?;
+        self.call(
+            "fmi2DeSerializeFMUstate",
+            || unsafe {
+                (api.deserialize)(
+                    self.component,
+                    bytes.as_ptr() as *const fmi2Byte,
+                    bytes.len(),
+                    &mut state,
+                )
+            },
+            || format!("{} bytes", bytes.len()),
+        )?;
         Ok(self.keep(state))
     }
 
@@ -474,6 +686,18 @@ impl<'a> Instance<'a> {
             index: self.states.len() - 1,
         }
     }
+}
+
+/// A copy of a string the FMU owns (until its next call), empty for NULL, its bytes that are
+/// not UTF-8 replaced.
+fn owned(text: fmi2String) -> String {
+    if text.is_null() {
+        return String::new();
+    }
+    // SAFETY: a NUL-terminated string from the FMU, read before any further call.
+    unsafe { CStr::from_ptr(text) }
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// `a = 1, b = 2` for a message.
@@ -489,10 +713,11 @@ impl Drop for Instance<'_> {
     fn drop(&mut self) {
         // SAFETY: the component is live until fmi2FreeInstance, called once, last.
         unsafe {
-            if self.running {
+            // After fmi2Fatal only fmi2FreeInstance is called.
+            if self.running && !self.fatal.get() {
                 (self.fmu.api.terminate)(self.component);
             }
-            if let Some(api) = &self.fmu.api.states {
+            if let (Some(api), false) = (&self.fmu.api.states, self.fatal.get()) {
                 for state in &mut self.states {
                     (api.free)(self.component, state);
                 }

@@ -178,7 +178,7 @@ fn every_get_and_set_of_both_fmus_in_every_state_is_ok_or_refused_never_fatal() 
                 let mut inst = brought_to(&fmu, state);
                 for (v, value) in fmu.description().variables.iter().zip(&values) {
                     let result = if set {
-                        inst.set_value(v, *value)
+                        inst.set_value(v, value.clone())
                     } else {
                         inst.get_value(v).map(|_| ())
                     };

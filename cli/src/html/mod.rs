@@ -159,21 +159,10 @@ impl Page {
     }
 }
 
-/// `path` as a `file:` URI, absolute, its bytes outside the unreserved set percent-encoded.
+/// `path` made absolute, as a percent-encoded `file:` URI (the one the FMI master gives FMUs).
 fn file_uri(path: &Path) -> String {
     let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-    let mut out = String::from("file://");
-    for b in absolute.to_string_lossy().bytes() {
-        match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'/' => {
-                out.push(b as char)
-            }
-            _ => {
-                let _ = write!(out, "%{b:02X}");
-            }
-        }
-    }
-    out
+    fmi_master::file_uri(&absolute)
 }
 
 /// A table: a header row and rows of cells (HTML, escaped by the caller).

@@ -35,12 +35,19 @@
     <ScalarVariable name="mode" valueReference="5" causality="parameter" variability="fixed">
       <Enumeration declaredType="Mode" start="1"/>
     </ScalarVariable>
+    <ScalarVariable name="label" valueReference="6" causality="input" variability="discrete" description="any text">
+      <String start=""/>
+    </ScalarVariable>
+    <ScalarVariable name="echo" valueReference="7" causality="output" variability="discrete" initial="exact" description="the label">
+      <String start=""/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
       <Unknown index="2"/>
       <Unknown index="4"/>
       <Unknown index="5"/>
+      <Unknown index="8"/>
     </Outputs>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,0 +1,153 @@
+"""The project's FMI master (`fmi-master`, driven by its `fmi-run` binary) against the FMI
+standard's own Reference FMUs (issue 20), built here from ../shared/reference-fmus with cmake
+and gcc (source and notes in ../shared/reference-fmus.md). Every FMI 2.0 co-simulation Reference
+FMU runs on the communication points of fmpy's `simulate_fmu`, and every output of every type
+at every point equals fmpy's to the bit; the state saved, restored and serialized into a fresh
+instance repeats the rest of the run to the bit; Stair's early end is recorded at its last
+successful time; Resource reads its file, also from a folder whose path has a space and a
+non-ASCII letter."""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+
+from conftest import ROOT
+
+SOURCE = ROOT.parent / "shared" / "reference-fmus"
+FMI_RUN = ROOT / "target" / "release" / "fmi-run"
+
+# (stop time, output interval, start values) per model: the models' default experiments, Stair
+# run past its end, Feedthrough's inputs set (its String in several scripts).
+EXPERIMENTS = {
+    "BouncingBall": (3.0, 0.01, {}),
+    "Dahlquist": (10.0, 0.1, {"k": 0.7}),
+    "Feedthrough": (2.0, 0.1, {"Float64_continuous_input": 1.25, "Int32_input": -7, "Boolean_input": True,
+                               "String_input": "Grüße, 角度 ✓", "Enumeration_input": 2}),
+    "Resource": (1.0, 0.1, {}),
+    "Stair": (15.0, 0.2, {}),
+    "VanDerPol": (20.0, 0.01, {"mu": 1.5}),
+}
+
+
+@pytest.fixture(scope="module")
+def reference_fmus(tmp_path_factory):
+    """The FMI 2.0 Reference FMUs, built from source."""
+    cmake = shutil.which("cmake")
+    assert cmake, "cmake is needed to build the Reference FMUs (Debian: cmake; scripts/test installs it)"
+    build = tmp_path_factory.mktemp("reference-fmus")
+    subprocess.run([cmake, "-S", SOURCE, "-B", build, "-DFMI_VERSION=2"], check=True, capture_output=True)
+    subprocess.run([cmake, "--build", build, "--target", *EXPERIMENTS], check=True, capture_output=True)
+    fmus = {name: build / "fmus" / f"{name}.fmu" for name in EXPERIMENTS}
+    assert all(p.is_file() for p in fmus.values()), list((build / "fmus").iterdir())
+    return fmus
+
+
+def fmi_run(fmu, points, start_values=None, repeat_from=None, unpack_in=None):
+    args = [FMI_RUN, fmu, "--points", ",".join(repr(float(t)) for t in points)]
+    for name, value in (start_values or {}).items():
+        args += ["--set", f"{name}={int(value) if isinstance(value, bool) else value}"]
+    if repeat_from is not None:
+        args += ["--repeat-from", str(repeat_from)]
+    if unpack_in is not None:
+        args += ["--unpack-in", unpack_in]
+    out = subprocess.run(args, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def same(ours, theirs):
+    """Equal to the bit for Reals, equal for the other types."""
+    if isinstance(theirs, (float, np.floating)):
+        return np.float64(ours).tobytes() == np.float64(theirs).tobytes()
+    if isinstance(theirs, (bool, np.bool_)):
+        return ours is bool(theirs)
+    return ours == theirs
+
+
+@pytest.fixture(scope="module", params=list(EXPERIMENTS))
+def runs(request, reference_fmus):
+    name = request.param
+    stop, interval, start = EXPERIMENTS[name]
+    fmu = reference_fmus[name]
+    theirs = simulate_fmu(fmu, stop_time=stop, output_interval=interval, start_values=start,
+                          fmi_type="CoSimulation")
+    points = theirs["time"]
+    ours = fmi_run(fmu, points, start, repeat_from=len(points) // 3)
+    return name, fmu, theirs, ours
+
+
+def test_every_output_at_every_point_equals_fmpys_to_the_bit(runs):
+    name, _, theirs, ours = runs
+    columns = {v: k + 1 for k, v in enumerate(ours["outputs"])}
+    recorded = [n for n in theirs.dtype.names if n != "time"]
+    assert recorded and set(recorded) <= set(columns), (recorded, ours["outputs"])
+    assert len(ours["rows"]) == len(theirs), (name, len(ours["rows"]), len(theirs))
+    for k, row in enumerate(ours["rows"]):
+        assert same(row[0], theirs["time"][k]), (name, k)
+        for n in recorded:
+            assert same(row[columns[n]], theirs[n][k]), (name, n, k, row[columns[n]], theirs[n][k])
+
+
+def test_saved_restored_and_serialized_states_repeat_the_run_to_the_bit(runs):
+    name, _, _, ours = runs
+    repeat = ours.get("repeat")
+    if name == "Stair" and repeat is None:
+        pytest.fail("Stair ended before the state was saved")
+    assert repeat is not None, name
+    rest = ours["rows"][repeat["from"] + 1:]
+    assert len(rest) > 0
+    assert repeat["restored"] == rest, name
+    assert repeat["fresh"] == rest, name
+    assert repeat["serialized_bytes"] > 0
+
+
+def test_stairs_early_end_is_recorded_at_its_last_successful_time(reference_fmus):
+    stop, interval, _ = EXPERIMENTS["Stair"]
+    theirs = simulate_fmu(reference_fmus["Stair"], stop_time=stop, output_interval=interval)
+    assert theirs["time"][-1] < stop - interval, "fmpy saw it end early too"
+    points = list(np.arange(0, int(round(stop / interval)) + 1) * interval)
+    ours = fmi_run(reference_fmus["Stair"], points)
+    assert ours["ended_at"] == theirs["time"][-1]
+    assert ours["rows"][-1][0] == ours["ended_at"]
+    assert ours["rows"][-1][1] == theirs["counter"][-1]
+
+
+def test_strings_with_non_ascii_text_equal_fmpys_at_every_point(reference_fmus, tmp_path):
+    """fmpy records no Strings: its own FMU2Slave is read on the same points."""
+    stop, interval, start = EXPERIMENTS["Feedthrough"]
+    fmu = reference_fmus["Feedthrough"]
+    md = read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu, unzipdir=str(tmp_path / "fmpy")),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="fmpy")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0, stopTime=stop)
+    slave.setString([vr["String_input"]], [start["String_input"]])
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    points = simulate_fmu(fmu, stop_time=stop, output_interval=interval, start_values=start)["time"]
+    theirs = [slave.getString([vr["String_output"]])[0].decode("utf-8")]
+    for a, b in zip(points[:-1], points[1:]):
+        slave.doStep(currentCommunicationPoint=a, communicationStepSize=b - a)
+        theirs.append(slave.getString([vr["String_output"]])[0].decode("utf-8"))
+    slave.terminate()
+    slave.freeInstance()
+    ours = fmi_run(fmu, points, start)
+    column = ours["outputs"].index("String_output") + 1
+    assert [row[column] for row in ours["rows"]] == theirs
+    assert theirs[-1] == start["String_input"]
+
+
+def test_resource_reads_its_file_from_a_folder_with_a_space_and_an_umlaut(reference_fmus, tmp_path):
+    fmu = reference_fmus["Resource"]
+    theirs = simulate_fmu(fmu, stop_time=1.0, output_interval=0.5)
+    folder = tmp_path / "unpacked här"
+    folder.mkdir()
+    ours = fmi_run(fmu, theirs["time"], unpack_in=folder)
+    first = ord((SOURCE / "Resource" / "y.txt").read_text()[0])
+    assert [row[1] for row in ours["rows"]] == [first] * len(theirs) == list(theirs["y"])
