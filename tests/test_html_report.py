@@ -272,3 +272,30 @@ def test_the_page_carries_its_provenance_and_the_calibrated_ssv(browser, frf_rep
         assert f'name="{name}"' in ssv
     embedded = browser.find_element("css selector", "a[download='diagnosis.json']").get_attribute("href")
     assert json.loads(base64.b64decode(embedded.split(",", 1)[1])) == result
+
+
+def test_low_coherence_points_are_marked_and_shaded(browser, tmp_path):
+    """The embedded response with the coherence of 20 points lowered to 0.5, as a disturbance
+    in a band would leave it."""
+    lines = open(ROOT / "data" / "measured_frf.csv").read().splitlines()
+    header = next(k for k, line in enumerate(lines) if not line.startswith("#"))
+    out_lines = lines[:header + 1]
+    for k, line in enumerate(lines[header + 1:]):
+        cells = line.split(",")
+        if 60 <= k < 80:
+            cells[3] = "0.5"
+        out_lines.append(",".join(cells))
+    path = tmp_path / "disturbed.csv"
+    path.write_text("\n".join(out_lines) + "\n")
+    report = tmp_path / "report.html"
+    result = diagnose(path, "--report", report)
+    assert load(browser, report) == []
+    [finding] = result["data_findings"]
+    assert finding["kind"] == "low_coherence" and finding["points"] == 20
+    marks = browser.execute_script("""
+        return Array.from(document.querySelectorAll('#frf g.panel')).map(p => ({
+            dots: Array.from(p.querySelectorAll('path.dots')).map(d => d.getAttribute('d').split('M').length - 1),
+            bands: p.querySelectorAll('rect.band-data').length}))""")
+    assert [m["dots"] for m in marks] == [[20], [20], [20]]
+    assert all(m["bands"] == 1 for m in marks)
+    assert "low coherence (0.50 at worst) at 20 point(s)" in browser.find_element("css selector", "ul.data-findings").text
