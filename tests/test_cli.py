@@ -2,6 +2,7 @@
 reproduction of the thesis's Chapter 3 (which must keep agreeing where it agrees today)."""
 
 import json
+import os
 import subprocess
 
 import pytest
@@ -168,3 +169,28 @@ def test_rate_commands_other_than_a_step_report_their_tracking(plant_fmu, tmp_pa
     assert replay["tracking_error_rms_rad_s"] == pytest.approx(ramp["tracking_error_rms_rad_s"], rel=1e-9)
     info = json.loads(run("step-info", tmp_path / "ramp.csv").stdout)
     assert "rise_time_s" in info, "step-info reads the rate of simulate's CSV by default"
+
+
+def test_the_fmus_are_found_from_any_working_directory(plant_fmu, tmp_path):
+    """Beside the executable (the repository's build/fmus for target/release/gimbal), from
+    $GIMBAL_FMU_DIR, or an error that says where it looked."""
+    env = {k: v for k, v in os.environ.items() if k != "GIMBAL_FMU_DIR"}
+    out = subprocess.run([str(GIMBAL), "simulate", "--duration", "0.2", "--json"], capture_output=True,
+                         text=True, cwd=tmp_path, env=env)
+    assert out.returncode == 0, out.stderr
+    copied = tmp_path / "fmus_here"
+    copied.mkdir()
+    for name in ["GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"]:
+        (copied / name).write_bytes((ROOT / "build" / "fmus" / name).read_bytes())
+    same = subprocess.run([str(GIMBAL), "simulate", "--duration", "0.2", "--json"], capture_output=True,
+                          text=True, cwd=tmp_path, env={**env, "GIMBAL_FMU_DIR": str(copied)})
+    assert same.returncode == 0 and json.loads(same.stdout) == json.loads(out.stdout), same.stderr
+    lone = tmp_path / "bin"
+    lone.mkdir()
+    (lone / "gimbal").write_bytes(GIMBAL.read_bytes())
+    (lone / "gimbal").chmod(0o755)
+    missing = subprocess.run([str(lone / "gimbal"), "simulate", "--duration", "0.2"], capture_output=True,
+                             text=True, cwd=tmp_path, env=env)
+    assert missing.returncode != 0
+    assert "no GimbalAzimuthPlant.fmu found" in missing.stderr and str(lone / "fmus") in missing.stderr
+    assert "GIMBAL_FMU_DIR" in missing.stderr

@@ -1,6 +1,6 @@
 //! Argument parsing shared by the commands.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use gimbal_sim::analysis::read_columns;
 use gimbal_sim::design::Method;
@@ -290,4 +290,56 @@ mod tests {
             .unwrap_err();
         assert!(bad.contains("law=7"), "{bad}");
     }
+}
+
+/// Where the FMUs are: `--fmu-dir`, else `$GIMBAL_FMU_DIR`, else the first of the folders beside
+/// the executable (`fmus/` of an installed copy, the repository's `build/fmus` for
+/// `target/release/gimbal`) and the working directory's `build/fmus` that holds them, so that
+/// the tool runs from any working directory.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct FmuDirArg {
+    /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu [default: $GIMBAL_FMU_DIR,
+    /// else beside the executable, else build/fmus].
+    #[arg(long = "fmu-dir", env = "GIMBAL_FMU_DIR", value_name = "DIR")]
+    pub given: Option<PathBuf>,
+}
+
+impl FmuDirArg {
+    /// The folder, given or found; an error lists where it was looked for.
+    pub fn resolve(&self) -> Result<PathBuf, String> {
+        if let Some(dir) = &self.given {
+            return Ok(dir.clone());
+        }
+        let candidates = fmu_dir_candidates();
+        candidates
+            .iter()
+            .find(|dir| dir.join(gimbal_sim::cosim::PLANT_FMU).is_file())
+            .cloned()
+            .ok_or_else(|| {
+                let places: Vec<String> = candidates.iter().map(|d| d.display().to_string()).collect();
+                format!(
+                    "no {} found (looked in {}): build them with bash scripts/build, or give --fmu-dir or GIMBAL_FMU_DIR",
+                    gimbal_sim::cosim::PLANT_FMU,
+                    places.join(", ")
+                )
+            })
+    }
+}
+
+/// Beside the executable (an installed copy's `fmus/`, the repository's `build/fmus` two
+/// levels above `target/release/`), then the working directory's `build/fmus`.
+fn fmu_dir_candidates() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Some(exe_dir) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.canonicalize().ok())
+        .and_then(|e| e.parent().map(Path::to_path_buf))
+    {
+        out.push(exe_dir.join("fmus"));
+        if let Some(repo) = exe_dir.parent().and_then(Path::parent) {
+            out.push(repo.join("build").join("fmus"));
+        }
+    }
+    out.push(PathBuf::from("build").join("fmus"));
+    out
 }

@@ -14,7 +14,7 @@ use gimbal_sim::ssp;
 use gimbal_sim::Diagnosis;
 use identify::frf::Frf;
 
-use crate::args::{parse_assignment, LawArgs, RecordLayoutArgs};
+use crate::args::{parse_assignment, FmuDirArg, LawArgs, RecordLayoutArgs};
 use crate::frf_cmd::sine_progress;
 use crate::html;
 use crate::plot::{self, Panel, Series};
@@ -73,9 +73,9 @@ pub struct DiagnoseArgs {
     /// data's frequencies (friction's nonlinear part off, as a linear test), and report its error.
     #[arg(long)]
     pub rerun_fmu: bool,
-    /// Folder with the FMUs.
-    #[arg(long, default_value = "build/fmus")]
-    pub fmu_dir: PathBuf,
+    /// Where the FMUs are.
+    #[command(flatten)]
+    pub fmu_dir: FmuDirArg,
     /// The command line as given, for the report to cite.
     #[arg(skip)]
     pub invocation: String,
@@ -253,7 +253,8 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
                 first.display()
             ));
         }
-        let rerun = args.rerun_fmu.then_some(args.fmu_dir.as_path());
+        let fmu_dir = args.fmu_dir.resolve()?;
+        let rerun = args.rerun_fmu.then_some(fmu_dir.as_path());
         let progress = Progress::on_stderr();
         let outcome = diagnose_frf(
             first,
@@ -274,6 +275,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
     let (law, filterset) = args.law.resolve(&controller)?;
     let settings = controller_settings(law, filterset, &controller);
     let columns = args.layout.column_map()?;
+    let fmu_dir = args.fmu_dir.resolve()?;
     let bar = Progress::on_stderr();
     let progress = |done: usize, total: usize, stage: &str| {
         bar.update(done, total, &format!("fitting: {stage}"), "")
@@ -283,7 +285,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
         validate: args.validate.as_deref(),
         plant: &plant,
         controller: &settings,
-        fmu_dir: &args.fmu_dir,
+        fmu_dir: &fmu_dir,
         layout: Layout {
             columns: columns.as_ref(),
             sample_time: args.layout.sample_time,

@@ -35,9 +35,9 @@ pub struct FrfArgs {
     /// Where to write the response (CSV; standard output when absent).
     #[arg(short = 'o', long, visible_alias = "out")]
     pub output: Option<PathBuf>,
-    /// Folder with GimbalAzimuthPlant.fmu (stepped-sine).
-    #[arg(long, default_value = "build/fmus")]
-    pub fmu_dir: PathBuf,
+    /// Where the FMUs are (stepped-sine).
+    #[command(flatten)]
+    pub fmu_dir: crate::args::FmuDirArg,
 }
 
 /// Progress of a stepped-sine measurement of `stage` on `progress`: point k of n at f Hz.
@@ -69,10 +69,14 @@ pub fn run(args: &FrfArgs) -> Result<String, String> {
             );
         }
     }
+    let fmu_dir = match request.method {
+        Method::SteppedSine => args.fmu_dir.resolve()?,
+        Method::Analytic => std::path::PathBuf::new(),
+    };
     let progress = Progress::on_stderr();
     let frf = gimbal_sim::frf::frf(
         &request,
-        &args.fmu_dir,
+        &fmu_dir,
         &sine_progress(&progress, "stepped sine"),
     )
     .map_err(|e| e.to_string())?;

@@ -75,9 +75,9 @@ struct SspArgs {
     /// The .ssp file to write.
     #[arg(short = 'o', long, default_value = "build/GimbalRateLoop.ssp")]
     output: std::path::PathBuf,
-    /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
-    #[arg(long, default_value = "build/fmus")]
-    fmu_dir: std::path::PathBuf,
+    /// Where the FMUs are.
+    #[command(flatten)]
+    fmu_dir: args::FmuDirArg,
     /// The control law and filterset bound in the package.
     #[command(flatten)]
     law: args::LawArgs,
@@ -127,7 +127,12 @@ pub fn run(cli: Cli) -> Result<String, String> {
                     gimbal_sim::ssp::Value::Integer(filterset as i32),
                 ),
             ];
-            gimbal_sim::ssp::write_ssp(&args.output, &args.fmu_dir, &params, args.system_inputs)?;
+            gimbal_sim::ssp::write_ssp(
+                &args.output,
+                &args.fmu_dir.resolve()?,
+                &params,
+                args.system_inputs,
+            )?;
             Ok(format!("wrote {}", args.output.display()))
         }
         Command::Simulate(args) => simulate_cmd::run(&args),

@@ -21,9 +21,9 @@ pub struct ReproduceArgs {
         default_value = "out/reproduce"
     )]
     pub output: PathBuf,
-    /// Folder with the FMUs.
-    #[arg(long, default_value = "build/fmus")]
-    pub fmu_dir: PathBuf,
+    /// Where the FMUs are.
+    #[command(flatten)]
+    pub fmu_dir: crate::args::FmuDirArg,
 }
 
 fn fmt_cell(v: Option<f64>) -> String {
@@ -73,7 +73,7 @@ fn table(rows: &[Row]) -> String {
 /// Run the reproduction, write the files, return the report.
 pub fn run(args: &ReproduceArgs) -> Result<String, String> {
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
-    let fmus = Fmus::load(&args.fmu_dir, true).map_err(|e| e.to_string())?;
+    let fmus = Fmus::load(&args.fmu_dir.resolve()?, true).map_err(|e| e.to_string())?;
     let progress = Progress::on_stderr();
     let step = |done: usize, total: usize, what: &str| {
         progress.update(done - 1, total, "reproducing the thesis's tables:", what)

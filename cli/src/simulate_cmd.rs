@@ -53,9 +53,9 @@ pub struct SimulateArgs {
     /// Draw the response here (PNG).
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Folder with GimbalAzimuthPlant.fmu and GimbalRateController.fmu.
-    #[arg(long, default_value = "build/fmus")]
-    pub fmu_dir: PathBuf,
+    /// Where the FMUs are.
+    #[command(flatten)]
+    pub fmu_dir: crate::args::FmuDirArg,
     /// Add the loop's linear figures: phase and gain margins at the plant input and the
     /// closed-loop bandwidth of the sampled law on the plant's linearisation with these
     /// parameters.
@@ -113,7 +113,7 @@ where
 }
 
 fn run_traced(args: &SimulateArgs) -> Result<(String, Trace), String> {
-    let fmus = crate::fmu_cache::closed_loop(&args.fmu_dir)?;
+    let fmus = crate::fmu_cache::closed_loop(&args.fmu_dir.resolve()?)?;
     let fmus = fmus.as_ref();
     let mut test = args.test()?;
     if args.redesign {

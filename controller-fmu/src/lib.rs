@@ -38,6 +38,7 @@ static INFO: ModelInfo = ModelInfo {
         step_size: 1e-3,
     },
     documentation_html: include_str!("documentation.html"),
+    state_version: 1,
 };
 
 type V = Variable<ControllerFmu>;

@@ -593,12 +593,12 @@ impl<M: FmuModel> Instance<M> {
         w.u8(snapshot.phase as u8);
         write_settable(&snapshot.model, &mut w);
         snapshot.model.write_state(&mut w);
-        state::seal(self.guid, &w.into_bytes())
+        state::seal(self.guid, M::info().state_version, &w.into_bytes())
     }
 
     /// fmi2DeSerializeFMUstate: check the header and rebuild a snapshot.
     pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, StateError> {
-        let payload = state::unseal(self.guid, bytes)?;
+        let payload = state::unseal(self.guid, M::info().state_version, bytes)?;
         let mut r = StateReader::new(payload);
         let time = r.f64("time")?;
         let phase = Phase::from_u8(r.u8("phase")?).ok_or(StateError::Invalid("phase"))?;

@@ -345,6 +345,10 @@ pub struct ModelInfo {
     pub default_experiment: DefaultExperiment,
     /// Longer HTML fragment describing the physics and limits, for documentation/index.html.
     pub documentation_html: &'static str,
+    /// Version of the model's serialized state (what [`FmuModel::write_state`] and the
+    /// settable variables write); bump it when that changes shape, and an older state is
+    /// refused by name instead of misread.
+    pub state_version: u16,
 }
 
 /// The `DefaultExperiment` element.

@@ -1,14 +1,16 @@
 //! Plain-data encoding of an FMU state for `fmi2SerializeFMUstate`/`fmi2DeSerializeFMUstate`.
 //!
-//! Layout (little endian): magic `FMUS`, format version (u16), GUID (u16 length + UTF-8),
-//! payload length (u32), payload, CRC-32 of everything before it. A buffer from another FMU,
-//! another format version, a truncated or a corrupted buffer is refused with a [`StateError`].
+//! Layout (little endian): magic `FMUS`, format version (u16), GUID (u16 length + UTF-8), the
+//! model's state version (u16), payload length (u32), payload, CRC-32 of everything before it.
+//! The format version is this envelope's; the state version is the model's own, bumped when its
+//! payload changes shape ([`crate::ModelInfo::state_version`]). A buffer from another FMU, another
+//! format or state version, a truncated or a corrupted buffer is refused with a [`StateError`].
 
 use std::fmt;
 
 const MAGIC: &[u8; 4] = b"FMUS";
-/// Version of the serialized layout; bump it when the payload of any model changes shape.
-pub const FORMAT_VERSION: u16 = 1;
+/// Version of the envelope (this layout); each model versions its own payload.
+pub const FORMAT_VERSION: u16 = 2;
 
 /// Why a serialized state was refused.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -21,6 +23,13 @@ pub enum StateError {
     Version(u16),
     /// Written by a different FMU.
     Guid(String),
+    /// Written by this model with another shape of its state.
+    StateVersion {
+        /// The version in the buffer.
+        found: u16,
+        /// The version this FMU reads.
+        reads: u16,
+    },
     /// The checksum does not match: the buffer was altered.
     Checksum,
     /// A field decoded to a value the model cannot hold.
@@ -39,6 +48,10 @@ impl fmt::Display for StateError {
                 "serialized state has format version {v}, this FMU reads version {FORMAT_VERSION}"
             ),
             StateError::Guid(g) => write!(f, "serialized state belongs to another FMU (GUID {g})"),
+            StateError::StateVersion { found, reads } => write!(
+                f,
+                "serialized state holds version {found} of this model's state, written by an older build; this FMU reads version {reads} only: save the state again with this FMU"
+            ),
             StateError::Checksum => write!(f, "serialized state is corrupted (checksum mismatch)"),
             StateError::Invalid(field) => write!(f, "serialized state has an invalid {field}"),
             StateError::TrailingBytes(n) => {
@@ -146,13 +159,14 @@ impl<'a> StateReader<'a> {
     }
 }
 
-/// Wrap a payload with the header and checksum.
-pub fn seal(guid: &str, payload: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(payload.len() + guid.len() + 16);
+/// Wrap a payload of the model's state version `state_version` with the header and checksum.
+pub fn seal(guid: &str, state_version: u16, payload: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(payload.len() + guid.len() + 18);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     out.extend_from_slice(&(guid.len() as u16).to_le_bytes());
     out.extend_from_slice(guid.as_bytes());
+    out.extend_from_slice(&state_version.to_le_bytes());
     out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
     out.extend_from_slice(payload);
     let crc = crc32fast::hash(&out);
@@ -160,8 +174,13 @@ pub fn seal(guid: &str, payload: &[u8]) -> Vec<u8> {
     out
 }
 
-/// Check header and checksum of a sealed buffer and return its payload.
-pub fn unseal<'a>(guid: &str, sealed: &'a [u8]) -> Result<&'a [u8], StateError> {
+/// Check header and checksum of a sealed buffer, written by the model with `guid` at its state
+/// version `state_version`, and return its payload.
+pub fn unseal<'a>(
+    guid: &str,
+    state_version: u16,
+    sealed: &'a [u8],
+) -> Result<&'a [u8], StateError> {
     let mut r = StateReader::new(sealed);
     if r.take::<4>("magic")? != *MAGIC {
         return Err(StateError::NotAState);
@@ -176,6 +195,7 @@ pub fn unseal<'a>(guid: &str, sealed: &'a [u8]) -> Result<&'a [u8], StateError> 
     }
     let found = &r.bytes[..guid_len];
     r.bytes = &r.bytes[guid_len..];
+    let found_version = u16::from_le_bytes(r.take("state version")?);
     let payload_len = u32::from_le_bytes(r.take("payload length")?) as usize;
     if r.remaining() < payload_len + 4 {
         return Err(StateError::Truncated("payload"));
@@ -193,6 +213,12 @@ pub fn unseal<'a>(guid: &str, sealed: &'a [u8]) -> Result<&'a [u8], StateError> 
             String::from_utf8_lossy(found).into_owned(),
         ));
     }
+    if found_version != state_version {
+        return Err(StateError::StateVersion {
+            found: found_version,
+            reads: state_version,
+        });
+    }
     Ok(&sealed[body_end - payload_len..body_end])
 }
 
@@ -205,13 +231,13 @@ mod tests {
         w.f64(1.5);
         w.i32(-7);
         w.bool(true);
-        seal("{guid-a}", &w.into_bytes())
+        seal("{guid-a}", 3, &w.into_bytes())
     }
 
     #[test]
     fn round_trip() {
         let sealed = sample();
-        let payload = unseal("{guid-a}", &sealed).unwrap();
+        let payload = unseal("{guid-a}", 3, &sealed).unwrap();
         let mut r = StateReader::new(payload);
         assert_eq!(r.f64("x").unwrap(), 1.5);
         assert_eq!(r.i32("n").unwrap(), -7);
@@ -223,20 +249,36 @@ mod tests {
     fn refuses_other_guid_truncation_and_corruption() {
         let sealed = sample();
         assert!(matches!(
-            unseal("{guid-b}", &sealed),
+            unseal("{guid-b}", 3, &sealed),
             Err(StateError::Guid(_))
         ));
         for cut in [0, 3, 8, sealed.len() - 1] {
-            assert!(unseal("{guid-a}", &sealed[..cut]).is_err(), "cut at {cut}");
+            assert!(
+                unseal("{guid-a}", 3, &sealed[..cut]).is_err(),
+                "cut at {cut}"
+            );
         }
         for i in 0..sealed.len() {
             let mut bad = sealed.clone();
             bad[i] ^= 0x40;
             assert!(
-                unseal("{guid-a}", &bad).is_err(),
+                unseal("{guid-a}", 3, &bad).is_err(),
                 "flipped byte {i} accepted"
             );
         }
-        assert_eq!(unseal("{guid-a}", b"garbage!"), Err(StateError::NotAState));
+        assert_eq!(
+            unseal("{guid-a}", 3, b"garbage!"),
+            Err(StateError::NotAState)
+        );
+    }
+
+    #[test]
+    fn refuses_another_state_version_of_the_same_model_clearly() {
+        let e = unseal("{guid-a}", 4, &sample()).unwrap_err();
+        assert_eq!(e, StateError::StateVersion { found: 3, reads: 4 });
+        assert!(
+            e.to_string().contains("version 3 of this model's state"),
+            "{e}"
+        );
     }
 }

@@ -28,6 +28,7 @@ static INFO: ModelInfo = ModelInfo {
         step_size: 1e-3,
     },
     documentation_html: "",
+    state_version: 1,
 };
 
 type V = Variable<Doubler>;

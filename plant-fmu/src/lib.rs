@@ -43,6 +43,9 @@ static INFO: ModelInfo = ModelInfo {
         step_size: 1e-3,
     },
     documentation_html: include_str!("documentation.html"),
+    // 1 until the base-motion port, which added the base acceleration and the base-rate and
+    // gyro inputs to the payload; 2 since.
+    state_version: 2,
 };
 
 impl FmuModel for PlantFmu {
@@ -188,6 +191,38 @@ mod tests {
         corrupted[40] ^= 1;
         assert!(fresh.deserialize(&corrupted).is_err());
         assert!(fresh.deserialize(&bytes[..bytes.len() - 1]).is_err());
+    }
+
+    #[test]
+    fn a_state_of_the_previous_payload_version_is_refused_by_name() {
+        let mut inst = instance();
+        inst.setup_experiment(0.0, None).unwrap();
+        inst.enter_initialization();
+        inst.exit_initialization().unwrap();
+        run(&mut inst, 10);
+        let bytes = inst.serialize(&inst.snapshot());
+        // The same envelope with the state version of the payload before the base-motion port:
+        // magic, format version, GUID, then the state version, and the checksum recomputed.
+        let guid_len = u16::from_le_bytes([bytes[6], bytes[7]]) as usize;
+        let at = 8 + guid_len;
+        assert_eq!(
+            u16::from_le_bytes([bytes[at], bytes[at + 1]]),
+            INFO.state_version
+        );
+        let mut old = bytes.clone();
+        old[at..at + 2].copy_from_slice(&1u16.to_le_bytes());
+        let body = old.len() - 4;
+        let crc = crc32fast::hash(&old[..body]);
+        old[body..].copy_from_slice(&crc.to_le_bytes());
+        let e = instance().deserialize(&old).err().expect("refused");
+        assert_eq!(
+            e,
+            fmu_src::state::StateError::StateVersion { found: 1, reads: 2 }
+        );
+        assert!(
+            e.to_string().contains("version 1 of this model's state"),
+            "{e}"
+        );
     }
 
     #[test]
