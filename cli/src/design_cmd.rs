@@ -58,10 +58,9 @@ impl DesignArgs {
 /// Run `gimbal design`; returns the text to print.
 pub fn run(args: &DesignArgs) -> Result<String, String> {
     let request = args.request();
-    let design = gimbal_sim::design::design(&request).map_err(|e| e.to_string())?;
+    let design = gimbal_sim::design::design(&request).map_err(crate::said)?;
     if let Some(path) = &args.write_params {
-        let params =
-            gimbal_sim::design::controller_parameters(&request).map_err(|e| e.to_string())?;
+        let params = gimbal_sim::design::controller_parameters(&request).map_err(crate::said)?;
         gimbal_sim::ssp::write_ssv(path, "GimbalRateController", &params)?;
     }
     Ok(if args.json {

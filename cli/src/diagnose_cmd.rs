@@ -81,10 +81,6 @@ pub struct DiagnoseArgs {
     pub invocation: String,
 }
 
-fn text(e: impl std::fmt::Display) -> String {
-    e.to_string()
-}
-
 /// Write the calibrated plant parameters, if asked to.
 fn write_params(path: Option<&Path>, calibrated: &[(String, f64)]) -> Result<(), String> {
     match path {
@@ -242,7 +238,7 @@ fn page(args: &DiagnoseArgs, outcome: &Result<Outcome, String>) -> String {
 fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
     let first = &args.measured[0];
     let contents = std::fs::read(first).map_err(|e| format!("{}: {e}", first.display()))?;
-    let parameters = with_file(args.params.as_deref(), &args.set).map_err(text)?;
+    let parameters = with_file(args.params.as_deref(), &args.set).map_err(crate::said)?;
     let is_frf = !args.layout.given()
         && std::str::from_utf8(&contents)
             .is_ok_and(|t| !identify::record::TimeRecord::looks_like(t));
@@ -262,7 +258,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
             rerun,
             &sine_progress(&progress, "rerunning the calibrated FMU"),
         )
-        .map_err(text)?;
+        .map_err(crate::said)?;
         return Ok(Outcome::Frf(Box::new(outcome)));
     }
     if args.rerun_fmu {
@@ -293,7 +289,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
         progress: &progress,
         segments: args.segments,
     })
-    .map_err(text)?;
+    .map_err(crate::said)?;
     Ok(Outcome::Records(Box::new(outcome)))
 }
 

@@ -42,7 +42,7 @@ pub fn closed_loop(dir: &Path) -> Result<Arc<Fmus>, String> {
             return Ok(fmus.clone());
         }
     }
-    let fmus = Arc::new(Fmus::load(dir, true).map_err(|e| e.to_string())?);
+    let fmus = Arc::new(Fmus::load(dir, true).map_err(crate::said)?);
     cache.insert(key, (now, fmus.clone()));
     Ok(fmus)
 }

@@ -51,7 +51,7 @@ pub fn sine_progress<'a>(
 /// Run `gimbal frf`; returns the CSV, or where it was written.
 pub fn run(args: &FrfArgs) -> Result<String, String> {
     let request = FrfRequest {
-        set: with_file(args.params.as_deref(), &args.set).map_err(|e| e.to_string())?,
+        set: with_file(args.params.as_deref(), &args.set).map_err(crate::said)?,
         from_hz: args.from_hz,
         to_hz: args.to_hz,
         points: args.points,
@@ -59,7 +59,7 @@ pub fn run(args: &FrfArgs) -> Result<String, String> {
         output: args.signal.clone(),
     };
     if request.method == Method::SteppedSine {
-        let params = plant_params(&request.set).map_err(|e| e.to_string())?;
+        let params = plant_params(&request.set).map_err(crate::said)?;
         if params.breakaway_torque() > 0.0 {
             eprintln!(
                 "warning: friction.static and friction.coulomb are on: the stepped sine's small \
@@ -79,7 +79,7 @@ pub fn run(args: &FrfArgs) -> Result<String, String> {
         &fmu_dir,
         &sine_progress(&progress, "stepped sine"),
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(crate::said)?;
     let text = frf.to_csv();
     Ok(match &args.output {
         Some(path) => {

@@ -88,11 +88,38 @@ struct SspArgs {
     system_inputs: bool,
 }
 
+/// A library error as the command line says it: a setting by its flag.
+pub(crate) fn said(e: gimbal_sim::Error) -> String {
+    e.worded(|s| flag(s).to_string())
+}
+
+/// The command-line flag of a library setting.
+fn flag(setting: gimbal_sim::Setting) -> &'static str {
+    use gimbal_sim::Setting::*;
+    match setting {
+        Model => "--model",
+        PolesHz => "--poles-hz",
+        ObserverHz => "--observer-hz",
+        Q => "--q",
+        R => "--r",
+        Weights => "--q/--r",
+        WriteParams => "--write-params",
+        Set => "--set",
+        Discretisation => "--ts/--prewarp-hz",
+        Segments => "--segments",
+        FrequencyRange => "--from-hz/--to-hz/--points",
+        StepSize => "--step-size",
+        Duration => "--duration",
+        Step => "--step",
+        Margins => "--margins",
+    }
+}
+
 /// Pretty JSON of a result, or its error's message.
 fn json<T: serde::Serialize>(result: gimbal_sim::Result<T>) -> Result<String, String> {
     result
         .map(|v| serde_json::to_string_pretty(&v).expect("results serialise"))
-        .map_err(|e| e.to_string())
+        .map_err(said)
 }
 
 /// Run a parsed command line; returns the text to print or the error's message.

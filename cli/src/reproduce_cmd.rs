@@ -73,12 +73,12 @@ fn table(rows: &[Row]) -> String {
 /// Run the reproduction, write the files, return the report.
 pub fn run(args: &ReproduceArgs) -> Result<String, String> {
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
-    let fmus = Fmus::load(&args.fmu_dir.resolve()?, true).map_err(|e| e.to_string())?;
+    let fmus = Fmus::load(&args.fmu_dir.resolve()?, true).map_err(crate::said)?;
     let progress = Progress::on_stderr();
     let step = |done: usize, total: usize, what: &str| {
         progress.update(done - 1, total, "reproducing the thesis's tables:", what)
     };
-    let r = reproduce(&fmus, &step).map_err(|e| e.to_string())?;
+    let r = reproduce(&fmus, &step).map_err(crate::said)?;
     step(STEPS, STEPS, "plots");
     let (bode, linear_curves, plant_curves) = (&r.bode, &r.linear_steps, &r.plant_steps);
     let rows = &r.tables.rows;

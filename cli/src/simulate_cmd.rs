@@ -69,7 +69,7 @@ pub struct SimulateArgs {
 impl SimulateArgs {
     /// The test the arguments ask for.
     pub fn test(&self) -> Result<StepTest, String> {
-        let set = with_file(self.params.as_deref(), &self.set).map_err(|e| e.to_string())?;
+        let set = with_file(self.params.as_deref(), &self.set).map_err(crate::said)?;
         let (law, filterset) = self.law.resolve(&set)?;
         Ok(StepTest {
             law,
@@ -120,10 +120,10 @@ fn run_traced(args: &SimulateArgs) -> Result<(String, Trace), String> {
         test = redesigned(fmus, &test);
     }
     let differs = design_mismatch(fmus, &test);
-    let trace = gimbal_sim::simulate::run(fmus, &test).map_err(|e| e.to_string())?;
-    let metrics = gimbal_sim::simulate::metrics(&test, &trace).map_err(|e| e.to_string())?;
+    let trace = gimbal_sim::simulate::run(fmus, &test).map_err(crate::said)?;
+    let metrics = gimbal_sim::simulate::metrics(&test, &trace).map_err(crate::said)?;
     let linear = match args.margins {
-        true => Some(loop_metrics(fmus, &test).map_err(|e| e.to_string())?),
+        true => Some(loop_metrics(fmus, &test).map_err(crate::said)?),
         false => None,
     };
     if let Some(path) = &args.output {
@@ -294,9 +294,7 @@ impl Limits {
         let output_v = last_value(&controller, "output.limit")
             .unwrap_or(ControllerParams::default().output_limit);
         Ok(Self {
-            current_a: plant_params(&plant)
-                .map_err(|e| e.to_string())?
-                .max_current(),
+            current_a: plant_params(&plant).map_err(crate::said)?.max_current(),
             output_v,
         })
     }

@@ -10,7 +10,7 @@ use control_design::{
 use serde::Serialize;
 
 use crate::design_model::{self, rows, ModelFile};
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 
 /// What `gimbal analyze` reports of a SISO model (non-finite values as `None`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -46,7 +46,10 @@ pub fn analyze(model: &str, set: &[(String, f64)]) -> Result<Analysis> {
     let m = design_model::load(model, set)?;
     let ss = &m.ss;
     if !ss.is_siso() {
-        return Err(format!("--model {model}: analysis needs one input and one output").into());
+        return Err(Error::setting(
+            Setting::Model,
+            format!("{model}: analysis needs one input and one output"),
+        ));
     }
     let margins = margin(ss);
     Ok(Analysis {
@@ -187,7 +190,8 @@ pub fn discretise(
             prewarp: prewarp_hz.map(|f| std::f64::consts::TAU * f),
         },
     };
-    let d = c2d(&m.ss, ts, method).map_err(|e| format!("--ts/--prewarp-hz: {e}"))?;
+    let d = c2d(&m.ss, ts, method)
+        .map_err(|e| Error::setting(Setting::Discretisation, format!(": {e}")))?;
     Ok(Discretised {
         matrices: ModelFile {
             a: rows(&d.a),

@@ -11,7 +11,7 @@ use control_design::{
 use serde::Serialize;
 
 use crate::design_model::{self as models, DesignModel};
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 use crate::parameters::{plant_params, Assignments};
 use crate::ssp;
 
@@ -74,10 +74,10 @@ pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::V
         "plant" => 1,
         "thesis-linear" => 2,
         other => {
-            return Err(format!(
-            "--write-params: the controller FMU designs on plant or thesis-linear, not {other:?}"
-        )
-            .into())
+            return Err(Error::setting(
+                Setting::WriteParams,
+                format!(": the controller FMU designs on plant or thesis-linear, not {other:?}"),
+            ))
         }
     };
     let mut out = vec![
@@ -100,19 +100,14 @@ pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::V
     out.extend(indexed("pole_placement.pole", "_freq", &args.poles_hz));
     out.extend(indexed("observer.pole", "_freq", &args.observer_hz));
     out.extend(indexed("lqr.q", "", &args.q));
-    let r = match args.r.as_str() {
-        "frobenius" => 0.0,
-        v => v
-            .parse::<f64>()
-            .map_err(|_| format!("--r: {v:?} is neither a number nor frobenius"))?,
-    };
-    out.push(("lqr.r".into(), Real(r)));
+    // 0: the controller FMU's code for "the Frobenius norm of Q".
+    out.push(("lqr.r".into(), Real(lqr_r(&args.r)?.unwrap_or(0.0))));
     let params = plant_params(&args.set)?;
     if let Some((name, _)) = args.set.iter().find(|(n, _)| n.starts_with("extension.")) {
-        return Err(format!(
-            "--write-params: --set {name}: the controller FMU's design model has no measurement-side extension"
-        )
-        .into());
+        return Err(Error::setting(
+            Setting::WriteParams,
+            format!(": the controller FMU's design model has no measurement-side extension, and {name} is set"),
+        ));
     }
     for name in MIRRORED {
         let value = params
@@ -168,9 +163,22 @@ pub struct Design {
     pub r: Option<f64>,
 }
 
-fn hz_to_rad(poles_hz: &[f64], what: &str) -> Result<Vec<Complex<f64>>> {
+/// The LQR input weight: a number, or `None` for the Frobenius norm of Q.
+fn lqr_r(r: &str) -> Result<Option<f64>> {
+    match r {
+        "frobenius" => Ok(None),
+        v => v.parse::<f64>().map(Some).map_err(|_| {
+            Error::setting(Setting::R, format!("{v:?}: neither a number nor frobenius"))
+        }),
+    }
+}
+
+fn hz_to_rad(poles_hz: &[f64], what: Setting) -> Result<Vec<Complex<f64>>> {
     if let Some(p) = poles_hz.iter().find(|p| !(p.is_finite() && **p < 0.0)) {
-        return Err(format!("{what}: {p} Hz is not a stable pole (poles must be negative)").into());
+        return Err(Error::setting(
+            what,
+            format!(": {p} Hz is not a stable pole (poles must be negative)"),
+        ));
     }
     Ok(poles_hz.iter().map(|f| Complex::from(TAU * f)).collect())
 }
@@ -179,13 +187,15 @@ fn pairs(p: &[Complex<f64>]) -> Vec<[f64; 2]> {
     p.iter().map(|z| [z.re, z.im]).collect()
 }
 
-fn sized(values: &[f64], n: usize, what: &str) -> Result<()> {
+fn sized(values: &[f64], n: usize, what: Setting) -> Result<()> {
     if values.len() != n {
-        return Err(format!(
-            "{what}: {} values given, the design model has {n} states",
-            values.len()
-        )
-        .into());
+        return Err(Error::setting(
+            what,
+            format!(
+                ": {} values given, the design model has {n} states",
+                values.len()
+            ),
+        ));
     }
     Ok(())
 }
@@ -195,38 +205,38 @@ pub fn design(args: &DesignRequest) -> Result<Design> {
     let DesignModel { name, ss, states } = models::load(&args.model, &args.set)?;
     let n = ss.order();
     if !ss.is_siso() {
-        return Err(format!(
-            "--model {}: the design model must have one input and one output",
-            args.model
-        )
-        .into());
+        return Err(Error::setting(
+            Setting::Model,
+            format!(
+                "{}: the design model must have one input and one output",
+                args.model
+            ),
+        ));
     }
     let ctrb = is_controllable(&ss.a, &ss.b);
     let obsv = is_observable(&ss.a, &ss.c);
     let (k, riccati_residual, q, r) = match args.method {
         Method::Place => {
-            sized(&args.poles_hz, n, "--poles-hz")?;
-            let p = hz_to_rad(&args.poles_hz, "--poles-hz")?;
-            let k = place(&ss.a, &ss.b, &p).map_err(|e| format!("--poles-hz: {e}"))?;
+            sized(&args.poles_hz, n, Setting::PolesHz)?;
+            let p = hz_to_rad(&args.poles_hz, Setting::PolesHz)?;
+            let k = place(&ss.a, &ss.b, &p)
+                .map_err(|e| Error::setting(Setting::PolesHz, format!(": {e}")))?;
             (k, None, None, None)
         }
         Method::Lqr => {
-            sized(&args.q, n, "--q")?;
+            sized(&args.q, n, Setting::Q)?;
             let qm = DMatrix::from_diagonal(&DVector::from_column_slice(&args.q));
-            let r = match args.r.as_str() {
-                "frobenius" => qm.norm(),
-                v => v
-                    .parse::<f64>()
-                    .map_err(|_| format!("--r: {v:?} is neither a number nor frobenius"))?,
-            };
+            let r = lqr_r(&args.r)?.unwrap_or_else(|| qm.norm());
             let rm = DMatrix::from_element(1, 1, r);
-            let d = lqr(&ss.a, &ss.b, &qm, &rm).map_err(|e| format!("--q/--r: {e}"))?;
+            let d = lqr(&ss.a, &ss.b, &qm, &rm)
+                .map_err(|e| Error::setting(Setting::Weights, format!(": {e}")))?;
             (d.k, Some(d.residual), Some(args.q.clone()), Some(r))
         }
     };
-    sized(&args.observer_hz, n, "--observer-hz")?;
-    let op = hz_to_rad(&args.observer_hz, "--observer-hz")?;
-    let l = observer_gain(&ss.a, &ss.c, &op).map_err(|e| format!("--observer-hz: {e}"))?;
+    sized(&args.observer_hz, n, Setting::ObserverHz)?;
+    let op = hz_to_rad(&args.observer_hz, Setting::ObserverHz)?;
+    let l = observer_gain(&ss.a, &ss.c, &op)
+        .map_err(|e| Error::setting(Setting::ObserverHz, format!(": {e}")))?;
     let n_ref = reference_gain(&ss.a, &ss.b, &ss.c, &ss.d, &k)
         .map_err(|e| format!("reference scaling: {e}"))?;
     Ok(Design {
@@ -284,7 +294,7 @@ mod tests {
     fn refusals_name_the_argument() {
         let mut bad = request(Method::Place);
         bad.poles_hz = vec![-1.0, 2.0, -3.0];
-        assert!(design(&bad).unwrap_err().to_string().contains("--poles-hz"));
+        assert!(design(&bad).unwrap_err().to_string().contains("poles_hz"));
         bad.poles_hz = vec![-1.0];
         assert!(design(&bad).unwrap_err().to_string().contains("3 states"));
         let mut file = request(Method::Place);

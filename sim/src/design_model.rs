@@ -7,7 +7,7 @@ use control_design::{DMatrix, StateSpace};
 use gimbal_physics::{LinearDrive, RateSensor};
 use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 use crate::parameters::plant_params;
 
 /// A design model with names for its states.
@@ -44,9 +44,10 @@ pub fn thesis_linear() -> DesignModel {
 pub fn plant(overrides: &[(String, f64)]) -> Result<DesignModel> {
     let params = plant_params(overrides)?;
     if params.extension.delay > 0.0 {
-        return Err(
-            "--set extension.delay: a pure delay has no finite state-space design model".into(),
-        );
+        return Err(Error::setting(
+            Setting::Set,
+            "extension.delay: a pure delay has no finite state-space design model",
+        ));
     }
     let rate = LinearDrive::new(&params)
         .map_err(|e| e.to_string())?
@@ -125,7 +126,10 @@ pub fn load(model: &str, overrides: &[(String, f64)]) -> Result<DesignModel> {
     match model {
         "thesis-linear" => {
             if !overrides.is_empty() {
-                return Err("--set applies to --model plant only".into());
+                return Err(Error::setting(
+                    Setting::Set,
+                    "applies to the plant model only (thesis-linear has its published numbers)",
+                ));
             }
             Ok(thesis_linear())
         }

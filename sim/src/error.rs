@@ -7,8 +7,122 @@ use std::fmt;
 pub enum Error {
     /// Loading, instantiating or calling an FMU failed.
     Fmi(fmi_master::Error),
-    /// An input is wrong; the message names it (argument, file, line, parameter).
+    /// An input is wrong; the message names it (file, line, parameter).
     Input(String),
+    /// A setting of the request is wrong. The library names the setting by its own name
+    /// ([`Setting::name`]); a caller words it its way ([`Error::worded`]: a command-line flag,
+    /// a keyword argument).
+    Setting {
+        /// Where (a file), or empty.
+        within: String,
+        /// Which setting.
+        setting: Setting,
+        /// Why: read after the setting's name (a value and a colon, or a verb).
+        message: String,
+    },
+}
+
+/// The settings of the library's requests an error can be about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Setting {
+    /// The design or analysis model.
+    Model,
+    /// Closed-loop poles (Hz).
+    PolesHz,
+    /// Observer poles (Hz).
+    ObserverHz,
+    /// LQR state weights.
+    Q,
+    /// LQR input weight.
+    R,
+    /// Both LQR weights.
+    Weights,
+    /// Controller parameters written from a design.
+    WriteParams,
+    /// Plant parameter assignments.
+    Set,
+    /// Discretisation step and pre-warp frequency.
+    Discretisation,
+    /// Replay in segments (s).
+    Segments,
+    /// A frequency range and its points.
+    FrequencyRange,
+    /// Communication step (s).
+    StepSize,
+    /// Simulated time (s).
+    Duration,
+    /// A rate step (rad/s).
+    Step,
+    /// Loop margins.
+    Margins,
+}
+
+impl Setting {
+    /// The library's own name of the setting (its request field).
+    pub fn name(self) -> &'static str {
+        match self {
+            Setting::Model => "model",
+            Setting::PolesHz => "poles_hz",
+            Setting::ObserverHz => "observer_hz",
+            Setting::Q => "q",
+            Setting::R => "r",
+            Setting::Weights => "q/r",
+            Setting::WriteParams => "write_params",
+            Setting::Set => "set",
+            Setting::Discretisation => "ts/prewarp_hz",
+            Setting::Segments => "segments",
+            Setting::FrequencyRange => "from_hz/to_hz/points",
+            Setting::StepSize => "step_size",
+            Setting::Duration => "duration",
+            Setting::Step => "step",
+            Setting::Margins => "margins",
+        }
+    }
+}
+
+impl Error {
+    /// An error about `setting`; `message` reads after its name.
+    pub fn setting(setting: Setting, message: impl Into<String>) -> Self {
+        Error::Setting {
+            within: String::new(),
+            setting,
+            message: message.into(),
+        }
+    }
+
+    /// The same error, said to be in `within` (a file).
+    pub fn within(self, within: impl Into<String>) -> Self {
+        match self {
+            Error::Setting {
+                setting, message, ..
+            } => Error::Setting {
+                within: within.into(),
+                setting,
+                message,
+            },
+            other => other,
+        }
+    }
+
+    /// The message with a setting named by `word` (a flag for the command line).
+    pub fn worded(&self, word: impl Fn(Setting) -> String) -> String {
+        match self {
+            Error::Setting {
+                within,
+                setting,
+                message,
+            } => {
+                let place = if within.is_empty() {
+                    String::new()
+                } else {
+                    format!("{within}: ")
+                };
+                let gap = if message.starts_with(':') { "" } else { " " };
+                format!("{place}{}{gap}{message}", word(*setting))
+            }
+            other => other.to_string(),
+        }
+    }
 }
 
 impl fmt::Display for Error {
@@ -16,6 +130,7 @@ impl fmt::Display for Error {
         match self {
             Error::Fmi(e) => e.fmt(f),
             Error::Input(message) => f.write_str(message),
+            Error::Setting { .. } => f.write_str(&self.worded(|s| s.name().to_string())),
         }
     }
 }

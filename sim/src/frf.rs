@@ -9,7 +9,7 @@ use gimbal_physics::{DriveParams, LinearDrive};
 use identify::frf::{log_space, Frf};
 
 use crate::cosim::{Fmus, Rig};
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 use crate::parameters::{plant_params, Assignments};
 
 /// How a response is obtained.
@@ -42,7 +42,8 @@ pub fn output_index(output: &str) -> Result<usize> {
 
 /// The analytic response of the plant with `params` at `freq_hz`.
 pub fn analytic(params: &DriveParams, output: usize, freq_hz: &[f64]) -> Result<Vec<Complex<f64>>> {
-    let lin = LinearDrive::new(params).map_err(|e| format!("--set: {e}"))?;
+    let lin =
+        LinearDrive::new(params).map_err(|e| Error::setting(Setting::Set, format!(": {e}")))?;
     Ok(freq_hz
         .iter()
         .map(|&f| lin.frequency_response(f, output, 0))
@@ -137,11 +138,13 @@ pub fn frf(
 ) -> Result<Frf> {
     let r = request;
     if !(r.from_hz > 0.0 && r.to_hz > r.from_hz && (2..=1_000_000).contains(&r.points)) {
-        return Err(format!(
-            "--from-hz {} --to-hz {} --points {}: need 0 < from < to and 2 to 1000000 points",
-            r.from_hz, r.to_hz, r.points
-        )
-        .into());
+        return Err(Error::setting(
+            Setting::FrequencyRange,
+            format!(
+                "{} to {} Hz in {} points: need 0 < from < to and 2 to 1000000 points",
+                r.from_hz, r.to_hz, r.points
+            ),
+        ));
     }
     let freq = log_space(r.from_hz, r.to_hz, r.points);
     let index = output_index(&r.output)?;

@@ -27,7 +27,7 @@ pub mod reproduce;
 pub mod simulate;
 pub mod ssp;
 
-pub use error::{Error, Result};
+pub use error::{Error, Result, Setting};
 
 /// A diagnosis of either kind, as `gimbal diagnose --json` prints it (`kind` says which).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use gimbal_physics::DriveParams;
 
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 
 /// Parameter assignments by name, applied in order (a later one wins).
 pub type Assignments = Vec<(String, f64)>;
@@ -31,16 +31,19 @@ pub fn plant_params(overrides: &[(String, f64)]) -> Result<DriveParams> {
     for (name, value) in overrides {
         params.set(name, *value).map_err(|e| {
             let near = fmi_master::closest(name, DriveParams::NAMES.iter().copied());
-            match near.is_empty() {
-                true => format!("--set: {e}"),
+            let message = match near.is_empty() {
+                true => format!(": {e}"),
                 false => format!(
-                    "--set: {name:?} is no plant parameter; did you mean {}?",
+                    ": {name:?} is no plant parameter; did you mean {}?",
                     near.join(", ")
                 ),
-            }
+            };
+            Error::setting(Setting::Set, message)
         })?;
     }
-    params.validate().map_err(|e| format!("--set: {e}"))?;
+    params
+        .validate()
+        .map_err(|e| Error::setting(Setting::Set, format!(": {e}")))?;
     Ok(params)
 }
 

@@ -6,7 +6,7 @@ use control_design::{bandwidth_on, margin_on, step_info};
 use serde::Serialize;
 
 use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 use crate::parameters::{last_value, Assignments};
 
 pub use gimbal_controller::{choice_value, ControllerParams, Filterset, Law};
@@ -243,9 +243,10 @@ fn route(fmus: &Fmus, set: &[(String, f64)]) -> Result<(Assignments, Assignments
                 true => String::new(),
                 false => format!("; did you mean {}?", closest.join(", ")),
             };
-            return Err(
-                format!("--set {name}: neither FMU has a variable of that name{hint}").into(),
-            );
+            return Err(Error::setting(
+                Setting::Set,
+                format!("{name}: neither FMU has a variable of that name{hint}"),
+            ));
         }
     }
     Ok((plant, ctl))
@@ -267,14 +268,19 @@ pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
     let d = test.duration;
     let positive_duration = d.is_finite() && d > 0.0;
     if !(h.is_finite() && h > 0.0 && (h <= d || !positive_duration)) {
-        return Err(format!("--step-size {h} s must be in (0, {d}] s (the duration)").into());
+        return Err(Error::setting(
+            Setting::StepSize,
+            format!("{h} s must be in (0, {d}] s (the duration)"),
+        ));
     }
     let longest = MAX_RECORDED_STEPS * h;
     if !(positive_duration && d <= longest) {
-        return Err(format!(
-            "--duration {d} s must be in (0, {longest:e}] s: at most {MAX_RECORDED_STEPS:e} steps of --step-size {h} s are recorded"
-        )
-        .into());
+        return Err(Error::setting(
+            Setting::Duration,
+            format!(
+                "{d} s must be in (0, {longest:e}] s: at most {MAX_RECORDED_STEPS:e} steps of {h} s are recorded"
+            ),
+        ));
     }
     let steps = (d / h).round();
     let time: Vec<f64> = (0..=steps as usize).map(|k| k as f64 * h).collect();
@@ -306,7 +312,7 @@ pub fn metrics(test: &StepTest, trace: &Trace) -> Result<Metrics> {
     let (step, rise, overshoot, settling) = match test.command.step() {
         Some(step) => {
             let info = step_info(&trace.time, &trace.omega, Some(step))
-                .ok_or("--step must be a non-zero rate")?;
+                .ok_or_else(|| Error::setting(Setting::Step, "must be a non-zero rate"))?;
             (
                 step,
                 info.rise_time,
@@ -367,7 +373,7 @@ pub fn loop_metrics(fmus: &Fmus, test: &StepTest) -> Result<LoopMetrics> {
     let controller = gimbal_rate_controller::rate_controller(&settings)?;
     let sampled = controller
         .sampled_loop(&crate::parameters::plant_params(&plant)?)
-        .map_err(|e| format!("--margins: {e}"))?;
+        .map_err(|e| Error::setting(Setting::Margins, format!(": {e}")))?;
     let m = margin_on(&sampled.loop_transfer, LOOP_GRID_POINTS);
     Ok(LoopMetrics {
         phase_margin_deg: m.phase_margin_deg,

@@ -10,7 +10,7 @@ use identify::record::{Layout, TimeRecord};
 use super::data::{self, DataFinding, RowConvention};
 use super::shooting::{Replay, Segments};
 use crate::cosim::{record_read, Coupling, Exchange, Fmus, Order, Probe, Read, Rig};
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 use crate::parameters::Assignments;
 
 /// Plant outputs a record may hold.
@@ -217,11 +217,11 @@ impl Experiment {
     /// so (a closed loop's controller has states of its own that the record does not show).
     pub fn segments_of(&self, seconds: f64, rate_lag_s: f64) -> Result<Segments> {
         if self.kind == Loop::Closed {
-            return Err(format!(
-                "{}: --segments replays a record whose command drove the plant (u_cmd); a closed-loop record (rate_cmd) runs the controller FMU, whose states no record shows",
-                self.path.display()
+            return Err(Error::setting(
+                Setting::Segments,
+                "replays a record whose command drove the plant (u_cmd); a closed-loop record (rate_cmd) runs the controller FMU, whose states no record shows",
             )
-            .into());
+            .within(self.path.display().to_string()));
         }
         Segments::of(
             &self.record,

@@ -17,7 +17,7 @@ use identify::record::TimeRecord;
 use serde::Serialize;
 
 use super::data::median_spacing;
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 
 /// Fewest samples a segment may have.
 const MIN_SAMPLES: usize = 10;
@@ -73,19 +73,25 @@ impl Segments {
         let time = &record.time;
         let n = time.len();
         if !(seconds.is_finite() && seconds > 0.0) {
-            return Err(format!("--segments {seconds}: a segment length must be > 0 s").into());
+            return Err(Error::setting(
+                Setting::Segments,
+                format!("{seconds}: a segment length must be > 0 s"),
+            ));
         }
         let spacing = median_spacing(time);
         let every = (seconds / spacing).round() as usize;
         if every < MIN_SAMPLES {
-            return Err(format!(
-                "{path}: --segments {seconds}: a segment needs at least {MIN_SAMPLES} samples ({} s at this record's {spacing} s spacing)",
-                MIN_SAMPLES as f64 * spacing
+            return Err(Error::setting(
+                Setting::Segments,
+                format!(
+                    "{seconds}: a segment needs at least {MIN_SAMPLES} samples ({} s at this record's {spacing} s spacing)",
+                    MIN_SAMPLES as f64 * spacing
+                ),
             )
-            .into());
+            .within(path));
         }
         let (angle, rate, lagging) = measured_motion(record).ok_or_else(|| {
-            format!("{path}: --segments needs the measured motion to start each segment from: a rate (omega, omega_meas) or an angle (theta, theta_meas)")
+            Error::setting(Setting::Segments, "needs the measured motion to start each segment from: a rate (omega, omega_meas) or an angle (theta, theta_meas)").within(path)
         })?;
         let fs = 1.0 / spacing;
         let smooth = |x: &[f64]| zero_phase_lowpass(x, fs / 20.0, fs);
