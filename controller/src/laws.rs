@@ -341,20 +341,26 @@ impl ControllerParams {
                         .into(),
                 )
             }
-            DesignModel::ThesisLinear => (
-                DMatrix::from_row_slice(
-                    3,
-                    3,
-                    &[
-                        -3.36, -457.8, -4.3098e5, -0.0038, -188.5, -1.4212e5, 0.0, 1.0, 0.0,
-                    ],
-                ),
-                DMatrix::from_column_slice(3, 1, &[844.8, 273.63, 0.0]),
-                DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]),
-            ),
+            DesignModel::ThesisLinear => return Ok(thesis_linear()),
         };
         StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).map_err(|e| format!("design model: {e}"))
     }
+}
+
+/// The thesis's published linearisation (§3.4, docs/MODEL.md §3), rate loop: the 3-state model
+/// A[2..4, 2..4], B[2..4] from `u_cmd` (V) whose output is the rate (rad/s); states: the rate
+/// and two "pseudo" states.
+pub fn thesis_linear() -> StateSpace {
+    let a = DMatrix::from_row_slice(
+        3,
+        3,
+        &[
+            -3.36, -457.8, -4.3098e5, -0.0038, -188.5, -1.4212e5, 0.0, 1.0, 0.0,
+        ],
+    );
+    let b = DMatrix::from_column_slice(3, 1, &[844.8, 273.63, 0.0]);
+    let c = DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]);
+    StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).expect("consistent sizes")
 }
 
 /// A discrete single-input single-output system padded to `K` states.

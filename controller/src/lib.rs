@@ -5,6 +5,6 @@
 mod laws;
 
 pub use laws::{
-    choice_value, ClassicalParams, ClassicalPreset, ControllerParams, DesignModel, Feedback,
-    Filterset, Gains, Law, RateController, SampledLoop, MAX_DESIGN_ORDER, STATE_LEN,
+    choice_value, thesis_linear, ClassicalParams, ClassicalPreset, ControllerParams, DesignModel,
+    Feedback, Filterset, Gains, Law, RateController, SampledLoop, MAX_DESIGN_ORDER, STATE_LEN,
 };

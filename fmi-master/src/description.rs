@@ -58,48 +58,8 @@ impl Kind {
     }
 }
 
-/// FMI 2.0 causality.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    /// Set before initialisation ends.
-    Parameter,
-    /// Computed from parameters at initialisation.
-    CalculatedParameter,
-    /// Set by the master at communication points.
-    Input,
-    /// Read by the master.
-    Output,
-    /// Internal, readable.
-    Local,
-    /// The independent variable (time).
-    Independent,
-}
-
-impl Causality {
-    /// The attribute's value in modelDescription.xml.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-            Causality::Independent => "independent",
-        }
-    }
-
-    fn parse(text: &str) -> Option<Causality> {
-        Some(match text {
-            "parameter" => Causality::Parameter,
-            "calculatedParameter" => Causality::CalculatedParameter,
-            "input" => Causality::Input,
-            "output" => Causality::Output,
-            "local" => Causality::Local,
-            "independent" => Causality::Independent,
-            _ => return None,
-        })
-    }
-}
+/// FMI 2.0 causality: the export layer's own enum, one for both sides.
+pub use fmu_src::Causality;
 
 /// One `<ScalarVariable>`.
 #[derive(Clone, Debug, PartialEq)]

@@ -405,7 +405,10 @@ impl<M: FmuModel> Instance<M> {
             Causality::Parameter => {
                 matches!(self.phase, Phase::Instantiated | Phase::InitializationMode)
             }
-            Causality::CalculatedParameter | Causality::Output => false,
+            Causality::CalculatedParameter
+            | Causality::Output
+            | Causality::Local
+            | Causality::Independent => false,
         };
         if allowed {
             return Ok(());

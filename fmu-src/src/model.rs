@@ -5,7 +5,7 @@
 
 use crate::state::{StateError, StateReader, StateWriter};
 
-/// FMI 2.0 causality of a variable.
+/// FMI 2.0 causality of a variable: the one enum of the exporter and the importer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
     /// Set by the user before initialisation; fixed afterwards.
@@ -16,9 +16,24 @@ pub enum Causality {
     Input,
     /// Computed by the model; read by the master.
     Output,
+    /// Internal to the model, readable (also the standard's default when the attribute is
+    /// absent).
+    Local,
+    /// The independent variable (time).
+    Independent,
 }
 
 impl Causality {
+    /// Every causality, in the standard's order.
+    pub const ALL: [Causality; 6] = [
+        Causality::Parameter,
+        Causality::CalculatedParameter,
+        Causality::Input,
+        Causality::Output,
+        Causality::Local,
+        Causality::Independent,
+    ];
+
     /// The attribute value used in modelDescription.xml.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -26,7 +41,14 @@ impl Causality {
             Causality::CalculatedParameter => "calculatedParameter",
             Causality::Input => "input",
             Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
         }
+    }
+
+    /// The causality an attribute value names.
+    pub fn parse(text: &str) -> Option<Causality> {
+        Causality::ALL.into_iter().find(|c| c.as_str() == text)
     }
 }
 
@@ -323,6 +345,7 @@ impl<M> Variable<M> {
     pub fn variability(&self) -> Variability {
         match (self.causality, self.base_type()) {
             (Causality::Parameter | Causality::CalculatedParameter, _) => Variability::Fixed,
+            (Causality::Independent, _) => Variability::Continuous,
             (_, BaseType::Real) => Variability::Continuous,
             _ => Variability::Discrete,
         }

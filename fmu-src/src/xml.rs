@@ -175,8 +175,8 @@ fn write_default_experiment<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<
 fn initial_of(causality: Causality) -> Option<&'static str> {
     match causality {
         Causality::Parameter => Some("exact"),
-        Causality::CalculatedParameter | Causality::Output => Some("calculated"),
-        Causality::Input => None,
+        Causality::CalculatedParameter | Causality::Output | Causality::Local => Some("calculated"),
+        Causality::Input | Causality::Independent => None,
     }
 }
 

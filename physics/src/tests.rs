@@ -295,35 +295,6 @@ fn invalid_parameters_are_named() {
     assert_eq!(d.step(0.0, 0.0, 1e-3), Err(StepError::NotPrepared));
 }
 
-/// Counts heap allocations made by the current thread (tests run in parallel threads).
-mod counting_allocator {
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
-
-    thread_local! {
-        pub static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-    }
-
-    pub struct Counting;
-
-    unsafe impl GlobalAlloc for Counting {
-        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-            ALLOCATIONS.with(|n| n.set(n.get() + 1));
-            unsafe { System.alloc(layout) }
-        }
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-            unsafe { System.dealloc(ptr, layout) }
-        }
-    }
-
-    #[global_allocator]
-    static GLOBAL: Counting = Counting;
-
-    pub fn count() -> usize {
-        ALLOCATIONS.with(Cell::get)
-    }
-}
-
 #[test]
 fn stepping_allocates_nothing() {
     let mut sub_stepped = DriveParams::default();
@@ -335,15 +306,18 @@ fn stepping_allocates_nothing() {
     for p in [sub_stepped, DriveParams::default()] {
         let mut d = prepared(p);
         d.step(0.5, 0.0, 1e-3).unwrap();
-        let before = counting_allocator::count();
-        for k in 0..3000 {
-            // Breakaway, reversal and sticking, with step sizes that change the cached propagator.
-            let u = 0.6 * (k as f64 * 0.004).sin();
-            let h = if k % 7 == 0 { 2.5e-3 } else { 1e-3 };
-            d.step(u, 0.0, h).unwrap();
-            std::hint::black_box(d.outputs(u, 0.0));
-        }
-        assert_eq!(counting_allocator::count() - before, 0);
+        // Counted on this thread only: the other tests run beside it.
+        let counted = allocation_counter::measure(|| {
+            for k in 0..3000 {
+                // Breakaway, reversal and sticking, with step sizes that change the cached
+                // propagator.
+                let u = 0.6 * (k as f64 * 0.004).sin();
+                let h = if k % 7 == 0 { 2.5e-3 } else { 1e-3 };
+                d.step(u, 0.0, h).unwrap();
+                std::hint::black_box(d.outputs(u, 0.0));
+            }
+        });
+        assert_eq!(counted.count_total, 0);
     }
 }
 

@@ -83,56 +83,19 @@ pub struct StepMetrics {
     pub steady_state: f64,
 }
 
-/// Read two named columns of a CSV file; errors name the file, line and column.
+/// Read the columns `time` and `signal` of a record (CSV or MATLAB, read as every record is:
+/// finite numbers, one length, a time that increases); errors name the file, line and column.
 pub fn read_columns(path: &Path, time: &str, signal: &str) -> Result<(Vec<f64>, Vec<f64>)> {
-    let at = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let mut reader = csv::Reader::from_path(path).map_err(|e| at(&e))?;
-    let headers = reader.headers().map_err(|e| at(&e))?.clone();
-    let index = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h.trim() == name)
-            .ok_or_else(|| {
-                format!(
-                    "{}: no column {name:?} (columns: {})",
-                    path.display(),
-                    headers.iter().collect::<Vec<_>>().join(", ")
-                )
-            })
-    };
-    let (it, iy) = (index(time)?, index(signal)?);
-    let (mut t, mut y) = (Vec::new(), Vec::new());
-    for (k, record) in reader.records().enumerate() {
-        let line = k + 2;
-        let record = record.map_err(|e| format!("{}: line {line}: {e}", path.display()))?;
-        let cell = |i: usize, name: &str| -> Result<f64> {
-            let text = record.get(i).unwrap_or("").trim();
-            text.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    format!(
-                        "{}: line {line}, column {name}: {text:?} is not a finite number",
-                        path.display()
-                    )
-                    .into()
-                })
-        };
-        let (tv, yv) = (cell(it, time)?, cell(iy, signal)?);
-        if t.last().is_some_and(|&last| tv <= last) {
-            return Err(format!(
-                "{}: line {line}, column {time}: time {tv} does not increase",
-                path.display()
-            )
-            .into());
-        }
-        t.push(tv);
-        y.push(yv);
-    }
-    if t.len() < 2 {
+    let source = measured::Source::read(path).map_err(|e| e.to_string())?;
+    let map =
+        measured::ColumnMap::parse(&format!("time={time},signal={signal}"), &["time", "signal"])
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    let signals = map.select(&source, None).map_err(|e| e.to_string())?;
+    if signals.time.len() < 2 {
         return Err(format!("{}: fewer than two samples", path.display()).into());
     }
-    Ok((t, y))
+    let values = signals.column("signal").expect("mapped").to_vec();
+    Ok((signals.time, values))
 }
 
 /// Rise time, settling time, overshoot and peak of the response in columns `time` and `signal`

@@ -23,18 +23,9 @@ pub struct DesignModel {
 /// The thesis's published linearisation (§3.4), rate loop: the 3-state model A[2..4, 2..4],
 /// B[2..4] whose output is the rate (docs/MODEL.md §3).
 pub fn thesis_linear() -> DesignModel {
-    let a = DMatrix::from_row_slice(
-        3,
-        3,
-        &[
-            -3.36, -457.8, -4.3098e5, -0.0038, -188.5, -1.4212e5, 0.0, 1.0, 0.0,
-        ],
-    );
-    let b = DMatrix::from_column_slice(3, 1, &[844.8, 273.63, 0.0]);
-    let c = DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]);
     DesignModel {
         name: "thesis-linear (published 3-state rate-loop model, thesis §3.4)".into(),
-        ss: StateSpace::new(a, b, c, DMatrix::zeros(1, 1)).expect("consistent sizes"),
+        ss: gimbal_controller::thesis_linear(),
         states: vec!["rate".into(), "pseudo.1".into(), "pseudo.2".into()],
     }
 }

@@ -2,32 +2,10 @@
 //! allocations are their tests'). Needs build/fmus (scripts/build); scripts/test runs it:
 //! `cargo test -p gimbal-sim -- --ignored`.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
 
 use gimbal_sim::cosim::{Coupling, Exchange, Fmus, Order, Rig};
 use gimbal_sim::simulate::{controller_settings, Filterset, Law};
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-/// Counts this thread's allocations.
-struct Counting;
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 #[ignore = "needs build/fmus: run scripts/build first"]
@@ -46,13 +24,15 @@ fn a_closed_loop_step_allocates_nothing_in_either_coupling() {
             let mut values = [0.0; 2];
             rig.set_command(1.0).unwrap();
             rig.advance_to(4e-3).unwrap();
-            let before = ALLOCATIONS.with(Cell::get);
-            for k in 1..2000 {
-                rig.set_command(if k < 1000 { 1.0 } else { -0.5 }).unwrap();
-                rig.read(&probes, &mut values).unwrap();
-                rig.advance_to((k + 1) as f64 * 4e-3).unwrap();
-            }
-            assert_eq!(ALLOCATIONS.with(Cell::get) - before, 0, "{coupling:?}");
+            // Counted on this thread only.
+            let counted = allocation_counter::measure(|| {
+                for k in 1..2000 {
+                    rig.set_command(if k < 1000 { 1.0 } else { -0.5 }).unwrap();
+                    rig.read(&probes, &mut values).unwrap();
+                    rig.advance_to((k + 1) as f64 * 4e-3).unwrap();
+                }
+            });
+            assert_eq!(counted.count_total, 0, "{coupling:?}");
         }
     }
 }
