@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Speed benchmarks, measured side by side in one run on release builds, and written into the
-README between its `bench:start` and `bench:end` markers. A benchmark, not a test: nothing here
+"""Speed benchmarks, measured side by side in one run on release builds, and written into docs/speed.md
+between its `bench:start` and `bench:end` markers. A benchmark, not a test: nothing here
 asserts a time. Run by hand (about ten minutes on two cores, most of it building the baseline):
 
     .venv/bin/python scripts/bench.py [--baseline REV] [--repeat N] [--no-readme]
@@ -279,7 +279,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--baseline", default=BASELINE, help="git revision to compare with")
     parser.add_argument("--repeat", type=int, default=7, help="repetitions per measurement")
-    parser.add_argument("--no-readme", action="store_true", help="print the table, do not edit README.md")
+    parser.add_argument("--no-readme", action="store_true", help="print the table, do not edit docs/speed.md")
     args = parser.parse_args()
     builds = {"current": build_current(), "baseline": build_baseline(args.baseline)}
     with tempfile.TemporaryDirectory(prefix="gimbal-bench") as work:
@@ -298,13 +298,13 @@ def main():
     json.dump({k: (v if k != "c_loop" else {"/".join(kk): vv for kk, vv in v.items()}) for k, v in results.items()},
               open(ROOT / "build/bench.json", "w"), indent=2)
     if not args.no_readme:
-        readme = ROOT / "README.md"
+        readme = ROOT / "docs" / "speed.md"
         content = readme.read_text()
         pattern = re.compile(re.escape(MARK_START) + ".*?" + re.escape(MARK_END), re.S)
         if not pattern.search(content):
-            sys.exit(f"README.md has no {MARK_START} ... {MARK_END} section to fill")
+            sys.exit(f"docs/speed.md has no {MARK_START} ... {MARK_END} section to fill")
         readme.write_text(pattern.sub(lambda _: text, content))
-        print("wrote the figures into README.md", file=sys.stderr)
+        print("wrote the figures into docs/speed.md", file=sys.stderr)
 
 
 if __name__ == "__main__":

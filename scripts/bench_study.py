@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Study throughput, measured side by side in one run and written into the README between its
+"""Study throughput, measured side by side in one run and written into docs/speed.md between its
 `bench-study:start` and `bench-study:end` markers. A benchmark, not a test: nothing here
 asserts a time. Run by hand after scripts/test has built and installed everything:
 
@@ -191,7 +191,7 @@ def main():
     )
     print(table)
     if not args.no_readme:
-        readme = ROOT / "README.md"
+        readme = ROOT / "docs" / "speed.md"
         text = readme.read_text()
         a, b = text.index(MARK_START) + len(MARK_START), text.index(MARK_END)
         readme.write_text(text[:a] + "\n" + table + "\n" + text[b:])

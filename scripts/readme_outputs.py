@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""Paste into the README what its commands print: every code block that follows a line
-`<!-- output: COMMAND -->` is replaced by the standard output of COMMAND, run by bash from the
-repository's root (`gimbal` is ./target/release/gimbal). With --check nothing is written: the
-blocks that differ from a fresh run are listed and the exit status is 1 (tests/test_readme.py).
+"""Paste into the README and the pages of docs/ what their commands print: every code block
+that follows a line `<!-- output: COMMAND -->` is replaced by the standard output of COMMAND, run
+by bash from the repository's root (`gimbal` is ./target/release/gimbal). With --check nothing
+is written: the blocks that differ from a fresh run are listed and the exit status is 1
+(tests/test_readme.py).
 
     .venv/bin/python scripts/readme_outputs.py [--check]"""
 
@@ -14,7 +15,7 @@ import subprocess
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-README = ROOT / "README.md"
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 MARKER = re.compile(r"^<!-- output: (.+) -->$")
 
 
@@ -51,14 +52,19 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="only say which blocks are stale")
     args = parser.parse_args()
-    text, changed = refreshed(README.read_text())
+    stale = 0
+    for page in PAGES:
+        text, changed = refreshed(page.read_text())
+        stale += len(changed)
+        if args.check:
+            for command, old, new in changed:
+                print(f"stale in {page.relative_to(ROOT)}: {command}")
+                sys.stdout.writelines(line + "\n" for line in difflib.unified_diff(old, new, lineterm=""))
+        elif changed:
+            page.write_text(text)
     if args.check:
-        for command, old, new in changed:
-            print(f"stale: {command}")
-            sys.stdout.writelines(line + "\n" for line in difflib.unified_diff(old, new, lineterm=""))
-        sys.exit(1 if changed else 0)
-    README.write_text(text)
-    print(f"{len(changed)} block(s) refreshed", file=sys.stderr)
+        sys.exit(1 if stale else 0)
+    print(f"{stale} block(s) refreshed", file=sys.stderr)
 
 
 if __name__ == "__main__":

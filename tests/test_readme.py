@@ -1,6 +1,7 @@
-"""The README's examples work as printed: every Python block runs as a script saved in the
-repository's root, from another working directory; every block after an `output:` marker is
-what its command prints now (scripts/readme_outputs.py pastes them)."""
+"""The README's and docs/'s examples work as printed: every Python block runs as a script saved in
+the repository's root, from another working directory; every block after an `output:` marker is
+what its command prints now (scripts/readme_outputs.py pastes them); the README stays a page a
+newcomer reads (under 300 lines) and its links lead somewhere."""
 
 import re
 import subprocess
@@ -10,11 +11,20 @@ import pytest
 
 from conftest import ROOT
 
-BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+# Each block once: the README's examples stand in docs/ too.
+BLOCKS = list(dict.fromkeys(block for page in PAGES
+                            for block in re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)))
 
 
-def test_the_readme_has_its_python_examples():
-    assert len(BLOCKS) >= 4
+def test_the_readme_is_short_has_its_examples_and_its_links_lead_somewhere():
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) < 300
+    assert len(re.findall(r"```python\n", readme)) >= 2 and len(BLOCKS) >= 4
+    for page in PAGES:
+        for target in re.findall(r"\]\(([^)#]+)\)", page.read_text()):
+            if not target.startswith("http"):
+                assert (page.parent / target).exists(), (page.name, target)
 
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
