@@ -64,24 +64,38 @@ def test_arrays_are_the_trace_the_command_line_writes(plant_fmu, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "kwargs,args",
+    "kwargs,args,keyword",
     [
-        ({"duration": -1.0}, ["--duration", "-1.0"]),
-        ({"params": {"load.inerta": 1.0}}, ["--set", "load.inerta=1.0"]),
-        ({"law": "lqr", "params": {"law": 1}}, ["--law", "lqr", "--set", "law=1"]),
-        ({"law": "bang-bang"}, ["--law", "bang-bang"]),
-        ({"master": "sideways"}, ["--master", "sideways"]),
-        ({"params": {"load.inertia": -2.0}}, ["--set", "load.inertia=-2.0"]),
-        ({"params": {"extension.delay": 0.002}, "margins": True}, ["--set", "extension.delay=0.002", "--margins"]),
+        ({"duration": -1.0}, ["--duration", "-1.0"], "duration"),
+        ({"params": {"load.inerta": 1.0}}, ["--set", "load.inerta=1.0"], "params"),
+        ({"law": "lqr", "params": {"law": 1}}, ["--law", "lqr", "--set", "law=1"], None),
+        ({"law": "bang-bang"}, ["--law", "bang-bang"], "law="),
+        ({"master": "sideways"}, ["--master", "sideways"], "master="),
+        ({"params": {"load.inertia": -2.0}}, ["--set", "load.inertia=-2.0"], None),
+        ({"params": {"extension.delay": 0.002}, "margins": True}, ["--set", "extension.delay=0.002", "--margins"],
+         "margins"),
     ],
 )
-def test_refusals_carry_the_command_lines_message(plant_fmu, kwargs, args):
+def test_refusals_give_the_command_lines_reason_by_keyword(plant_fmu, kwargs, args, keyword):
+    """The same reason as the command line's, with the setting named as the keyword argument
+    (`duration`, `params`, `law=`) where the command line names its flag; an FMU's own refusal
+    word for word."""
     with pytest.raises(gimbal_fmi.GimbalError) as caught:
         gimbal_fmi.simulate(fmu_dir=FMUS, **kwargs)
     stderr = cli("simulate", "--json", "--fmu-dir", FMUS, *args, ok=False).stderr.strip()
-    message = str(caught.value)
-    assert message.splitlines()[0] in stderr, (message, stderr)
     assert stderr.startswith("error: ")
+    message = str(caught.value).splitlines()[0]
+    said = stderr.removeprefix("error: ").splitlines()[0]
+    if keyword is None:
+        assert message == said, (message, said)
+    elif keyword.endswith("="):
+        assert message.startswith(f"{keyword}{str(kwargs[keyword[:-1]])!r}".replace("'", '"')), message
+        assert "invalid value" in said and "--" not in message, (message, said)
+        valid = stderr.split("[possible values: ")[1].split("]")[0] if "possible values" in stderr else ""
+        assert valid in message, (message, stderr)
+    else:
+        assert message.startswith(keyword) and "--" not in message, message
+        assert message.split(" ", 1)[1] == said.split(" ", 1)[1], (message, said)
 
 
 def test_design_and_frf_agree_with_the_command_line(plant_fmu):

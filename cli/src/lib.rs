@@ -16,7 +16,7 @@ mod records_report;
 mod reproduce_cmd;
 mod simulate_cmd;
 
-pub use simulate_cmd::simulate_with_trace;
+pub use simulate_cmd::{simulate_with_trace, simulate_with_trace_worded};
 
 use clap::{Parser, Subcommand};
 
@@ -88,9 +88,54 @@ struct SspArgs {
     system_inputs: bool,
 }
 
-/// A library error as the command line says it: a setting by its flag.
+/// How errors name what the caller gave: the command line's flags, or the Python package's
+/// keyword arguments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wording {
+    /// `--poles-hz`, `--set`: the command line.
+    Flags,
+    /// `poles_hz`, `params`: the Python package's keywords.
+    Keywords,
+}
+
+thread_local! {
+    /// The wording of the call running on this thread (the Python package sets it per call).
+    static WORDING: std::cell::Cell<Wording> = const { std::cell::Cell::new(Wording::Flags) };
+}
+
+/// Run `call` with errors worded `wording`.
+fn worded<R>(wording: Wording, call: impl FnOnce() -> R) -> R {
+    let before = WORDING.with(|w| w.replace(wording));
+    let out = call();
+    WORDING.with(|w| w.set(before));
+    out
+}
+
+/// A library error as the caller says it: a setting by its flag, or by its keyword.
 pub(crate) fn said(e: gimbal_sim::Error) -> String {
-    e.worded(|s| flag(s).to_string())
+    match WORDING.with(std::cell::Cell::get) {
+        Wording::Flags => e.worded(|s| flag(s).to_string()),
+        Wording::Keywords => e.worded(|s| keyword(s).to_string()),
+    }
+}
+
+/// The Python package's keyword of a library setting (its own name, but plant parameters
+/// are `params`).
+fn keyword(setting: gimbal_sim::Setting) -> &'static str {
+    match setting {
+        gimbal_sim::Setting::Set => "params",
+        other => other.name(),
+    }
+}
+
+/// The keyword of a command-line argument as clap names it (`--rate-cmd <RATE_CMD>`: rate_cmd;
+/// `--set`: params).
+fn keyword_of_flag(argument: &str) -> String {
+    let flag = argument.split_whitespace().next().unwrap_or(argument);
+    match flag.trim_start_matches('-') {
+        "set" => "params".into(),
+        name => name.replace('-', "_"),
+    }
 }
 
 /// The command-line flag of a library setting.
@@ -166,6 +211,15 @@ pub fn run(cli: Cli) -> Result<String, String> {
     }
 }
 
+/// [`run_args`] with errors worded `wording` (the Python package: keywords).
+pub fn run_args_worded<I, T>(argv: I, wording: Wording) -> Result<String, String>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    worded(wording, || run_args(argv))
+}
+
 /// Parse `argv` (without the program name) and run it, as `gimbal ARGV...` would; a parse error
 /// is clap's message, without its `error: ` prefix.
 pub fn run_args<I, T>(argv: I) -> Result<String, String>
@@ -181,11 +235,63 @@ where
     run(cli)
 }
 
-/// A parse error's message as the command line prints it, without clap's `error: ` prefix.
+/// A parse error's message as the command line prints it, without clap's `error: ` prefix; in
+/// keyword wording, an invalid value is said by its keyword with the values it may take.
 fn parse_error(e: clap::Error) -> String {
+    use clap::error::{ContextKind, ContextValue};
+    use std::error::Error as _;
+    if WORDING.with(std::cell::Cell::get) == Wording::Keywords {
+        let text = |kind| match e.get(kind) {
+            Some(ContextValue::String(s)) => Some(s.clone()),
+            Some(ContextValue::Strings(v)) => Some(v.join(", ")),
+            _ => None,
+        };
+        if let (Some(argument), Some(value)) = (
+            text(ContextKind::InvalidArg),
+            text(ContextKind::InvalidValue),
+        ) {
+            let mut out = format!("{}={value:?}: invalid value", keyword_of_flag(&argument));
+            if let Some(valid) = text(ContextKind::ValidValue) {
+                out += &format!(" (one of {valid})");
+            }
+            if let Some(suggested) = text(ContextKind::SuggestedValue) {
+                out += &format!("; did you mean {suggested:?}?");
+            }
+            if let Some(source) = e.source() {
+                out += &format!(": {source}");
+            }
+            return out;
+        }
+    }
     let text = e.render().to_string();
     text.strip_prefix("error: ")
         .unwrap_or(&text)
         .trim_end()
         .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{run_args, run_args_worded, Wording};
+
+    #[test]
+    fn errors_name_flags_on_the_command_line_and_keywords_for_python() {
+        let bad_law = ["simulate", "--law", "lqx"];
+        let e = run_args_worded(bad_law, Wording::Keywords).unwrap_err();
+        assert!(e.starts_with("law=\"lqx\": invalid value"), "{e}");
+        assert!(!e.contains("--"), "{e}");
+        assert!(run_args(bad_law).unwrap_err().contains("'--law <LAW>'"));
+        let two_poles = [
+            "design",
+            "--model",
+            "thesis-linear",
+            "--method",
+            "place",
+            "--poles-hz=-10,-15",
+        ];
+        let e = run_args_worded(two_poles, Wording::Keywords).unwrap_err();
+        assert!(e.starts_with("poles_hz: 2 values given"), "{e}");
+        let e = run_args(two_poles).unwrap_err();
+        assert!(e.starts_with("--poles-hz: 2 values given"), "{e}");
+    }
 }

@@ -92,7 +92,19 @@ pub fn run(args: &SimulateArgs) -> Result<String, String> {
 }
 
 /// Parse `argv` as the arguments of `gimbal simulate` and run it: the text it prints and the
-/// recorded trace (for the Python package's arrays).
+/// recorded trace (for the Python package's arrays), errors worded `wording`.
+pub fn simulate_with_trace_worded<I, T>(
+    argv: I,
+    wording: crate::Wording,
+) -> Result<(String, Trace), String>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    crate::worded(wording, || simulate_with_trace(argv))
+}
+
+/// [`simulate_with_trace_worded`] in the command line's words.
 pub fn simulate_with_trace<I, T>(argv: I) -> Result<(String, Trace), String>
 where
     I: IntoIterator<Item = T>,

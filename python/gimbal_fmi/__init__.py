@@ -3,7 +3,9 @@
 Each function runs the `gimbal` command of the same name in-process (the Rust code of the
 command line, through the native module), with keyword arguments for its options: results are
 those `gimbal ... --json` prints, bit for bit, and a refused input raises `GimbalError` with the
-command line's message. The FMUs are loaded once per process.
+command line's reason, the setting named by its keyword argument (`law="lqx": invalid value`,
+`params load.inerta: neither FMU has ...`) where the library or the argument parser names it. The FMUs are
+loaded once per process.
 
     >>> import gimbal_fmi
     >>> gimbal_fmi.simulate(law="lqr", params={"load.inertia": 0.3})["rise_time_s"]

@@ -1,7 +1,7 @@
 """Type stubs of the native module (Rust, PyO3): the `gimbal` command line in-process."""
 
 class GimbalError(Exception):
-    """A command refused its input or failed; the message is the command line's."""
+    """A command refused its input or failed; the message names the keyword argument."""
 
 def run(argv: list[str]) -> str:
     """Run `gimbal ARGV...` (without the program name); returns what it prints."""

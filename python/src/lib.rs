@@ -1,6 +1,6 @@
 //! `gimbal_fmi._native`: the `gimbal` command line's commands in-process, for the Python
-//! package. Arguments are the command line's, so every number and every error is the same as
-//! `gimbal ...` prints; the FMUs stay loaded between calls. Python's `gimbal_fmi` wraps these
+//! package. Arguments are the command line's, so every number is the same as `gimbal ...`
+//! prints; errors name the keyword arguments, not the flags; the FMUs stay loaded between calls. Python's `gimbal_fmi` wraps these
 //! two functions with keyword arguments and types.
 
 use pyo3::create_exception;
@@ -11,13 +11,13 @@ create_exception!(
     _native,
     GimbalError,
     PyException,
-    "A command refused its input or failed; the message is the command line's."
+    "A command refused its input or failed; the message names the keyword argument."
 );
 
 /// Run `gimbal ARGV...`; returns what it prints. The simulation runs without the GIL.
 #[pyfunction]
 fn run(py: Python<'_>, argv: Vec<String>) -> PyResult<String> {
-    py.detach(|| gimbal_cli::run_args(argv))
+    py.detach(|| gimbal_cli::run_args_worded(argv, gimbal_cli::Wording::Keywords))
         .map_err(GimbalError::new_err)
 }
 
@@ -30,7 +30,7 @@ type Columns = Vec<(String, Vec<f64>)>;
 #[pyfunction]
 fn simulate(py: Python<'_>, argv: Vec<String>, trace: bool) -> PyResult<(String, Option<Columns>)> {
     let (text, recorded) = py
-        .detach(|| gimbal_cli::simulate_with_trace(argv))
+        .detach(|| gimbal_cli::simulate_with_trace_worded(argv, gimbal_cli::Wording::Keywords))
         .map_err(GimbalError::new_err)?;
     if !trace {
         return Ok((text, None));
