@@ -549,7 +549,6 @@ fn with_the_records_encoder<'a>(
     Ok(plant)
 }
 
-/// The finding of a fitted candidate.
 /// How many times the search may start again from parameters it took to the end of their range.
 const MAX_WIDENINGS: usize = 4;
 
@@ -574,6 +573,7 @@ fn at_the_edge(
         .collect()
 }
 
+/// The finding of a fitted candidate.
 fn finding(
     meaning: Meaning,
     f: &timefit::Finding,
@@ -611,6 +611,271 @@ fn finding(
     }
 }
 
+/// The baseline the fit starts from and what it searched again: the rigid body's estimate
+/// where the records put the baseline beyond the fit's reach, the bias the breakaway analysis
+/// reads, and the parameters the fit took to the end of their range.
+struct Seeded {
+    /// The baseline's assignments with the seeds after them.
+    base: Assignments,
+    /// The plant with the seeds.
+    params: DriveParams,
+    /// The rigid body's start.
+    started: Vec<(&'static str, f64)>,
+    /// The breakaway analysis's bias.
+    bias: Option<f64>,
+    /// Every seeded name (the vocabulary leaves them as they are).
+    names: Vec<&'static str>,
+    /// Parameters searched again from the end of their range: name, value, cause.
+    widened: Vec<(&'static str, f64, &'static str)>,
+}
+
+impl Seeded {
+    fn new(
+        plant: &Assignments,
+        params: &DriveParams,
+        rigid: Option<&rigid_body::RigidBody>,
+        breakaways: &[Option<BreakawayReport>],
+    ) -> Result<Self> {
+        let started: Vec<(&'static str, f64)> = match rigid {
+            Some(r) if r.fit_starts_here => r.start(params),
+            _ => Vec::new(),
+        };
+        if !started.is_empty() {
+            eprintln!(
+                "the baseline is beyond the fit's reach of the records (inverse dynamics gives {}): the fit starts from that estimate",
+                started
+                    .iter()
+                    .map(|(n, v)| format!("{n} = {v:.4e}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        let mut seeded = Self {
+            base: plant.clone(),
+            params: *params,
+            started: started.clone(),
+            bias: None,
+            names: Vec::new(),
+            widened: Vec::new(),
+        };
+        for &(name, value) in &started {
+            seeded.seed(name, value)?;
+        }
+        seeded.bias = breakaways
+            .iter()
+            .flatten()
+            .find_map(|b| seeded_bias(b, params));
+        if let Some(bias) = seeded.bias {
+            seeded.seed("current.bias", bias)?;
+        }
+        Ok(seeded)
+    }
+
+    /// `name` starts the search at `value`.
+    fn seed(&mut self, name: &'static str, value: f64) -> Result<()> {
+        self.base.push((name.to_string(), value));
+        self.params.set(name, value).map_err(|e| e.to_string())?;
+        self.names.push(name);
+        Ok(())
+    }
+
+    /// Every value calibrated: the rigid body's start, the values searched again from the end
+    /// of their range, and the fit's findings (real values only: switches and integers are set,
+    /// not calibrated).
+    fn fitted(&self, fit: &timefit::Fit) -> Assignments {
+        let mut found: Assignments = self
+            .started
+            .iter()
+            .copied()
+            .chain(self.widened.iter().map(|&(n, v, _)| (n, v)))
+            .map(|(n, v)| (n.to_string(), v))
+            .collect();
+        found.extend(fit.assignments());
+        last_wins(found)
+            .into_iter()
+            .filter(|(n, _)| !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
+            .collect()
+    }
+
+    /// The findings: the seeds the fit did not refine, the last value each widened parameter
+    /// was searched from (unless refined since), then the fit's own.
+    fn findings(
+        &self,
+        fit: &timefit::Fit,
+        vocabulary: &Vocabulary,
+        params: &DriveParams,
+        band: (f64, f64),
+    ) -> Vec<RecordFinding> {
+        let refined = |name: &str| fit.assignments().iter().any(|(n, _)| n == name);
+        let seeded = |name: &'static str, value: f64, cause: &'static str, source: &'static str| {
+            RecordFinding::Parameter(ParameterFinding {
+                effect: "parameter",
+                name,
+                value,
+                baseline: params.get(name).expect("a plant parameter"),
+                cause,
+                within_band: true,
+                delta_bic: None,
+                source,
+            })
+        };
+        let mut findings = Vec::new();
+        if let (Some(bias), false) = (self.bias, refined("current.bias")) {
+            findings.push(seeded(
+                "current.bias",
+                bias,
+                BIAS_CAUSE,
+                "breakaway analysis (thesis eq. 2.2)",
+            ));
+        }
+        for &(name, value) in self.started.iter().filter(|(n, _)| !refined(n)) {
+            findings.push(seeded(
+                name,
+                value,
+                rigid_body::cause(name),
+                "inverse dynamics",
+            ));
+        }
+        let mut kept_widened: Vec<(&str, f64, &str)> = Vec::new();
+        for &(name, value, cause) in self.widened.iter().rev() {
+            if !refined(name) && !kept_widened.iter().any(|(n, ..)| *n == name) {
+                kept_widened.push((name, value, cause));
+            }
+        }
+        for (name, value, cause) in kept_widened {
+            let source = "fit, searched again from the end of its first range";
+            findings.push(seeded(name, value, cause, source));
+        }
+        findings.extend(
+            fit.findings
+                .iter()
+                .map(|f| finding(vocabulary.meanings[f.candidate], f, params, band)),
+        );
+        findings
+    }
+}
+
+/// The output-error fit of `experiments` from `seeded`, searched again from any parameter it
+/// took to the end of its range (up to [`MAX_WIDENINGS`] times, saying so); counts its replays.
+fn fit_widening(
+    experiments: &[Experiment],
+    fmus: &Fmus,
+    controller: &[(String, f64)],
+    seeded: &mut Seeded,
+    replays: &AtomicUsize,
+    progress: &timefit::Progress,
+) -> Result<(timefit::Fit, Vocabulary)> {
+    let samples: usize = experiments.iter().map(Experiment::residuals).sum();
+    let noise: f64 = experiments.iter().map(Experiment::noise_floor).sum();
+    let mut widenings = 0;
+    loop {
+        let vocabulary = vocabulary(&seeded.params, experiments, &seeded.names);
+        let base = &seeded.base;
+        let cost = |extra: &[(String, f64)]| -> std::result::Result<f64, String> {
+            replays.fetch_add(1, Ordering::Relaxed);
+            let mut a = base.clone();
+            a.extend_from_slice(extra);
+            experiments
+                .iter()
+                .map(|e| {
+                    e.replay(fmus, controller, &a)
+                        .map(|sim| e.cost(&sim))
+                        .map_err(|e| e.to_string())
+                })
+                .sum()
+        };
+        eprintln!(
+            "fitting the plant FMU to {} record(s): {} candidate effects, repeated replays on {} threads...",
+            experiments.len(),
+            vocabulary.candidates.len(),
+            rayon::current_num_threads()
+        );
+        let fit = timefit::search(
+            &vocabulary.candidates,
+            &cost,
+            samples,
+            noise,
+            &Settings::default(),
+            progress,
+        )?;
+        let at_edge = at_the_edge(&fit, &vocabulary);
+        if at_edge.is_empty() || widenings == MAX_WIDENINGS {
+            return Ok((fit, vocabulary));
+        }
+        widenings += 1;
+        for (name, value, cause) in at_edge {
+            eprintln!(
+                "{name} = {value:.4e} is at the end of the range searched around {:.4e}: searched again from there",
+                seeded.params.get(name).unwrap_or(f64::NAN)
+            );
+            seeded.seed(name, value)?;
+            seeded.widened.push((name, value, cause));
+        }
+    }
+}
+
+/// What the records are replayed with for their reports: the FMUs, the controller that ran, the
+/// baseline plant and the calibrated one, and the encoder's lag (for segments).
+struct Models<'a> {
+    fmus: &'a Fmus,
+    controller: &'a [(String, f64)],
+    plant: &'a Assignments,
+    calibrated: &'a Assignments,
+    rate_lag: f64,
+}
+
+impl Models<'_> {
+    /// The report of each record the fit saw.
+    fn reports(
+        &self,
+        experiments: &[Experiment],
+        baseline: &[Vec<Vec<f64>>],
+        extended: &[Vec<Vec<f64>>],
+        breakaways: &[Option<BreakawayReport>],
+    ) -> Result<Vec<RecordReport>> {
+        experiments
+            .iter()
+            .zip(baseline)
+            .zip(extended)
+            .zip(breakaways)
+            .map(|(((e, b), x), brk)| {
+                Ok(RecordReport {
+                    breakaway: *brk,
+                    beside: self.beside(e)?,
+                    ..record_report(e, b, x)
+                })
+            })
+            .collect()
+    }
+
+    fn beside(&self, e: &Experiment) -> Result<Option<Beside>> {
+        beside(
+            e,
+            self.rate_lag,
+            self.fmus,
+            self.controller,
+            self.plant,
+            self.calibrated,
+        )
+    }
+
+    /// The held-out record replayed by the baseline and the calibrated plant, and its report.
+    fn held_out(&self, mut experiment: Experiment) -> Result<(RecordReport, Replayed)> {
+        let baseline = experiment.replay(self.fmus, self.controller, self.plant)?;
+        experiment.exclude_clipping(&baseline);
+        let extended = experiment.replay(self.fmus, self.controller, self.calibrated)?;
+        let mut report = record_report(&experiment, &baseline, &extended);
+        report.beside = self.beside(&experiment)?;
+        let replayed = Replayed {
+            experiment,
+            baseline,
+            extended,
+            held_out: true,
+        };
+        Ok((report, replayed))
+    }
+}
+
 /// Diagnose time records.
 pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     let mut experiments = read_all(job.records.iter(), job.layout)?;
@@ -638,181 +903,38 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
         .zip(&baseline)
         .map(|(e, sim)| breakaway_report(e, sim, &params))
         .collect();
-
     let rigid = rigid_body::estimate(&experiments, &params);
-    let mut base = plant.clone();
-    let mut seeded_params = params;
-    let started: Vec<(&'static str, f64)> = match &rigid {
-        Some(r) if r.fit_starts_here => r.start(&params),
-        _ => Vec::new(),
-    };
-    if !started.is_empty() {
-        eprintln!(
-            "the baseline is beyond the fit's reach of the records (inverse dynamics gives {}): the fit starts from that estimate",
-            started
-                .iter()
-                .map(|(n, v)| format!("{n} = {v:.4e}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    for &(name, value) in &started {
-        base.push((name.to_string(), value));
-        seeded_params.set(name, value).map_err(|e| e.to_string())?;
-    }
-    let seed = breakaways
-        .iter()
-        .flatten()
-        .find_map(|b| seeded_bias(b, &params));
-    if let Some(bias) = seed {
-        base.push(("current.bias".to_string(), bias));
-        seeded_params.current_bias = bias;
-    }
-    let mut seeded: Vec<&str> = started.iter().map(|(n, _)| *n).collect();
-    if seed.is_some() {
-        seeded.push("current.bias");
-    }
+    let mut seeded = Seeded::new(&plant, &params, rigid.as_ref(), &breakaways)?;
     let replays = AtomicUsize::new(0);
-    let samples: usize = experiments.iter().map(Experiment::residuals).sum();
-    let noise: f64 = experiments.iter().map(Experiment::noise_floor).sum();
-    // Parameters the fit took to the end of their range, searched again from there.
-    let mut widened: Vec<(&'static str, f64, &'static str)> = Vec::new();
-    let mut widenings = 0;
-    let (fit, vocabulary) = loop {
-        let vocabulary = vocabulary(&seeded_params, &experiments, &seeded);
-        let cost = |extra: &[(String, f64)]| -> std::result::Result<f64, String> {
-            replays.fetch_add(1, Ordering::Relaxed);
-            let mut a = base.clone();
-            a.extend_from_slice(extra);
-            experiments
-                .iter()
-                .map(|e| {
-                    e.replay(&fmus, controller, &a)
-                        .map(|sim| e.cost(&sim))
-                        .map_err(|e| e.to_string())
-                })
-                .sum()
-        };
-        eprintln!(
-            "fitting the plant FMU to {} record(s): {} candidate effects, repeated replays on {} threads...",
-            experiments.len(),
-            vocabulary.candidates.len(),
-            rayon::current_num_threads()
-        );
-        let fit = timefit::search(
-            &vocabulary.candidates,
-            &cost,
-            samples,
-            noise,
-            &Settings::default(),
-            job.progress,
-        )?;
-        let at_edge = at_the_edge(&fit, &vocabulary);
-        if at_edge.is_empty() || widenings == MAX_WIDENINGS {
-            break (fit, vocabulary);
-        }
-        widenings += 1;
-        for (name, value, cause) in at_edge {
-            eprintln!(
-                "{name} = {value:.4e} is at the end of the range searched around {:.4e}: searched again from there",
-                seeded_params.get(name).unwrap_or(f64::NAN)
-            );
-            base.push((name.to_string(), value));
-            seeded_params.set(name, value).map_err(|e| e.to_string())?;
-            seeded.push(name);
-            widened.push((name, value, cause));
-        }
-    };
-    let mut extended_assignments = base.clone();
+    let (fit, vocabulary) = fit_widening(
+        &experiments,
+        &fmus,
+        controller,
+        &mut seeded,
+        &replays,
+        job.progress,
+    )?;
+    let mut extended_assignments = seeded.base.clone();
     extended_assignments.extend(fit.assignments());
     let calibrated = last_wins(extended_assignments);
     let extended = replay_all(&experiments, &fmus, controller, &calibrated)?;
-    // Every value calibrated here: the inverse dynamics' start, the values searched again
-    // from the end of their range, and the fit's findings.
-    let mut found: Assignments = started
-        .iter()
-        .copied()
-        .chain(widened.iter().map(|&(n, v, _)| (n, v)))
-        .map(|(n, v)| (n.to_string(), v))
-        .collect();
-    found.extend(fit.assignments());
-    let fitted: Assignments = last_wins(found)
-        .into_iter()
-        .filter(|(n, _)| !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
-        .collect();
+    let fitted = seeded.fitted(&fit);
     let uncertainty =
         uncertainty::of_the_fit(&experiments, &fmus, controller, &calibrated, &fitted)?;
-
-    let refined_bias = fit.assignments().iter().any(|(n, _)| n == "current.bias");
-    let mut findings: Vec<RecordFinding> = Vec::new();
-    if let (Some(bias), false) = (seed, refined_bias) {
-        findings.push(RecordFinding::Parameter(ParameterFinding {
-            effect: "parameter",
-            name: "current.bias",
-            value: bias,
-            baseline: params.current_bias,
-            cause: BIAS_CAUSE,
-            within_band: true,
-            delta_bic: None,
-            source: "breakaway analysis (thesis eq. 2.2)",
-        }));
-    }
-    let refined = |name: &str| fit.assignments().iter().any(|(n, _)| n == name);
-    for &(name, value) in started.iter().filter(|(n, _)| !refined(n)) {
-        findings.push(RecordFinding::Parameter(ParameterFinding {
-            effect: "parameter",
-            name,
-            value,
-            baseline: params.get(name).expect("a plant parameter"),
-            cause: rigid_body::cause(name),
-            within_band: true,
-            delta_bic: None,
-            source: "inverse dynamics",
-        }));
-    }
-    // The last value each parameter was searched again from, unless the fit refined it since.
-    let mut kept_widened: Vec<(&str, f64, &str)> = Vec::new();
-    for &(name, value, cause) in widened.iter().rev() {
-        if !refined(name) && !kept_widened.iter().any(|(n, ..)| *n == name) {
-            kept_widened.push((name, value, cause));
-        }
-    }
-    for (name, value, cause) in kept_widened {
-        findings.push(RecordFinding::Parameter(ParameterFinding {
-            effect: "parameter",
-            name,
-            value,
-            baseline: params.get(name).expect("a plant parameter"),
-            cause,
-            within_band: true,
-            delta_bic: None,
-            source: "fit, searched again from the end of its first range",
-        }));
-    }
-    findings.extend(fit.findings.iter().map(|f| {
-        finding(
-            vocabulary.meanings[f.candidate],
-            f,
-            &params,
-            band(&experiments),
-        )
-    }));
-
-    let records: Vec<RecordReport> = experiments
-        .iter()
-        .zip(&baseline)
-        .zip(&extended)
-        .zip(&breakaways)
-        .map(|(((e, b), x), brk)| {
-            Ok(RecordReport {
-                breakaway: *brk,
-                beside: beside(e, rate_lag, &fmus, controller, &plant, &calibrated)?,
-                ..record_report(e, b, x)
-            })
-        })
-        .collect::<Result<_>>()?;
+    let findings = seeded.findings(&fit, &vocabulary, &params, band(&experiments));
+    let models = Models {
+        fmus: &fmus,
+        controller,
+        plant: &plant,
+        calibrated: &calibrated,
+        rate_lag,
+    };
+    let records = models.reports(&experiments, &baseline, &extended, &breakaways)?;
     let in_sample = gain(&records.iter().collect::<Vec<_>>());
-    let mut replayed: Vec<Replayed> = experiments
+    let noise = experiments.iter().map(Experiment::noise_floor).sum();
+    let held_out = held_out.map(|e| models.held_out(e)).transpose()?;
+    let (validation, held_out) = held_out.unzip();
+    let replayed = experiments
         .into_iter()
         .zip(baseline)
         .zip(extended)
@@ -822,31 +944,8 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
             extended,
             held_out: false,
         })
+        .chain(held_out)
         .collect();
-    let validation = match held_out {
-        Some(mut experiment) => {
-            let baseline = experiment.replay(&fmus, controller, &plant)?;
-            experiment.exclude_clipping(&baseline);
-            let extended = experiment.replay(&fmus, controller, &calibrated)?;
-            let mut report = record_report(&experiment, &baseline, &extended);
-            report.beside = beside(
-                &experiment,
-                rate_lag,
-                &fmus,
-                controller,
-                &plant,
-                &calibrated,
-            )?;
-            replayed.push(Replayed {
-                experiment,
-                baseline,
-                extended,
-                held_out: true,
-            });
-            Some(report)
-        }
-        None => None,
-    };
     let diagnosis = RecordDiagnosis {
         records,
         findings,
