@@ -82,6 +82,15 @@ pub enum BandKind {
 }
 
 impl BandKind {
+    /// The legend's entry for every band of this kind (each band's own label is its title).
+    fn legend(self) -> &'static str {
+        match self {
+            Self::Error => "where the baseline's error lies",
+            Self::Unexplained => "what no effect explains",
+            Self::Data => "doubtful data (low coherence, a gap)",
+        }
+    }
+
     fn class(self) -> &'static str {
         match self {
             Self::Error => "band-error",
@@ -435,12 +444,18 @@ impl Chart {
                     escape(&line.label)
                 );
             }
+            // One entry per kind of shading (each band and envelope says its own in its title).
             let swatches = panel
                 .envelopes
                 .iter()
-                .map(|e| ("envelope", &e.label))
-                .chain(panel.bands.iter().map(|b| (b.kind.class(), &b.label)))
-                .chain(panel.dots.iter().map(|d| ("dots", &d.label)));
+                .map(|_| ("envelope", "measurement ± noise"))
+                .chain(
+                    panel
+                        .bands
+                        .iter()
+                        .map(|b| (b.kind.class(), b.kind.legend())),
+                )
+                .chain(panel.dots.iter().map(|d| ("dots", d.label.as_str())));
             for (class, label) in swatches {
                 let key = format!("{class}:{label}");
                 if seen.contains(&key) {
