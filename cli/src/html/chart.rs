@@ -101,6 +101,7 @@ impl BandKind {
 }
 
 /// A shaded range of x.
+#[derive(Clone)]
 pub struct Band {
     /// What it shows, in words.
     pub label: String,

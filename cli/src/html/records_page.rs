@@ -3,6 +3,7 @@
 //! faults marked; the findings, the rigid body, the calibrated values and the gains.
 
 use gimbal_sim::records::data::DataFinding;
+use gimbal_sim::records::experiment::Loop;
 use gimbal_sim::records::{RecordDiagnosis, RecordFinding, RecordOutcome, RecordReport, Replayed};
 
 use super::chart::{Axis, Band, BandKind, Chart, Dots, Level, Line, Panel};
@@ -130,9 +131,9 @@ fn record_chart(index: usize, replayed: &Replayed, report: &RecordReport) -> Cha
             kind: BandKind::Data,
         })
         .collect();
-    let command_name = match e.kind.as_str() {
-        "open" => "u_cmd",
-        _ => "rate_cmd",
+    let command_name = match e.kind {
+        Loop::Open => "u_cmd",
+        Loop::Closed => "rate_cmd",
     };
     let mut command = Panel::new(
         Axis::linear(command_name, unit_of(command_name)),
@@ -142,7 +143,7 @@ fn record_chart(index: usize, replayed: &Replayed, report: &RecordReport) -> Cha
             points: along(e.command()),
         }],
     );
-    command.bands.extend(copy_bands(&gaps));
+    command.bands.extend(gaps.iter().cloned());
     let mut panels = vec![command];
     for (k, name) in e.signals.iter().enumerate() {
         let mut panel = Panel::new(
@@ -179,7 +180,7 @@ fn record_chart(index: usize, replayed: &Replayed, report: &RecordReport) -> Cha
                 kind: BandKind::Unexplained,
             });
         }
-        panel.bands.extend(copy_bands(&gaps));
+        panel.bands.extend(gaps.iter().cloned());
         let excluded: Vec<(f64, f64)> = time
             .iter()
             .zip(e.measured(name))
@@ -216,18 +217,6 @@ fn record_chart(index: usize, replayed: &Replayed, report: &RecordReport) -> Cha
         x: Axis::linear("time", "s"),
         panels,
     }
-}
-
-fn copy_bands(bands: &[Band]) -> Vec<Band> {
-    bands
-        .iter()
-        .map(|b| Band {
-            label: b.label.clone(),
-            from: b.from,
-            to: b.to,
-            kind: b.kind,
-        })
-        .collect()
 }
 
 /// A fault of the data marked on its signal's panel: a late column's note, a clip's limits,

@@ -424,37 +424,6 @@ fn encoder_lag(p: &DriveParams) -> f64 {
 /// The segments a free run's drift is measured over: a second, or a tenth of a shorter record.
 const DRIFT_SEGMENT_S: f64 = 1.0;
 
-/// The baseline `plant` and the `calibrated` plant replayed on `e` the other way than the fit
-/// replays it (see [`RecordReport::beside`]); `None` where there is no other way.
-fn beside(
-    e: &Experiment,
-    rate_lag: f64,
-    fmus: &Fmus,
-    controller: &[(String, f64)],
-    plant: &[(String, f64)],
-    calibrated: &[(String, f64)],
-) -> Result<Option<Beside>> {
-    let t = &e.record.time;
-    let other = match e.replay_kind() {
-        Replay::Segments { .. } => None,
-        Replay::FreeRun => {
-            let seconds = DRIFT_SEGMENT_S.min((t[t.len() - 1] - t[0]) / 10.0);
-            match e.segments_of(seconds, rate_lag) {
-                Ok(segments) => Some(segments),
-                Err(_) => return Ok(None),
-            }
-        }
-    };
-    let replay = other.as_ref().map_or(Replay::FreeRun, Segments::replay);
-    let baseline = e.replay_as(fmus, controller, plant, other.as_ref())?;
-    let extended = e.replay_as(fmus, controller, calibrated, other.as_ref())?;
-    Ok(Some(Beside {
-        replay,
-        signals: signal_fits(e, &baseline),
-        extended: signal_fits(e, &extended),
-    }))
-}
-
 fn record_report(e: &Experiment, baseline: &[Vec<f64>], extended: &[Vec<f64>]) -> RecordReport {
     let t = &e.record.time;
     RecordReport {
@@ -848,15 +817,28 @@ impl Models<'_> {
             .collect()
     }
 
+    /// The baseline and the calibrated plant replayed on `e` the other way than the fit
+    /// replays it (see [`RecordReport::beside`]); `None` where there is no other way.
     fn beside(&self, e: &Experiment) -> Result<Option<Beside>> {
-        beside(
-            e,
-            self.rate_lag,
-            self.fmus,
-            self.controller,
-            self.plant,
-            self.calibrated,
-        )
+        let t = &e.record.time;
+        let other = match e.replay_kind() {
+            Replay::Segments { .. } => None,
+            Replay::FreeRun => {
+                let seconds = DRIFT_SEGMENT_S.min((t[t.len() - 1] - t[0]) / 10.0);
+                match e.segments_of(seconds, self.rate_lag) {
+                    Ok(segments) => Some(segments),
+                    Err(_) => return Ok(None),
+                }
+            }
+        };
+        let replay = other.as_ref().map_or(Replay::FreeRun, Segments::replay);
+        let baseline = e.replay_as(self.fmus, self.controller, self.plant, other.as_ref())?;
+        let extended = e.replay_as(self.fmus, self.controller, self.calibrated, other.as_ref())?;
+        Ok(Some(Beside {
+            replay,
+            signals: signal_fits(e, &baseline),
+            extended: signal_fits(e, &extended),
+        }))
     }
 
     /// The held-out record replayed by the baseline and the calibrated plant, and its report.
