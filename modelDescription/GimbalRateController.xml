@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{c46f0ef8-3d43-5724-b830-5b03b38d8ae1}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalRateController" guid="{6ca5a148-a19d-5cce-8fcb-0551a760ffd2}" description="Sampled rate-loop controller of the gimbal azimuth axis: the thesis&apos;s classical filterset (PI, lead, low-pass) or observer-based state feedback by pole placement or LQR, with output saturation and anti-windup." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GimbalRateController" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="rad/s">
@@ -120,56 +120,56 @@
     <ScalarVariable name="design.model" valueReference="21" description="Design model of the state-feedback laws: 1 = plant, 2 = thesis_linear" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.amp.gain" valueReference="22" description="Servo amplifier gain of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.amp.gain" valueReference="22" description="In the plant design model: Servo amplifier gain: V/V for a voltage amplifier (28 V / 1.5 V), A/V for a current amplifier (amp.mode = 2) (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="18.666666666666668"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.kt" valueReference="23" description="Torque constant of the plant design model (N.m/A)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/A" min="0.0" start="0.31424"/>
+    <ScalarVariable name="design.plant.motor.kt" valueReference="23" description="In the plant design model: Motor torque constant, 44.5 oz.in/A (N.m/A)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/A" displayUnit="oz.in/A" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.kb" valueReference="24" description="Back-EMF constant of the plant design model (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="V.s/rad" min="0.0" start="0.31424"/>
+    <ScalarVariable name="design.plant.motor.kb" valueReference="24" description="In the plant design model: Motor back-EMF constant; equals Kt in SI (V.s/rad)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V.s/rad" displayUnit="V/krpm" min="0.0" start="0.31424"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.resistance" valueReference="25" description="Winding resistance of the plant design model (Ohm)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.motor.resistance" valueReference="25" description="In the plant design model: Winding resistance (Ohm)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Ohm" min="0.0" start="5.1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.motor.inductance" valueReference="26" description="Winding inductance, 0 for the static motor of the plant design model (H)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="H" min="0.0" start="0.0"/>
+    <ScalarVariable name="design.plant.motor.inductance" valueReference="26" description="In the plant design model: Winding inductance; 0 is the thesis&apos;s static motor, 6.197 mH puts the electrical pole at 823 rad/s (H)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="H" displayUnit="mH" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.drive.ratio" valueReference="27" description="Drive ratio of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.drive.ratio" valueReference="27" description="In the plant design model: Drive (Roto-Lok) ratio, motor turns per load turn (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.load.inertia" valueReference="28" description="Load inertia of the plant design model (kg.m2)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" min="0.0" start="0.644"/>
+    <ScalarVariable name="design.plant.load.inertia" valueReference="28" description="In the plant design model: Load inertia about the azimuth axis, 5.7 lb.in.s2 (kg.m2)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" displayUnit="lb.in.s2" min="0.0" start="0.644"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.friction.viscous" valueReference="29" description="Viscous friction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.friction.viscous" valueReference="29" description="In the plant design model: Viscous friction coefficient, numerically equal to static friction (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.encoder.filter_freq" valueReference="30" description="Encoder low-pass cut-off of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="60.0"/>
+    <ScalarVariable name="design.plant.compliance.enabled" valueReference="30" description="In the plant design model: Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.encoder.filter_damping" valueReference="31" description="Encoder low-pass damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.7071067811865476"/>
-    </ScalarVariable>
-    <ScalarVariable name="design.plant.gyro.bandwidth" valueReference="32" description="Rate gyro bandwidth of the plant design model, used with feedback = 2 (Hz)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="Hz" min="0.0" start="100.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="design.plant.gyro.damping" valueReference="33" description="Rate gyro damping of the plant design model, used with feedback = 2 (1)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="0.7071067811865476"/>
-    </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.zero_freq" valueReference="34" description="Compliance anti-resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.compliance.zero_freq" valueReference="31" description="In the plant design model: Anti-resonance (zero pair) frequency of the compliance (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="8.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.zero_damping" valueReference="35" description="Compliance anti-resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.compliance.zero_damping" valueReference="32" description="In the plant design model: Anti-resonance damping ratio (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.4"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.pole_freq" valueReference="36" description="Compliance resonance of the plant design model (Hz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.compliance.pole_freq" valueReference="33" description="In the plant design model: Resonance (pole pair) frequency of the compliance (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" min="0.0" start="60.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.pole_damping" valueReference="37" description="Compliance resonance damping of the plant design model (1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.compliance.pole_damping" valueReference="34" description="In the plant design model: Resonance damping ratio (1)" causality="parameter" variability="fixed" initial="exact">
       <Real min="0.0" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.compliance.enabled" valueReference="38" description="Compliance pair in the plant design model (adds two states)" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="false"/>
+    <ScalarVariable name="design.plant.encoder.filter_freq" valueReference="35" description="In the plant design model: Cut-off of the 2nd-order low-pass on the differentiated encoder angle (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="60.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.encoder.filter_damping" valueReference="36" description="In the plant design model: Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.7071067811865476"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.gyro.bandwidth" valueReference="37" description="In the plant design model: Natural frequency of the rate gyro&apos;s 2nd-order response (Hz)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Hz" min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design.plant.gyro.damping" valueReference="38" description="In the plant design model: Damping ratio of the rate gyro&apos;s response; 0.7071 is Butterworth (1)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="0.7071067811865476"/>
     </ScalarVariable>
     <ScalarVariable name="pole_placement.pole1_freq" valueReference="39" description="First closed-loop pole, negative real; used when the design model has at least 1 states (Hz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="-10.0"/>
@@ -279,13 +279,13 @@
     <ScalarVariable name="gain.n" valueReference="74" description="Reference scaling H_k(0)^-1 of the state-feedback laws (1)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.amp.mode" valueReference="75" description="What the amplifier of the plant design model controls: 1 = voltage (V/V gain, back-EMF through the winding), 2 = current (A/V gain, no back-EMF): 1 = voltage, 2 = current" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.amp.mode" valueReference="75" description="In the plant design model: What the amplifier controls: 1 = voltage, 2 = current" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.friction.asymmetric" valueReference="76" description="Friction of the plant design model differs with direction: 0 = no, 1 = the design linearises on the mean of friction.viscous and friction.viscous_neg" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.friction.asymmetric" valueReference="76" description="In the plant design model: Friction that differs with the direction of motion: 0 = the same both ways, 1 = friction.coulomb_neg and friction.viscous_neg act in the negative direction (static friction stays one value)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="design.plant.friction.viscous_neg" valueReference="77" description="Viscous friction in the negative direction of the plant design model (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design.plant.friction.viscous_neg" valueReference="77" description="In the plant design model: Viscous friction in the negative direction, with friction.asymmetric = 1 (N.m.s/rad)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.4313098039215687"/>
     </ScalarVariable>
   </ModelVariables>

@@ -12,6 +12,7 @@ use gimbal_sim::records::{diagnose_records, Layout, RecordJob, RecordOutcome};
 use gimbal_sim::simulate::controller_settings;
 use gimbal_sim::ssp;
 use gimbal_sim::Diagnosis;
+use gimbal_sim::PlantParam;
 use identify::frf::Frf;
 
 use crate::args::{parse_assignment, FmuDirArg, LawArgs, RecordLayoutArgs};
@@ -82,7 +83,7 @@ pub struct DiagnoseArgs {
 }
 
 /// Write the calibrated plant parameters, if asked to.
-fn write_params(path: Option<&Path>, calibrated: &[(String, f64)]) -> Result<(), String> {
+fn write_params(path: Option<&Path>, calibrated: &[(PlantParam, f64)]) -> Result<(), String> {
     match path {
         Some(path) => ssp::write_ssv(path, "GimbalAzimuthPlant", &ssp::plant_values(calibrated)),
         None => Ok(()),
@@ -177,7 +178,7 @@ enum Outcome {
 }
 
 impl Outcome {
-    fn calibrated(&self) -> &[(String, f64)] {
+    fn calibrated(&self) -> &[(PlantParam, f64)] {
         match self {
             Outcome::Frf(o) => &o.calibrated,
             Outcome::Records(o) => &o.calibrated,

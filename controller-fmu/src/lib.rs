@@ -4,6 +4,7 @@
 use fmu_src::state::{StateError, StateReader, StateWriter};
 use fmu_src::{Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
 use gimbal_controller::{DesignModel, Feedback, Filterset, Law, RateController, STATE_LEN};
+use gimbal_physics::PlantParam;
 
 /// The controller model behind the FMU.
 #[derive(Clone, Debug, Default)]
@@ -38,7 +39,9 @@ static INFO: ModelInfo = ModelInfo {
         step_size: 1e-3,
     },
     documentation_html: include_str!("documentation.html"),
-    state_version: 1,
+    // 1 until the design model's plant parameters were generated from the plant's declaration,
+    // which put them (and so the serialized parameters) in the declaration's order; 2 since.
+    state_version: 2,
 };
 
 type V = Variable<ControllerFmu>;
@@ -59,41 +62,23 @@ macro_rules! classical {
     };
 }
 
-macro_rules! plant_param {
-    ($name:literal, $desc:literal, $unit:expr, $field:ident) => {{
-        let v = V::real($name, Parameter, $desc, |m| {
-            m.ctl.params().design_plant.$field
-        })
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().design_plant.$field = v);
-        match $unit {
-            Some(unit) => v.unit(unit, None),
-            None => v,
-        }
-    }};
-}
-
-macro_rules! compliance_param {
-    ($name:literal, $desc:literal, $unit:expr, $field:ident) => {{
-        let v = V::real($name, Parameter, $desc, |m| {
-            m.ctl.params().design_plant.compliance.$field
-        })
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().design_plant.compliance.$field = v);
-        match $unit {
-            Some(unit) => v.unit(unit, None),
-            None => v,
-        }
-    }};
-}
-
 macro_rules! gain {
     ($name:literal, $desc:literal, $field:ident, $i:literal) => {
         V::real($name, Calculated, $desc, |m| m.ctl.gains().$field[$i])
     };
 }
 
-static VARIABLES: [V; 78] = [
+/// Every variable of the controller FMU. The design model's plant parameters
+/// (`design.plant.*`) are generated from the plant's one declaration: those published first
+/// after `design.model`, those added since at the end, so that every earlier value reference
+/// stays what it was.
+static VARIABLES: [V; HEAD.len() + MIRROR.len() + MIDDLE.len()] = {
+    let (first, added) = MIRROR.split_at(MIRRORED_FIRST);
+    fmu_src::table(&[&HEAD, first, &MIDDLE, added])
+};
+
+/// The inputs, outputs and parameters up to the design model's choice.
+const HEAD: [V; 22] = [
     V::real("rate_cmd", Input, "Commanded azimuth rate (rad/s)", |m| {
         m.rate_cmd
     })
@@ -140,9 +125,13 @@ static VARIABLES: [V; 78] = [
         m.ctl.params().law as i32
     })
     .set_integer(|m, v| m.ctl.params_mut().law = Law::from_i32(v).expect("range checked")),
-    V::choice("feedback", Parameter, "Measured rate the law feeds back", Feedback::CHOICES, |m| {
-        m.ctl.params().feedback as i32
-    })
+    V::choice(
+        "feedback",
+        Parameter,
+        "Measured rate the law feeds back",
+        Feedback::CHOICES,
+        |m| m.ctl.params().feedback as i32,
+    )
     .set_integer(|m, v| {
         m.ctl.params_mut().feedback = Feedback::from_i32(v).expect("range checked")
     }),
@@ -251,24 +240,10 @@ static VARIABLES: [V; 78] = [
     .set_integer(|m, v| {
         m.ctl.params_mut().design_model = DesignModel::from_i32(v).expect("range checked")
     }),
-    plant_param!("design.plant.amp.gain", "Servo amplifier gain of the plant design model (1)", None, amp_gain),
-    plant_param!("design.plant.motor.kt", "Torque constant of the plant design model (N.m/A)", Some("N.m/A"), kt),
-    plant_param!("design.plant.motor.kb", "Back-EMF constant of the plant design model (V.s/rad)", Some("V.s/rad"), kb),
-    plant_param!("design.plant.motor.resistance", "Winding resistance of the plant design model (Ohm)", Some("Ohm"), resistance),
-    plant_param!("design.plant.motor.inductance", "Winding inductance, 0 for the static motor of the plant design model (H)", Some("H"), inductance),
-    plant_param!("design.plant.drive.ratio", "Drive ratio of the plant design model (1)", None, drive_ratio),
-    plant_param!("design.plant.load.inertia", "Load inertia of the plant design model (kg.m2)", Some("kg.m2"), inertia),
-    plant_param!("design.plant.friction.viscous", "Viscous friction of the plant design model (N.m.s/rad)", Some("N.m.s/rad"), viscous_friction),
-    plant_param!("design.plant.encoder.filter_freq", "Encoder low-pass cut-off of the plant design model (Hz)", Some("Hz"), encoder_filter_freq),
-    plant_param!("design.plant.encoder.filter_damping", "Encoder low-pass damping of the plant design model (1)", None, encoder_filter_damping),
-    plant_param!("design.plant.gyro.bandwidth", "Rate gyro bandwidth of the plant design model, used with feedback = 2 (Hz)", Some("Hz"), gyro_bandwidth),
-    plant_param!("design.plant.gyro.damping", "Rate gyro damping of the plant design model, used with feedback = 2 (1)", None, gyro_damping),
-    compliance_param!("design.plant.compliance.zero_freq", "Compliance anti-resonance of the plant design model (Hz)", Some("Hz"), zero_freq),
-    compliance_param!("design.plant.compliance.zero_damping", "Compliance anti-resonance damping of the plant design model (1)", None, zero_damping),
-    compliance_param!("design.plant.compliance.pole_freq", "Compliance resonance of the plant design model (Hz)", Some("Hz"), pole_freq),
-    compliance_param!("design.plant.compliance.pole_damping", "Compliance resonance damping of the plant design model (1)", None, pole_damping),
-    V::boolean("design.plant.compliance.enabled", Parameter, "Compliance pair in the plant design model (adds two states)", |m| m.ctl.params().design_plant.compliance.enabled)
-        .set_boolean(|m, v| m.ctl.params_mut().design_plant.compliance.enabled = v),
+];
+
+/// The rows after the first mirrored plant parameters: poles, weights and the gains.
+const MIDDLE: [V; 36] = [
     indexed!("pole_placement.pole1_freq", "First closed-loop pole, negative real; used when the design model has at least 1 states (Hz)", "Hz", pp_poles_hz, 0),
     indexed!("pole_placement.pole2_freq", "Second closed-loop pole, negative real; used when the design model has at least 2 states (Hz)", "Hz", pp_poles_hz, 1),
     indexed!("pole_placement.pole3_freq", "Third closed-loop pole, negative real; used when the design model has at least 3 states (Hz)", "Hz", pp_poles_hz, 2),
@@ -322,20 +297,34 @@ static VARIABLES: [V; 78] = [
     gain!("gain.l6", "Discrete observer gain entry 6: the design states, then the disturbance estimate (1)", l, 5),
     gain!("gain.l7", "Discrete observer gain entry 7: the design states, then the disturbance estimate (1)", l, 6),
     V::real("gain.n", Calculated, "Reference scaling H_k(0)^-1 of the state-feedback laws (1)", |m| m.ctl.gains().n_ref),
-    // Mirrors added since: at the end, so that every earlier value reference stays what it was
-    V::choice("design.plant.amp.mode", Parameter, "What the amplifier of the plant design model controls: 1 = voltage (V/V gain, back-EMF through the winding), 2 = current (A/V gain, no back-EMF)", PLANT_AMP_MODES, |m| m.ctl.params().design_plant.amp_mode)
-        .set_integer(|m, v| m.ctl.params_mut().design_plant.amp_mode = v),
-    V::integer("design.plant.friction.asymmetric", Parameter, "Friction of the plant design model differs with direction: 0 = no, 1 = the design linearises on the mean of friction.viscous and friction.viscous_neg", |m| m.ctl.params().design_plant.friction_asymmetric as i32)
-        .int_range(0, 1)
-        .set_integer(|m, v| m.ctl.params_mut().design_plant.friction_asymmetric = v != 0),
-    plant_param!("design.plant.friction.viscous_neg", "Viscous friction in the negative direction of the plant design model (N.m.s/rad)", Some("N.m.s/rad"), viscous_friction_neg),
 ];
 
-/// The values of `design.plant.amp.mode`, as the plant names them.
-const PLANT_AMP_MODES: &[(&str, &str)] = &[
-    ("voltage", "a voltage amplifier"),
-    ("current", "a current (torque) amplifier"),
-];
+macro_rules! design_plant_rows {
+    ($( $id:ident = $name:literal : $kind:ident $(($values:expr))?, $($field:ident).+;
+        unit: $unit:expr, display: $display:expr, min: $min:expr, max: $max:expr,
+        design: $design:tt, doc: $doc:literal; )*) => {
+        /// A row `design.plant.NAME` for every plant parameter the design model uses, by
+        /// [`gimbal_physics::PlantParam`].
+        const MIRROR_ROWS: [Option<V>; PlantParam::ALL.len()] = [$(
+            design_plant_rows!(@$design fmu_src::parameter_variable!($kind $(($values))?,
+                concat!("design.plant.", $name), concat!("In the plant design model: ", $doc),
+                unit: $unit, display: $display, min: $min, max: $max,
+                get: |m: &ControllerFmu| m.ctl.params().design_plant.$($field).+,
+                set: |m| m.ctl.params_mut().design_plant.$($field).+)),
+        )*];
+    };
+    (@true $row:expr) => { Some($row) };
+    (@false $row:expr) => { None };
+}
+
+gimbal_physics::drive_parameters!(design_plant_rows);
+
+/// The design model's plant parameters, in declaration order.
+const MIRROR: [V; fmu_src::count_present(&MIRROR_ROWS)] = fmu_src::present(&MIRROR_ROWS);
+
+/// How many of [`MIRROR`] were published before the parameters added at the end.
+const MIRRORED_FIRST: usize =
+    fmu_src::count_present(MIRROR_ROWS.split_at(PlantParam::AmpMode as usize).0);
 
 impl FmuModel for ControllerFmu {
     fn info() -> &'static ModelInfo {

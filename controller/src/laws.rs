@@ -6,7 +6,7 @@ use control_design::{
     c2d, lqr, observer_gain, place, reference_gain, Complex, DMatrix, DVector, Discretization,
     StateSpace, TransferFunction,
 };
-use gimbal_physics::{DriveParams, LinearDrive, RateSensor};
+use gimbal_physics::{DriveParams, LinearDrive, ParamKind, PlantParam, RateSensor};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest filter order of the classical law (lead 1 + two 2nd-order low-passes).
@@ -119,12 +119,7 @@ macro_rules! choices {
 
             /// The spellings [`Self::parse`] reads, for error messages.
             pub fn spellings() -> String {
-                Self::CHOICES
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (name, _))| format!("{name} ({})", i + 1))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                spellings(Self::CHOICES)
             }
         }
     };
@@ -186,15 +181,33 @@ pub fn choice_value(name: &str, text: &str) -> Option<Result<i32, String>> {
             DesignModel::spellings(),
             name,
         ),
-        "amp.mode" | "design.plant.amp.mode" => read(
-            gimbal_physics::params::amp_mode_named,
-            |x| x,
-            text,
-            "voltage (1), current (2)".into(),
-            name,
-        ),
-        _ => return None,
+        _ => return plant_choice_value(name, text),
     })
+}
+
+/// The value of the plant parameter's choice called `name` (`amp.mode`, or as the design
+/// model mirrors it, `design.plant.amp.mode`) that `text` spells, or `None` when `name` is no
+/// plant choice.
+fn plant_choice_value(name: &str, text: &str) -> Option<Result<i32, String>> {
+    let param = PlantParam::named(name.strip_prefix("design.plant.").unwrap_or(name))?;
+    let ParamKind::Choice(values) = param.kind() else {
+        return None;
+    };
+    Some(
+        param
+            .choice_named(text)
+            .ok_or_else(|| format!("{name} = {text:?} is none of {}", spellings(values))),
+    )
+}
+
+/// A choice's values as a user may spell them, for error messages: `voltage (1), current (2)`.
+fn spellings(values: &[(&str, &str)]) -> String {
+    let all: Vec<String> = values
+        .iter()
+        .enumerate()
+        .map(|(i, (value, _))| format!("{value} ({})", i + 1))
+        .collect();
+    all.join(", ")
 }
 
 /// The classical filterset: `u = g (f + ω_pi ∫ f)`, `f = lead · LPF1 · LPF2 · e`, `g = K · rate-to-volts`.

@@ -12,7 +12,8 @@ pub mod units;
 pub mod xml;
 
 pub use model::{
-    set_by_name, Accessor, BaseType, Causality, DefaultExperiment, FmuModel, ModelInfo, Variable,
+    count_present, present, set_by_name, table, Accessor, BaseType, Causality, DefaultExperiment,
+    FmuModel, ModelInfo, Variable,
 };
 pub use units::{BaseUnit, DisplayUnit, UnitDef};
 

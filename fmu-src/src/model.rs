@@ -116,6 +116,14 @@ pub enum Accessor<M> {
     },
 }
 
+impl<M> Clone for Accessor<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for Accessor<M> {}
+
 /// The FMI base type of a variable, for type checks on `fmi2Get*`/`fmi2Set*`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BaseType {
@@ -154,6 +162,14 @@ pub struct Variable<M> {
     /// For an output: the inputs it depends on directly (no state in between).
     pub direct_inputs: &'static [&'static str],
 }
+
+impl<M> Clone for Variable<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for Variable<M> {}
 
 impl<M> Variable<M> {
     /// A Real variable with no unit, bounds or setter yet.
@@ -254,6 +270,50 @@ impl<M> Variable<M> {
         self
     }
 
+    /// Give a Real variable its SI unit and display unit, either possibly absent (a declared
+    /// parameter's).
+    pub const fn units(
+        mut self,
+        unit: Option<&'static str>,
+        display: Option<&'static str>,
+    ) -> Self {
+        if let Accessor::Real {
+            unit: ref mut u,
+            display_unit: ref mut d,
+            ..
+        } = self.accessor
+        {
+            *u = unit;
+            *d = display;
+        }
+        self
+    }
+
+    /// Bound a Real variable where bounds are given; an Integer one to the whole numbers
+    /// within them (a declared parameter's). An absent bound leaves the row's own (a choice's).
+    pub const fn bounds(mut self, lo: Option<f64>, hi: Option<f64>) -> Self {
+        match self.accessor {
+            Accessor::Real {
+                ref mut min,
+                ref mut max,
+                ..
+            } => {
+                *min = or(lo, *min);
+                *max = or(hi, *max);
+            }
+            Accessor::Integer {
+                ref mut min,
+                ref mut max,
+                ..
+            } => {
+                *min = or(whole(lo), *min);
+                *max = or(whole(hi), *max);
+            }
+            Accessor::Boolean { .. } => {}
+        }
+        self
+    }
+
     /// Bound a Real variable from below.
     pub const fn min(mut self, value: f64) -> Self {
         if let Accessor::Real { ref mut min, .. } = self.accessor {
@@ -350,6 +410,114 @@ impl<M> Variable<M> {
             _ => Variability::Discrete,
         }
     }
+}
+
+/// `given` if there is one, else `otherwise`.
+const fn or<T: Copy>(given: Option<T>, otherwise: Option<T>) -> Option<T> {
+    match given {
+        Some(_) => given,
+        None => otherwise,
+    }
+}
+
+/// A bound as a whole number (one beyond the range of `i32` saturates).
+const fn whole(bound: Option<f64>) -> Option<i32> {
+    match bound {
+        Some(x) => Some(x as i32),
+        None => None,
+    }
+}
+
+/// One parameter row of a variable table from a parameter declared elsewhere, by its kind:
+/// `Real`, `Integer`, `Boolean`, `Choice(VALUES)` (an Integer numbering `VALUES` from 1) or
+/// `Flag` (an on/off field published as an Integer 0 or 1). The row reads the field through
+/// `get` and writes it through `set`, both given as the field's place.
+#[macro_export]
+macro_rules! parameter_variable {
+    ($kind:ident $(($values:expr))?, $name:expr, $doc:expr, unit: $unit:expr, display: $display:expr,
+     min: $min:expr, max: $max:expr, get: |$m:ident: &$model:ty| $place:expr, set: |$n:ident| $place_mut:expr) => {
+        $crate::parameter_variable!(@$kind $(($values))?, $name, $doc, |$m: &$model| $place, |$n: &mut $model| $place_mut)
+            .units($unit, $display)
+            .bounds($min, $max)
+    };
+    (@Real, $name:expr, $doc:expr, |$m:ident: &$model:ty| $place:expr, |$n:ident: &mut $model2:ty| $place_mut:expr) => {
+        $crate::Variable::real($name, $crate::Causality::Parameter, $doc, |$m: &$model| $place)
+            .set_real(|$n: &mut $model2, v| $place_mut = v)
+    };
+    (@Integer, $name:expr, $doc:expr, |$m:ident: &$model:ty| $place:expr, |$n:ident: &mut $model2:ty| $place_mut:expr) => {
+        $crate::Variable::integer($name, $crate::Causality::Parameter, $doc, |$m: &$model| $place)
+            .set_integer(|$n: &mut $model2, v| $place_mut = v)
+    };
+    (@Boolean, $name:expr, $doc:expr, |$m:ident: &$model:ty| $place:expr, |$n:ident: &mut $model2:ty| $place_mut:expr) => {
+        $crate::Variable::boolean($name, $crate::Causality::Parameter, $doc, |$m: &$model| $place)
+            .set_boolean(|$n: &mut $model2, v| $place_mut = v)
+    };
+    (@Choice($values:expr), $name:expr, $doc:expr, |$m:ident: &$model:ty| $place:expr, |$n:ident: &mut $model2:ty| $place_mut:expr) => {
+        $crate::Variable::choice($name, $crate::Causality::Parameter, $doc, $values, |$m: &$model| $place)
+            .set_integer(|$n: &mut $model2, v| $place_mut = v)
+    };
+    (@Flag, $name:expr, $doc:expr, |$m:ident: &$model:ty| $place:expr, |$n:ident: &mut $model2:ty| $place_mut:expr) => {
+        $crate::Variable::integer($name, $crate::Causality::Parameter, $doc, |$m: &$model| $place as i32)
+            .int_range(0, 1)
+            .set_integer(|$n: &mut $model2, v| $place_mut = v != 0)
+    };
+}
+
+/// A variable table of `N` rows from its parts in order, at compile time (a part may be rows
+/// generated from a declaration elsewhere); fails to compile when the parts hold other than `N`.
+pub const fn table<M, const N: usize>(parts: &[&[Variable<M>]]) -> [Variable<M>; N] {
+    let mut first = 0;
+    while parts[first].is_empty() {
+        first += 1;
+    }
+    let mut out = [parts[first][0]; N];
+    let (mut part, mut k) = (0, 0);
+    while part < parts.len() {
+        let mut i = 0;
+        while i < parts[part].len() {
+            out[k] = parts[part][i];
+            (i, k) = (i + 1, k + 1);
+        }
+        part += 1;
+    }
+    assert!(
+        k == N,
+        "the parts hold another number of rows than the table"
+    );
+    out
+}
+
+/// The rows present among `rows` (a declaration's rows of which a model has only some), in
+/// order; `N` must be their number (see [`count_present`]).
+pub const fn present<M, const N: usize>(rows: &[Option<Variable<M>>]) -> [Variable<M>; N] {
+    let mut first = 0;
+    while rows[first].is_none() {
+        first += 1;
+    }
+    let Some(placeholder) = rows[first] else {
+        unreachable!()
+    };
+    let mut out = [placeholder; N];
+    let (mut i, mut k) = (0, 0);
+    while i < rows.len() {
+        if let Some(row) = rows[i] {
+            out[k] = row;
+            k += 1;
+        }
+        i += 1;
+    }
+    assert!(k == N, "another number of rows present than the table");
+    out
+}
+
+/// How many of `rows` are present.
+pub const fn count_present<M>(rows: &[Option<Variable<M>>]) -> usize {
+    let (mut i, mut k) = (0, 0);
+    while i < rows.len() {
+        k += rows[i].is_some() as usize;
+        i += 1;
+    }
+    k
 }
 
 /// Fixed facts about a model, used for the modelDescription and the documentation.

@@ -14,8 +14,8 @@ pub use drive::{
     N_STATES,
 };
 pub use params::{
-    Compliance, DriveParams, Extension, ParamError, UnknownParameter, CURRENT_AMPLIFIER,
-    VOLTAGE_AMPLIFIER,
+    Compliance, DriveParams, Extension, ParamError, ParamKind, ParamSpec, PlantParam,
+    UnknownParameter, AMP_MODES, CURRENT_AMPLIFIER, PARAMETERS, VOLTAGE_AMPLIFIER,
 };
 
 #[cfg(test)]

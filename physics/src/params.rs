@@ -73,14 +73,11 @@ pub const VOLTAGE_AMPLIFIER: i32 = 1;
 /// ±`amp.current_limit`; back-EMF and the winding do not act on it.
 pub const CURRENT_AMPLIFIER: i32 = 2;
 
-/// The `amp.mode` a user names: `voltage` or `current` in any case, or the value 1 or 2.
-pub fn amp_mode_named(text: &str) -> Option<i32> {
-    match text.trim().to_ascii_lowercase().as_str() {
-        "voltage" | "1" => Some(VOLTAGE_AMPLIFIER),
-        "current" | "torque" | "2" => Some(CURRENT_AMPLIFIER),
-        _ => None,
-    }
-}
+/// The values of `amp.mode`, [`VOLTAGE_AMPLIFIER`] first: each one's name and meaning.
+pub const AMP_MODES: &[(&str, &str)] = &[
+    ("voltage", "a voltage amplifier: the winding sees amp.gain * u_cmd (V), saturated at the bus voltage; back-EMF and the winding shape the current (the thesis's drive)"),
+    ("current", "a current (torque) amplifier: its current loop forces the winding current to amp.gain * u_cmd + current.bias (A), limited to amp.current_limit; back-EMF and the winding do not act on it"),
+];
 
 /// Every physical parameter of the drive. A linear axis is its rotary equivalent: metres for
 /// radians, kg for kg·m², N for N·m (and N/A, V·s/m for the motor constants).
@@ -199,8 +196,8 @@ impl Default for DriveParams {
 /// A parameter value the physics cannot use.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParamError {
-    /// Dotted parameter name (`motor.resistance`).
-    pub name: &'static str,
+    /// The parameter.
+    pub param: PlantParam,
     /// The offending value.
     pub value: f64,
     /// What it must be instead.
@@ -212,7 +209,7 @@ impl fmt::Display for ParamError {
         write!(
             f,
             "parameter {} = {} must be {}",
-            self.name, self.value, self.requirement
+            self.param, self.value, self.requirement
         )
     }
 }
@@ -220,7 +217,7 @@ impl fmt::Display for ParamError {
 impl std::error::Error for ParamError {}
 
 fn require(
-    name: &'static str,
+    param: PlantParam,
     value: f64,
     ok: bool,
     requirement: &'static str,
@@ -229,180 +226,382 @@ fn require(
         Ok(())
     } else {
         Err(ParamError {
-            name,
+            param,
             value,
             requirement,
         })
     }
 }
 
-/// A name that is not one of [`DriveParams::NAMES`].
+/// A name that is no plant parameter's.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UnknownParameter(pub String);
 
 impl fmt::Display for UnknownParameter {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let known: Vec<&str> = PlantParam::names().collect();
         write!(
             f,
             "unknown plant parameter {:?} (known: {})",
             self.0,
-            DriveParams::NAMES.join(", ")
+            known.join(", ")
         )
     }
 }
 
 impl std::error::Error for UnknownParameter {}
 
+/// How a parameter's value is held.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParamKind {
+    /// A real number, in the declared SI unit.
+    Real,
+    /// A whole number.
+    Integer,
+    /// On or off.
+    Boolean,
+    /// One of named values, numbered from 1: each one's name and meaning.
+    Choice(&'static [(&'static str, &'static str)]),
+    /// On or off, held as the whole number 0 or 1 (`friction.asymmetric`, first published so).
+    Flag,
+}
+
+/// The declaration of one plant parameter: what the model interface, its documentation, the
+/// parameter files and the command line all say about it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamSpec {
+    /// The typed identity.
+    pub id: PlantParam,
+    /// The dotted name (`friction.viscous`), the same everywhere outside the code.
+    pub name: &'static str,
+    /// How the value is held.
+    pub kind: ParamKind,
+    /// The SI unit as the model interface writes it (`N.m.s/rad`); `None` for a number
+    /// without unit.
+    pub unit: Option<&'static str>,
+    /// The unit a user reads it in, if another (`oz.in` for `N.m`).
+    pub display_unit: Option<&'static str>,
+    /// The lowest value the physics allows, in SI.
+    pub min: Option<f64>,
+    /// The highest value the physics allows, in SI.
+    pub max: Option<f64>,
+    /// Whether the control design's plant model uses it (the linearisation depends on it): the
+    /// controller's design model has a parameter for each of these.
+    pub design: bool,
+    /// What it is, with its unit in words.
+    pub doc: &'static str,
+}
+
+/// A parameter value seen as a number: switches as 0 or 1, whole numbers rounded on the way in.
+trait AsNumber: Copy {
+    fn to_number(self) -> f64;
+    fn from_number(value: f64) -> Self;
+}
+
+impl AsNumber for f64 {
+    fn to_number(self) -> f64 {
+        self
+    }
+    fn from_number(value: f64) -> Self {
+        value
+    }
+}
+
+impl AsNumber for i32 {
+    fn to_number(self) -> f64 {
+        self as f64
+    }
+    fn from_number(value: f64) -> Self {
+        value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
+    }
+}
+
+impl AsNumber for bool {
+    fn to_number(self) -> f64 {
+        self as u8 as f64
+    }
+    fn from_number(value: f64) -> Self {
+        value != 0.0
+    }
+}
+
+/// Every plant parameter, declared once, in the order of the plant FMU's value references (a
+/// parameter added later goes at the end): `IDENT = "dotted.name": KIND, field of DriveParams;
+/// unit, display unit, bounds, whether the design model mirrors it, documentation`.
+///
+/// The declaration is handed to `callback`, a macro of the caller's: this crate generates
+/// [`PlantParam`], [`PARAMETERS`] and [`DriveParams::get`]/[`DriveParams::set`] from it, the
+/// FMUs their variable rows (the plant's own, the controller's `design.plant.*` mirror).
+#[macro_export]
+macro_rules! drive_parameters {
+    ($callback:ident) => {
+        $callback! {
+            AmpGain = "amp.gain": Real, amp_gain;
+                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                doc: "Servo amplifier gain: V/V for a voltage amplifier (28 V / 1.5 V), A/V for a current amplifier (amp.mode = 2) (1)";
+            AmpBusVoltage = "amp.bus_voltage": Real, bus_voltage;
+                unit: Some("V"), display: None, min: Some(0.0), max: None, design: false,
+                doc: "Bus voltage: a voltage amplifier's output saturates at plus or minus this (V)";
+            MotorKt = "motor.kt": Real, kt;
+                unit: Some("N.m/A"), display: Some("oz.in/A"), min: Some(0.0), max: None, design: true,
+                doc: "Motor torque constant, 44.5 oz.in/A (N.m/A)";
+            MotorKb = "motor.kb": Real, kb;
+                unit: Some("V.s/rad"), display: Some("V/krpm"), min: Some(0.0), max: None, design: true,
+                doc: "Motor back-EMF constant; equals Kt in SI (V.s/rad)";
+            MotorResistance = "motor.resistance": Real, resistance;
+                unit: Some("Ohm"), display: None, min: Some(0.0), max: None, design: true,
+                doc: "Winding resistance (Ohm)";
+            MotorInductance = "motor.inductance": Real, inductance;
+                unit: Some("H"), display: Some("mH"), min: Some(0.0), max: None, design: true,
+                doc: "Winding inductance; 0 is the thesis's static motor, 6.197 mH puts the electrical pole at 823 rad/s (H)";
+            DriveRatio = "drive.ratio": Real, drive_ratio;
+                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                doc: "Drive (Roto-Lok) ratio, motor turns per load turn (1)";
+            LoadInertia = "load.inertia": Real, inertia;
+                unit: Some("kg.m2"), display: Some("lb.in.s2"), min: Some(0.0), max: None, design: true,
+                doc: "Load inertia about the azimuth axis, 5.7 lb.in.s2 (kg.m2)";
+            FrictionStatic = "friction.static": Real, static_friction;
+                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None, design: false,
+                doc: "Static (breakaway) friction torque, 25 % of Kt*Imax (N.m)";
+            FrictionCoulomb = "friction.coulomb": Real, coulomb_friction;
+                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None, design: false,
+                doc: "Coulomb (sliding) friction torque, 2/3 of static (N.m)";
+            FrictionViscous = "friction.viscous": Real, viscous_friction;
+                unit: Some("N.m.s/rad"), display: None, min: Some(0.0), max: None, design: true,
+                doc: "Viscous friction coefficient, numerically equal to static friction (N.m.s/rad)";
+            CurrentBias = "current.bias": Real, current_bias;
+                unit: Some("A"), display: Some("mA"), min: None, max: None, design: false,
+                doc: "Current-loop bias: offset current at standstill, entered as R*bias at a voltage amplifier's output, added to a current amplifier's (A)";
+            ComplianceEnabled = "compliance.enabled": Boolean, compliance.enabled;
+                unit: None, display: None, min: None, max: None, design: true,
+                doc: "Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path";
+            ComplianceZeroFreq = "compliance.zero_freq": Real, compliance.zero_freq;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                doc: "Anti-resonance (zero pair) frequency of the compliance (Hz)";
+            ComplianceZeroDamping = "compliance.zero_damping": Real, compliance.zero_damping;
+                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                doc: "Anti-resonance damping ratio (1)";
+            CompliancePoleFreq = "compliance.pole_freq": Real, compliance.pole_freq;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                doc: "Resonance (pole pair) frequency of the compliance (Hz)";
+            CompliancePoleDamping = "compliance.pole_damping": Real, compliance.pole_damping;
+                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                doc: "Resonance damping ratio (1)";
+            EncoderCountsPerRev = "encoder.counts_per_rev": Integer, encoder_counts_per_rev;
+                unit: None, display: None, min: Some(0.0), max: Some(i32::MAX as f64), design: false,
+                doc: "Encoder counts per revolution; 0 is an ideal, unquantised encoder";
+            EncoderFilterFreq = "encoder.filter_freq": Real, encoder_filter_freq;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                doc: "Cut-off of the 2nd-order low-pass on the differentiated encoder angle (Hz)";
+            EncoderFilterDamping = "encoder.filter_damping": Real, encoder_filter_damping;
+                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                doc: "Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)";
+            GyroBandwidth = "gyro.bandwidth": Real, gyro_bandwidth;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                doc: "Natural frequency of the rate gyro's 2nd-order response (Hz)";
+            GyroDamping = "gyro.damping": Real, gyro_damping;
+                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                doc: "Damping ratio of the rate gyro's response; 0.7071 is Butterworth (1)";
+            ExtensionModeEnabled = "extension.mode_enabled": Boolean, extension.mode_enabled;
+                unit: None, display: None, min: None, max: None, design: false,
+                doc: "Apply a 2nd-order mode to the measured rate: a structural mode the encoder sees (found by gimbal diagnose)";
+            ExtensionModeFreq = "extension.mode_freq": Real, extension.mode_freq;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                doc: "Frequency of the measurement-side mode (Hz)";
+            ExtensionModeDamping = "extension.mode_damping": Real, extension.mode_damping;
+                unit: None, display: None, min: Some(0.0), max: None, design: false,
+                doc: "Damping ratio of the measurement-side mode (1)";
+            ExtensionLagEnabled = "extension.lag_enabled": Boolean, extension.lag_enabled;
+                unit: None, display: None, min: None, max: None, design: false,
+                doc: "Apply a 1st-order lag to the measured rate (found by gimbal diagnose)";
+            ExtensionLagFreq = "extension.lag_freq": Real, extension.lag_freq;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                doc: "Corner frequency of the measurement-side lag (Hz)";
+            ExtensionZeroEnabled = "extension.zero_enabled": Boolean, extension.zero_enabled;
+                unit: None, display: None, min: None, max: None, design: false,
+                doc: "Apply a real zero to the measured rate, 1 + s/wz (a lead: a measurement-side filter or a tachometer mix), or 1 - s/wz with extension.zero_rhp (found by gimbal diagnose)";
+            ExtensionZeroFreq = "extension.zero_freq": Real, extension.zero_freq;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                doc: "Frequency of the measurement-side zero (Hz)";
+            ExtensionZeroRhp = "extension.zero_rhp": Boolean, extension.zero_rhp;
+                unit: None, display: None, min: None, max: None, design: false,
+                doc: "Put the measurement-side zero in the right half-plane, 1 - s/wz: a non-minimum-phase zero (a non-collocated sensor, a sampled-data artefact)";
+            ExtensionHighpassEnabled = "extension.highpass_enabled": Boolean, extension.highpass_enabled;
+                unit: None, display: None, min: None, max: None, design: false,
+                doc: "High-pass the measured rate, s/(s + wh): an AC-coupled or washout-filtered rate sensor that loses the low frequencies (found by gimbal diagnose)";
+            ExtensionHighpassFreq = "extension.highpass_freq": Real, extension.highpass_freq;
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                doc: "Corner frequency of the measurement-side high-pass (Hz)";
+            ExtensionDelay = "extension.delay": Real, extension.delay;
+                unit: Some("s"), display: Some("ms"), min: Some(0.0), max: Some(1.0), design: false,
+                doc: "Pure delay of the measured rate: sampling and computation latency; 0 for none (s)";
+            ExtensionBacklash = "extension.backlash": Real, extension.backlash;
+                unit: Some("rad"), display: Some("deg"), min: Some(0.0), max: Some(0.1), design: false,
+                doc: "Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)";
+            AmpMode = "amp.mode": Choice($crate::params::AMP_MODES), amp_mode;
+                unit: None, display: None, min: None, max: None, design: true,
+                doc: "What the amplifier controls";
+            AmpCurrentLimit = "amp.current_limit": Real, current_limit;
+                unit: Some("A"), display: None, min: Some(0.0), max: None, design: false,
+                doc: "Current amplifier (amp.mode = 2): the winding current saturates at plus or minus this (A)";
+            FrictionAsymmetric = "friction.asymmetric": Flag, friction_asymmetric;
+                unit: None, display: None, min: Some(0.0), max: Some(1.0), design: true,
+                doc: "Friction that differs with the direction of motion: 0 = the same both ways, 1 = friction.coulomb_neg and friction.viscous_neg act in the negative direction (static friction stays one value)";
+            FrictionCoulombNeg = "friction.coulomb_neg": Real, coulomb_friction_neg;
+                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None, design: false,
+                doc: "Coulomb friction in the negative direction, with friction.asymmetric = 1 (N.m)";
+            FrictionViscousNeg = "friction.viscous_neg": Real, viscous_friction_neg;
+                unit: Some("N.m.s/rad"), display: None, min: Some(0.0), max: None, design: true,
+                doc: "Viscous friction in the negative direction, with friction.asymmetric = 1 (N.m.s/rad)";
+            InitTheta = "init.theta": Real, init_theta;
+                unit: Some("rad"), display: Some("deg"), min: None, max: None, design: false,
+                doc: "Load angle at the start, the initial condition of a run that starts moving, such as one segment of a measured record (rad)";
+            InitOmega = "init.omega": Real, init_omega;
+                unit: Some("rad/s"), display: Some("deg/s"), min: None, max: None, design: false,
+                doc: "Load rate relative to the base at the start, sliding that way with the encoder filter and the gyro settled on it; 0 starts the drive at rest (rad/s)";
+        }
+    };
+}
+
+macro_rules! declare_parameters {
+    ($( $id:ident = $name:literal : $kind:ident $(($choices:expr))?, $($field:ident).+;
+        unit: $unit:expr, display: $display:expr, min: $min:expr, max: $max:expr,
+        design: $design:literal, doc: $doc:literal; )*) => {
+        /// A plant parameter: the typed identity of one row of [`PARAMETERS`]. Ordered by
+        /// name, as reports and parameter files list them.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum PlantParam {
+            $( #[doc = $doc] $id, )*
+        }
+
+        impl PlantParam {
+            /// Every parameter, in declaration order.
+            pub const ALL: [PlantParam; [$($name),*].len()] = [$(PlantParam::$id),*];
+        }
+
+        /// Every parameter's declaration, in the order of [`PlantParam::ALL`].
+        pub static PARAMETERS: [ParamSpec; PlantParam::ALL.len()] = [$(
+            ParamSpec {
+                id: PlantParam::$id,
+                name: $name,
+                kind: ParamKind::$kind $(($choices))?,
+                unit: $unit,
+                display_unit: $display,
+                min: $min,
+                max: $max,
+                design: $design,
+                doc: $doc,
+            },
+        )*];
+
+        impl DriveParams {
+            /// The value of `param` as a number (switches as 0 or 1).
+            pub fn get(&self, param: PlantParam) -> f64 {
+                match param {
+                    $( PlantParam::$id => self.$($field).+.to_number(), )*
+                }
+            }
+
+            /// Set `param` from a number (switches: non-zero is on; whole numbers are rounded).
+            pub fn set(&mut self, param: PlantParam, value: f64) {
+                match param {
+                    $( PlantParam::$id => self.$($field).+ = AsNumber::from_number(value), )*
+                }
+            }
+        }
+    };
+}
+
+drive_parameters!(declare_parameters);
+
+impl PlantParam {
+    /// Its declaration.
+    pub fn spec(self) -> &'static ParamSpec {
+        &PARAMETERS[self as usize]
+    }
+
+    /// The dotted name (`friction.viscous`).
+    pub fn name(self) -> &'static str {
+        self.spec().name
+    }
+
+    /// How its value is held.
+    pub fn kind(self) -> ParamKind {
+        self.spec().kind
+    }
+
+    /// Whether it takes any real number (not a switch, a choice or a count).
+    pub fn is_real(self) -> bool {
+        self.kind() == ParamKind::Real
+    }
+
+    /// Whether it belongs to the measurement-side extension (`extension.*`), which shapes the
+    /// measured rate alone and leaves the drive untouched.
+    pub fn is_measurement_extension(self) -> bool {
+        self.name().starts_with("extension.")
+    }
+
+    /// The parameter called `name`, if any.
+    pub fn named(name: &str) -> Option<PlantParam> {
+        PARAMETERS.iter().find(|s| s.name == name).map(|s| s.id)
+    }
+
+    /// Every dotted name, in declaration order.
+    pub fn names() -> impl Iterator<Item = &'static str> {
+        PARAMETERS.iter().map(|s| s.name)
+    }
+
+    /// The number a user's word for one of a choice's values stands for: its name in any case
+    /// or its number (`amp.mode`: `voltage` or 1, `current`, `torque` or 2); `None` for a
+    /// parameter that is no choice or a word that names none of its values.
+    pub fn choice_named(self, text: &str) -> Option<i32> {
+        let ParamKind::Choice(values) = self.kind() else {
+            return None;
+        };
+        let word = text.trim().to_ascii_lowercase();
+        let word = match (self, word.as_str()) {
+            (PlantParam::AmpMode, "torque") => "current",
+            _ => word.as_str(),
+        };
+        let position = values.iter().position(|(name, _)| *name == word);
+        let number = position.map(|k| k as i32 + 1).or_else(|| word.parse().ok());
+        number.filter(|n| (1..=values.len() as i32).contains(n))
+    }
+}
+
+impl PartialOrd for PlantParam {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for PlantParam {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.name().cmp(other.name())
+    }
+}
+
+impl fmt::Display for PlantParam {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl serde::Serialize for PlantParam {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for PlantParam {
+    type Err = UnknownParameter;
+
+    fn from_str(name: &str) -> Result<Self, UnknownParameter> {
+        PlantParam::named(name).ok_or_else(|| UnknownParameter(name.to_string()))
+    }
+}
+
 impl DriveParams {
-    /// The dotted names of every parameter, as the plant FMU names them.
-    pub const NAMES: &'static [&'static str] = &[
-        "amp.gain",
-        "amp.bus_voltage",
-        "motor.kt",
-        "motor.kb",
-        "motor.resistance",
-        "motor.inductance",
-        "drive.ratio",
-        "load.inertia",
-        "friction.static",
-        "friction.coulomb",
-        "friction.viscous",
-        "current.bias",
-        "compliance.enabled",
-        "compliance.zero_freq",
-        "compliance.zero_damping",
-        "compliance.pole_freq",
-        "compliance.pole_damping",
-        "encoder.counts_per_rev",
-        "encoder.filter_freq",
-        "encoder.filter_damping",
-        "gyro.bandwidth",
-        "gyro.damping",
-        "extension.mode_enabled",
-        "extension.mode_freq",
-        "extension.mode_damping",
-        "extension.lag_enabled",
-        "extension.lag_freq",
-        "extension.zero_enabled",
-        "extension.zero_freq",
-        "extension.zero_rhp",
-        "extension.highpass_enabled",
-        "extension.highpass_freq",
-        "extension.delay",
-        "extension.backlash",
-        "amp.mode",
-        "amp.current_limit",
-        "friction.asymmetric",
-        "friction.coulomb_neg",
-        "friction.viscous_neg",
-        "init.theta",
-        "init.omega",
-    ];
-
-    /// The real-valued parameter called `name`.
-    fn real_field(&mut self, name: &str) -> Option<&mut f64> {
-        let c = &mut self.compliance;
-        Some(match name {
-            "amp.gain" => &mut self.amp_gain,
-            "amp.bus_voltage" => &mut self.bus_voltage,
-            "amp.current_limit" => &mut self.current_limit,
-            "motor.kt" => &mut self.kt,
-            "motor.kb" => &mut self.kb,
-            "motor.resistance" => &mut self.resistance,
-            "motor.inductance" => &mut self.inductance,
-            "drive.ratio" => &mut self.drive_ratio,
-            "load.inertia" => &mut self.inertia,
-            "friction.static" => &mut self.static_friction,
-            "friction.coulomb" => &mut self.coulomb_friction,
-            "friction.viscous" => &mut self.viscous_friction,
-            "friction.coulomb_neg" => &mut self.coulomb_friction_neg,
-            "friction.viscous_neg" => &mut self.viscous_friction_neg,
-            "current.bias" => &mut self.current_bias,
-            "compliance.zero_freq" => &mut c.zero_freq,
-            "compliance.zero_damping" => &mut c.zero_damping,
-            "compliance.pole_freq" => &mut c.pole_freq,
-            "compliance.pole_damping" => &mut c.pole_damping,
-            "encoder.filter_freq" => &mut self.encoder_filter_freq,
-            "encoder.filter_damping" => &mut self.encoder_filter_damping,
-            "gyro.bandwidth" => &mut self.gyro_bandwidth,
-            "gyro.damping" => &mut self.gyro_damping,
-            "extension.mode_freq" => &mut self.extension.mode_freq,
-            "extension.mode_damping" => &mut self.extension.mode_damping,
-            "extension.lag_freq" => &mut self.extension.lag_freq,
-            "extension.zero_freq" => &mut self.extension.zero_freq,
-            "extension.highpass_freq" => &mut self.extension.highpass_freq,
-            "extension.delay" => &mut self.extension.delay,
-            "extension.backlash" => &mut self.extension.backlash,
-            "init.theta" => &mut self.init_theta,
-            "init.omega" => &mut self.init_omega,
-            _ => return None,
-        })
-    }
-
-    /// The on/off parameter called `name`.
-    fn switch(&mut self, name: &str) -> Option<&mut bool> {
-        let x = &mut self.extension;
-        Some(match name {
-            "compliance.enabled" => &mut self.compliance.enabled,
-            "extension.mode_enabled" => &mut x.mode_enabled,
-            "extension.lag_enabled" => &mut x.lag_enabled,
-            "extension.zero_enabled" => &mut x.zero_enabled,
-            "extension.zero_rhp" => &mut x.zero_rhp,
-            "extension.highpass_enabled" => &mut x.highpass_enabled,
-            _ => return None,
-        })
-    }
-
-    /// Whether the parameter called `name` is on/off (a Boolean of the plant FMU).
-    pub fn is_switch(name: &str) -> bool {
-        DriveParams::default().switch(name).is_some()
-    }
-
-    /// The whole-number parameter called `name` (an Integer of the plant FMU).
-    fn integer(&mut self, name: &str) -> Option<&mut i32> {
-        Some(match name {
-            "amp.mode" => &mut self.amp_mode,
-            "encoder.counts_per_rev" => &mut self.encoder_counts_per_rev,
-            _ => return None,
-        })
-    }
-
-    /// Whether the parameter called `name` is a whole number (an Integer of the plant FMU).
-    pub fn is_integer(name: &str) -> bool {
-        name == "friction.asymmetric" || DriveParams::default().integer(name).is_some()
-    }
-
-    /// Set a parameter by its dotted name (switches: non-zero is on; whole numbers are rounded).
-    pub fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
-        if let Some(switch) = self.switch(name) {
-            *switch = value != 0.0;
-        } else if name == "friction.asymmetric" {
-            self.friction_asymmetric = value != 0.0;
-        } else if let Some(integer) = self.integer(name) {
-            *integer = value.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32
-        } else {
-            *self
-                .real_field(name)
-                .ok_or_else(|| UnknownParameter(name.to_string()))? = value
-        }
-        Ok(())
-    }
-
-    /// A parameter by its dotted name (switches as 0 or 1); `None` for an unknown name.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        let mut copy = *self;
-        if let Some(switch) = copy.switch(name) {
-            return Some(*switch as u8 as f64);
-        }
-        if name == "friction.asymmetric" {
-            return Some(self.friction_asymmetric as u8 as f64);
-        }
-        if let Some(integer) = copy.integer(name) {
-            return Some(*integer as f64);
-        }
-        copy.real_field(name).map(|v| *v)
-    }
-
     /// Whether the amplifier forces the current ([`CURRENT_AMPLIFIER`]).
     pub fn current_amplifier(&self) -> bool {
         self.amp_mode == CURRENT_AMPLIFIER
@@ -534,157 +733,182 @@ impl DriveParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         let c = &self.compliance;
         require(
-            "amp.mode",
+            PlantParam::AmpMode,
             self.amp_mode as f64,
             matches!(self.amp_mode, VOLTAGE_AMPLIFIER | CURRENT_AMPLIFIER),
             "1 (voltage amplifier) or 2 (current amplifier)",
         )?;
-        require("amp.gain", self.amp_gain, self.amp_gain > 0.0, "> 0")?;
         require(
-            "amp.current_limit",
+            PlantParam::AmpGain,
+            self.amp_gain,
+            self.amp_gain > 0.0,
+            "> 0",
+        )?;
+        require(
+            PlantParam::AmpCurrentLimit,
             self.current_limit,
             self.current_limit > 0.0,
             "> 0",
         )?;
         require(
-            "amp.bus_voltage",
+            PlantParam::AmpBusVoltage,
             self.bus_voltage,
             self.bus_voltage > 0.0,
             "> 0",
         )?;
-        require("motor.kt", self.kt, self.kt > 0.0, "> 0")?;
-        require("motor.kb", self.kb, self.kb >= 0.0, ">= 0")?;
+        require(PlantParam::MotorKt, self.kt, self.kt > 0.0, "> 0")?;
+        require(PlantParam::MotorKb, self.kb, self.kb >= 0.0, ">= 0")?;
         require(
-            "motor.resistance",
+            PlantParam::MotorResistance,
             self.resistance,
             self.resistance > 0.0,
             "> 0",
         )?;
         require(
-            "motor.inductance",
+            PlantParam::MotorInductance,
             self.inductance,
             self.inductance >= 0.0,
             ">= 0 (0 = static motor)",
         )?;
         require(
-            "drive.ratio",
+            PlantParam::DriveRatio,
             self.drive_ratio,
             self.drive_ratio > 0.0,
             "> 0",
         )?;
-        require("load.inertia", self.inertia, self.inertia > 0.0, "> 0")?;
         require(
-            "friction.static",
+            PlantParam::LoadInertia,
+            self.inertia,
+            self.inertia > 0.0,
+            "> 0",
+        )?;
+        require(
+            PlantParam::FrictionStatic,
             self.static_friction,
             self.static_friction >= 0.0,
             ">= 0",
         )?;
         require(
-            "friction.coulomb",
+            PlantParam::FrictionCoulomb,
             self.coulomb_friction,
             self.coulomb_friction >= 0.0,
             ">= 0",
         )?;
         require(
-            "friction.viscous",
+            PlantParam::FrictionViscous,
             self.viscous_friction,
             self.viscous_friction >= 0.0,
             ">= 0",
         )?;
         require(
-            "friction.coulomb_neg",
+            PlantParam::FrictionCoulombNeg,
             self.coulomb_friction_neg,
             self.coulomb_friction_neg >= 0.0,
             ">= 0",
         )?;
         require(
-            "friction.viscous_neg",
+            PlantParam::FrictionViscousNeg,
             self.viscous_friction_neg,
             self.viscous_friction_neg >= 0.0,
             ">= 0",
         )?;
-        require("current.bias", self.current_bias, true, "finite")?;
-        require("init.theta", self.init_theta, true, "finite")?;
-        require("init.omega", self.init_omega, true, "finite")?;
+        require(PlantParam::CurrentBias, self.current_bias, true, "finite")?;
+        require(PlantParam::InitTheta, self.init_theta, true, "finite")?;
+        require(PlantParam::InitOmega, self.init_omega, true, "finite")?;
         require(
-            "compliance.zero_freq",
+            PlantParam::ComplianceZeroFreq,
             c.zero_freq,
             c.zero_freq > 0.0,
             "> 0",
         )?;
         require(
-            "compliance.zero_damping",
+            PlantParam::ComplianceZeroDamping,
             c.zero_damping,
             c.zero_damping >= 0.0,
             ">= 0",
         )?;
         require(
-            "compliance.pole_freq",
+            PlantParam::CompliancePoleFreq,
             c.pole_freq,
             c.pole_freq > 0.0,
             "> 0",
         )?;
         require(
-            "compliance.pole_damping",
+            PlantParam::CompliancePoleDamping,
             c.pole_damping,
             c.pole_damping > 0.0,
             "> 0 (an undamped mode never settles)",
         )?;
         let counts = self.encoder_counts_per_rev as f64;
         require(
-            "encoder.counts_per_rev",
+            PlantParam::EncoderCountsPerRev,
             counts,
             counts >= 0.0,
             ">= 0 (0 = ideal)",
         )?;
         require(
-            "encoder.filter_freq",
+            PlantParam::EncoderFilterFreq,
             self.encoder_filter_freq,
             self.encoder_filter_freq > 0.0,
             "> 0",
         )?;
         require(
-            "encoder.filter_damping",
+            PlantParam::EncoderFilterDamping,
             self.encoder_filter_damping,
             self.encoder_filter_damping > 0.0,
             "> 0",
         )?;
         require(
-            "gyro.bandwidth",
+            PlantParam::GyroBandwidth,
             self.gyro_bandwidth,
             self.gyro_bandwidth > 0.0,
             "> 0",
         )?;
         require(
-            "gyro.damping",
+            PlantParam::GyroDamping,
             self.gyro_damping,
             self.gyro_damping > 0.0,
             "> 0",
         )?;
         let x = &self.extension;
-        require("extension.mode_freq", x.mode_freq, x.mode_freq > 0.0, "> 0")?;
         require(
-            "extension.mode_damping",
+            PlantParam::ExtensionModeFreq,
+            x.mode_freq,
+            x.mode_freq > 0.0,
+            "> 0",
+        )?;
+        require(
+            PlantParam::ExtensionModeDamping,
             x.mode_damping,
             x.mode_damping > 0.0,
             "> 0",
         )?;
-        require("extension.lag_freq", x.lag_freq, x.lag_freq > 0.0, "> 0")?;
-        require("extension.zero_freq", x.zero_freq, x.zero_freq > 0.0, "> 0")?;
         require(
-            "extension.highpass_freq",
+            PlantParam::ExtensionLagFreq,
+            x.lag_freq,
+            x.lag_freq > 0.0,
+            "> 0",
+        )?;
+        require(
+            PlantParam::ExtensionZeroFreq,
+            x.zero_freq,
+            x.zero_freq > 0.0,
+            "> 0",
+        )?;
+        require(
+            PlantParam::ExtensionHighpassFreq,
             x.highpass_freq,
             x.highpass_freq > 0.0,
             "> 0",
         )?;
         require(
-            "extension.delay",
+            PlantParam::ExtensionDelay,
             x.delay,
             (0.0..=1.0).contains(&x.delay),
             "in [0, 1] s",
         )?;
         require(
-            "extension.backlash",
+            PlantParam::ExtensionBacklash,
             x.backlash,
             (0.0..=0.1).contains(&x.backlash),
             "in [0, 0.1] rad",

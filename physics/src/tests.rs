@@ -290,7 +290,7 @@ fn invalid_parameters_are_named() {
     let mut d = Drive::default();
     d.params_mut().resistance = -1.0;
     let e = d.prepare().unwrap_err();
-    assert_eq!(e.name, "motor.resistance");
+    assert_eq!(e.param, PlantParam::MotorResistance);
     assert!(e.to_string().contains("-1"));
     assert_eq!(d.step(0.0, 0.0, 1e-3), Err(StepError::NotPrepared));
 }
@@ -356,21 +356,32 @@ fn whole_steps_follow_the_sub_step_loop_through_stick_slip() {
 }
 
 #[test]
-fn every_parameter_name_reads_back_what_was_set() {
+fn every_parameter_reads_back_what_was_set() {
     let mut p = DriveParams::default();
-    for (k, name) in DriveParams::NAMES.iter().enumerate() {
-        let value = if DriveParams::is_switch(name) || *name == "friction.asymmetric" {
-            1.0
-        } else if DriveParams::is_integer(name) {
-            k as f64
-        } else {
-            k as f64 + 0.5
+    for (k, param) in PlantParam::ALL.into_iter().enumerate() {
+        let value = match param.kind() {
+            ParamKind::Boolean | ParamKind::Flag | ParamKind::Choice(_) => 1.0,
+            ParamKind::Integer => k as f64,
+            ParamKind::Real => k as f64 + 0.5,
         };
-        p.set(name, value).unwrap();
-        assert_eq!(p.get(name), Some(value), "{name}");
+        p.set(param, value);
+        assert_eq!(p.get(param), value, "{param}");
+        assert_eq!(param.name().parse::<PlantParam>(), Ok(param));
     }
-    assert!(p.set("motor.nonsense", 1.0).is_err());
-    assert_eq!(p.get("motor.nonsense"), None);
+    let unknown = "motor.nonsense".parse::<PlantParam>().unwrap_err();
+    assert!(unknown
+        .to_string()
+        .contains("known: amp.gain, amp.bus_voltage"));
+}
+
+#[test]
+fn a_choice_is_named_by_its_values_or_their_numbers() {
+    let mode = PlantParam::AmpMode;
+    assert_eq!(mode.choice_named("Voltage"), Some(VOLTAGE_AMPLIFIER));
+    assert_eq!(mode.choice_named(" torque"), Some(CURRENT_AMPLIFIER));
+    assert_eq!(mode.choice_named("2"), Some(CURRENT_AMPLIFIER));
+    assert_eq!(mode.choice_named("3"), None);
+    assert_eq!(PlantParam::LoadInertia.choice_named("1"), None);
 }
 
 #[test]

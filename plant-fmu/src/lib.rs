@@ -274,16 +274,6 @@ mod tests {
     }
 
     #[test]
-    fn parameter_names_agree_with_the_physics() {
-        let table: Vec<&str> = PlantFmu::variables()
-            .iter()
-            .filter(|v| v.causality == fmu_src::Causality::Parameter)
-            .map(|v| v.name)
-            .collect();
-        assert_eq!(table, gimbal_physics::DriveParams::NAMES);
-    }
-
-    #[test]
     fn every_variable_has_a_description_and_reals_have_units() {
         for var in PlantFmu::variables() {
             assert!(!var.description.is_empty(), "{}", var.name);

@@ -8,6 +8,7 @@ use control_design::{
     is_controllable, is_observable, lqr, observer_gain, place, poles, reference_gain, Complex,
     DMatrix, DVector,
 };
+use gimbal_physics::{PlantParam, PARAMETERS};
 use serde::Serialize;
 
 use crate::design_model::{self as models, DesignModel};
@@ -44,32 +45,9 @@ pub struct DesignRequest {
     pub set: Assignments,
 }
 
-/// Plant parameters the controller FMU's design model mirrors (`design.plant.*`): every one
-/// that enters the linearisation.
-const MIRRORED: &[&str] = &[
-    "amp.gain",
-    "motor.kt",
-    "motor.kb",
-    "motor.resistance",
-    "motor.inductance",
-    "drive.ratio",
-    "load.inertia",
-    "friction.viscous",
-    "compliance.enabled",
-    "compliance.zero_freq",
-    "compliance.zero_damping",
-    "compliance.pole_freq",
-    "compliance.pole_damping",
-    "encoder.filter_freq",
-    "encoder.filter_damping",
-    "amp.mode",
-    "friction.asymmetric",
-    "friction.viscous_neg",
-];
-
 /// The controller FMU parameters (names as in its modelDescription) that run `args`.
 pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::Value)>> {
-    use ssp::Value::{Boolean, Integer, Real};
+    use ssp::Value::{Integer, Real};
     let design_model = match args.model.as_str() {
         "plant" => 1,
         "thesis-linear" => 2,
@@ -103,24 +81,19 @@ pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::V
     // 0: the controller FMU's code for "the Frobenius norm of Q".
     out.push(("lqr.r".into(), Real(lqr_r(&args.r)?.unwrap_or(0.0))));
     let params = plant_params(&args.set)?;
-    if let Some((name, _)) = args.set.iter().find(|(n, _)| n.starts_with("extension.")) {
+    let extension = args
+        .set
+        .iter()
+        .find(|(n, _)| PlantParam::named(n).is_some_and(PlantParam::is_measurement_extension));
+    if let Some((name, _)) = extension {
         return Err(Error::setting(
             Setting::WriteParams,
             format!(": the controller FMU's design model has no measurement-side extension, and {name} is set"),
         ));
     }
-    for name in MIRRORED {
-        let value = params
-            .get(name)
-            .expect("mirrored names are plant parameters");
-        let value = if *name == "compliance.enabled" {
-            Boolean(value != 0.0)
-        } else if gimbal_physics::DriveParams::is_integer(name) {
-            Integer(value as i32)
-        } else {
-            Real(value)
-        };
-        out.push((format!("design.plant.{name}"), value));
+    for spec in PARAMETERS.iter().filter(|spec| spec.design) {
+        let value = ssp::Value::of(spec.id, params.get(spec.id));
+        out.push((format!("design.plant.{}", spec.name), value));
     }
     Ok(out)
 }

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 
-use gimbal_physics::DriveParams;
+use gimbal_physics::{DriveParams, PlantParam, PlantParam as P};
 use identify::effects::{Effect as FrfEffect, Kind};
 
 /// An effect with its physical parameters (Hz, damping ratios, s, rad, factor).
@@ -98,18 +98,18 @@ pub struct Reading {
     /// The combinations determined.
     pub combinations: Vec<Combination>,
     /// The plant parameters that could carry them.
-    pub carried_by: Vec<&'static str>,
+    pub carried_by: Vec<PlantParam>,
 }
 
 /// Every plant parameter the rigid drive's response depends on.
-const RIGID_DRIVE: &[&str] = &[
-    "amp.gain",
-    "motor.kt",
-    "motor.kb",
-    "motor.resistance",
-    "drive.ratio",
-    "friction.viscous",
-    "load.inertia",
+const RIGID_DRIVE: &[PlantParam] = &[
+    P::AmpGain,
+    P::MotorKt,
+    P::MotorKb,
+    P::MotorResistance,
+    P::DriveRatio,
+    P::FrictionViscous,
+    P::LoadInertia,
 ];
 
 /// A resonance within this factor of its anti-resonance cannot be told from a notch at one
@@ -280,7 +280,7 @@ impl Effect {
     /// The plant FMU parameters that put the effect into the model on top of `base`, or `None`
     /// when `base` already uses that part of the plant (the effect then stays a factor on the
     /// response, outside the FMU).
-    pub fn plant_parameters(&self, base: &DriveParams) -> Option<Vec<(&'static str, f64)>> {
+    pub fn plant_parameters(&self, base: &DriveParams) -> Option<Vec<(PlantParam, f64)>> {
         let x = &base.extension;
         match *self {
             Effect::ResonancePair {
@@ -290,53 +290,53 @@ impl Effect {
                 pole_zeta,
             } => (!base.compliance.enabled).then(|| {
                 vec![
-                    ("compliance.enabled", 1.0),
-                    ("compliance.zero_freq", zero_hz),
-                    ("compliance.zero_damping", zero_zeta),
-                    ("compliance.pole_freq", pole_hz),
-                    ("compliance.pole_damping", pole_zeta),
+                    (P::ComplianceEnabled, 1.0),
+                    (P::ComplianceZeroFreq, zero_hz),
+                    (P::ComplianceZeroDamping, zero_zeta),
+                    (P::CompliancePoleFreq, pole_hz),
+                    (P::CompliancePoleDamping, pole_zeta),
                 ]
             }),
             Effect::RealPole { pole_hz } if Self::is_electrical_pole(pole_hz, base) => {
                 Some(vec![(
-                    "motor.inductance",
+                    P::MotorInductance,
                     base.resistance / (TAU * pole_hz),
                 )])
             }
             Effect::RealPole { pole_hz } => (!x.lag_enabled).then(|| {
                 vec![
-                    ("extension.lag_enabled", 1.0),
-                    ("extension.lag_freq", pole_hz),
+                    (P::ExtensionLagEnabled, 1.0),
+                    (P::ExtensionLagFreq, pole_hz),
                 ]
             }),
             Effect::ComplexPole { pole_hz, pole_zeta } => (!x.mode_enabled).then(|| {
                 vec![
-                    ("extension.mode_enabled", 1.0),
-                    ("extension.mode_freq", pole_hz),
-                    ("extension.mode_damping", pole_zeta),
+                    (P::ExtensionModeEnabled, 1.0),
+                    (P::ExtensionModeFreq, pole_hz),
+                    (P::ExtensionModeDamping, pole_zeta),
                 ]
             }),
             Effect::TimeDelay { delay_s } => {
-                (x.delay == 0.0).then(|| vec![("extension.delay", delay_s)])
+                (x.delay == 0.0).then(|| vec![(P::ExtensionDelay, delay_s)])
             }
-            Effect::Gain { factor } => Some(vec![("amp.gain", base.amp_gain * factor)]),
+            Effect::Gain { factor } => Some(vec![(P::AmpGain, base.amp_gain * factor)]),
             Effect::Backlash { width_rad } => {
-                (x.backlash == 0.0).then(|| vec![("extension.backlash", width_rad)])
+                (x.backlash == 0.0).then(|| vec![(P::ExtensionBacklash, width_rad)])
             }
             Effect::RealZero { zero_hz } | Effect::RhpZero { zero_hz } => {
                 (!x.zero_enabled).then(|| {
                     let rhp = matches!(self, Effect::RhpZero { .. });
                     vec![
-                        ("extension.zero_enabled", 1.0),
-                        ("extension.zero_freq", zero_hz),
-                        ("extension.zero_rhp", rhp as u8 as f64),
+                        (P::ExtensionZeroEnabled, 1.0),
+                        (P::ExtensionZeroFreq, zero_hz),
+                        (P::ExtensionZeroRhp, rhp as u8 as f64),
                     ]
                 })
             }
             Effect::HighPass { corner_hz } => (!x.highpass_enabled).then(|| {
                 vec![
-                    ("extension.highpass_enabled", 1.0),
-                    ("extension.highpass_freq", corner_hz),
+                    (P::ExtensionHighpassEnabled, 1.0),
+                    (P::ExtensionHighpassFreq, corner_hz),
                 ]
             }),
             Effect::MechanicalPole {
@@ -356,7 +356,7 @@ impl Effect {
             measured,
             model: Some(model),
         };
-        let (combinations, carried_by): (Vec<Combination>, &[&str]) = match *self {
+        let (combinations, carried_by): (Vec<Combination>, &[PlantParam]) = match *self {
             Effect::Gain { factor } => {
                 let mut found = vec![combination(
                     "acceleration_gain_rad_s2_per_v",
@@ -373,11 +373,11 @@ impl Effect {
                 (
                     found,
                     &[
-                        "amp.gain",
-                        "motor.kt",
-                        "drive.ratio",
-                        "motor.resistance",
-                        "load.inertia",
+                        P::AmpGain,
+                        P::MotorKt,
+                        P::DriveRatio,
+                        P::MotorResistance,
+                        P::LoadInertia,
                     ],
                 )
             }
@@ -405,7 +405,7 @@ impl Effect {
                     measured: pole_hz,
                     model: None,
                 }],
-                &["motor.inductance", "motor.resistance"],
+                &[P::MotorInductance, P::MotorResistance],
             ),
             _ => (Vec::new(), &[]),
         };
@@ -505,7 +505,7 @@ fn rigid_drive_calibration(
     base: &DriveParams,
     dc_gain_ratio: f64,
     pole_hz: f64,
-) -> Vec<(&'static str, f64)> {
+) -> Vec<(PlantParam, f64)> {
     let p = base;
     let dc = dc_gain_ratio * p.dc_gain();
     if p.current_amplifier() {
@@ -520,7 +520,7 @@ fn rigid_drive_calibration(
     if viscous >= 0.0 {
         with_viscous(p, viscous, inertia(viscous))
     } else {
-        let mut out = vec![("amp.gain", dc * n * kb)];
+        let mut out = vec![(P::AmpGain, dc * n * kb)];
         out.extend(with_viscous(p, 0.0, inertia(0.0)));
         out
     }
@@ -529,18 +529,18 @@ fn rigid_drive_calibration(
 /// The viscous friction (at rest: both directions' mean) and the inertia as plant parameters;
 /// an asymmetric drive keeps the difference between its directions, which a linear response
 /// cannot see.
-fn with_viscous(p: &DriveParams, viscous: f64, inertia: f64) -> Vec<(&'static str, f64)> {
+fn with_viscous(p: &DriveParams, viscous: f64, inertia: f64) -> Vec<(PlantParam, f64)> {
     if !p.friction_asymmetric {
-        return vec![("friction.viscous", viscous), ("load.inertia", inertia)];
+        return vec![(P::FrictionViscous, viscous), (P::LoadInertia, inertia)];
     }
     let shift = viscous - p.viscous_at_rest();
     vec![
-        ("friction.viscous", (p.viscous_friction + shift).max(0.0)),
+        (P::FrictionViscous, (p.viscous_friction + shift).max(0.0)),
         (
-            "friction.viscous_neg",
+            P::FrictionViscousNeg,
             (p.viscous_friction_neg + shift).max(0.0),
         ),
-        ("load.inertia", inertia),
+        (P::LoadInertia, inertia),
     ]
 }
 
@@ -643,7 +643,8 @@ mod tests {
             .plant_parameters(&base)
             .unwrap();
         assert_eq!(
-            lag[0].0, "extension.lag_enabled",
+            lag[0].0,
+            PlantParam::ExtensionLagEnabled,
             "a second lag is a filter"
         );
     }

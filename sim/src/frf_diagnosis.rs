@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use control_design::Complex;
-use gimbal_physics::DriveParams;
+use gimbal_physics::{DriveParams, PlantParam};
 use identify::diagnose::{
     central_jacobian, positive_least_squares, search, Errors, Noise, Residual,
 };
@@ -18,7 +18,7 @@ use crate::cosim::Fmus;
 use crate::effects::{Combination, Effect, TwoMass};
 use crate::error::Result;
 use crate::frf::{analytic, output_index, stepped_sine};
-use crate::parameters::{plant_params, Assignments};
+use crate::parameters::{named, plant_params, PlantValues};
 use crate::records::uncertainty::{self, Uncertainty};
 use nalgebra::DVector;
 
@@ -130,9 +130,9 @@ pub struct FrfFinding {
     /// Those combinations, measured and modelled.
     pub combinations: Vec<Combination>,
     /// The plant parameters that could carry them (`plant_parameters` says which were changed).
-    pub carried_by: Vec<&'static str>,
+    pub carried_by: Vec<PlantParam>,
     /// The plant FMU parameters that model it (empty when it stays outside the FMU).
-    pub plant_parameters: BTreeMap<String, f64>,
+    pub plant_parameters: BTreeMap<PlantParam, f64>,
     /// RMS gain error left once it is applied (dB).
     pub mag_rms_db_after: f64,
     /// RMS phase error left (deg).
@@ -163,7 +163,7 @@ pub struct FrfDiagnosis {
     /// The calibrated plant FMU's errors, measured by stepped sines (when asked for).
     pub extended_fmu: Option<ErrorReport>,
     /// The plant FMU parameters of the extension.
-    pub extended_parameters: BTreeMap<String, f64>,
+    pub extended_parameters: BTreeMap<PlantParam, f64>,
     /// Effects applied as factors on the response because the plant has no place for them.
     pub extension_effects: Vec<&'static str>,
     /// Faults of the measurement itself (empty when clean).
@@ -184,14 +184,14 @@ pub struct FrfOutcome {
     /// The extended model's response.
     pub extended_model: Vec<Complex<f64>>,
     /// The plant FMU parameters of the extension (to write as `.ssv`).
-    pub calibrated: Assignments,
+    pub calibrated: PlantValues,
 }
 
 /// Whether plant `parameters` act on `output`: the `extension.*` parameters shape the measured
 /// rate `omega_meas` alone, so a response of `omega` or `current` keeps such an effect as an
 /// extension of the response instead (the extended model then still explains what it found).
-fn carried_by(parameters: &[(&str, f64)], output: &str) -> bool {
-    output == "omega_meas" || !parameters.iter().any(|(n, _)| n.starts_with("extension."))
+fn carried_by(parameters: &[(PlantParam, f64)], output: &str) -> bool {
+    output == "omega_meas" || !parameters.iter().any(|(p, _)| p.is_measurement_extension())
 }
 
 /// The effects multiply the response, but the plant's parameters do not always do what the
@@ -203,10 +203,10 @@ fn carried_by(parameters: &[(&str, f64)], output: &str) -> bool {
 fn refit_on_the_plant(
     measured: &Frf,
     extended: DriveParams,
-    calibrated: &BTreeMap<String, f64>,
+    calibrated: &BTreeMap<PlantParam, f64>,
     explained: f64,
     model_of: &(dyn Fn(&DriveParams) -> Result<Vec<Complex<f64>>> + Sync),
-) -> (DriveParams, Vec<(String, f64)>) {
+) -> (DriveParams, PlantValues) {
     let weighted = |plant: &DriveParams| -> Option<Vec<f64>> {
         plant.validate().ok()?;
         Some(Residual::new(measured, &model_of(plant).ok()?).weighted())
@@ -214,18 +214,18 @@ fn refit_on_the_plant(
     let sse = |plant: &DriveParams| {
         weighted(plant).map_or(f64::INFINITY, |r| r.iter().map(|v| v * v).sum())
     };
-    let refittable: Vec<(&String, f64)> = calibrated
+    let refittable: PlantValues = calibrated
         .iter()
-        .filter(|(n, v)| **v > 0.0 && !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
-        .map(|(n, v)| (n, *v))
+        .filter(|(p, v)| **v > 0.0 && p.is_real())
+        .map(|(p, v)| (*p, *v))
         .collect();
     if refittable.is_empty() || sse(&extended) <= REFIT_MARGIN * explained.max(f64::MIN_POSITIVE) {
         return (extended, Vec::new());
     }
     let with = |values: &[f64]| {
         let mut plant = extended;
-        for ((name, _), v) in refittable.iter().zip(values) {
-            plant.set(name, *v).ok()?;
+        for ((param, _), v) in refittable.iter().zip(values) {
+            plant.set(*param, *v);
         }
         Some(plant)
     };
@@ -237,7 +237,7 @@ fn refit_on_the_plant(
             refittable
                 .iter()
                 .zip(&x)
-                .map(|((n, _), v)| (n.to_string(), *v))
+                .map(|((p, _), v)| (*p, *v))
                 .collect(),
         ),
         _ => (extended, Vec::new()),
@@ -250,26 +250,21 @@ fn refit_on_the_plant(
 fn calibrated_uncertainty(
     measured: &Frf,
     extended: &DriveParams,
-    calibrated: &BTreeMap<String, f64>,
+    calibrated: &BTreeMap<PlantParam, f64>,
     model_of: &(dyn Fn(&DriveParams) -> Result<Vec<Complex<f64>>> + Sync),
 ) -> Option<Uncertainty> {
-    let fitted: Vec<(String, f64)> = calibrated
+    let fitted: PlantValues = calibrated
         .iter()
-        .filter(|(n, v)| **v > 0.0 && !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
-        .map(|(n, _)| {
-            (
-                n.clone(),
-                extended.get(n).expect("a calibrated plant parameter"),
-            )
-        })
+        .filter(|(p, v)| **v > 0.0 && p.is_real())
+        .map(|(p, _)| (*p, extended.get(*p)))
         .collect();
     if fitted.is_empty() {
         return None;
     }
     let weighted = |theta: &DVector<f64>| -> Option<DVector<f64>> {
         let mut plant = *extended;
-        for ((name, _), t) in fitted.iter().zip(theta.iter()) {
-            plant.set(name, t.exp()).ok()?;
+        for ((param, _), t) in fitted.iter().zip(theta.iter()) {
+            plant.set(*param, t.exp());
         }
         plant.validate().ok()?;
         let r = Residual::new(measured, &model_of(&plant).ok()?).weighted();
@@ -282,7 +277,7 @@ fn calibrated_uncertainty(
     for (c, (_, value)) in fitted.iter().enumerate() {
         jacobian.column_mut(c).unscale_mut(*value);
     }
-    uncertainty::from_jacobian(&fitted, &jacobian, &residual)
+    uncertainty::from_jacobian(&named(&fitted), &jacobian, &residual)
 }
 
 /// The extended plant is refitted when it leaves more than this times what its effects leave.
@@ -353,9 +348,9 @@ pub fn diagnose_response(
         if parameters.is_empty() {
             unmapped.push(f.effect.clone());
         }
-        for (name, value) in &parameters {
-            extended.set(name, *value).map_err(|e| e.to_string())?;
-            calibrated.insert(name.to_string(), *value);
+        for (param, value) in &parameters {
+            extended.set(*param, *value);
+            calibrated.insert(*param, *value);
         }
         findings.push(FrfFinding {
             effect: effect.name(),
@@ -366,10 +361,7 @@ pub fn diagnose_response(
             identifiable: reading.identifiable,
             combinations: reading.combinations,
             carried_by: reading.carried_by,
-            plant_parameters: parameters
-                .iter()
-                .map(|(n, v)| (n.to_string(), *v))
-                .collect(),
+            plant_parameters: parameters.into_iter().collect(),
             mag_rms_db_after: f.after.mag_rms_db,
             phase_rms_deg_after: f.after.phase_rms_deg,
             delta_bic: f.delta_bic,
@@ -387,9 +379,7 @@ pub fn diagnose_response(
     let explained = residual.without(&found_effects).sse();
     let (extended, refit) =
         refit_on_the_plant(&measured, extended, &calibrated, explained, &model_of);
-    for (name, value) in &refit {
-        calibrated.insert(name.clone(), *value);
-    }
+    calibrated.extend(refit);
     let extended_model = model_of(&extended)?;
     let uncertainty = calibrated_uncertainty(&measured, &extended, &calibrated, &model_of);
     let left = Residual::new(&measured, &extended_model);
@@ -401,10 +391,18 @@ pub fn diagnose_response(
     let extended_fmu = match rerun {
         Some(dir) => {
             let mut assignments = plant.to_vec();
-            assignments.extend(calibrated.iter().map(|(n, v)| (n.clone(), *v)));
             // A linear test: friction's nonlinear part off, as the measured response is small-signal.
-            assignments.push(("friction.static".into(), 0.0));
-            assignments.push(("friction.coulomb".into(), 0.0));
+            let linear = [
+                (PlantParam::FrictionStatic, 0.0),
+                (PlantParam::FrictionCoulomb, 0.0),
+            ];
+            assignments.extend(named(
+                &calibrated
+                    .iter()
+                    .map(|(p, v)| (*p, *v))
+                    .chain(linear)
+                    .collect::<Vec<_>>(),
+            ));
             let fmus = Fmus::load(dir, false)?;
             let h = stepped_sine(
                 &fmus,

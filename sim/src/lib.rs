@@ -28,6 +28,7 @@ pub mod simulate;
 pub mod ssp;
 
 pub use error::{Error, Result, Setting};
+pub use gimbal_physics::PlantParam;
 
 /// A diagnosis of either kind, as `gimbal diagnose --json` prints it (`kind` says which).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

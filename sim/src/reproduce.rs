@@ -9,6 +9,7 @@ use control_design::{
     StateSpace, StepInfo,
 };
 use gimbal_controller::{ClassicalParams, ClassicalPreset};
+use gimbal_physics::PlantParam;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -16,7 +17,7 @@ use crate::cosim::Fmus;
 use crate::design_model as models;
 use crate::error::Result;
 use crate::frf_diagnosis::diagnose_response;
-use crate::parameters::Assignments;
+use crate::parameters::{last_value, named, PlantValues};
 use crate::simulate::{self, Filterset, Law, StepTest, Trace};
 use identify::frf::Frf;
 
@@ -88,7 +89,7 @@ fn thesis_model() -> StateSpace {
 /// The plant FMU's parameters calibrated to the published model: the model's rate response
 /// through the encoder's filter (what a measured `omega_meas` would be), 200 points from 0.5 to
 /// 150 Hz, diagnosed as data by the project's frequency-response diagnosis.
-pub fn published_plant() -> Result<Assignments> {
+pub fn published_plant() -> Result<PlantValues> {
     let model = thesis_model();
     let p = gimbal_physics::DriveParams::default();
     let wc = TAU * p.encoder_filter_freq;
@@ -165,11 +166,11 @@ fn on_published_plant(
     law: Law,
     filterset: Filterset,
     set: &[(String, f64)],
-    published: &[(String, f64)],
+    published: &[(PlantParam, f64)],
 ) -> Result<[StepOutcome; 2]> {
     let run = |extra: &[(String, f64)]| -> Result<StepOutcome> {
         let mut all = set.to_vec();
-        all.extend_from_slice(published);
+        all.extend(named(published));
         all.extend_from_slice(extra);
         let (trace, info) = plant_run(fmus, law, filterset, all)?;
         let [rise_s, overshoot_percent] = metrics(&info);
@@ -181,7 +182,7 @@ fn on_published_plant(
     };
     Ok([
         run(&[])?,
-        run(&[("encoder.filter_freq".to_string(), UNFILTERED_HZ)])?,
+        run(&named(&[(PlantParam::EncoderFilterFreq, UNFILTERED_HZ)]))?,
     ])
 }
 
@@ -453,23 +454,17 @@ fn tracking(o: &StepOutcome) -> String {
 
 /// A sentence per row on why a number differs from the thesis; `published` is the plant
 /// calibrated to the published model.
-fn annotate(rows: &mut [Row], published: &[(String, f64)]) {
-    let value = |name: &str| {
-        published
-            .iter()
-            .rev()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| *v)
-    };
+fn annotate(rows: &mut [Row], published: &[(PlantParam, f64)]) {
+    let value = |param| last_value(published, &param);
     let p = gimbal_physics::DriveParams::default();
     let reading = format!(
         "read as data by the project's diagnosis, the published model is the thesis's drive with J = {:.4} kg·m² (component value {}), b = {:.3} N·m·s/rad ({:.3}) and the pseudo-dynamics pair {:.2} / {:.2} Hz",
-        value("load.inertia").unwrap_or(p.inertia),
+        value(PlantParam::LoadInertia).unwrap_or(p.inertia),
         p.inertia,
-        value("friction.viscous").unwrap_or(p.viscous_friction),
+        value(PlantParam::FrictionViscous).unwrap_or(p.viscous_friction),
         p.viscous_friction,
-        value("compliance.zero_freq").unwrap_or(f64::NAN),
-        value("compliance.pole_freq").unwrap_or(f64::NAN),
+        value(PlantParam::ComplianceZeroFreq).unwrap_or(f64::NAN),
+        value(PlantParam::CompliancePoleFreq).unwrap_or(f64::NAN),
     );
     for r in rows.iter_mut() {
         let calibrated = format!(

@@ -3,11 +3,12 @@
 use std::f64::consts::TAU;
 
 use control_design::{bandwidth_on, margin_on, step_info};
+use gimbal_physics::PlantParam;
 use serde::Serialize;
 
 use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
 use crate::error::{Error, Result, Setting};
-use crate::parameters::{last_value, Assignments};
+use crate::parameters::{last_value, split_plant_controller, Assignments};
 
 pub use gimbal_controller::{choice_value, ControllerParams, Filterset, Law};
 
@@ -186,23 +187,21 @@ pub struct Metrics {
 /// (`design.plant.NAME`) at another value: the controller then designs on a plant other than
 /// the one it drives. Empty for the classical law, which has no design model.
 pub fn design_mismatch(fmus: &Fmus, test: &StepTest) -> Vec<String> {
-    let Some(controller) = fmus.controller.as_ref() else {
-        return Vec::new();
-    };
-    if test.law == Law::Classical {
+    if fmus.controller.is_none() || test.law == Law::Classical {
         return Vec::new();
     }
     let defaults = gimbal_physics::DriveParams::default();
     let value_of = |name: &str| last_value(&test.set, name);
     let mut names: Vec<String> = Vec::new();
     for (name, _) in &test.set {
-        let mirror = format!("design.plant.{name}");
-        if names.contains(name) || !controller.description().has(&mirror) {
+        let Some(param) = PlantParam::named(name).filter(|p| p.spec().design) else {
+            continue;
+        };
+        if names.contains(name) {
             continue;
         }
-        let plant = value_of(name);
-        let designed = value_of(&mirror).or_else(|| defaults.get(name));
-        if plant != designed {
+        let designed = value_of(&format!("design.plant.{name}")).unwrap_or(defaults.get(param));
+        if value_of(name) != Some(designed) {
             names.push(name.clone());
         }
     }
@@ -230,24 +229,18 @@ fn route(fmus: &Fmus, set: &[(String, f64)]) -> Result<(Assignments, Assignments
         .controller
         .as_ref()
         .ok_or("a closed loop needs the controller FMU")?;
-    let (mut plant, mut ctl) = (Vec::new(), Vec::new());
-    for (name, value) in set {
-        if fmus.plant.description().has(name) {
-            plant.push((name.clone(), *value));
-        } else if controller.description().has(name) {
-            ctl.push((name.clone(), *value));
-        } else {
-            let mut closest = fmus.plant.description().closest(name);
-            closest.extend(controller.description().closest(name));
-            let hint = match closest.is_empty() {
-                true => String::new(),
-                false => format!("; did you mean {}?", closest.join(", ")),
-            };
-            return Err(Error::setting(
-                Setting::Set,
-                format!("{name}: neither FMU has a variable of that name{hint}"),
-            ));
-        }
+    let (plant, ctl) = split_plant_controller(set);
+    if let Some((name, _)) = ctl.iter().find(|(n, _)| !controller.description().has(n)) {
+        let mut closest = fmi_master::closest(name, PlantParam::names());
+        closest.extend(controller.description().closest(name));
+        let hint = match closest.is_empty() {
+            true => String::new(),
+            false => format!("; did you mean {}?", closest.join(", ")),
+        };
+        return Err(Error::setting(
+            Setting::Set,
+            format!("{name}: neither FMU has a variable of that name{hint}"),
+        ));
     }
     Ok((plant, ctl))
 }

@@ -4,6 +4,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use gimbal_physics::{ParamKind, PlantParam};
 use quick_xml::Writer;
 use zip::write::SimpleFileOptions;
 
@@ -20,6 +21,20 @@ pub enum Value {
     Integer(i32),
     /// ssv:Boolean
     Boolean(bool),
+}
+
+impl Value {
+    /// A value of the plant parameter `param`, typed as its declaration says (switches as
+    /// booleans, choices and counts as integers).
+    pub fn of(param: PlantParam, x: f64) -> Value {
+        match param.kind() {
+            ParamKind::Real => Value::Real(x),
+            ParamKind::Boolean => Value::Boolean(x != 0.0),
+            ParamKind::Integer | ParamKind::Choice(_) | ParamKind::Flag => {
+                Value::Integer(x.round() as i32)
+            }
+        }
+    }
 }
 
 fn io(e: std::io::Error) -> String {
@@ -70,21 +85,11 @@ pub fn parameter_set(name: &str, parameters: &[(String, Value)]) -> String {
     document(w)
 }
 
-/// Plant parameter values as SSP values: the switches as booleans, the encoder's counts as an
-/// integer, the rest real.
-pub fn plant_values(assignments: &[(String, f64)]) -> Vec<(String, Value)> {
-    assignments
+/// Plant parameter values as SSP values, typed as their declaration says.
+pub fn plant_values(values: &[(PlantParam, f64)]) -> Vec<(String, Value)> {
+    values
         .iter()
-        .map(|(n, x)| {
-            let value = if gimbal_physics::DriveParams::is_switch(n) {
-                Value::Boolean(*x != 0.0)
-            } else if gimbal_physics::DriveParams::is_integer(n) {
-                Value::Integer(x.round() as i32)
-            } else {
-                Value::Real(*x)
-            };
-            (n.clone(), value)
-        })
+        .map(|(p, x)| (p.name().to_string(), Value::of(*p, *x)))
         .collect()
 }
 

@@ -161,7 +161,7 @@ fn a_record_of_the_model_replays_exactly_and_a_heavier_coulomb_friction_is_named
         .findings
         .iter()
         .map(|f| match f {
-            RecordFinding::Parameter(p) => (p.name, p.value),
+            RecordFinding::Parameter(p) => (p.name.name(), p.value),
             RecordFinding::Structural(s) => (s.effect, f64::NAN),
         })
         .collect();

@@ -258,8 +258,8 @@ fn findings_table(d: &FrfDiagnosis) -> String {
                 .map(|(n, v)| {
                     format!(
                         "<code>{}</code> = {}",
-                        escape(n),
-                        with_interval(n, *v, d.uncertainty.as_ref())
+                        escape(n.name()),
+                        with_interval(n.name(), *v, d.uncertainty.as_ref())
                     )
                 })
                 .collect();

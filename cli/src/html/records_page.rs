@@ -280,8 +280,8 @@ fn findings_table(d: &RecordDiagnosis, explained: bool) -> String {
                 format!(r#"<span class="effect">{}</span>"#, escape(p.effect)),
                 format!(
                     "<code>{}</code> = {}",
-                    escape(p.name),
-                    with_interval(p.name, p.value, u)
+                    escape(p.name.name()),
+                    with_interval(p.name.name(), p.value, u)
                 ),
                 format!("baseline {}", value("baseline", p.baseline)),
                 "a parameter: no band".into(),

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use gimbal_physics::DriveParams;
+use gimbal_physics::{DriveParams, PlantParam};
 use identify::record::{breakaway, nrmse, Breakaway};
 pub use identify::record::{ColumnMap, Layout};
 use identify::timefit::{self, Settings};
@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::cosim::Fmus;
 use crate::effects::TwoMass;
 use crate::error::Result;
-use crate::parameters::{last_wins, plant_params, Assignments};
+use crate::parameters::{last_wins, named, plant_params, typed, Assignments, PlantValues};
 use data::DataFinding;
 pub use experiment::RECORD_SIGNALS;
 use experiment::{where_in_time, Experiment, Loop, Unexplained};
@@ -184,7 +184,7 @@ pub struct ParameterFinding {
     /// Always "parameter".
     pub effect: &'static str,
     /// The parameter.
-    pub name: &'static str,
+    pub name: PlantParam,
     /// Its value as found (SI).
     pub value: f64,
     /// Its baseline value (SI).
@@ -260,7 +260,7 @@ pub struct RecordDiagnosis {
     /// The effects named.
     pub findings: Vec<RecordFinding>,
     /// The plant parameters of the extended model.
-    pub calibrated_parameters: BTreeMap<String, f64>,
+    pub calibrated_parameters: BTreeMap<PlantParam, f64>,
     /// The gain.
     pub gain: Gains,
     /// The held-out record.
@@ -298,7 +298,7 @@ pub struct RecordOutcome {
     /// Every record, the held-out one last.
     pub replayed: Vec<Replayed>,
     /// The plant parameters of the extended model, in the order found.
-    pub calibrated: Assignments,
+    pub calibrated: PlantValues,
 }
 
 /// Per-signal fit of a replay, on the samples the fit uses.
@@ -512,7 +512,7 @@ fn with_the_records_encoder<'a>(
     let mut plant = plant.to_vec();
     if plant_params(&plant)?.encoder_counts_per_rev == 0 {
         if let Some(counts) = experiments.find_map(Experiment::encoder_counts) {
-            plant.push(("encoder.counts_per_rev".to_string(), counts));
+            plant.extend(named(&[(PlantParam::EncoderCountsPerRev, counts)]));
         }
     }
     Ok(plant)
@@ -526,20 +526,27 @@ const MAX_WIDENINGS: usize = 4;
 fn at_the_edge(
     fit: &timefit::Fit,
     vocabulary: &Vocabulary,
-) -> Vec<(&'static str, f64, &'static str)> {
+) -> Vec<(PlantParam, f64, &'static str)> {
     fit.findings
         .iter()
         .filter_map(|f| {
-            let Meaning::Parameter(name, cause) = vocabulary.meanings[f.candidate] else {
+            let Meaning::Parameter(param, cause) = vocabulary.meanings[f.candidate] else {
                 return None;
             };
             let axis = &vocabulary.candidates[f.candidate].axes[0];
             let margin = 0.02 * (axis.hi - axis.lo);
             let at_end = f.x[0] <= axis.lo + margin || f.x[0] >= axis.hi - margin;
-            let value = f.assignments.iter().find(|(n, _)| n == name)?.1;
-            at_end.then_some((name, value, cause))
+            at_end.then_some((param, found_value(f, param)?, cause))
         })
         .collect()
+}
+
+/// The value a fitted candidate gives `param`, if it sets it.
+fn found_value(f: &timefit::Finding, param: PlantParam) -> Option<f64> {
+    f.assignments
+        .iter()
+        .find(|(n, _)| n == param.name())
+        .map(|(_, v)| *v)
 }
 
 /// The finding of a fitted candidate.
@@ -550,15 +557,11 @@ fn finding(
     band: (f64, f64),
 ) -> RecordFinding {
     match meaning {
-        Meaning::Parameter(name, cause) => RecordFinding::Parameter(ParameterFinding {
+        Meaning::Parameter(param, cause) => RecordFinding::Parameter(ParameterFinding {
             effect: "parameter",
-            name,
-            value: f
-                .assignments
-                .iter()
-                .find(|(n, _)| n == name)
-                .map_or(f64::NAN, |(_, v)| *v),
-            baseline: base.get(name).expect("a plant parameter"),
+            name: param,
+            value: found_value(f, param).unwrap_or(f64::NAN),
+            baseline: base.get(param),
             cause,
             within_band: true,
             delta_bic: Some(f.delta_bic),
@@ -589,13 +592,13 @@ struct Seeded {
     /// The plant with the seeds.
     params: DriveParams,
     /// The rigid body's start.
-    started: Vec<(&'static str, f64)>,
+    started: PlantValues,
     /// The breakaway analysis's bias.
     bias: Option<f64>,
-    /// Every seeded name (the vocabulary leaves them as they are).
-    names: Vec<&'static str>,
-    /// Parameters searched again from the end of their range: name, value, cause.
-    widened: Vec<(&'static str, f64, &'static str)>,
+    /// Every seeded parameter (the vocabulary leaves them as they are).
+    seeds: Vec<PlantParam>,
+    /// Parameters searched again from the end of their range: parameter, value, cause.
+    widened: Vec<(PlantParam, f64, &'static str)>,
 }
 
 impl Seeded {
@@ -605,7 +608,7 @@ impl Seeded {
         rigid: Option<&rigid_body::RigidBody>,
         breakaways: &[Option<BreakawayReport>],
     ) -> Result<Self> {
-        let started: Vec<(&'static str, f64)> = match rigid {
+        let started: PlantValues = match rigid {
             Some(r) if r.fit_starts_here => r.start(params),
             _ => Vec::new(),
         };
@@ -624,46 +627,44 @@ impl Seeded {
             params: *params,
             started: started.clone(),
             bias: None,
-            names: Vec::new(),
+            seeds: Vec::new(),
             widened: Vec::new(),
         };
-        for &(name, value) in &started {
-            seeded.seed(name, value)?;
+        for &(param, value) in &started {
+            seeded.seed(param, value);
         }
         seeded.bias = breakaways
             .iter()
             .flatten()
             .find_map(|b| seeded_bias(b, params));
         if let Some(bias) = seeded.bias {
-            seeded.seed("current.bias", bias)?;
+            seeded.seed(PlantParam::CurrentBias, bias);
         }
         Ok(seeded)
     }
 
-    /// `name` starts the search at `value`.
-    fn seed(&mut self, name: &'static str, value: f64) -> Result<()> {
-        self.base.push((name.to_string(), value));
-        self.params.set(name, value).map_err(|e| e.to_string())?;
-        self.names.push(name);
-        Ok(())
+    /// `param` starts the search at `value`.
+    fn seed(&mut self, param: PlantParam, value: f64) {
+        self.base.extend(named(&[(param, value)]));
+        self.params.set(param, value);
+        self.seeds.push(param);
     }
 
     /// Every value calibrated: the rigid body's start, the values searched again from the end
     /// of their range, and the fit's findings (real values only: switches and integers are set,
     /// not calibrated).
-    fn fitted(&self, fit: &timefit::Fit) -> Assignments {
-        let mut found: Assignments = self
+    fn fitted(&self, fit: &timefit::Fit) -> Result<PlantValues> {
+        let mut found: PlantValues = self
             .started
             .iter()
             .copied()
-            .chain(self.widened.iter().map(|&(n, v, _)| (n, v)))
-            .map(|(n, v)| (n.to_string(), v))
+            .chain(self.widened.iter().map(|&(p, v, _)| (p, v)))
             .collect();
-        found.extend(fit.assignments());
-        last_wins(found)
+        found.extend(typed(&fit.assignments())?);
+        Ok(last_wins(found)
             .into_iter()
-            .filter(|(n, _)| !DriveParams::is_switch(n) && !DriveParams::is_integer(n))
-            .collect()
+            .filter(|(p, _)| p.is_real())
+            .collect())
     }
 
     /// The findings: the seeds the fit did not refine, the last value each widened parameter
@@ -675,13 +676,13 @@ impl Seeded {
         params: &DriveParams,
         band: (f64, f64),
     ) -> Vec<RecordFinding> {
-        let refined = |name: &str| fit.assignments().iter().any(|(n, _)| n == name);
-        let seeded = |name: &'static str, value: f64, cause: &'static str, source: &'static str| {
+        let refined = |param: PlantParam| fit.assignments().iter().any(|(n, _)| n == param.name());
+        let seeded = |param: PlantParam, value: f64, cause: &'static str, source: &'static str| {
             RecordFinding::Parameter(ParameterFinding {
                 effect: "parameter",
-                name,
+                name: param,
                 value,
-                baseline: params.get(name).expect("a plant parameter"),
+                baseline: params.get(param),
                 cause,
                 within_band: true,
                 delta_bic: None,
@@ -689,31 +690,31 @@ impl Seeded {
             })
         };
         let mut findings = Vec::new();
-        if let (Some(bias), false) = (self.bias, refined("current.bias")) {
+        if let (Some(bias), false) = (self.bias, refined(PlantParam::CurrentBias)) {
             findings.push(seeded(
-                "current.bias",
+                PlantParam::CurrentBias,
                 bias,
                 BIAS_CAUSE,
                 "breakaway analysis (thesis eq. 2.2)",
             ));
         }
-        for &(name, value) in self.started.iter().filter(|(n, _)| !refined(n)) {
+        for &(param, value) in self.started.iter().filter(|(p, _)| !refined(*p)) {
             findings.push(seeded(
-                name,
+                param,
                 value,
-                rigid_body::cause(name),
+                rigid_body::cause(param),
                 "inverse dynamics",
             ));
         }
-        let mut kept_widened: Vec<(&str, f64, &str)> = Vec::new();
-        for &(name, value, cause) in self.widened.iter().rev() {
-            if !refined(name) && !kept_widened.iter().any(|(n, ..)| *n == name) {
-                kept_widened.push((name, value, cause));
+        let mut kept_widened: Vec<(PlantParam, f64, &str)> = Vec::new();
+        for &(param, value, cause) in self.widened.iter().rev() {
+            if !refined(param) && !kept_widened.iter().any(|(p, ..)| *p == param) {
+                kept_widened.push((param, value, cause));
             }
         }
-        for (name, value, cause) in kept_widened {
+        for (param, value, cause) in kept_widened {
             let source = "fit, searched again from the end of its first range";
-            findings.push(seeded(name, value, cause, source));
+            findings.push(seeded(param, value, cause, source));
         }
         findings.extend(
             fit.findings
@@ -738,7 +739,7 @@ fn fit_widening(
     let noise: f64 = experiments.iter().map(Experiment::noise_floor).sum();
     let mut widenings = 0;
     loop {
-        let vocabulary = vocabulary(&seeded.params, experiments, &seeded.names);
+        let vocabulary = vocabulary(&seeded.params, experiments, &seeded.seeds);
         let base = &seeded.base;
         let cost = |extra: &[(String, f64)]| -> std::result::Result<f64, String> {
             replays.fetch_add(1, Ordering::Relaxed);
@@ -772,13 +773,13 @@ fn fit_widening(
             return Ok((fit, vocabulary));
         }
         widenings += 1;
-        for (name, value, cause) in at_edge {
+        for (param, value, cause) in at_edge {
             eprintln!(
-                "{name} = {value:.4e} is at the end of the range searched around {:.4e}: searched again from there",
-                seeded.params.get(name).unwrap_or(f64::NAN)
+                "{param} = {value:.4e} is at the end of the range searched around {:.4e}: searched again from there",
+                seeded.params.get(param)
             );
-            seeded.seed(name, value)?;
-            seeded.widened.push((name, value, cause));
+            seeded.seed(param, value);
+            seeded.widened.push((param, value, cause));
         }
     }
 }
@@ -900,7 +901,7 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     extended_assignments.extend(fit.assignments());
     let calibrated = last_wins(extended_assignments);
     let extended = replay_all(&experiments, &fmus, controller, &calibrated)?;
-    let fitted = seeded.fitted(&fit);
+    let fitted = seeded.fitted(&fit)?;
     let uncertainty =
         uncertainty::of_the_fit(&experiments, &fmus, controller, &calibrated, &fitted)?;
     let findings = seeded.findings(&fit, &vocabulary, &params, band(&experiments));
@@ -931,7 +932,7 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     let diagnosis = RecordDiagnosis {
         records,
         findings,
-        calibrated_parameters: calibrated.iter().cloned().collect(),
+        calibrated_parameters: typed(&calibrated)?.into_iter().collect(),
         gain: Gains {
             in_sample,
             held_out: validation.as_ref().map(|v| gain(&[v])),
@@ -949,6 +950,6 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     Ok(RecordOutcome {
         diagnosis,
         replayed,
-        calibrated,
+        calibrated: typed(&calibrated)?,
     })
 }

@@ -4,23 +4,13 @@
 //! baseline (a drive nowhere near the thesis's gimbal), the fit starts from this estimate
 //! instead, and the report says so.
 
-use gimbal_physics::DriveParams;
+use gimbal_physics::{DriveParams, PlantParam, PlantParam as P};
 use identify::inverse_dynamics::{self, Data, Options};
 use serde::Serialize;
 
 use super::experiment::{Experiment, Loop};
 use super::uncertainty::Uncertainty;
 use super::vocabulary::FACTOR_RANGE;
-
-/// The plant parameters the estimate sets.
-const PARAMETERS: &[&str] = &[
-    "load.inertia",
-    "friction.viscous",
-    "friction.viscous_neg",
-    "friction.coulomb",
-    "friction.coulomb_neg",
-    "current.bias",
-];
 
 /// A coefficient counts as determined when its standard deviation is under this fraction of it.
 const DETERMINED: f64 = 0.1;
@@ -31,6 +21,9 @@ pub struct RigidBody {
     /// The parameters with their uncertainty.
     #[serde(flatten)]
     pub estimate: Uncertainty,
+    /// The plant parameter of each of the estimate's values, in its order.
+    #[serde(skip)]
+    pub params: Vec<PlantParam>,
     /// Sliding samples the regression used.
     pub samples: usize,
     /// How much of the commanded torque's variance the equation explains (%): an error that
@@ -75,18 +68,18 @@ fn back_emf_damping(p: &DriveParams) -> f64 {
 }
 
 /// The plant parameter a coefficient is, and the coefficient as that parameter's value.
-fn as_parameter(name: &str, value: f64, p: &DriveParams) -> (&'static str, f64, f64) {
+fn as_parameter(name: &str, value: f64, p: &DriveParams) -> (PlantParam, f64, f64) {
     // (parameter, value, factor from the coefficient's deviation to the parameter's)
     match name {
-        "inertia" => ("load.inertia", value, 1.0),
-        "viscous" => ("friction.viscous", value - back_emf_damping(p), 1.0),
-        "viscous_neg" => ("friction.viscous_neg", value - back_emf_damping(p), 1.0),
-        "coulomb" => ("friction.coulomb", value, 1.0),
-        "coulomb_neg" => ("friction.coulomb_neg", value, 1.0),
+        "inertia" => (P::LoadInertia, value, 1.0),
+        "viscous" => (P::FrictionViscous, value - back_emf_damping(p), 1.0),
+        "viscous_neg" => (P::FrictionViscousNeg, value - back_emf_damping(p), 1.0),
+        "coulomb" => (P::FrictionCoulomb, value, 1.0),
+        "coulomb_neg" => (P::FrictionCoulombNeg, value, 1.0),
         // A torque offset d on the load is a current bias of −d / (N·Kt).
         _ => {
             let per_amp = p.drive_ratio * p.kt;
-            ("current.bias", -value / per_amp, 1.0 / per_amp)
+            (P::CurrentBias, -value / per_amp, 1.0 / per_amp)
         }
     }
 }
@@ -111,12 +104,12 @@ pub fn estimate(experiments: &[Experiment], p: &DriveParams) -> Option<RigidBody
     };
     let est = inverse_dynamics::estimate(&data, &options).ok()?;
     let n = est.coefficients.len();
-    let mut names = Vec::new();
+    let mut params = Vec::new();
     let mut values = Vec::new();
     let mut factors = Vec::new();
     for c in &est.coefficients {
-        let (name, value, factor) = as_parameter(c.name, c.value, p);
-        names.push(name.to_string());
+        let (param, value, factor) = as_parameter(c.name, c.value, p);
+        params.push(param);
         values.push(value);
         factors.push(factor);
     }
@@ -128,32 +121,30 @@ pub fn estimate(experiments: &[Experiment], p: &DriveParams) -> Option<RigidBody
             * factors[j]
     });
     let estimate = Uncertainty::new(
-        names,
+        params.iter().map(|q| q.name().to_string()).collect(),
         &values,
         &covariance,
         est.condition,
         est.residual_correlation_samples,
     );
-    let fit_starts_here = estimate
-        .parameters
-        .iter()
-        .filter(|q| {
-            q.identifiable && q.std < DETERMINED * q.value.abs() && q.name != "current.bias"
+    let of = || params.iter().copied().zip(&estimate.parameters);
+    let fit_starts_here = of()
+        .filter(|(param, q)| {
+            q.identifiable && q.std < DETERMINED * q.value.abs() && *param != P::CurrentBias
         })
-        .any(|q| {
-            let baseline = p.get(&q.name).unwrap_or(0.0);
+        .any(|(param, q)| {
+            let baseline = p.get(param);
             q.value > 0.0
                 && (baseline <= 0.0 || (q.value / baseline).ln().abs() > FACTOR_RANGE.ln())
         });
-    let not_physical = estimate
-        .parameters
-        .iter()
-        .filter(|q| q.name != "current.bias" && q.ci95[1] < 0.0)
-        .map(|q| q.name.clone())
+    let not_physical = of()
+        .filter(|(param, q)| *param != P::CurrentBias && q.ci95[1] < 0.0)
+        .map(|(_, q)| q.name.clone())
         .collect();
     Some(RigidBody {
         not_physical,
         estimate,
+        params,
         samples: est.samples,
         equation_fit_percent: est.fit_percent,
         fit_starts_here,
@@ -161,14 +152,14 @@ pub fn estimate(experiments: &[Experiment], p: &DriveParams) -> Option<RigidBody
 }
 
 /// What a parameter the estimate sets means.
-pub fn cause(name: &str) -> &'static str {
-    match name {
-        "load.inertia" => "the load inertia, from the torque the acceleration takes",
-        "friction.viscous" | "friction.viscous_neg" => {
+pub fn cause(param: PlantParam) -> &'static str {
+    match param {
+        P::LoadInertia => "the load inertia, from the torque the acceleration takes",
+        P::FrictionViscous | P::FrictionViscousNeg => {
             "viscous friction: torque growing with the rate"
         }
-        "friction.coulomb" | "friction.coulomb_neg" => "Coulomb friction: the sliding torque",
-        "current.bias" => "a constant torque offset on the load, as a current-loop bias",
+        P::FrictionCoulomb | P::FrictionCoulombNeg => "Coulomb friction: the sliding torque",
+        P::CurrentBias => "a constant torque offset on the load, as a current-loop bias",
         _ => "static friction set to the inverse dynamics' Coulomb friction: sliding records do not show it",
     }
 }
@@ -177,27 +168,17 @@ impl RigidBody {
     /// The plant parameters the fit starts from: every determined value, and static friction
     /// no higher than the Coulomb friction (sliding data cannot see it; the fit's static-friction
     /// candidate looks for it).
-    pub fn start(&self, p: &DriveParams) -> Vec<(&'static str, f64)> {
-        let mut out: Vec<(&'static str, f64)> = self
-            .estimate
-            .parameters
-            .iter()
-            .filter(|q| q.identifiable && (q.name == "current.bias" || q.value > 0.0))
-            .filter_map(|q| {
-                PARAMETERS
-                    .iter()
-                    .find(|n| **n == q.name)
-                    .map(|n| (*n, q.value))
-            })
+    pub fn start(&self, p: &DriveParams) -> Vec<(PlantParam, f64)> {
+        let of = || self.params.iter().copied().zip(&self.estimate.parameters);
+        let mut out: Vec<(PlantParam, f64)> = of()
+            .filter(|(param, q)| q.identifiable && (*param == P::CurrentBias || q.value > 0.0))
+            .map(|(param, q)| (param, q.value))
             .collect();
-        if let Some(&(_, coulomb)) = out.iter().find(|(n, _)| *n == "friction.coulomb") {
-            let lowest = self
-                .estimate
-                .parameters
-                .iter()
-                .find(|q| q.name == "friction.coulomb_neg")
-                .map_or(coulomb, |q| q.value.min(coulomb));
-            out.push(("friction.static", p.static_friction.min(lowest)));
+        if let Some(&(_, coulomb)) = out.iter().find(|(param, _)| *param == P::FrictionCoulomb) {
+            let lowest = of()
+                .find(|(param, _)| *param == P::FrictionCoulombNeg)
+                .map_or(coulomb, |(_, q)| q.value.min(coulomb));
+            out.push((P::FrictionStatic, p.static_friction.min(lowest)));
         }
         out
     }

@@ -6,12 +6,14 @@
 //! autocorrelations): σ² τ (JᵀJ)⁻¹. A residual that model error makes slow (a steady rate a
 //! little off for seconds) carries few independent samples, and the intervals say so.
 
+use gimbal_physics::PlantParam;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use super::experiment::Experiment;
 use crate::cosim::Fmus;
 use crate::error::Result;
+use crate::parameters::named;
 
 /// Correlation above which two values are reported as determined only together.
 const COLLINEAR: f64 = 0.99;
@@ -133,9 +135,9 @@ fn weighted_residuals(
 /// The size a parameter's finite-difference step is a thousandth of, where its own value is
 /// smaller: a bias is additive, and one of a few microamps would step across no breakaway, so
 /// the derivative would come from the kink of one stick-slip event alone (SI).
-fn step_scale(name: &str, p: &gimbal_physics::DriveParams) -> f64 {
-    match name {
-        "current.bias" => p.breakaway_torque() / (p.drive_ratio * p.kt),
+fn step_scale(param: PlantParam, p: &gimbal_physics::DriveParams) -> f64 {
+    match param {
+        PlantParam::CurrentBias => p.breakaway_torque() / (p.drive_ratio * p.kt),
         _ => 1e-9,
     }
     .max(1e-9)
@@ -149,7 +151,7 @@ pub fn of_the_fit(
     fmus: &Fmus,
     controller: &[(String, f64)],
     calibrated: &[(String, f64)],
-    fitted: &[(String, f64)],
+    fitted: &[(PlantParam, f64)],
 ) -> Result<Option<Uncertainty>> {
     let p = fitted.len();
     if p == 0 {
@@ -164,15 +166,19 @@ pub fn of_the_fit(
     let m = r0.len();
     let params = crate::parameters::plant_params(calibrated)?;
     let mut jacobian = DMatrix::zeros(m, p);
-    for (c, (name, value)) in fitted.iter().enumerate() {
-        let h = 1e-3 * value.abs().max(step_scale(name, &params));
-        let up = at(&[(name.clone(), value + h)])?;
-        let down = at(&[(name.clone(), value - h)])?;
+    for (c, &(param, value)) in fitted.iter().enumerate() {
+        let h = 1e-3 * value.abs().max(step_scale(param, &params));
+        let up = at(&named(&[(param, value + h)]))?;
+        let down = at(&named(&[(param, value - h)]))?;
         for k in 0..m {
             jacobian[(k, c)] = (up[k] - down[k]) / (2.0 * h);
         }
     }
-    Ok(from_jacobian(fitted, &jacobian, &DVector::from_vec(r0)))
+    Ok(from_jacobian(
+        &named(fitted),
+        &jacobian,
+        &DVector::from_vec(r0),
+    ))
 }
 
 /// The uncertainty of least-squares values `fitted` whose weighted residual is `residual` and

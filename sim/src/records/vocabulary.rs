@@ -2,11 +2,12 @@
 //! parameters that are off, and structural effects the baseline lacks, each put into the plant
 //! FMU through [`Effect::plant_parameters`] so the fit runs the FMU itself.
 
-use gimbal_physics::DriveParams;
+use gimbal_physics::{DriveParams, PlantParam, PlantParam as P};
 use identify::timefit::{Assignments, Axis, Candidate};
 
 use super::experiment::{Experiment, Loop};
 use crate::effects::Effect;
+use crate::parameters::named;
 
 /// A plant parameter is searched as a factor on its baseline, from 1/4 to 4 (log-uniform): past
 /// the 0.3–3 a diagnosis is asked to recover, so the truth is never at the edge.
@@ -26,37 +27,37 @@ const MAX_BACKLASH: f64 = 10e-3;
 /// The plant parameters a record can show, what each means, and how finely it is scanned:
 /// static friction acts only at the instants the load breaks away, so its cost has a narrow,
 /// kinked basin.
-const PARAMETERS: &[(&str, &str, usize)] = &[
+const PARAMETERS: &[(PlantParam, &str, usize)] = &[
     (
-        "friction.static",
+        P::FrictionStatic,
         "static friction: the torque that breaks the load away",
         FINE_SCAN,
     ),
     (
-        "friction.coulomb",
+        P::FrictionCoulomb,
         "Coulomb friction: the sliding torque",
         COARSE_SCAN,
     ),
     (
-        "friction.viscous",
+        P::FrictionViscous,
         "viscous friction: torque growing with the rate",
         COARSE_SCAN,
     ),
     (
-        "friction.coulomb_neg",
+        P::FrictionCoulombNeg,
         "Coulomb friction in the negative direction: the sliding torque moving backward",
         COARSE_SCAN,
     ),
     (
-        "friction.viscous_neg",
+        P::FrictionViscousNeg,
         "viscous friction in the negative direction: torque growing with the rate backward",
         COARSE_SCAN,
     ),
-    ("current.bias", BIAS_CAUSE, COARSE_SCAN),
-    ("load.inertia", "the load inertia", COARSE_SCAN),
-    ("amp.gain", "the servo amplifier gain", COARSE_SCAN),
+    (P::CurrentBias, BIAS_CAUSE, COARSE_SCAN),
+    (P::LoadInertia, "the load inertia", COARSE_SCAN),
+    (P::AmpGain, "the servo amplifier gain", COARSE_SCAN),
     (
-        "amp.bus_voltage",
+        P::AmpBusVoltage,
         "the bus voltage: where the amplifier saturates",
         COARSE_SCAN,
     ),
@@ -73,7 +74,7 @@ pub type EffectOf = fn(&[f64]) -> Effect;
 #[derive(Clone, Copy, Debug)]
 pub enum Meaning {
     /// A plant parameter off its baseline: its name and what it is.
-    Parameter(&'static str, &'static str),
+    Parameter(PlantParam, &'static str),
     /// A structural effect, from the candidate's coordinates.
     Structural(EffectOf),
 }
@@ -114,18 +115,23 @@ fn log_axis(lo: f64, hi: f64, start: f64) -> Axis {
 /// lacks them.
 /// `seeded` names the parameters another analysis has already set in `base` (the breakaway's
 /// bias): their candidates refine that value.
-pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str]) -> Vocabulary {
+pub fn vocabulary(
+    base: &DriveParams,
+    experiments: &[Experiment],
+    seeded: &[PlantParam],
+) -> Vocabulary {
     let mut v = Vocabulary {
         candidates: Vec::new(),
         meanings: Vec::new(),
     };
-    for &(name, cause, points) in PARAMETERS {
+    for &(param, cause, points) in PARAMETERS {
         // The negative direction's friction is its own parameter only on an asymmetric baseline.
-        if name.ends_with("_neg") && !base.friction_asymmetric {
+        let negative = matches!(param, P::FrictionCoulombNeg | P::FrictionViscousNeg);
+        if negative && !base.friction_asymmetric {
             continue;
         }
-        let baseline = base.get(name).expect("a plant parameter");
-        let (axis, to_value): (Axis, Box<dyn Fn(f64) -> f64 + Sync>) = if name == "current.bias" {
+        let baseline = base.get(param);
+        let (axis, to_value): (Axis, Box<dyn Fn(f64) -> f64 + Sync>) = if param == P::CurrentBias {
             (
                 Axis {
                     lo: -BIAS_RANGE,
@@ -151,12 +157,12 @@ pub fn vocabulary(base: &DriveParams, experiments: &[Experiment], seeded: &[&str
             continue;
         };
         v.candidates.push(Candidate {
-            name: name.to_string(),
+            name: param.name().to_string(),
             axes: vec![axis],
-            assign: Box::new(move |x| vec![(name.to_string(), to_value(x[0]))]),
-            start_is_baseline: !seeded.contains(&name),
+            assign: Box::new(move |x| named(&[(param, to_value(x[0]))])),
+            start_is_baseline: !seeded.contains(&param),
         });
-        v.meanings.push(Meaning::Parameter(name, cause));
+        v.meanings.push(Meaning::Parameter(param, cause));
     }
     let sees = |signals: &[&str]| {
         experiments
@@ -244,12 +250,11 @@ fn two_mass_drive(x: &[f64]) -> Effect {
 
 /// The plant assignments of a structural effect the baseline lacks.
 pub fn assignments(effect: Effect, base: &DriveParams) -> Assignments {
-    effect
-        .plant_parameters(base)
-        .expect("offered only when the baseline lacks it")
-        .into_iter()
-        .map(|(n, v)| (n.to_string(), v))
-        .collect()
+    named(
+        &effect
+            .plant_parameters(base)
+            .expect("offered only when the baseline lacks it"),
+    )
 }
 
 #[cfg(test)]
