@@ -302,7 +302,7 @@ const MIDDLE: [V; 36] = [
 macro_rules! design_plant_rows {
     ($( $id:ident = $name:literal : $kind:ident $(($values:expr))?, $($field:ident).+;
         unit: $unit:expr, display: $display:expr, min: $min:expr, max: $max:expr,
-        design: $design:tt, doc: $doc:literal; )*) => {
+        min_excluded: $min_excluded:literal, design: $design:tt, doc: $doc:literal; )*) => {
         /// A row `design.plant.NAME` for every plant parameter the design model uses, by
         /// [`gimbal_physics::PlantParam`].
         const MIRROR_ROWS: [Option<V>; PlantParam::ALL.len()] = [$(

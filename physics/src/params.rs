@@ -201,7 +201,7 @@ pub struct ParamError {
     /// The offending value.
     pub value: f64,
     /// What it must be instead.
-    pub requirement: &'static str,
+    pub requirement: String,
 }
 
 impl fmt::Display for ParamError {
@@ -215,23 +215,6 @@ impl fmt::Display for ParamError {
 }
 
 impl std::error::Error for ParamError {}
-
-fn require(
-    param: PlantParam,
-    value: f64,
-    ok: bool,
-    requirement: &'static str,
-) -> Result<(), ParamError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError {
-            param,
-            value,
-            requirement,
-        })
-    }
-}
 
 /// A name that is no plant parameter's.
 #[derive(Clone, Debug, PartialEq)]
@@ -285,11 +268,62 @@ pub struct ParamSpec {
     pub min: Option<f64>,
     /// The highest value the physics allows, in SI.
     pub max: Option<f64>,
+    /// Whether `min` itself is excluded: the value must lie above it (a resistance, a
+    /// frequency, a damping that lets a mode settle).
+    pub min_excluded: bool,
     /// Whether the control design's plant model uses it (the linearisation depends on it): the
     /// controller's design model has a parameter for each of these.
     pub design: bool,
     /// What it is, with its unit in words.
     pub doc: &'static str,
+}
+
+impl ParamSpec {
+    /// Whether `value` is one the physics can use: a finite number within the bounds, one of a
+    /// choice's values; any switch. The error names the parameter and what it must be.
+    pub fn check(&self, value: f64) -> Result<(), ParamError> {
+        let ok = match self.kind {
+            ParamKind::Boolean | ParamKind::Flag => true,
+            ParamKind::Choice(values) => (1..=values.len()).any(|k| k as f64 == value),
+            ParamKind::Real | ParamKind::Integer => {
+                let above = self.min.is_none_or(|lo| match self.min_excluded {
+                    true => value > lo,
+                    false => value >= lo,
+                });
+                value.is_finite() && above && self.max.is_none_or(|hi| value <= hi)
+            }
+        };
+        match ok {
+            true => Ok(()),
+            false => Err(ParamError {
+                param: self.id,
+                value,
+                requirement: self.requirement(),
+            }),
+        }
+    }
+
+    /// What a value must be, in words: `> 0`, `in [0, 0.1] rad`, `finite`, `1 (voltage) or 2
+    /// (current)`.
+    fn requirement(&self) -> String {
+        if let ParamKind::Choice(values) = self.kind {
+            let each: Vec<String> = values
+                .iter()
+                .enumerate()
+                .map(|(k, (name, _))| format!("{} ({name})", k + 1))
+                .collect();
+            return each.join(" or ");
+        }
+        let open = if self.min_excluded { "(" } else { "[" };
+        let unit = self.unit.map_or(String::new(), |u| format!(" {u}"));
+        match (self.min, self.max) {
+            (Some(lo), Some(hi)) => format!("in {open}{lo}, {hi}]{unit}"),
+            (Some(lo), None) if self.min_excluded => format!("> {lo}"),
+            (Some(lo), None) => format!(">= {lo}"),
+            (None, Some(hi)) => format!("<= {hi}"),
+            (None, None) => "finite".to_string(),
+        }
+    }
 }
 
 /// A parameter value seen as a number: switches as 0 or 1, whole numbers rounded on the way in.
@@ -337,127 +371,168 @@ macro_rules! drive_parameters {
     ($callback:ident) => {
         $callback! {
             AmpGain = "amp.gain": Real, amp_gain;
-                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                unit: None, display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Servo amplifier gain: V/V for a voltage amplifier (28 V / 1.5 V), A/V for a current amplifier (amp.mode = 2) (1)";
             AmpBusVoltage = "amp.bus_voltage": Real, bus_voltage;
-                unit: Some("V"), display: None, min: Some(0.0), max: None, design: false,
+                unit: Some("V"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: false,
                 doc: "Bus voltage: a voltage amplifier's output saturates at plus or minus this (V)";
             MotorKt = "motor.kt": Real, kt;
-                unit: Some("N.m/A"), display: Some("oz.in/A"), min: Some(0.0), max: None, design: true,
+                unit: Some("N.m/A"), display: Some("oz.in/A"), min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Motor torque constant, 44.5 oz.in/A (N.m/A)";
             MotorKb = "motor.kb": Real, kb;
-                unit: Some("V.s/rad"), display: Some("V/krpm"), min: Some(0.0), max: None, design: true,
+                unit: Some("V.s/rad"), display: Some("V/krpm"), min: Some(0.0), max: None,
+                min_excluded: false, design: true,
                 doc: "Motor back-EMF constant; equals Kt in SI (V.s/rad)";
             MotorResistance = "motor.resistance": Real, resistance;
-                unit: Some("Ohm"), display: None, min: Some(0.0), max: None, design: true,
+                unit: Some("Ohm"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Winding resistance (Ohm)";
             MotorInductance = "motor.inductance": Real, inductance;
-                unit: Some("H"), display: Some("mH"), min: Some(0.0), max: None, design: true,
+                unit: Some("H"), display: Some("mH"), min: Some(0.0), max: None,
+                min_excluded: false, design: true,
                 doc: "Winding inductance; 0 is the thesis's static motor, 6.197 mH puts the electrical pole at 823 rad/s (H)";
             DriveRatio = "drive.ratio": Real, drive_ratio;
-                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                unit: None, display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Drive (Roto-Lok) ratio, motor turns per load turn (1)";
             LoadInertia = "load.inertia": Real, inertia;
-                unit: Some("kg.m2"), display: Some("lb.in.s2"), min: Some(0.0), max: None, design: true,
+                unit: Some("kg.m2"), display: Some("lb.in.s2"), min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Load inertia about the azimuth axis, 5.7 lb.in.s2 (kg.m2)";
             FrictionStatic = "friction.static": Real, static_friction;
-                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None, design: false,
+                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None,
+                min_excluded: false, design: false,
                 doc: "Static (breakaway) friction torque, 25 % of Kt*Imax (N.m)";
             FrictionCoulomb = "friction.coulomb": Real, coulomb_friction;
-                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None, design: false,
+                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None,
+                min_excluded: false, design: false,
                 doc: "Coulomb (sliding) friction torque, 2/3 of static (N.m)";
             FrictionViscous = "friction.viscous": Real, viscous_friction;
-                unit: Some("N.m.s/rad"), display: None, min: Some(0.0), max: None, design: true,
+                unit: Some("N.m.s/rad"), display: None, min: Some(0.0), max: None,
+                min_excluded: false, design: true,
                 doc: "Viscous friction coefficient, numerically equal to static friction (N.m.s/rad)";
             CurrentBias = "current.bias": Real, current_bias;
-                unit: Some("A"), display: Some("mA"), min: None, max: None, design: false,
+                unit: Some("A"), display: Some("mA"), min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "Current-loop bias: offset current at standstill, entered as R*bias at a voltage amplifier's output, added to a current amplifier's (A)";
             ComplianceEnabled = "compliance.enabled": Boolean, compliance.enabled;
-                unit: None, display: None, min: None, max: None, design: true,
+                unit: None, display: None, min: None, max: None,
+                min_excluded: false, design: true,
                 doc: "Put the pseudo-dynamics compliance pair (thesis eq. 2.1) in the torque path";
             ComplianceZeroFreq = "compliance.zero_freq": Real, compliance.zero_freq;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Anti-resonance (zero pair) frequency of the compliance (Hz)";
             ComplianceZeroDamping = "compliance.zero_damping": Real, compliance.zero_damping;
-                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                unit: None, display: None, min: Some(0.0), max: None,
+                min_excluded: false, design: true,
                 doc: "Anti-resonance damping ratio (1)";
             CompliancePoleFreq = "compliance.pole_freq": Real, compliance.pole_freq;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Resonance (pole pair) frequency of the compliance (Hz)";
             CompliancePoleDamping = "compliance.pole_damping": Real, compliance.pole_damping;
-                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                unit: None, display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Resonance damping ratio (1)";
             EncoderCountsPerRev = "encoder.counts_per_rev": Integer, encoder_counts_per_rev;
-                unit: None, display: None, min: Some(0.0), max: Some(i32::MAX as f64), design: false,
+                unit: None, display: None, min: Some(0.0), max: Some(i32::MAX as f64),
+                min_excluded: false, design: false,
                 doc: "Encoder counts per revolution; 0 is an ideal, unquantised encoder";
             EncoderFilterFreq = "encoder.filter_freq": Real, encoder_filter_freq;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Cut-off of the 2nd-order low-pass on the differentiated encoder angle (Hz)";
             EncoderFilterDamping = "encoder.filter_damping": Real, encoder_filter_damping;
-                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                unit: None, display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Damping ratio of the encoder low-pass; 0.7071 is Butterworth (1)";
             GyroBandwidth = "gyro.bandwidth": Real, gyro_bandwidth;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: true,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Natural frequency of the rate gyro's 2nd-order response (Hz)";
             GyroDamping = "gyro.damping": Real, gyro_damping;
-                unit: None, display: None, min: Some(0.0), max: None, design: true,
+                unit: None, display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: true,
                 doc: "Damping ratio of the rate gyro's response; 0.7071 is Butterworth (1)";
             ExtensionModeEnabled = "extension.mode_enabled": Boolean, extension.mode_enabled;
-                unit: None, display: None, min: None, max: None, design: false,
+                unit: None, display: None, min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "Apply a 2nd-order mode to the measured rate: a structural mode the encoder sees (found by gimbal diagnose)";
             ExtensionModeFreq = "extension.mode_freq": Real, extension.mode_freq;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: false,
                 doc: "Frequency of the measurement-side mode (Hz)";
             ExtensionModeDamping = "extension.mode_damping": Real, extension.mode_damping;
-                unit: None, display: None, min: Some(0.0), max: None, design: false,
+                unit: None, display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: false,
                 doc: "Damping ratio of the measurement-side mode (1)";
             ExtensionLagEnabled = "extension.lag_enabled": Boolean, extension.lag_enabled;
-                unit: None, display: None, min: None, max: None, design: false,
+                unit: None, display: None, min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "Apply a 1st-order lag to the measured rate (found by gimbal diagnose)";
             ExtensionLagFreq = "extension.lag_freq": Real, extension.lag_freq;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: false,
                 doc: "Corner frequency of the measurement-side lag (Hz)";
             ExtensionZeroEnabled = "extension.zero_enabled": Boolean, extension.zero_enabled;
-                unit: None, display: None, min: None, max: None, design: false,
+                unit: None, display: None, min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "Apply a real zero to the measured rate, 1 + s/wz (a lead: a measurement-side filter or a tachometer mix), or 1 - s/wz with extension.zero_rhp (found by gimbal diagnose)";
             ExtensionZeroFreq = "extension.zero_freq": Real, extension.zero_freq;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: false,
                 doc: "Frequency of the measurement-side zero (Hz)";
             ExtensionZeroRhp = "extension.zero_rhp": Boolean, extension.zero_rhp;
-                unit: None, display: None, min: None, max: None, design: false,
+                unit: None, display: None, min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "Put the measurement-side zero in the right half-plane, 1 - s/wz: a non-minimum-phase zero (a non-collocated sensor, a sampled-data artefact)";
             ExtensionHighpassEnabled = "extension.highpass_enabled": Boolean, extension.highpass_enabled;
-                unit: None, display: None, min: None, max: None, design: false,
+                unit: None, display: None, min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "High-pass the measured rate, s/(s + wh): an AC-coupled or washout-filtered rate sensor that loses the low frequencies (found by gimbal diagnose)";
             ExtensionHighpassFreq = "extension.highpass_freq": Real, extension.highpass_freq;
-                unit: Some("Hz"), display: None, min: Some(0.0), max: None, design: false,
+                unit: Some("Hz"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: false,
                 doc: "Corner frequency of the measurement-side high-pass (Hz)";
             ExtensionDelay = "extension.delay": Real, extension.delay;
-                unit: Some("s"), display: Some("ms"), min: Some(0.0), max: Some(1.0), design: false,
+                unit: Some("s"), display: Some("ms"), min: Some(0.0), max: Some(1.0),
+                min_excluded: false, design: false,
                 doc: "Pure delay of the measured rate: sampling and computation latency; 0 for none (s)";
             ExtensionBacklash = "extension.backlash": Real, extension.backlash;
-                unit: Some("rad"), display: Some("deg"), min: Some(0.0), max: Some(0.1), design: false,
+                unit: Some("rad"), display: Some("deg"), min: Some(0.0), max: Some(0.1),
+                min_excluded: false, design: false,
                 doc: "Full width of the play between load and encoder; the encoder lags the load at each reversal; 0 for none (rad)";
             AmpMode = "amp.mode": Choice($crate::params::AMP_MODES), amp_mode;
-                unit: None, display: None, min: None, max: None, design: true,
+                unit: None, display: None, min: None, max: None,
+                min_excluded: false, design: true,
                 doc: "What the amplifier controls";
             AmpCurrentLimit = "amp.current_limit": Real, current_limit;
-                unit: Some("A"), display: None, min: Some(0.0), max: None, design: false,
+                unit: Some("A"), display: None, min: Some(0.0), max: None,
+                min_excluded: true, design: false,
                 doc: "Current amplifier (amp.mode = 2): the winding current saturates at plus or minus this (A)";
             FrictionAsymmetric = "friction.asymmetric": Flag, friction_asymmetric;
-                unit: None, display: None, min: Some(0.0), max: Some(1.0), design: true,
+                unit: None, display: None, min: Some(0.0), max: Some(1.0),
+                min_excluded: false, design: true,
                 doc: "Friction that differs with the direction of motion: 0 = the same both ways, 1 = friction.coulomb_neg and friction.viscous_neg act in the negative direction (static friction stays one value)";
             FrictionCoulombNeg = "friction.coulomb_neg": Real, coulomb_friction_neg;
-                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None, design: false,
+                unit: Some("N.m"), display: Some("oz.in"), min: Some(0.0), max: None,
+                min_excluded: false, design: false,
                 doc: "Coulomb friction in the negative direction, with friction.asymmetric = 1 (N.m)";
             FrictionViscousNeg = "friction.viscous_neg": Real, viscous_friction_neg;
-                unit: Some("N.m.s/rad"), display: None, min: Some(0.0), max: None, design: true,
+                unit: Some("N.m.s/rad"), display: None, min: Some(0.0), max: None,
+                min_excluded: false, design: true,
                 doc: "Viscous friction in the negative direction, with friction.asymmetric = 1 (N.m.s/rad)";
             InitTheta = "init.theta": Real, init_theta;
-                unit: Some("rad"), display: Some("deg"), min: None, max: None, design: false,
+                unit: Some("rad"), display: Some("deg"), min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "Load angle at the start, the initial condition of a run that starts moving, such as one segment of a measured record (rad)";
             InitOmega = "init.omega": Real, init_omega;
-                unit: Some("rad/s"), display: Some("deg/s"), min: None, max: None, design: false,
+                unit: Some("rad/s"), display: Some("deg/s"), min: None, max: None,
+                min_excluded: false, design: false,
                 doc: "Load rate relative to the base at the start, sliding that way with the encoder filter and the gyro settled on it; 0 starts the drive at rest (rad/s)";
         }
     };
@@ -466,7 +541,7 @@ macro_rules! drive_parameters {
 macro_rules! declare_parameters {
     ($( $id:ident = $name:literal : $kind:ident $(($choices:expr))?, $($field:ident).+;
         unit: $unit:expr, display: $display:expr, min: $min:expr, max: $max:expr,
-        design: $design:literal, doc: $doc:literal; )*) => {
+        min_excluded: $min_excluded:literal, design: $design:literal, doc: $doc:literal; )*) => {
         /// A plant parameter: the typed identity of one row of [`PARAMETERS`]. Ordered by
         /// name, as reports and parameter files list them.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -489,6 +564,7 @@ macro_rules! declare_parameters {
                 display_unit: $display,
                 min: $min,
                 max: $max,
+                min_excluded: $min_excluded,
                 design: $design,
                 doc: $doc,
             },
@@ -729,190 +805,10 @@ impl DriveParams {
         }
     }
 
-    /// Check every value against its physical bounds; the error names the parameter.
+    /// Check every value against its declared bounds; the error names the parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let c = &self.compliance;
-        require(
-            PlantParam::AmpMode,
-            self.amp_mode as f64,
-            matches!(self.amp_mode, VOLTAGE_AMPLIFIER | CURRENT_AMPLIFIER),
-            "1 (voltage amplifier) or 2 (current amplifier)",
-        )?;
-        require(
-            PlantParam::AmpGain,
-            self.amp_gain,
-            self.amp_gain > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::AmpCurrentLimit,
-            self.current_limit,
-            self.current_limit > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::AmpBusVoltage,
-            self.bus_voltage,
-            self.bus_voltage > 0.0,
-            "> 0",
-        )?;
-        require(PlantParam::MotorKt, self.kt, self.kt > 0.0, "> 0")?;
-        require(PlantParam::MotorKb, self.kb, self.kb >= 0.0, ">= 0")?;
-        require(
-            PlantParam::MotorResistance,
-            self.resistance,
-            self.resistance > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::MotorInductance,
-            self.inductance,
-            self.inductance >= 0.0,
-            ">= 0 (0 = static motor)",
-        )?;
-        require(
-            PlantParam::DriveRatio,
-            self.drive_ratio,
-            self.drive_ratio > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::LoadInertia,
-            self.inertia,
-            self.inertia > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::FrictionStatic,
-            self.static_friction,
-            self.static_friction >= 0.0,
-            ">= 0",
-        )?;
-        require(
-            PlantParam::FrictionCoulomb,
-            self.coulomb_friction,
-            self.coulomb_friction >= 0.0,
-            ">= 0",
-        )?;
-        require(
-            PlantParam::FrictionViscous,
-            self.viscous_friction,
-            self.viscous_friction >= 0.0,
-            ">= 0",
-        )?;
-        require(
-            PlantParam::FrictionCoulombNeg,
-            self.coulomb_friction_neg,
-            self.coulomb_friction_neg >= 0.0,
-            ">= 0",
-        )?;
-        require(
-            PlantParam::FrictionViscousNeg,
-            self.viscous_friction_neg,
-            self.viscous_friction_neg >= 0.0,
-            ">= 0",
-        )?;
-        require(PlantParam::CurrentBias, self.current_bias, true, "finite")?;
-        require(PlantParam::InitTheta, self.init_theta, true, "finite")?;
-        require(PlantParam::InitOmega, self.init_omega, true, "finite")?;
-        require(
-            PlantParam::ComplianceZeroFreq,
-            c.zero_freq,
-            c.zero_freq > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::ComplianceZeroDamping,
-            c.zero_damping,
-            c.zero_damping >= 0.0,
-            ">= 0",
-        )?;
-        require(
-            PlantParam::CompliancePoleFreq,
-            c.pole_freq,
-            c.pole_freq > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::CompliancePoleDamping,
-            c.pole_damping,
-            c.pole_damping > 0.0,
-            "> 0 (an undamped mode never settles)",
-        )?;
-        let counts = self.encoder_counts_per_rev as f64;
-        require(
-            PlantParam::EncoderCountsPerRev,
-            counts,
-            counts >= 0.0,
-            ">= 0 (0 = ideal)",
-        )?;
-        require(
-            PlantParam::EncoderFilterFreq,
-            self.encoder_filter_freq,
-            self.encoder_filter_freq > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::EncoderFilterDamping,
-            self.encoder_filter_damping,
-            self.encoder_filter_damping > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::GyroBandwidth,
-            self.gyro_bandwidth,
-            self.gyro_bandwidth > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::GyroDamping,
-            self.gyro_damping,
-            self.gyro_damping > 0.0,
-            "> 0",
-        )?;
-        let x = &self.extension;
-        require(
-            PlantParam::ExtensionModeFreq,
-            x.mode_freq,
-            x.mode_freq > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::ExtensionModeDamping,
-            x.mode_damping,
-            x.mode_damping > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::ExtensionLagFreq,
-            x.lag_freq,
-            x.lag_freq > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::ExtensionZeroFreq,
-            x.zero_freq,
-            x.zero_freq > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::ExtensionHighpassFreq,
-            x.highpass_freq,
-            x.highpass_freq > 0.0,
-            "> 0",
-        )?;
-        require(
-            PlantParam::ExtensionDelay,
-            x.delay,
-            (0.0..=1.0).contains(&x.delay),
-            "in [0, 1] s",
-        )?;
-        require(
-            PlantParam::ExtensionBacklash,
-            x.backlash,
-            (0.0..=0.1).contains(&x.backlash),
-            "in [0, 0.1] rad",
-        )?;
-        Ok(())
+        PARAMETERS
+            .iter()
+            .try_for_each(|spec| spec.check(self.get(spec.id)))
     }
 }

@@ -375,6 +375,32 @@ fn every_parameter_reads_back_what_was_set() {
 }
 
 #[test]
+fn validation_names_the_parameter_and_its_declared_bounds() {
+    let refused = |param: PlantParam, value: f64| {
+        let mut p = DriveParams::default();
+        p.set(param, value);
+        p.validate().unwrap_err().to_string()
+    };
+    let message = refused(PlantParam::ExtensionDelay, 2.0);
+    assert_eq!(message, "parameter extension.delay = 2 must be in [0, 1] s");
+    let message = refused(PlantParam::CompliancePoleDamping, 0.0);
+    assert_eq!(message, "parameter compliance.pole_damping = 0 must be > 0");
+    let message = refused(PlantParam::MotorInductance, -1e-3);
+    assert_eq!(message, "parameter motor.inductance = -0.001 must be >= 0");
+    let message = refused(PlantParam::AmpMode, 3.0);
+    assert_eq!(
+        message,
+        "parameter amp.mode = 3 must be 1 (voltage) or 2 (current)"
+    );
+    let message = refused(PlantParam::CurrentBias, f64::NAN);
+    assert_eq!(message, "parameter current.bias = NaN must be finite");
+    let mut p = DriveParams::default();
+    p.set(PlantParam::MotorInductance, 0.0);
+    p.set(PlantParam::FrictionAsymmetric, 1.0);
+    assert_eq!(p.validate(), Ok(()), "the bounds themselves, where allowed");
+}
+
+#[test]
 fn a_choice_is_named_by_its_values_or_their_numbers() {
     let mode = PlantParam::AmpMode;
     assert_eq!(mode.choice_named("Voltage"), Some(VOLTAGE_AMPLIFIER));

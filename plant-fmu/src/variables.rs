@@ -70,7 +70,7 @@ const SIGNALS: [V; 17] = [
 macro_rules! parameter_rows {
     ($( $id:ident = $name:literal : $kind:ident $(($values:expr))?, $($field:ident).+;
         unit: $unit:expr, display: $display:expr, min: $min:expr, max: $max:expr,
-        design: $design:literal, doc: $doc:literal; )*) => {
+        min_excluded: $min_excluded:literal, design: $design:literal, doc: $doc:literal; )*) => {
         /// The parameters, in declaration order.
         const PARAMETERS: [V; PlantParam::ALL.len()] = [$(
             fmu_src::parameter_variable!($kind $(($values))?, $name, $doc,
