@@ -2,10 +2,10 @@
 
 use std::path::{Path, PathBuf};
 
+use gimbal_diagnose::records::{ColumnMap, Layout, RECORD_SIGNALS};
 use gimbal_sim::analysis::read_columns;
 use gimbal_sim::design::Method;
 use gimbal_sim::parameters::last_value;
-use gimbal_sim::records::{ColumnMap, Layout, RECORD_SIGNALS};
 use gimbal_sim::simulate::{choice_value, Filterset, Law, RateCommand};
 
 /// Parse `NAME=VALUE` (for `--set`); `true` and `false` are 1 and 0, and a controller choice

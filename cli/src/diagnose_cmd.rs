@@ -4,14 +4,14 @@
 use std::path::{Path, PathBuf};
 
 use control_design::Complex;
-use gimbal_sim::frf_diagnosis::{
+use gimbal_diagnose::frf_diagnosis::{
     diagnose_frf, ErrorReport, FrfDataFinding, FrfDiagnosis, FrfOutcome,
 };
+use gimbal_diagnose::records::{diagnose_records, Layout, RecordJob, RecordOutcome};
+use gimbal_diagnose::Diagnosis;
 use gimbal_sim::parameters::{split_plant_controller, with_file};
-use gimbal_sim::records::{diagnose_records, Layout, RecordJob, RecordOutcome};
 use gimbal_sim::simulate::controller_settings;
 use gimbal_sim::ssp;
-use gimbal_sim::Diagnosis;
 use gimbal_sim::PlantParam;
 use identify::frf::Frf;
 

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use gimbal_sim::records::RECORD_SIGNALS;
+use gimbal_diagnose::records::RECORD_SIGNALS;
 use identify::estimate::{estimate, Averaging, Request};
 use identify::record::TimeRecord;
 use measured::spectral::{Detrend, Welch, Window};

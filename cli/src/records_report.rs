@@ -2,11 +2,11 @@
 
 use std::path::Path;
 
-use gimbal_sim::records::data::DataFinding;
-use gimbal_sim::records::experiment::Unexplained;
-use gimbal_sim::records::shooting::Replay;
-use gimbal_sim::records::uncertainty::Uncertainty;
-use gimbal_sim::records::{
+use gimbal_diagnose::records::data::DataFinding;
+use gimbal_diagnose::records::experiment::Unexplained;
+use gimbal_diagnose::records::shooting::Replay;
+use gimbal_diagnose::records::uncertainty::Uncertainty;
+use gimbal_diagnose::records::{
     Beside, Gain, GapReport, RecordDiagnosis, RecordFinding, RecordReport, Replayed, SignalFit,
 };
 

@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use gimbal_diagnose::frf_diagnosis::published_plant;
 use gimbal_sim::cosim::Fmus;
 use gimbal_sim::reproduce::{reproduce, Row, SearchResult, StepOutcome, STEPS};
 
@@ -78,7 +79,8 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
     let step = |done: usize, total: usize, what: &str| {
         progress.update(done - 1, total, "reproducing the thesis's tables:", what)
     };
-    let r = reproduce(&fmus, &step).map_err(crate::said)?;
+    let published = published_plant().map_err(crate::said)?;
+    let r = reproduce(&fmus, &published, &step).map_err(crate::said)?;
     step(STEPS, STEPS, "plots");
     let (bode, linear_curves, plant_curves) = (&r.bode, &r.linear_steps, &r.plant_steps);
     let rows = &r.tables.rows;

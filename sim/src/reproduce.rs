@@ -16,10 +16,8 @@ use serde::Serialize;
 use crate::cosim::Fmus;
 use crate::design_model as models;
 use crate::error::Result;
-use crate::frf_diagnosis::diagnose_response;
-use crate::parameters::{last_value, named, PlantValues};
+use crate::parameters::{last_value, named};
 use crate::simulate::{self, Filterset, Law, StepTest, Trace};
-use identify::frf::Frf;
 
 const RATE_TO_VOLTS: f64 = 1.5 / 2.5;
 
@@ -82,37 +80,8 @@ fn finite(v: f64) -> Option<f64> {
 }
 
 /// The thesis's published rate-loop model from u_cmd (V) to rate (rad/s).
-fn thesis_model() -> StateSpace {
+pub fn thesis_model() -> StateSpace {
     models::thesis_linear().ss
-}
-
-/// The plant FMU's parameters calibrated to the published model: the model's rate response
-/// through the encoder's filter (what a measured `omega_meas` would be), 200 points from 0.5 to
-/// 150 Hz, diagnosed as data by the project's frequency-response diagnosis.
-pub fn published_plant() -> Result<PlantValues> {
-    let model = thesis_model();
-    let p = gimbal_physics::DriveParams::default();
-    let wc = TAU * p.encoder_filter_freq;
-    let freq_hz: Vec<f64> = (0..200)
-        .map(|k| 0.5 * (150.0f64 / 0.5).powf(k as f64 / 199.0))
-        .collect();
-    let h: Vec<Complex<f64>> = freq_hz
-        .iter()
-        .map(|f| {
-            let s = Complex::new(0.0, TAU * f);
-            let filter = wc * wc / (s * s + 2.0 * p.encoder_filter_damping * wc * s + wc * wc);
-            model.freqresp(TAU * f) * filter
-        })
-        .collect();
-    let measured = Frf::from_complex(freq_hz, &h, "u_cmd", "omega_meas");
-    let outcome = diagnose_response(
-        measured,
-        std::path::Path::new("the published model"),
-        &[],
-        None,
-        &|_, _, _| {},
-    )?;
-    Ok(outcome.calibrated)
 }
 
 /// Loop transfer `C(s) G(s)` of the classical law on `plant`.
@@ -275,11 +244,16 @@ pub struct Reproduction {
 /// the eighth, the plots.
 pub const STEPS: usize = 8;
 
-/// Run the reproduction on `fmus`; `progress` hears of each step (number, of [`STEPS`], what).
-pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<Reproduction> {
+/// Run the reproduction on `fmus`, with `published` the plant parameters calibrated to the
+/// published model (the diagnosis's `published_plant`); `progress` hears of each step (number,
+/// of [`STEPS`], what).
+pub fn reproduce(
+    fmus: &Fmus,
+    published: &[(PlantParam, f64)],
+    progress: &dyn Fn(usize, usize, &str),
+) -> Result<Reproduction> {
     let total = STEPS;
     let thesis = thesis_model();
-    let published = published_plant()?;
     let plant_design = models::plant(&[])?.ss;
     let mut rows = Vec::new();
     let mut linear_curves: Vec<(String, Curve)> = Vec::new();
@@ -318,7 +292,7 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
         let bwp = bandwidth(&lp.unity_feedback().map_err(|e| e.to_string())?, -3.0) / TAU;
         let (trace, pinfo) = plant_run(fmus, Law::Classical, *set, vec![])?;
         let [calibrated, calibrated_unfiltered] =
-            on_published_plant(fmus, Law::Classical, *set, &[], &published)?;
+            on_published_plant(fmus, Law::Classical, *set, &[], published)?;
         if step < 2 {
             let w: Vec<f64> = (0..400)
                 .map(|k| 10f64.powf(-1.0 + 3.5 * k as f64 / 399.0))
@@ -399,7 +373,7 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
             }
         }
         let [calibrated, calibrated_unfiltered] =
-            on_published_plant(fmus, *law, Filterset::Gimbal, &set, &published)?;
+            on_published_plant(fmus, *law, Filterset::Gimbal, &set, published)?;
         let (trace, pinfo) = plant_run(fmus, *law, Filterset::Gimbal, set)?;
         linear_curves.push((case.to_string(), t.iter().copied().zip(y).collect()));
         plant_curves.push((case.to_string(), rate_curve(&trace)));
@@ -416,7 +390,7 @@ pub fn reproduce(fmus: &Fmus, progress: &dyn Fn(usize, usize, &str)) -> Result<R
             note: String::new(),
         });
     }
-    annotate(&mut rows, &published);
+    annotate(&mut rows, published);
 
     progress(7, total, "pole-placement search (120 designs, all cores)");
     let results = pole_search();

@@ -1,15 +1,12 @@
-//! The library's commands on the packaged FMUs: a rate step, frequency responses, a record
-//! replay and a record diagnosis. Needs build/fmus (scripts/build); scripts/test runs these:
+//! The library's commands on the packaged FMUs: a rate step, frequency responses and the loop's
+//! margins. Needs build/fmus (scripts/build); scripts/test runs these:
 //! `cargo test -p gimbal-sim -- --ignored`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use gimbal_sim::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
+use gimbal_sim::cosim::{Fmus, Order};
 use gimbal_sim::frf::{analytic, output_index, sine_point};
 use gimbal_sim::parameters::plant_params;
-use gimbal_sim::records::experiment::Experiment;
-use gimbal_sim::records::{diagnose_records, RecordFinding, RecordJob};
 use gimbal_sim::simulate::{controller_settings, metrics, run, Filterset, Law, StepTest};
 
 fn fmu_dir() -> PathBuf {
@@ -88,87 +85,6 @@ fn stepped_sines_through_the_fmu_agree_with_the_linearisation() {
             "{f} Hz: {db} dB, {deg} deg"
         );
     }
-}
-
-/// A closed-loop record of the plant with `truth`, written as CSV by a plain loop.
-fn write_record(dir: &Path, truth: &[(String, f64)]) -> PathBuf {
-    let fmus = fmus();
-    let coupling = Coupling {
-        order: Order::GaussSeidel,
-        exchange: Exchange::AtSamples,
-    };
-    let settings = controller_settings(Law::Classical, Filterset::Gimbal, &[]);
-    let mut rig = Rig::closed_loop(&fmus, truth, &settings, coupling, 0.0).unwrap();
-    let probes = [
-        Probe::Real(rig.plant_real("omega_meas").unwrap()),
-        Probe::Real(rig.plant_real("current").unwrap()),
-    ];
-    let times: Vec<f64> = (0..=2500).map(|k| k as f64 * 1e-3).collect();
-    let rate = |k: usize| {
-        if k < 100 {
-            0.0
-        } else if k < 1500 {
-            1.0
-        } else {
-            0.4
-        }
-    };
-    let rec = record(&mut rig, &times, rate, &probes).unwrap();
-    let path = dir.join("record.csv");
-    let mut f = std::fs::File::create(&path).unwrap();
-    writeln!(f, "time,rate_cmd,omega_meas,current,u_cmd").unwrap();
-    for (k, t) in times.iter().enumerate() {
-        let (omega, current, u) = (rec.columns[0][k], rec.columns[1][k], rec.u_cmd[k]);
-        writeln!(f, "{t:?},{:?},{omega:?},{current:?},{u:?}", rate(k)).unwrap();
-    }
-    path
-}
-
-#[test]
-#[ignore = "needs build/fmus: run scripts/build first"]
-fn a_record_of_the_model_replays_exactly_and_a_heavier_coulomb_friction_is_named() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_record(dir.path(), &[]);
-    let fmus = fmus();
-    let e = Experiment::read(&path).unwrap();
-    assert_eq!(e.signals, ["omega_meas", "current", "u_cmd"]);
-    let settings = controller_settings(Law::Classical, Filterset::Gimbal, &[]);
-    let replay = e.replay(&fmus, &settings, &[]).unwrap();
-    for (name, sim) in e.signals.iter().zip(&replay) {
-        assert_eq!(
-            sim.as_slice(),
-            e.measured(name),
-            "{name} replays to the last digit"
-        );
-    }
-
-    let truth = [("friction.coulomb".to_string(), 0.4025)];
-    let heavier = write_record(dir.path(), &truth);
-    let records = [heavier];
-    let outcome = diagnose_records(&RecordJob {
-        records: &records,
-        validate: None,
-        plant: &[],
-        controller: &settings,
-        fmu_dir: &fmu_dir(),
-        layout: Default::default(),
-        progress: &|_, _, _| {},
-        segments: None,
-    })
-    .unwrap();
-    let named: Vec<(&str, f64)> = outcome
-        .diagnosis
-        .findings
-        .iter()
-        .map(|f| match f {
-            RecordFinding::Parameter(p) => (p.name.name(), p.value),
-            RecordFinding::Structural(s) => (s.effect, f64::NAN),
-        })
-        .collect();
-    assert_eq!(named.len(), 1, "{named:?}");
-    assert_eq!(named[0].0, "friction.coulomb");
-    assert!((named[0].1 / 0.4025 - 1.0).abs() < 0.01, "{named:?}");
-    assert!(outcome.diagnosis.gain.in_sample.extended_fit_percent > 99.0);
 }
 
 #[test]

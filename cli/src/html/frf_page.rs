@@ -2,7 +2,7 @@
 //! with the noise, the unexplained band, the doubtful points and each finding where it acts;
 //! the findings, the calibrated values and the gain.
 
-use gimbal_sim::frf_diagnosis::{FrfDataFinding, FrfDiagnosis, FrfFinding, FrfOutcome};
+use gimbal_diagnose::frf_diagnosis::{FrfDataFinding, FrfDiagnosis, FrfFinding, FrfOutcome};
 use identify::frf::Frf;
 
 use super::chart::{Axis, Band, BandKind, Chart, Dots, Level, Line, Mark, Panel};

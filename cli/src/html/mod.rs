@@ -12,7 +12,7 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use base64::Engine;
-use gimbal_sim::records::uncertainty::Uncertainty;
+use gimbal_diagnose::records::uncertainty::Uncertainty;
 
 pub use frf_page::frf_page;
 pub use records_page::records_page;

@@ -2,9 +2,11 @@
 //! replayed by the baseline and by the extended model, the error windows shaded and the data's
 //! faults marked; the findings, the rigid body, the calibrated values and the gains.
 
-use gimbal_sim::records::data::DataFinding;
-use gimbal_sim::records::experiment::Loop;
-use gimbal_sim::records::{RecordDiagnosis, RecordFinding, RecordOutcome, RecordReport, Replayed};
+use gimbal_diagnose::records::data::DataFinding;
+use gimbal_diagnose::records::experiment::Loop;
+use gimbal_diagnose::records::{
+    RecordDiagnosis, RecordFinding, RecordOutcome, RecordReport, Replayed,
+};
 
 use super::chart::{Axis, Band, BandKind, Chart, Dots, Level, Line, Panel};
 use super::{escape, table, uncertainty, value, with_interval, Download, Page, Provenance};
@@ -332,7 +334,7 @@ fn findings_table(d: &RecordDiagnosis, explained: bool) -> String {
 
 /// The mean fit before and after, in-sample and held out.
 fn gain_table(d: &RecordDiagnosis) -> String {
-    let row = |what: &str, g: &gimbal_sim::records::Gain| {
+    let row = |what: &str, g: &gimbal_diagnose::records::Gain| {
         vec![
             what.to_string(),
             format!("{:.1}", g.baseline_fit_percent),

@@ -9,9 +9,9 @@ use identify::record::{Layout, TimeRecord};
 
 use super::data::{self, DataFinding, RowConvention};
 use super::shooting::{Replay, Segments};
-use crate::cosim::{record_read, Coupling, Exchange, Fmus, Order, Probe, Read, Rig};
-use crate::error::{Error, Result, Setting};
-use crate::parameters::Assignments;
+use gimbal_sim::cosim::{record_read, Coupling, Exchange, Fmus, Order, Probe, Read, Rig};
+use gimbal_sim::error::{Error, Result, Setting};
+use gimbal_sim::parameters::Assignments;
 
 /// Plant outputs a record may hold.
 pub const PLANT_SIGNALS: &[&str] = &["theta", "theta_meas", "omega", "omega_meas", "current"];
@@ -375,7 +375,7 @@ impl Experiment {
         controller: &[(String, f64)],
         plant: &[(String, f64)],
         points: std::ops::Range<usize>,
-    ) -> Result<crate::cosim::Recording> {
+    ) -> Result<gimbal_sim::cosim::Recording> {
         let t = &self.replay_times[points.clone()];
         let mut rig = match self.kind {
             Loop::Open => Rig::open_loop(fmus, plant, t[0])?,

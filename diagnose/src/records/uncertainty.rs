@@ -11,9 +11,9 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use super::experiment::Experiment;
-use crate::cosim::Fmus;
-use crate::error::Result;
-use crate::parameters::named;
+use gimbal_sim::cosim::Fmus;
+use gimbal_sim::error::Result;
+use gimbal_sim::parameters::named;
 
 /// Correlation above which two values are reported as determined only together.
 const COLLINEAR: f64 = 0.99;
@@ -164,7 +164,7 @@ pub fn of_the_fit(
     };
     let r0 = at(&[])?;
     let m = r0.len();
-    let params = crate::parameters::plant_params(calibrated)?;
+    let params = gimbal_sim::parameters::plant_params(calibrated)?;
     let mut jacobian = DMatrix::zeros(m, p);
     for (c, &(param, value)) in fitted.iter().enumerate() {
         let h = 1e-3 * value.abs().max(step_scale(param, &params));

@@ -3,6 +3,7 @@
 //! can hold an effect) and the gain, optionally measured on the FMU itself by stepped sines.
 
 use std::collections::BTreeMap;
+use std::f64::consts::TAU;
 use std::path::Path;
 
 use control_design::Complex;
@@ -14,12 +15,12 @@ use identify::effects::Effect as FrfEffect;
 use identify::frf::Frf;
 use serde::Serialize;
 
-use crate::cosim::Fmus;
 use crate::effects::{Combination, Effect, TwoMass};
-use crate::error::Result;
-use crate::frf::{analytic, output_index, stepped_sine};
-use crate::parameters::{named, plant_params, PlantValues};
 use crate::records::uncertainty::{self, Uncertainty};
+use gimbal_sim::cosim::Fmus;
+use gimbal_sim::error::Result;
+use gimbal_sim::frf::{analytic, output_index, stepped_sine};
+use gimbal_sim::parameters::{named, plant_params, PlantValues};
 use nalgebra::DVector;
 
 /// RMS errors of a response against a measurement.
@@ -442,4 +443,33 @@ pub fn diagnose_response(
         extended_model,
         calibrated: calibrated.into_iter().collect(),
     })
+}
+
+/// The plant FMU's parameters calibrated to the thesis's published model: its rate response
+/// through the encoder's filter (what a measured `omega_meas` would be), 200 points from 0.5 to
+/// 150 Hz, diagnosed as data; what the reproduction of the thesis's tables runs on.
+pub fn published_plant() -> Result<PlantValues> {
+    let model = gimbal_sim::reproduce::thesis_model();
+    let p = DriveParams::default();
+    let wc = TAU * p.encoder_filter_freq;
+    let freq_hz: Vec<f64> = (0..200)
+        .map(|k| 0.5 * (150.0f64 / 0.5).powf(k as f64 / 199.0))
+        .collect();
+    let h: Vec<Complex<f64>> = freq_hz
+        .iter()
+        .map(|f| {
+            let s = Complex::new(0.0, TAU * f);
+            let filter = wc * wc / (s * s + 2.0 * p.encoder_filter_damping * wc * s + wc * wc);
+            model.freqresp(TAU * f) * filter
+        })
+        .collect();
+    let measured = Frf::from_complex(freq_hz, &h, "u_cmd", "omega_meas");
+    let outcome = diagnose_response(
+        measured,
+        Path::new("the published model"),
+        &[],
+        None,
+        &|_, _, _| {},
+    )?;
+    Ok(outcome.calibrated)
 }

@@ -20,13 +20,13 @@ pub use identify::record::{ColumnMap, Layout};
 use identify::timefit::{self, Settings};
 use serde::Serialize;
 
-use crate::cosim::Fmus;
 use crate::effects::TwoMass;
-use crate::error::Result;
-use crate::parameters::{last_wins, named, plant_params, typed, Assignments, PlantValues};
 use data::DataFinding;
 pub use experiment::RECORD_SIGNALS;
 use experiment::{where_in_time, Experiment, Loop, Unexplained};
+use gimbal_sim::cosim::Fmus;
+use gimbal_sim::error::Result;
+use gimbal_sim::parameters::{last_wins, named, plant_params, typed, Assignments, PlantValues};
 use shooting::{Replay, Segments};
 use vocabulary::{vocabulary, Meaning, Vocabulary, BIAS_CAUSE};
 

@@ -7,7 +7,7 @@ use identify::timefit::{Assignments, Axis, Candidate};
 
 use super::experiment::{Experiment, Loop};
 use crate::effects::Effect;
-use crate::parameters::named;
+use gimbal_sim::parameters::named;
 
 /// A plant parameter is searched as a factor on its baseline, from 1/4 to 4 (log-uniform): past
 /// the 0.3–3 a diagnosis is asked to recover, so the truth is never at the edge.

@@ -17,7 +17,7 @@ use identify::record::TimeRecord;
 use serde::Serialize;
 
 use super::data::median_spacing;
-use crate::error::{Error, Result, Setting};
+use gimbal_sim::error::{Error, Result, Setting};
 
 /// Fewest samples a segment may have.
 const MIN_SAMPLES: usize = 10;
