@@ -61,8 +61,9 @@ def build_baseline(rev):
     if not (tree / ".git").exists():
         run(["git", "worktree", "add", "--detach", str(tree), rev])
     print(f"building the baseline {rev} in {tree} (release) ...", file=sys.stderr)
-    run(["cargo", "build", "--release", "--quiet", "-p", "plant-fmu", "-p", "controller-fmu", "-p", "gimbal"],
-        cwd=tree)
+    run(["cargo", "build", "--release", "--quiet", "-p", "plant-fmu", "-p", "controller-fmu"], cwd=tree)
+    # The command line by its binary: its package was `gimbal` before it was `gimbal-cli`.
+    run(["cargo", "build", "--release", "--quiet", "--bin", "gimbal"], cwd=tree)
     for tool, lib in [("plant-fmu-tool", "libgimbal_azimuth_plant.so"),
                       ("controller-fmu-tool", "libgimbal_rate_controller.so")]:
         run([f"target/release/{tool}", "package", "--library", f"target/release/{lib}", "--out", "build/fmus"],

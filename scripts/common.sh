@@ -80,7 +80,7 @@ win64_missing() {
 # cross toolchain is present, win64 too.
 build_fmus() {
     echo "== building the FMUs and the gimbal command line"
-    cargo build --release --quiet -p plant-fmu -p controller-fmu -p plant-fmu-tool -p controller-fmu-tool -p gimbal
+    cargo build --release --quiet -p plant-fmu -p controller-fmu -p plant-fmu-tool -p controller-fmu-tool -p gimbal-cli
     cargo build --release --quiet -p fmi-master --bin fmi-run
     local plant=(--library target/release/libgimbal_azimuth_plant.so)
     local controller=(--library target/release/libgimbal_rate_controller.so)

@@ -68,7 +68,6 @@ def test_arrays_are_the_trace_the_command_line_writes(plant_fmu, tmp_path):
     [
         ({"duration": -1.0}, ["--duration", "-1.0"], "duration"),
         ({"params": {"load.inerta": 1.0}}, ["--set", "load.inerta=1.0"], "params"),
-        ({"law": "lqr", "params": {"law": 1}}, ["--law", "lqr", "--set", "law=1"], None),
         ({"law": "bang-bang"}, ["--law", "bang-bang"], "law="),
         ({"master": "sideways"}, ["--master", "sideways"], "master="),
         ({"params": {"load.inertia": -2.0}}, ["--set", "load.inertia=-2.0"], None),
@@ -96,6 +95,17 @@ def test_refusals_give_the_command_lines_reason_by_keyword(plant_fmu, kwargs, ar
     else:
         assert message.startswith(keyword) and "--" not in message, message
         assert message.split(" ", 1)[1] == said.split(" ", 1)[1], (message, said)
+
+
+def test_a_law_the_params_contradict_is_refused_in_keywords(plant_fmu):
+    """The command line's "--law lqr and law=1 (classical) of --set or --params disagree", said
+    with the keyword arguments."""
+    with pytest.raises(gimbal_fmi.GimbalError) as caught:
+        gimbal_fmi.simulate(fmu_dir=FMUS, law="lqr", params={"law": 1})
+    said = "law lqr and law=1 (classical) of params or params_file disagree: give one"
+    assert str(caught.value).splitlines()[0] == said
+    stderr = cli("simulate", "--fmu-dir", FMUS, "--law", "lqr", "--set", "law=1", ok=False).stderr
+    assert "--law lqr and law=1 (classical) of --set or --params disagree: give one" in stderr
 
 
 def test_design_and_frf_agree_with_the_command_line(plant_fmu):

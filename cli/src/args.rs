@@ -46,7 +46,10 @@ impl RecordLayoutArgs {
     pub fn column_map(&self) -> Result<Option<ColumnMap>, String> {
         self.columns
             .as_deref()
-            .map(|c| ColumnMap::parse(c, RECORD_SIGNALS).map_err(|e| format!("--columns: {e}")))
+            .map(|c| {
+                ColumnMap::parse(c, RECORD_SIGNALS)
+                    .map_err(|e| format!("{}: {e}", crate::said_flag("--columns")))
+            })
             .transpose()
     }
 
@@ -177,12 +180,18 @@ fn one_setting<T: Copy + PartialEq>(
     let assigned = (value.fract() == 0.0)
         .then(|| from(value as i32))
         .flatten()
-        .ok_or_else(|| format!("--set {name}={value}: not one of its values"))?;
+        .ok_or_else(|| {
+            let set = crate::said_flag("--set");
+            format!("{set} {name}={value}: not one of its values")
+        })?;
     match option {
         Some(x) if x != assigned => Err(format!(
-            "{flag} {} and {name}={value} ({}) of --set or --params disagree: give one",
+            "{} {} and {name}={value} ({}) of {} or {} disagree: give one",
+            crate::said_flag(flag),
             label(x),
-            label(assigned)
+            label(assigned),
+            crate::said_flag("--set"),
+            crate::said_flag("--params"),
         )),
         _ => Ok(Some(assigned)),
     }

@@ -128,12 +128,21 @@ fn keyword(setting: gimbal_sim::Setting) -> &'static str {
     }
 }
 
+/// A command-line flag as the caller says it: `--law`, or `law` in the Python package.
+pub(crate) fn said_flag(flag: &str) -> String {
+    match WORDING.with(std::cell::Cell::get) {
+        Wording::Flags => flag.to_string(),
+        Wording::Keywords => keyword_of_flag(flag),
+    }
+}
+
 /// The keyword of a command-line argument as clap names it (`--rate-cmd <RATE_CMD>`: rate_cmd;
-/// `--set`: params).
+/// `--set`: params; `--params`: params_file).
 fn keyword_of_flag(argument: &str) -> String {
     let flag = argument.split_whitespace().next().unwrap_or(argument);
     match flag.trim_start_matches('-') {
         "set" => "params".into(),
+        "params" => "params_file".into(),
         name => name.replace('-', "_"),
     }
 }

@@ -22,7 +22,7 @@ pub struct TimeRecord {
     pub lines: Vec<usize>,
     /// Whether `lines` are lines of text or rows of a matrix.
     pub unit: RowUnit,
-    /// Where each signal came from (`data[:,4]*0.001`; the time's `--sample-time 0.001`).
+    /// Where each signal came from (`data[:,4]*0.001`; the time's `sample time 0.001 s`).
     pub sources: Vec<(String, String)>,
 }
 
@@ -96,7 +96,7 @@ impl TimeRecord {
                     return Err(DataError::file(
                         &source.file,
                         format!(
-                            "no column is named after a signal ({}); the file has {}: map them with --columns SIGNAL=COLUMN",
+                            "no column is named after a signal ({}); the file has {}: map each signal to its column (SIGNAL=COLUMN)",
                             signals.join(", "),
                             source.inventory()
                         ),

@@ -236,7 +236,7 @@ pub struct Signals {
     pub time: Vec<f64>,
     /// Each signal's values, by signal name, in the map's order (`time` not among them).
     pub columns: Vec<(String, Vec<f64>)>,
-    /// Where each signal came from (`data[:,5]*0.001`), and the time (`--sample-time 0.001`).
+    /// Where each signal came from (`data[:,5]*0.001`), and the time (`sample time 0.001 s`).
     pub sources: Vec<(String, String)>,
     /// The file line (text) or row (matrix) of each sample.
     pub lines: Vec<usize>,
@@ -277,7 +277,7 @@ impl Signals {
             }
             (None, Some(dt)) if dt.is_finite() && dt > 0.0 => (
                 (0..n).map(|k| k as f64 * dt).collect(),
-                format!("--sample-time {dt}"),
+                format!("sample time {dt} s"),
             ),
             (None, Some(dt)) => {
                 return Err(DataError::file(
