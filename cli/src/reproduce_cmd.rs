@@ -2,11 +2,11 @@
 //! Tables 3.2 and 3.3: tables.md, tables.json and the Bode and step plots.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use gimbal_diagnose::frf_diagnosis::published_plant;
 use gimbal_sim::cosim::Fmus;
-use gimbal_sim::reproduce::{reproduce, Row, SearchResult, StepOutcome, STEPS};
+use gimbal_sim::reproduce::{reproduce, Curve, Row, SearchResult, StepOutcome, Tables, STEPS};
 
 use crate::plot::{self, Panel, Reference, Series};
 use crate::progress::Progress;
@@ -82,13 +82,24 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
     let published = published_plant().map_err(crate::said)?;
     let r = reproduce(&fmus, &published, &step).map_err(crate::said)?;
     step(STEPS, STEPS, "plots");
-    let (bode, linear_curves, plant_curves) = (&r.bode, &r.linear_steps, &r.plant_steps);
-    let rows = &r.tables.rows;
-    let results_len = r.tables.search.designs;
-    let (with_os, without_os) = (
-        &r.tables.search.fastest,
-        &r.tables.search.fastest_without_overshoot,
+    plot_bode(&args.output.join("bode_classical.png"), &r.bode)?;
+    plot_steps(&args.output, &r.linear_steps, &r.plant_steps)?;
+    let mut md = markdown(&r.tables);
+    gimbal_sim::output::write_file(&args.output.join("tables.md"), &md)?;
+    gimbal_sim::output::write_file(
+        &args.output.join("tables.json"),
+        serde_json::to_string_pretty(&r.tables).expect("tables serialise"),
+    )?;
+    md += &format!(
+        "\nwrote {}/tables.md, tables.json, bode_classical.png, step_linear.png, step_plant.png\n",
+        args.output.display()
     );
+    Ok(md)
+}
+
+/// The open-loop Bode plot of the classical cases (`bode`: label, gain in dB and phase in
+/// degrees against Hz), each crossover and its phase margin marked, to `path`.
+fn plot_bode(path: &Path, bode: &[(String, Curve, Curve)]) -> Result<(), String> {
     let phases: Vec<Vec<(f64, f64)>> = bode
         .iter()
         .map(|(_, _, p)| {
@@ -120,26 +131,13 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
     let bode_panels = [
         Panel {
             y_label: "|L| (dB)",
-            series: bode
-                .iter()
-                .map(|(l, m, _)| Series {
-                    label: l,
-                    points: m.clone(),
-                })
-                .collect(),
+            series: labelled(bode.iter().map(|(l, m, _)| (l, m))),
             log_x: true,
             references: crossovers().collect(),
         },
         Panel {
             y_label: "phase L, unwrapped (deg)",
-            series: bode
-                .iter()
-                .zip(&phases)
-                .map(|((l, _, _), p)| Series {
-                    label: l,
-                    points: p.clone(),
-                })
-                .collect(),
+            series: labelled(bode.iter().zip(&phases).map(|((l, _, _), p)| (l, p))),
             log_x: true,
             references: crossovers()
                 .chain([Reference {
@@ -151,40 +149,55 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
         },
     ];
     plot::panels(
-        &args.output.join("bode_classical.png"),
+        path,
         "Open-loop Bode, classical law on the thesis's model",
         "frequency (Hz)",
         &bode_panels,
-    )?;
-    fn step_panel<'a>(curves: &'a [(String, Vec<(f64, f64)>)], label: &'a str) -> Panel<'a> {
+    )
+}
+
+/// Each curve as a series under its label.
+fn labelled<'a>(curves: impl Iterator<Item = (&'a String, &'a Curve)>) -> Vec<Series<'a>> {
+    curves
+        .map(|(label, points)| Series {
+            label,
+            points: points.clone(),
+        })
+        .collect()
+}
+
+/// The rate steps on the published linear model and on the plant FMU, in `output`.
+fn plot_steps(
+    output: &Path,
+    linear: &[(String, Curve)],
+    plant: &[(String, Curve)],
+) -> Result<(), String> {
+    fn step_panel<'a>(curves: &'a [(String, Curve)], label: &'a str) -> Panel<'a> {
         Panel {
             y_label: label,
-            series: curves
-                .iter()
-                .map(|(l, p)| Series {
-                    label: l,
-                    points: p.clone(),
-                })
-                .collect(),
+            series: labelled(curves.iter().map(|(l, p)| (l, p))),
             log_x: false,
             ..Default::default()
         }
     }
     plot::panels(
-        &args.output.join("step_linear.png"),
+        &output.join("step_linear.png"),
         "Rate step, published linear model",
         "time (s)",
-        &[step_panel(linear_curves, "rate (rad/s)")],
+        &[step_panel(linear, "rate (rad/s)")],
     )?;
     plot::panels(
-        &args.output.join("step_plant.png"),
+        &output.join("step_plant.png"),
         "Rate step, nonlinear plant FMU",
         "time (s)",
-        &[step_panel(plant_curves, "rate (rad/s)")],
-    )?;
+        &[step_panel(plant, "rate (rad/s)")],
+    )
+}
 
+/// The tables and the pole-placement search in Markdown.
+fn markdown(tables: &Tables) -> String {
     let mut md = String::from("# Thesis Tables 3.2 and 3.3, reproduced\n\nCommand: `gimbal reproduce`. Columns: bandwidth (closed loop, −3 dB), phase margin, 10–90 % rise time, overshoot against the 1 rad/s command. `linear`: the published 3-state model (docs/MODEL.md §3) with the continuous laws; `plant FMU`: the nonlinear GimbalAzimuthPlant with the sampled GimbalRateController (1 ms, output limit 1.5 V), bandwidth and margin from the plant's own linearisation.\n\n");
-    md += &table(rows);
+    md += &table(&tables.rows);
     let search = |r: &Option<SearchResult>| {
         r.as_ref().map_or("none".into(), |r| {
             format!(
@@ -196,20 +209,11 @@ pub fn run(args: &ReproduceArgs) -> Result<String, String> {
     let _ = write!(
         md,
         "\n## Pole-placement search\n\n{} designs (three distinct poles from −5 to −50 Hz in 5 Hz steps) on the published model.\n\n- fastest: {}\n- fastest without overshoot (< 0.5 %): {}\n- thesis's choices: (−30, −35, −40) Hz with overshoot, (−10, −15, −20) Hz without.\n",
-        results_len,
-        search(with_os),
-        search(without_os)
+        tables.search.designs,
+        search(&tables.search.fastest),
+        search(&tables.search.fastest_without_overshoot)
     );
-    gimbal_sim::output::write_file(&args.output.join("tables.md"), &md)?;
-    gimbal_sim::output::write_file(
-        &args.output.join("tables.json"),
-        serde_json::to_string_pretty(&r.tables).expect("tables serialise"),
-    )?;
-    md += &format!(
-        "\nwrote {}/tables.md, tables.json, bode_classical.png, step_linear.png, step_plant.png\n",
-        args.output.display()
-    );
-    Ok(md)
+    md
 }
 
 /// The first frequency (Hz) where the gain `mag` (dB) falls through 0 dB, interpolated on the

@@ -9,7 +9,7 @@ use std::path::Path;
 use control_design::Complex;
 use gimbal_physics::{DriveParams, PlantParam};
 use identify::diagnose::{
-    central_jacobian, positive_least_squares, search, Errors, Noise, Residual,
+    central_jacobian, positive_least_squares, search, Errors, Finding, Noise, Residual,
 };
 use identify::effects::Effect as FrfEffect;
 use identify::frf::Frf;
@@ -297,14 +297,74 @@ pub fn diagnose_frf(
     diagnose_response(measured, path, plant, rerun, progress)
 }
 
-/// [`diagnose_frf`] on a response `measured` already read, from `path` (a name for the report).
-pub fn diagnose_response(
-    measured: Frf,
-    path: &Path,
-    plant: &[(String, f64)],
-    rerun: Option<&Path>,
-    progress: &dyn Fn(usize, usize, f64),
-) -> Result<FrfOutcome> {
+/// The findings of a search read into the plant, each on top of the ones before it (a second
+/// lag is a filter, not a second winding).
+struct Extension {
+    /// The plant with every finding the plant has a place for.
+    plant: DriveParams,
+    /// The plant parameters those findings set.
+    calibrated: BTreeMap<PlantParam, f64>,
+    /// The effects the plant has no place for, kept as factors on its response.
+    unmapped: Vec<FrfEffect>,
+    /// The findings as reported.
+    findings: Vec<FrfFinding>,
+}
+
+impl Extension {
+    /// The search's `found` effects on `base`, for a response of `output` over `band` (Hz).
+    fn read(found: &[Finding], base: &DriveParams, output: &str, band: (f64, f64)) -> Self {
+        let mut ext = Extension {
+            plant: *base,
+            calibrated: BTreeMap::new(),
+            unmapped: Vec::new(),
+            findings: Vec::new(),
+        };
+        for f in found {
+            let effect = Effect::from_frf(&f.effect);
+            let cause = effect.cause_within(&ext.plant, band);
+            let physical = effect.two_mass(&ext.plant);
+            let reading = effect.reading(&ext.plant, band);
+            let parameters = effect
+                .plant_parameters(&ext.plant)
+                .filter(|p| carried_by(p, output))
+                .unwrap_or_default();
+            if parameters.is_empty() {
+                ext.unmapped.push(f.effect.clone());
+            }
+            for (param, value) in &parameters {
+                ext.plant.set(*param, *value);
+                ext.calibrated.insert(*param, *value);
+            }
+            ext.findings.push(FrfFinding {
+                effect: effect.name(),
+                params: effect.params(),
+                cause,
+                within_band: effect.within_band(band),
+                physical,
+                identifiable: reading.identifiable,
+                combinations: reading.combinations,
+                carried_by: reading.carried_by,
+                plant_parameters: parameters.into_iter().collect(),
+                mag_rms_db_after: f.after.mag_rms_db,
+                phase_rms_deg_after: f.after.phase_rms_deg,
+                delta_bic: f.delta_bic,
+            });
+        }
+        ext
+    }
+
+    /// A response of the plant at `freq_hz` with the unmapped effects multiplied in.
+    fn with_unmapped(&self, h: &[Complex<f64>], freq_hz: &[f64]) -> Vec<Complex<f64>> {
+        h.iter()
+            .zip(freq_hz)
+            .map(|(h, &f)| self.unmapped.iter().fold(*h, |acc, e| acc * e.response(f)))
+            .collect()
+    }
+}
+
+/// The index of the modelled output `measured` is a response of, from `u_cmd`; the error names
+/// `path`.
+fn modelled_output(measured: &Frf, path: &Path) -> Result<usize> {
     if measured.input != "u_cmd" {
         return Err(format!(
             "{}: input {:?}: only u_cmd is modelled",
@@ -313,7 +373,47 @@ pub fn diagnose_response(
         )
         .into());
     }
-    let output = output_index(&measured.output).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(output_index(&measured.output).map_err(|e| format!("{}: {e}", path.display()))?)
+}
+
+/// The errors of the plant FMU in `dir` with `plant` and the extension's calibrated values,
+/// measured by stepped sines at the measured frequencies (`progress` hears of each point).
+fn rerun_fmu(
+    dir: &Path,
+    plant: &[(String, f64)],
+    ext: &Extension,
+    measured: &Frf,
+    progress: &dyn Fn(usize, usize, f64),
+) -> Result<ErrorReport> {
+    let mut assignments = plant.to_vec();
+    // A linear test: friction's nonlinear part off, as the measured response is small-signal.
+    let linear = [
+        (PlantParam::FrictionStatic, 0.0),
+        (PlantParam::FrictionCoulomb, 0.0),
+    ];
+    let calibrated = ext.calibrated.iter().map(|(p, v)| (*p, *v));
+    assignments.extend(named(&calibrated.chain(linear).collect::<Vec<_>>()));
+    let fmus = Fmus::load(dir, false)?;
+    let h = stepped_sine(
+        &fmus,
+        &assignments,
+        &measured.output,
+        &measured.freq_hz,
+        progress,
+    )?;
+    let h = ext.with_unmapped(&h, &measured.freq_hz);
+    Ok(Residual::new(measured, &h).errors().into())
+}
+
+/// [`diagnose_frf`] on a response `measured` already read, from `path` (a name for the report).
+pub fn diagnose_response(
+    measured: Frf,
+    path: &Path,
+    plant: &[(String, f64)],
+    rerun: Option<&Path>,
+    progress: &dyn Fn(usize, usize, f64),
+) -> Result<FrfOutcome> {
+    let output = modelled_output(&measured, path)?;
     let base = plant_params(plant)?;
     let model = analytic(&base, output, &measured.freq_hz)?;
     // The rate's response carries the static-motor drive's mechanical pole, which the data can
@@ -323,125 +423,56 @@ pub fn diagnose_response(
     let residual = Residual::new(&measured, &model)
         .with_model_pole(model_pole)
         .centred_on_the_data();
-    let baseline = residual.errors();
     let band = (
         measured.freq_hz[0],
         *measured.freq_hz.last().expect("a response has points"),
     );
-
-    let mut extended = base;
-    let mut unmapped: Vec<FrfEffect> = Vec::new();
-    let mut calibrated = BTreeMap::new();
-    let mut findings = Vec::new();
-    let search_findings = search(&residual);
-    let found_effects: Vec<FrfEffect> = search_findings.iter().map(|f| f.effect.clone()).collect();
-    for f in &search_findings {
-        // Each finding is read, and put into the plant, on top of the ones before it: a second
-        // lag is a filter, not a second winding.
-        let effect = Effect::from_frf(&f.effect);
-        let cause = effect.cause_within(&extended, band);
-        let physical = effect.two_mass(&extended);
-        let reading = effect.reading(&extended, band);
-        let parameters = effect
-            .plant_parameters(&extended)
-            .filter(|p| carried_by(p, &measured.output))
-            .unwrap_or_default();
-        if parameters.is_empty() {
-            unmapped.push(f.effect.clone());
-        }
-        for (param, value) in &parameters {
-            extended.set(*param, *value);
-            calibrated.insert(*param, *value);
-        }
-        findings.push(FrfFinding {
-            effect: effect.name(),
-            params: effect.params(),
-            cause,
-            within_band: effect.within_band(band),
-            physical,
-            identifiable: reading.identifiable,
-            combinations: reading.combinations,
-            carried_by: reading.carried_by,
-            plant_parameters: parameters.into_iter().collect(),
-            mag_rms_db_after: f.after.mag_rms_db,
-            phase_rms_deg_after: f.after.phase_rms_deg,
-            delta_bic: f.delta_bic,
-        });
-    }
-    let with_unmapped =
-        |h: Complex<f64>, f: f64| unmapped.iter().fold(h, |acc, e| acc * e.response(f));
+    let found = search(&residual);
+    let mut ext = Extension::read(&found, &base, &measured.output, band);
     let model_of = |plant: &DriveParams| -> Result<Vec<Complex<f64>>> {
-        Ok(analytic(plant, output, &measured.freq_hz)?
-            .iter()
-            .zip(&measured.freq_hz)
-            .map(|(h, &f)| with_unmapped(*h, f))
-            .collect())
+        let h = analytic(plant, output, &measured.freq_hz)?;
+        Ok(ext.with_unmapped(&h, &measured.freq_hz))
     };
+    let found_effects: Vec<FrfEffect> = found.iter().map(|f| f.effect.clone()).collect();
     let explained = residual.without(&found_effects).sse();
     let (extended, refit) =
-        refit_on_the_plant(&measured, extended, &calibrated, explained, &model_of);
-    calibrated.extend(refit);
+        refit_on_the_plant(&measured, ext.plant, &ext.calibrated, explained, &model_of);
     let extended_model = model_of(&extended)?;
+    let mut calibrated = ext.calibrated.clone();
+    calibrated.extend(refit);
     let uncertainty = calibrated_uncertainty(&measured, &extended, &calibrated, &model_of);
+    ext.plant = extended;
+    ext.calibrated = calibrated;
     let left = Residual::new(&measured, &extended_model);
     let after = left.errors();
     // The roughness of what the extension leaves: the fitted effects take the smooth part (a
     // washout's curvature would otherwise pass for noise), and cannot take the rough one.
     let noise = left.noise();
     let unexplained = (!left.is_noise(&noise)).then(|| after.into());
-    let extended_fmu = match rerun {
-        Some(dir) => {
-            let mut assignments = plant.to_vec();
-            // A linear test: friction's nonlinear part off, as the measured response is small-signal.
-            let linear = [
-                (PlantParam::FrictionStatic, 0.0),
-                (PlantParam::FrictionCoulomb, 0.0),
-            ];
-            assignments.extend(named(
-                &calibrated
-                    .iter()
-                    .map(|(p, v)| (*p, *v))
-                    .chain(linear)
-                    .collect::<Vec<_>>(),
-            ));
-            let fmus = Fmus::load(dir, false)?;
-            let h = stepped_sine(
-                &fmus,
-                &assignments,
-                &measured.output,
-                &measured.freq_hz,
-                progress,
-            )?;
-            let h: Vec<Complex<f64>> = h
-                .iter()
-                .zip(&measured.freq_hz)
-                .map(|(h, &f)| with_unmapped(*h, f))
-                .collect();
-            Some(Residual::new(&measured, &h).errors().into())
-        }
-        None => None,
-    };
+    let extended_fmu = rerun
+        .map(|dir| rerun_fmu(dir, plant, &ext, &measured, progress))
+        .transpose()?;
     let diagnosis = FrfDiagnosis {
         file: path.display().to_string(),
         output: measured.output.clone(),
         points: measured.freq_hz.len(),
         noise: noise.into(),
-        baseline: baseline.into(),
-        findings,
+        baseline: residual.errors().into(),
         extended: after.into(),
         unexplained,
         extended_fmu,
-        extension_effects: unmapped.iter().map(|e| e.kind.name()).collect(),
-        extended_parameters: calibrated.clone(),
+        extension_effects: ext.unmapped.iter().map(|e| e.kind.name()).collect(),
+        extended_parameters: ext.calibrated.clone(),
         data_findings: low_coherence(&measured),
         uncertainty,
+        findings: ext.findings,
     };
     Ok(FrfOutcome {
         diagnosis,
         measured,
         model,
         extended_model,
-        calibrated: calibrated.into_iter().collect(),
+        calibrated: ext.calibrated.into_iter().collect(),
     })
 }
 

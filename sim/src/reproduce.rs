@@ -244,6 +244,182 @@ pub struct Reproduction {
 /// the eighth, the plots.
 pub const STEPS: usize = 8;
 
+/// A case of Table 3.2 or the classical row of Table 3.3: its name, the filterset's values and
+/// its choice, and the thesis's bandwidth (Hz), phase margin (°), rise time (s) and overshoot (%).
+type ClassicalCase = (&'static str, ClassicalParams, Filterset, [Option<f64>; 4]);
+
+/// The classical cases.
+const CLASSICAL_CASES: [ClassicalCase; 3] = [
+    (
+        "3.2 gimbal filterset, K = 5",
+        ClassicalPreset::GIMBAL,
+        Filterset::Gimbal,
+        [Some(6.5), Some(30.0), Some(0.3), Some(0.0)],
+    ),
+    (
+        "3.2 model filterset, K = 9",
+        ClassicalPreset::MODEL,
+        Filterset::Model,
+        [Some(8.1), Some(60.0), Some(0.15), Some(8.0)],
+    ),
+    (
+        "3.3 model filterset, K = 9",
+        ClassicalPreset::MODEL,
+        Filterset::Model,
+        [None, None, Some(0.03), Some(2.0)],
+    ),
+];
+
+/// A state-feedback case of Table 3.3: its name, the law, the poles (Hz; none for LQR) and the
+/// thesis's rise time (s) and overshoot (%).
+type StateFeedbackCase = (&'static str, Law, Option<[f64; 3]>, [Option<f64>; 2]);
+
+/// The state-feedback cases, designed on the published model as the thesis did.
+const STATE_FEEDBACK_CASES: [StateFeedbackCase; 3] = [
+    (
+        "3.3 PP −30, −35, −40 Hz",
+        Law::PolePlacement,
+        Some([-30.0, -35.0, -40.0]),
+        [Some(0.029), Some(370.0)],
+    ),
+    (
+        "3.3 PP −10, −15, −20 Hz",
+        Law::PolePlacement,
+        Some([-10.0, -15.0, -20.0]),
+        [Some(0.067), Some(0.0)],
+    ),
+    (
+        "3.3 LQR Q = diag(1, 0.1, 0.1), R = ‖Q‖",
+        Law::Lqr,
+        None,
+        [Some(0.12), Some(0.0)],
+    ),
+];
+
+/// What a case adds to the plots: its step on the linear model and on the plant FMU, and its
+/// loop's Bode plot on the thesis model (gain in dB, phase in degrees) where it has one.
+struct Plotted {
+    linear: (String, Curve),
+    plant: (String, Curve),
+    bode: Option<(String, Curve, Curve)>,
+}
+
+/// The loop's frequency response from 0.1 Hz to 316 Hz: gain (dB) and phase (°) against Hz.
+fn bode_of(l: &StateSpace) -> (Curve, Curve) {
+    let w: Vec<f64> = (0..400)
+        .map(|k| 10f64.powf(-1.0 + 3.5 * k as f64 / 399.0))
+        .collect();
+    let resp: Vec<(f64, Complex<f64>)> = w.iter().map(|&f| (f, l.freqresp(TAU * f))).collect();
+    (
+        resp.iter()
+            .map(|(f, h)| (*f, 20.0 * h.norm().log10()))
+            .collect(),
+        resp.iter()
+            .map(|(f, h)| (*f, h.arg().to_degrees()))
+            .collect(),
+    )
+}
+
+/// A classical case on the thesis model `thesis`, on the plant's design model `plant_design`,
+/// on the plant FMU and on the plant calibrated to the published model (`published`).
+fn classical_row(
+    fmus: &Fmus,
+    (thesis, plant_design): (&StateSpace, &StateSpace),
+    published: &[(PlantParam, f64)],
+    (case, params, set, thesis_values): &ClassicalCase,
+) -> Result<(Row, Plotted)> {
+    let l = classical_loop(params, thesis)?;
+    let closed = l.unity_feedback().map_err(|e| e.to_string())?;
+    let m = margin(&l);
+    let (t, y, info) = linear_step(&closed)?;
+    let lp = classical_loop(params, plant_design)?;
+    let mp = margin(&lp);
+    let bwp = bandwidth(&lp.unity_feedback().map_err(|e| e.to_string())?, -3.0) / TAU;
+    let (trace, pinfo) = plant_run(fmus, Law::Classical, *set, vec![])?;
+    let [calibrated, calibrated_unfiltered] =
+        on_published_plant(fmus, Law::Classical, *set, &[], published)?;
+    let [rise, os] = metrics(&info);
+    let [prise, pos] = metrics(&pinfo);
+    let row = Row {
+        case: case.to_string(),
+        thesis: *thesis_values,
+        linear: [
+            finite(bandwidth(&closed, -3.0) / TAU),
+            finite(m.phase_margin_deg),
+            rise,
+            os,
+        ],
+        plant: [finite(bwp), finite(mp.phase_margin_deg), prise, pos],
+        plant_final: *trace.omega.last().unwrap_or(&f64::NAN),
+        calibrated,
+        calibrated_unfiltered,
+        note: String::new(),
+    };
+    let (gain, phase) = bode_of(&l);
+    let plotted = Plotted {
+        linear: (case.to_string(), t.iter().copied().zip(y).collect()),
+        plant: (case.to_string(), rate_curve(&trace)),
+        bode: Some((format!("{case} on the thesis model"), gain, phase)),
+    };
+    Ok((row, plotted))
+}
+
+/// The thesis's state feedback for a case: by its poles, or by LQR with Q = diag(1, 0.1, 0.1)
+/// and R = ‖Q‖, on the thesis model.
+fn thesis_gains(thesis: &StateSpace, poles: &Option<[f64; 3]>) -> Result<DMatrix<f64>> {
+    match poles {
+        Some(p) => place_hz(thesis, p),
+        None => {
+            let q = DMatrix::from_diagonal(&control_design::DVector::from_column_slice(&[
+                1.0, 0.1, 0.1,
+            ]));
+            let r = DMatrix::from_element(1, 1, q.norm());
+            Ok(control_design::lqr(&thesis.a, &thesis.b, &q, &r)
+                .map_err(|e| e.to_string())?
+                .k)
+        }
+    }
+}
+
+/// A state-feedback case on the thesis model, on the plant FMU (the controller FMU designing on
+/// the thesis's model) and on the plant calibrated to the published model.
+fn state_feedback_row(
+    fmus: &Fmus,
+    thesis: &StateSpace,
+    published: &[(PlantParam, f64)],
+    (case, law, poles, thesis_values): &StateFeedbackCase,
+) -> Result<(Row, Plotted)> {
+    let k = thesis_gains(thesis, poles)?;
+    let (t, y, info) = linear_step(&state_feedback_loop(thesis, &k)?)?;
+    let mut set = vec![("design.model".to_string(), 2.0)];
+    if let Some(p) = poles {
+        for (i, f) in p.iter().enumerate() {
+            set.push((format!("pole_placement.pole{}_freq", i + 1), *f));
+        }
+    }
+    let [calibrated, calibrated_unfiltered] =
+        on_published_plant(fmus, *law, Filterset::Gimbal, &set, published)?;
+    let (trace, pinfo) = plant_run(fmus, *law, Filterset::Gimbal, set)?;
+    let [rise, os] = metrics(&info);
+    let [prise, pos] = metrics(&pinfo);
+    let row = Row {
+        case: case.to_string(),
+        thesis: [None, None, thesis_values[0], thesis_values[1]],
+        linear: [None, None, rise, os],
+        plant: [None, None, prise, pos],
+        plant_final: *trace.omega.last().unwrap_or(&f64::NAN),
+        calibrated,
+        calibrated_unfiltered,
+        note: String::new(),
+    };
+    let plotted = Plotted {
+        linear: (case.to_string(), t.iter().copied().zip(y).collect()),
+        plant: (case.to_string(), rate_curve(&trace)),
+        bode: None,
+    };
+    Ok((row, plotted))
+}
+
 /// Run the reproduction on `fmus`, with `published` the plant parameters calibrated to the
 /// published model (the diagnosis's `published_plant`); `progress` hears of each step (number,
 /// of [`STEPS`], what).
@@ -252,163 +428,48 @@ pub fn reproduce(
     published: &[(PlantParam, f64)],
     progress: &dyn Fn(usize, usize, &str),
 ) -> Result<Reproduction> {
-    let total = STEPS;
     let thesis = thesis_model();
     let plant_design = models::plant(&[])?.ss;
     let mut rows = Vec::new();
-    let mut linear_curves: Vec<(String, Curve)> = Vec::new();
-    let mut plant_curves: Vec<(String, Curve)> = Vec::new();
-    let mut bode: Vec<(String, Curve, Curve)> = Vec::new();
-
-    // Table 3.2 and the classical row of Table 3.3.
-    let classical_cases = [
-        (
-            "3.2 gimbal filterset, K = 5",
-            ClassicalPreset::GIMBAL,
-            Filterset::Gimbal,
-            [Some(6.5), Some(30.0), Some(0.3), Some(0.0)],
-        ),
-        (
-            "3.2 model filterset, K = 9",
-            ClassicalPreset::MODEL,
-            Filterset::Model,
-            [Some(8.1), Some(60.0), Some(0.15), Some(8.0)],
-        ),
-        (
-            "3.3 model filterset, K = 9",
-            ClassicalPreset::MODEL,
-            Filterset::Model,
-            [None, None, Some(0.03), Some(2.0)],
-        ),
-    ];
-    for (step, (case, params, set, thesis_values)) in classical_cases.iter().enumerate() {
-        progress(step + 1, total, &format!("classical: {case}"));
-        let l = classical_loop(params, &thesis)?;
-        let closed = l.unity_feedback().map_err(|e| e.to_string())?;
-        let m = margin(&l);
-        let (t, y, info) = linear_step(&closed)?;
-        let lp = classical_loop(params, &plant_design)?;
-        let mp = margin(&lp);
-        let bwp = bandwidth(&lp.unity_feedback().map_err(|e| e.to_string())?, -3.0) / TAU;
-        let (trace, pinfo) = plant_run(fmus, Law::Classical, *set, vec![])?;
-        let [calibrated, calibrated_unfiltered] =
-            on_published_plant(fmus, Law::Classical, *set, &[], published)?;
+    let mut plotted = Vec::new();
+    for (step, case) in CLASSICAL_CASES.iter().enumerate() {
+        progress(step + 1, STEPS, &format!("classical: {}", case.0));
+        let (row, plots) = classical_row(fmus, (&thesis, &plant_design), published, case)?;
+        rows.push(row);
+        // The plots show Table 3.2; Table 3.3's classical row repeats its second case.
         if step < 2 {
-            let w: Vec<f64> = (0..400)
-                .map(|k| 10f64.powf(-1.0 + 3.5 * k as f64 / 399.0))
-                .collect();
-            let resp: Vec<(f64, Complex<f64>)> =
-                w.iter().map(|&f| (f, l.freqresp(TAU * f))).collect();
-            bode.push((
-                format!("{case} on the thesis model"),
-                resp.iter()
-                    .map(|(f, h)| (*f, 20.0 * h.norm().log10()))
-                    .collect(),
-                resp.iter()
-                    .map(|(f, h)| (*f, h.arg().to_degrees()))
-                    .collect(),
-            ));
-            linear_curves.push((case.to_string(), t.iter().copied().zip(y).collect()));
-            plant_curves.push((case.to_string(), rate_curve(&trace)));
+            plotted.push(plots);
         }
-        let [rise, os] = metrics(&info);
-        let [prise, pos] = metrics(&pinfo);
-        rows.push(Row {
-            case: case.to_string(),
-            thesis: *thesis_values,
-            linear: [
-                finite(bandwidth(&closed, -3.0) / TAU),
-                finite(m.phase_margin_deg),
-                rise,
-                os,
-            ],
-            plant: [finite(bwp), finite(mp.phase_margin_deg), prise, pos],
-            plant_final: *trace.omega.last().unwrap_or(&f64::NAN),
-            calibrated,
-            calibrated_unfiltered,
-            note: String::new(),
-        });
     }
-
-    // Table 3.3 state feedback: designed on the published model, as the thesis did.
-    let sf_cases = [
-        (
-            "3.3 PP −30, −35, −40 Hz",
-            Law::PolePlacement,
-            Some([-30.0, -35.0, -40.0]),
-            [Some(0.029), Some(370.0)],
-        ),
-        (
-            "3.3 PP −10, −15, −20 Hz",
-            Law::PolePlacement,
-            Some([-10.0, -15.0, -20.0]),
-            [Some(0.067), Some(0.0)],
-        ),
-        (
-            "3.3 LQR Q = diag(1, 0.1, 0.1), R = ‖Q‖",
-            Law::Lqr,
-            None,
-            [Some(0.12), Some(0.0)],
-        ),
-    ];
-    for (step, (case, law, poles, thesis_values)) in sf_cases.iter().enumerate() {
-        progress(4 + step, total, &format!("state feedback: {case}"));
-        let k = match poles {
-            Some(p) => place_hz(&thesis, p)?,
-            None => {
-                let q = DMatrix::from_diagonal(&control_design::DVector::from_column_slice(&[
-                    1.0, 0.1, 0.1,
-                ]));
-                let r = DMatrix::from_element(1, 1, q.norm());
-                control_design::lqr(&thesis.a, &thesis.b, &q, &r)
-                    .map_err(|e| e.to_string())?
-                    .k
-            }
-        };
-        let (t, y, info) = linear_step(&state_feedback_loop(&thesis, &k)?)?;
-        let mut set = vec![("design.model".to_string(), 2.0)];
-        if let Some(p) = poles {
-            for (i, f) in p.iter().enumerate() {
-                set.push((format!("pole_placement.pole{}_freq", i + 1), *f));
-            }
-        }
-        let [calibrated, calibrated_unfiltered] =
-            on_published_plant(fmus, *law, Filterset::Gimbal, &set, published)?;
-        let (trace, pinfo) = plant_run(fmus, *law, Filterset::Gimbal, set)?;
-        linear_curves.push((case.to_string(), t.iter().copied().zip(y).collect()));
-        plant_curves.push((case.to_string(), rate_curve(&trace)));
-        let [rise, os] = metrics(&info);
-        let [prise, pos] = metrics(&pinfo);
-        rows.push(Row {
-            case: case.to_string(),
-            thesis: [None, None, thesis_values[0], thesis_values[1]],
-            linear: [None, None, rise, os],
-            plant: [None, None, prise, pos],
-            plant_final: *trace.omega.last().unwrap_or(&f64::NAN),
-            calibrated,
-            calibrated_unfiltered,
-            note: String::new(),
-        });
+    for (step, case) in STATE_FEEDBACK_CASES.iter().enumerate() {
+        progress(4 + step, STEPS, &format!("state feedback: {}", case.0));
+        let (row, plots) = state_feedback_row(fmus, &thesis, published, case)?;
+        rows.push(row);
+        plotted.push(plots);
     }
     annotate(&mut rows, published);
 
-    progress(7, total, "pole-placement search (120 designs, all cores)");
+    progress(7, STEPS, "pole-placement search (120 designs, all cores)");
     let results = pole_search();
-    let with_os = best(&results, true);
-    let without_os = best(&results, false);
-
+    let mut bode = Vec::new();
+    let (mut linear_steps, mut plant_steps) = (Vec::new(), Vec::new());
+    for p in plotted {
+        bode.extend(p.bode);
+        linear_steps.push(p.linear);
+        plant_steps.push(p.plant);
+    }
     Ok(Reproduction {
         tables: Tables {
             search: Search {
                 designs: results.len(),
-                fastest: with_os,
-                fastest_without_overshoot: without_os,
+                fastest: best(&results, true),
+                fastest_without_overshoot: best(&results, false),
             },
             rows,
         },
         bode,
-        linear_steps: linear_curves,
-        plant_steps: plant_curves,
+        linear_steps,
+        plant_steps,
     })
 }
 
