@@ -298,3 +298,24 @@ def test_a_draw_is_the_same_gimbal_whatever_the_runs_and_the_other_parameters(pl
         assert b[run.run].params == run.params
         assert {k: v for k, v in c[run.run].params.items() if k != "amp.gain"} == run.params
     assert len({r.params["load.inertia"] for r in b[:40]}) == 40
+
+
+def test_a_study_reads_the_laws_as_the_command_line_does_and_the_fmus_start_values(plant_fmu, tmp_path):
+    """`place`, `PP` and `LQR` are the command line's spellings of pole_placement and lqr; the
+    nominal values are the FMUs' start values as fmpy reads them from both modelDescriptions."""
+    from fmpy import read_model_description
+
+    text = TOLERANCES.format(runs=4, seed=1, batch=2).replace('laws = ["classical", "lqr"]',
+                                                              'laws = ["place", "PP", "LQR"]')
+    s = studies.load(write(tmp_path, text), fmu_dir=FMUS)
+    assert s.laws == ["pole_placement", "pole_placement", "lqr"]
+    nominals = studies.nominal_values(FMUS)
+    fmpy_starts = {}
+    for name in ("GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"):
+        for v in read_model_description(os.path.join(FMUS, name)).modelVariables:
+            if v.start is not None:
+                fmpy_starts.setdefault(v.name, float({"true": 1, "false": 0}.get(str(v.start).lower(), v.start)))
+    assert nominals == fmpy_starts
+    with pytest.raises(studies.StudyError) as caught:
+        studies.nominal_values(str(tmp_path))
+    assert "GimbalAzimuthPlant.fmu: no such file" in str(caught.value)

@@ -111,6 +111,17 @@ fn worded<R>(wording: Wording, call: impl FnOnce() -> R) -> R {
     out
 }
 
+/// The start values of both FMUs in `fmu_dir` (the nominal values of a study), by name.
+pub fn start_values(fmu_dir: &std::path::Path) -> Result<Vec<(String, f64)>, String> {
+    gimbal_sim::cosim::start_values(fmu_dir).map_err(said)
+}
+
+/// The one name of the control law `text` spells as the command line reads it (`place`, `PP`,
+/// `pole-placement` or 2 are `pole_placement`); `None` for no law.
+pub fn law_named(text: &str) -> Option<&'static str> {
+    gimbal_sim::simulate::Law::parse(text).map(gimbal_sim::simulate::Law::name)
+}
+
 /// A library error as the caller says it: a setting by its flag, or by its keyword.
 pub(crate) fn said(e: gimbal_sim::Error) -> String {
     match WORDING.with(std::cell::Cell::get) {

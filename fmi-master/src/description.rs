@@ -78,8 +78,8 @@ pub struct ScalarVariable {
     pub variability: String,
     /// Its `initial` as written, `None` when absent.
     pub initial: Option<String>,
-    /// Whether its type element has a `start` value.
-    pub has_start: bool,
+    /// Its type element's `start` value as written, `None` when absent.
+    pub start: Option<String>,
     /// For a Real that is a state derivative: the index (from 1) of the state, `derivative`.
     pub derivative: Option<usize>,
     /// Its line in modelDescription.xml, for messages.
@@ -269,7 +269,7 @@ impl ModelDescription {
                         (Kind::from_element(kind), current.take())
                     {
                         variable.kind = kind;
-                        variable.has_start = attr("start").is_some();
+                        variable.start = attr("start");
                         variable.derivative = attr("derivative").and_then(|d| d.parse().ok());
                         md.by_name
                             .entry(variable.name.clone())
@@ -372,7 +372,7 @@ fn scalar_variable(e: &BytesStart, line: usize) -> Result<ScalarVariable, String
         description: attr("description").unwrap_or_default(),
         variability: attr("variability").unwrap_or_else(|| "continuous".into()),
         initial: attr("initial"),
-        has_start: false,
+        start: None,
         derivative: None,
         line,
     })

@@ -158,6 +158,30 @@ fn resolve<T: Copy>(library: &Library, path: &Path, name: &'static str) -> Resul
         })
 }
 
+/// The model description of the FMU at `path`, read from its archive alone (nothing unpacked,
+/// no library loaded): for a caller that needs only the variables, such as their start values.
+pub fn read_description(path: &Path) -> Result<ModelDescription, Error> {
+    let archive_error = |message: String| Error::Archive {
+        path: path.to_path_buf(),
+        message,
+    };
+    let file = std::fs::File::open(path).map_err(|e| archive_error(e.to_string()))?;
+    let mut archive =
+        zip::ZipArchive::new(file).map_err(|e| archive_error(format!("not an FMU: {e}")))?;
+    let mut xml = String::new();
+    std::io::Read::read_to_string(
+        &mut archive
+            .by_name("modelDescription.xml")
+            .map_err(|e| archive_error(format!("modelDescription.xml: {e}")))?,
+        &mut xml,
+    )
+    .map_err(|e| archive_error(format!("modelDescription.xml: {e}")))?;
+    ModelDescription::parse(&xml).map_err(|message| Error::Description {
+        path: path.to_path_buf(),
+        message,
+    })
+}
+
 impl Fmu {
     /// Unpack `path` into a temporary folder, read its model description, check it, and load
     /// its library for this platform.

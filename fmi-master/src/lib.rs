@@ -22,5 +22,5 @@ pub use description::{
     ScalarVariable, StringRef, Value,
 };
 pub use error::{Error, Status};
-pub use fmu::{file_uri, Fmu};
+pub use fmu::{file_uri, read_description, Fmu};
 pub use instance::{Instance, SavedState};

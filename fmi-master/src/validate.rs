@@ -91,7 +91,7 @@ fn names_and_aliases(md: &ModelDescription, out: &mut Vec<String>) {
             Kind::Enumeration => Kind::Integer.as_str(),
             k => k.as_str(),
         };
-        if v.has_start {
+        if v.start.is_some() {
             if let Some(first) = started.insert((base, v.value_reference), v) {
                 out.push(format!(
                     "one start value per alias set: {} and {} share {} value reference {} and both have a start value",
@@ -126,16 +126,16 @@ fn variable(v: &ScalarVariable, out: &mut Vec<String>) {
     }
     let needs_start =
         matches!(initial, Some("exact" | "approx")) || v.causality == Causality::Input;
-    if needs_start && !v.has_start {
+    if needs_start && v.start.is_none() {
         out.push(format!("start values: {} has no start value", at(v)));
     }
-    if initial == Some("calculated") && v.has_start {
+    if initial == Some("calculated") && v.start.is_some() {
         out.push(format!(
             "start values: {} has initial=\"calculated\" and a start value",
             at(v)
         ));
     }
-    if v.causality == Causality::Independent && v.has_start {
+    if v.causality == Causality::Independent && v.start.is_some() {
         out.push(format!(
             "start values: {} is the independent variable and has a start value",
             at(v)

@@ -9,3 +9,9 @@ def run(argv: list[str]) -> str:
 def simulate(argv: list[str], trace: bool) -> tuple[str, list[tuple[str, list[float]]] | None]:
     """Run `gimbal simulate ARGV...`; returns what it prints and, with `trace`, the trace's
     columns by name."""
+
+def start_values(fmu_dir: str) -> list[tuple[str, float]]:
+    """The start values of both FMUs in `fmu_dir` by name (a Boolean as 0 or 1)."""
+
+def law_name(text: str) -> str | None:
+    """The one name of the control law `text` spells (`place` is `pole_placement`), or None."""

@@ -49,8 +49,6 @@ import json
 import math
 import re
 import tomllib
-import xml.etree.ElementTree as ET
-import zipfile
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -231,22 +229,30 @@ class Study:
 
 
 def nominal_values(fmu_dir: str) -> dict[str, float]:
-    """Start values of every Real, Integer and Boolean variable of both FMUs in `fmu_dir`."""
+    """Start values of every Real, Integer and Boolean variable of both FMUs in `fmu_dir`, as
+    the project's master reads them."""
+    from ._native import GimbalError, start_values
+
+    try:
+        values = start_values(fmu_dir)
+    except GimbalError as e:
+        raise StudyError(str(e)) from None
     out: dict[str, float] = {}
-    for name in ("GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"):
-        path = Path(fmu_dir) / name
-        try:
-            with zipfile.ZipFile(path) as z:
-                root = ET.fromstring(z.read("modelDescription.xml"))
-        except (OSError, KeyError, zipfile.BadZipFile) as e:
-            raise StudyError(f"{path}: {e}") from None
-        for var in root.iter("ScalarVariable"):
-            for typed in var:
-                start, name = typed.get("start"), var.get("name", "")
-                if start is not None:
-                    value = {"true": 1.0, "false": 0.0}.get(start, None)
-                    out.setdefault(name, float(start) if value is None else value)
+    for name, value in values:
+        out.setdefault(name, value)
     return out
+
+
+def _law(loc: "_Located", text: Any) -> str:
+    """The one name of the law `text` spells, as the command line reads it (`place`, `PP`,
+    `pole-placement`: pole_placement)."""
+    from ._native import law_name
+
+    name = law_name(text) if isinstance(text, str) else None
+    if name is None:
+        raise loc.error(f"{text!r} is not one of {', '.join(LAWS)} (or a spelling the command line reads)",
+                        "controller", "laws")
+    return name
 
 
 class _Located:
@@ -344,9 +350,7 @@ def load(path: str | Path, fmu_dir: str | None = None) -> Study:
     laws = ctl.get("laws", ["classical"])
     if not isinstance(laws, list) or not laws:
         raise loc.error("must be a list of laws", "controller", "laws")
-    for law in laws:
-        if law not in LAWS:
-            raise loc.error(f"{law!r} is not one of {', '.join(LAWS)}", "controller", "laws")
+    laws = [_law(loc, law) for law in laws]
     settings = dict(ctl.get("settings", {}))
     for name, value in settings.items():
         if name not in nominals:

@@ -1,7 +1,8 @@
 //! `gimbal_fmi._native`: the `gimbal` command line's commands in-process, for the Python
 //! package. Arguments are the command line's, so every number is the same as `gimbal ...`
 //! prints; errors name the keyword arguments, not the flags; the FMUs stay loaded between calls. Python's `gimbal_fmi` wraps these
-//! two functions with keyword arguments and types.
+//! functions with keyword arguments and types; its study code reads the FMUs' start values and
+//! the law names through them, the command line's own vocabulary.
 
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
@@ -52,10 +53,26 @@ fn simulate(py: Python<'_>, argv: Vec<String>, trace: bool) -> PyResult<(String,
     Ok((text, Some(columns)))
 }
 
+/// The start values of both FMUs in `fmu_dir`, by name (a Boolean as 0 or 1), read by the
+/// project's master from their model descriptions.
+#[pyfunction]
+fn start_values(fmu_dir: std::path::PathBuf) -> PyResult<Vec<(String, f64)>> {
+    gimbal_cli::start_values(&fmu_dir).map_err(GimbalError::new_err)
+}
+
+/// The one name of the control law `text` spells, as the command line reads it (`place` is
+/// `pole_placement`); `None` for no law.
+#[pyfunction]
+fn law_name(text: &str) -> Option<&'static str> {
+    gimbal_cli::law_named(text)
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(start_values, m)?)?;
+    m.add_function(wrap_pyfunction!(law_name, m)?)?;
     m.add("GimbalError", m.py().get_type::<GimbalError>())?;
     Ok(())
 }

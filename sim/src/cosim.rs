@@ -30,7 +30,8 @@ pub struct Fmus {
     pub controller: Option<Fmu>,
 }
 
-fn load(dir: &Path, name: &str) -> Result<Fmu> {
+/// The FMU `name` in `dir`; an error when there is none.
+fn existing(dir: &Path, name: &str) -> Result<std::path::PathBuf> {
     let path = dir.join(name);
     if !path.is_file() {
         return Err(Error::Input(format!(
@@ -38,7 +39,33 @@ fn load(dir: &Path, name: &str) -> Result<Fmu> {
             path.display()
         )));
     }
-    Ok(Fmu::load(&path)?)
+    Ok(path)
+}
+
+fn load(dir: &Path, name: &str) -> Result<Fmu> {
+    Ok(Fmu::load(&existing(dir, name)?)?)
+}
+
+/// The start value of every variable that has one, of both FMUs in `dir` (the plant's first),
+/// as numbers (a Boolean as 0 or 1), read from their model descriptions: the nominal values a
+/// study varies around.
+pub fn start_values(dir: &Path) -> Result<Vec<(String, f64)>> {
+    let mut out = Vec::new();
+    for name in [PLANT_FMU, CONTROLLER_FMU] {
+        let description = fmi_master::read_description(&existing(dir, name)?)?;
+        for v in &description.variables {
+            let Some(start) = &v.start else { continue };
+            let value = match start.as_str() {
+                "true" => 1.0,
+                "false" => 0.0,
+                number => number
+                    .parse()
+                    .map_err(|_| format!("{name}: {} has the start value {number:?}", v.name))?,
+            };
+            out.push((v.name.clone(), value));
+        }
+    }
+    Ok(out)
 }
 
 impl Fmus {
