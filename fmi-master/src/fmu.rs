@@ -202,9 +202,7 @@ impl Fmu {
             .prefix("fmi-master")
             .tempdir_in(parent)
             .map_err(|e| archive_error(format!("{}: {e}", parent.display())))?;
-        archive
-            .extract(dir.path())
-            .map_err(|e| archive_error(e.to_string()))?;
+        let platforms = unpack(&mut archive, dir.path()).map_err(archive_error)?;
         let description = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
             .map_err(|e| e.to_string())
             .and_then(|xml| ModelDescription::parse(&xml))
@@ -221,7 +219,7 @@ impl Fmu {
         }
         let resource_location = CString::new(file_uri(&dir.path().join("resources")))
             .map_err(|_| archive_error("the unpacked folder's path has a NUL byte".into()))?;
-        let library = load_library(path, dir.path(), &description.model_identifier)?;
+        let library = load_library(path, dir.path(), &description.model_identifier, &platforms)?;
         let states = if description.can_get_and_set_state {
             Some(StateApi {
                 get: resolve(&library, path, "fmi2GetFMUstate")?,
@@ -287,7 +285,51 @@ impl Fmu {
 }
 
 /// Load `binaries/<this platform>/<identifier><suffix>` from the unpacked FMU in `dir`.
-fn load_library(fmu: &Path, dir: &Path, identifier: &str) -> Result<Library, Error> {
+/// Unpack `archive` into `dir`, leaving out the binaries of other platforms than this one (a
+/// master loads only its own: a win64 DLL is megabytes unzipped for nothing); returns every
+/// platform folder the FMU has binaries for, in archive order.
+fn unpack(archive: &mut zip::ZipArchive<std::fs::File>, dir: &Path) -> Result<Vec<String>, String> {
+    let host = Platform::host().map(|p| p.folder);
+    let mut platforms: Vec<String> = Vec::new();
+    for index in 0..archive.len() {
+        let mut entry = archive.by_index(index).map_err(|e| e.to_string())?;
+        let Some(relative) = entry.enclosed_name() else {
+            return Err(format!("entry {index}: a path outside the archive"));
+        };
+        let mut parts = relative
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy());
+        if let (Some(top), Some(folder), Some(_)) = (parts.next(), parts.next(), parts.next()) {
+            if top == "binaries" {
+                if !platforms.iter().any(|p| *p == folder) {
+                    platforms.push(folder.to_string());
+                }
+                if host != Some(folder.as_ref()) {
+                    continue;
+                }
+            }
+        }
+        let target = dir.join(&relative);
+        if entry.is_dir() {
+            std::fs::create_dir_all(&target).map_err(|e| e.to_string())?;
+            continue;
+        }
+        if let Some(parent) = target.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| e.to_string())?;
+        }
+        let mut file =
+            std::fs::File::create(&target).map_err(|e| format!("{}: {e}", target.display()))?;
+        std::io::copy(&mut entry, &mut file).map_err(|e| format!("{}: {e}", relative.display()))?;
+    }
+    Ok(platforms)
+}
+
+fn load_library(
+    fmu: &Path,
+    dir: &Path,
+    identifier: &str,
+    platforms: &[String],
+) -> Result<Library, Error> {
     let library_error = |message: String| Error::Library {
         path: fmu.to_path_buf(),
         message,
@@ -296,18 +338,12 @@ fn load_library(fmu: &Path, dir: &Path, identifier: &str) -> Result<Library, Err
     let relative = host.library_path(identifier);
     let file = dir.join(&relative);
     if !file.is_file() {
-        let present: Vec<String> = std::fs::read_dir(dir.join("binaries"))
-            .into_iter()
-            .flatten()
-            .flatten()
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .collect();
         return Err(library_error(format!(
             "no {relative} in the FMU (it has binaries for: {})",
-            if present.is_empty() {
+            if platforms.is_empty() {
                 "none".to_string()
             } else {
-                present.join(", ")
+                platforms.join(", ")
             }
         )));
     }
@@ -324,4 +360,41 @@ unsafe extern "C" {
 /// The memory callbacks the standard requires (FMUs may allocate through them).
 pub(crate) fn allocator() -> (fmi2CallbackAllocateMemory, fmi2CallbackFreeMemory) {
     (Some(calloc), Some(free))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write as _;
+
+    #[test]
+    fn unpacking_leaves_out_other_platforms_binaries_and_names_every_platform() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.fmu");
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+        let options = zip::write::SimpleFileOptions::default();
+        for name in [
+            "modelDescription.xml",
+            "binaries/win64/m.dll",
+            "binaries/linux64/m.so",
+            "resources/table.txt",
+        ] {
+            zip.start_file(name, options).unwrap();
+            zip.write_all(name.as_bytes()).unwrap();
+        }
+        zip.add_directory("documentation", options).unwrap();
+        zip.finish().unwrap();
+        let out = dir.path().join("out");
+        let mut archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+        let platforms = unpack(&mut archive, &out).unwrap();
+        assert_eq!(platforms, ["win64", "linux64"]);
+        let host = Platform::host().unwrap().folder;
+        for platform in ["win64", "linux64"] {
+            let unpacked = out.join("binaries").join(platform).is_dir();
+            assert_eq!(unpacked, platform == host, "{platform}");
+        }
+        let resource = std::fs::read_to_string(out.join("resources/table.txt")).unwrap();
+        assert_eq!(resource, "resources/table.txt");
+        assert!(out.join("documentation").is_dir());
+    }
 }
