@@ -161,25 +161,33 @@ fn resolve<T: Copy>(library: &Library, path: &Path, name: &'static str) -> Resul
 /// The model description of the FMU at `path`, read from its archive alone (nothing unpacked,
 /// no library loaded): for a caller that needs only the variables, such as their start values.
 pub fn read_description(path: &Path) -> Result<ModelDescription, Error> {
-    let archive_error = |message: String| Error::Archive {
-        path: path.to_path_buf(),
-        message,
-    };
-    let file = std::fs::File::open(path).map_err(|e| archive_error(e.to_string()))?;
-    let mut archive =
-        zip::ZipArchive::new(file).map_err(|e| archive_error(format!("not an FMU: {e}")))?;
+    let mut archive = open_archive(path)?;
     let mut xml = String::new();
     std::io::Read::read_to_string(
         &mut archive
             .by_name("modelDescription.xml")
-            .map_err(|e| archive_error(format!("modelDescription.xml: {e}")))?,
+            .map_err(|e| archive_fault(path, format!("modelDescription.xml: {e}")))?,
         &mut xml,
     )
-    .map_err(|e| archive_error(format!("modelDescription.xml: {e}")))?;
+    .map_err(|e| archive_fault(path, format!("modelDescription.xml: {e}")))?;
     ModelDescription::parse(&xml).map_err(|message| Error::Description {
         path: path.to_path_buf(),
         message,
     })
+}
+
+/// What is wrong with the archive `path`.
+fn archive_fault(path: &Path, message: String) -> Error {
+    Error::Archive {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+/// The FMU at `path` opened as a zip archive.
+fn open_archive(path: &Path) -> Result<zip::ZipArchive<std::fs::File>, Error> {
+    let file = std::fs::File::open(path).map_err(|e| archive_fault(path, e.to_string()))?;
+    zip::ZipArchive::new(file).map_err(|e| archive_fault(path, format!("not an FMU: {e}")))
 }
 
 impl Fmu {
@@ -191,13 +199,8 @@ impl Fmu {
 
     /// [`Fmu::load`], unpacking into a new folder inside `parent` (removed with the `Fmu`).
     pub fn load_in(path: &Path, parent: &Path) -> Result<Self, Error> {
-        let archive_error = |message: String| Error::Archive {
-            path: path.to_path_buf(),
-            message,
-        };
-        let file = std::fs::File::open(path).map_err(|e| archive_error(e.to_string()))?;
-        let mut archive =
-            zip::ZipArchive::new(file).map_err(|e| archive_error(format!("not an FMU: {e}")))?;
+        let archive_error = |message: String| archive_fault(path, message);
+        let mut archive = open_archive(path)?;
         let dir = tempfile::Builder::new()
             .prefix("fmi-master")
             .tempdir_in(parent)
