@@ -259,6 +259,20 @@ def test_bad_data_gives_a_page_that_says_what_was_refused(browser, tmp_path):
     assert browser.execute_script("return document.querySelectorAll('figure.chart').length") == 0
 
 
+def test_a_file_that_cannot_be_written_leaves_a_page_that_says_so_not_a_result(browser, tmp_path):
+    """The page is written last: when --write-params fails after the diagnosis ran, the command
+    fails and its page says what could not be written, with no result on it."""
+    out = tmp_path / "report.html"
+    unwritable = tmp_path / "no such folder" / "calibrated.ssv"
+    stderr = diagnose(ROOT / "data" / "measured_frf.csv", "--write-params", unwritable, "--report", out, ok=False)
+    assert load(browser, out) == []
+    page = browser.find_element("tag name", "main").text
+    assert "Diagnosis not completed" in page and "Diagnosis refused" not in page
+    message = stderr.removeprefix("error: ").strip()
+    assert "no such folder" in message and message in browser.find_element("css selector", "pre.error").text
+    assert browser.execute_script("return document.querySelectorAll('figure.chart').length") == 0
+
+
 def test_the_page_carries_its_provenance_and_the_calibrated_ssv(browser, frf_report):
     path, result = frf_report
     load(browser, path)

@@ -142,21 +142,19 @@ pub(crate) fn in_linear_units(text: &str) -> String {
     out
 }
 
-/// Run `gimbal diagnose`; returns the text to print. With `--report`, the page is written
-/// whether the diagnosis ran or was refused (then it says why).
+/// Run `gimbal diagnose`; returns the text to print. With `--report`, the page is written last,
+/// whether the command succeeded or failed (then it says why: a refused input, or a parameter
+/// file or plot that could not be written), so no page of success stands beside a failure.
 pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
-    let outcome = diagnose(args);
+    let outcome = diagnose(args).map_err(html::Failure::Refused);
+    let outcome = outcome.and_then(|o| match write_files(args, &o) {
+        Ok(()) => Ok(o),
+        Err(message) => Err(html::Failure::Unwritten(message)),
+    });
     if let Some(path) = &args.report {
         html::write(path, &page(args, &outcome))?;
     }
-    let outcome = outcome?;
-    write_params(args.write_params.as_deref(), outcome.calibrated())?;
-    if let Some(path) = &args.plot {
-        match &outcome {
-            Outcome::Frf(o) => draw(path, &o.measured, &o.model, &o.extended_model)?,
-            Outcome::Records(o) => records_report::draw(path, &o.replayed)?,
-        }
-    }
+    let outcome = outcome.map_err(|(html::Failure::Refused(m) | html::Failure::Unwritten(m))| m)?;
     let diagnosis = outcome.into_diagnosis();
     if args.json {
         return Ok(serde_json::to_string_pretty(&diagnosis).expect("diagnoses serialise"));
@@ -169,6 +167,16 @@ pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
         Units::Rotary => text,
         Units::Linear => in_linear_units(&text),
     })
+}
+
+/// The calibrated parameters (`--write-params`) and the plot (`--plot`), where asked for.
+fn write_files(args: &DiagnoseArgs, outcome: &Outcome) -> Result<(), String> {
+    write_params(args.write_params.as_deref(), outcome.calibrated())?;
+    match (&args.plot, outcome) {
+        (Some(path), Outcome::Frf(o)) => draw(path, &o.measured, &o.model, &o.extended_model),
+        (Some(path), Outcome::Records(o)) => records_report::draw(path, &o.replayed),
+        (None, _) => Ok(()),
+    }
 }
 
 /// A diagnosis with what its page and plot show.
@@ -194,7 +202,7 @@ impl Outcome {
 }
 
 /// The report page of `outcome`, or the page that says why the diagnosis was refused.
-fn page(args: &DiagnoseArgs, outcome: &Result<Outcome, String>) -> String {
+fn page(args: &DiagnoseArgs, outcome: &Result<Outcome, html::Failure>) -> String {
     let files = args
         .measured
         .iter()
@@ -208,7 +216,7 @@ fn page(args: &DiagnoseArgs, outcome: &Result<Outcome, String>) -> String {
     };
     let outcome = match outcome {
         Ok(o) => o,
-        Err(message) => return html::refusal_page(&from, message),
+        Err(failure) => return html::refusal_page(&from, failure),
     };
     let ssv = html::Download {
         name: "calibrated_plant.ssv".into(),

@@ -288,17 +288,37 @@ fn diverging(r: f64) -> (u8, u8, u8) {
     (mix(towards.0), mix(towards.1), mix(towards.2))
 }
 
-/// A page that says what was refused and why: a diagnosis that could not run.
-pub fn refusal_page(from: &Provenance, message: &str) -> String {
-    let mut page = Page::new("Diagnosis refused");
-    page.alert(
-        "refused",
-        "The diagnosis could not run on this data; nothing below is a result.",
-    );
-    page.heading("What was refused, and why");
+/// A page that says why the command failed: a diagnosis that could not run, or one whose files
+/// could not be written.
+pub fn refusal_page(from: &Provenance, failure: &Failure) -> String {
+    let (title, alert, heading) = match failure {
+        Failure::Refused(_) => (
+            "Diagnosis refused",
+            "The diagnosis could not run on this data; nothing below is a result.",
+            "What was refused, and why",
+        ),
+        Failure::Unwritten(_) => (
+            "Diagnosis not completed",
+            "The diagnosis ran, but the command failed writing what it was asked to write; nothing below is a result of this command.",
+            "What could not be written, and why",
+        ),
+    };
+    let (Failure::Refused(message) | Failure::Unwritten(message)) = failure;
+    let mut page = Page::new(title);
+    page.alert("refused", alert);
+    page.heading(heading);
     let _ = write!(page.body, r#"<pre class="error">{}</pre>"#, escape(message));
     page.provenance(from, &[]);
     page.finish(false)
+}
+
+/// Why a command that writes a report page failed, with its message.
+pub enum Failure {
+    /// The input was refused: the diagnosis did not run.
+    Refused(String),
+    /// The diagnosis ran, but a file it was asked to write (`--write-params`, `--plot`) could not
+    /// be written.
+    Unwritten(String),
 }
 
 /// Write `html` to `path`, whole or not at all.
