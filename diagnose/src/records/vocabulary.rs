@@ -124,115 +124,129 @@ pub fn vocabulary(
         candidates: Vec::new(),
         meanings: Vec::new(),
     };
-    for &(param, cause, points) in PARAMETERS {
-        // The negative direction's friction is its own parameter only on an asymmetric baseline.
-        let negative = matches!(param, P::FrictionCoulombNeg | P::FrictionViscousNeg);
-        if negative && !base.friction_asymmetric {
-            continue;
-        }
-        let baseline = base.get(param);
-        let (axis, to_value): (Axis, Box<dyn Fn(f64) -> f64 + Sync>) = if param == P::CurrentBias {
-            (
-                Axis {
-                    lo: -BIAS_RANGE,
-                    hi: BIAS_RANGE,
-                    start: 0.0,
-                    points,
-                    square_root: false,
-                },
-                Box::new(move |x| baseline + x),
-            )
-        } else if baseline > 0.0 {
-            (
-                Axis {
-                    lo: -FACTOR_RANGE.ln(),
-                    hi: FACTOR_RANGE.ln(),
-                    start: 0.0,
-                    points,
-                    square_root: false,
-                },
-                Box::new(move |x| baseline * x.exp()),
-            )
-        } else {
-            continue;
-        };
-        v.candidates.push(Candidate {
-            name: param.name().to_string(),
-            axes: vec![axis],
-            assign: Box::new(move |x| named(&[(param, to_value(x[0]))])),
-            start_is_baseline: !seeded.contains(&param),
-        });
-        v.meanings.push(Meaning::Parameter(param, cause));
-    }
-    let sees = |signals: &[&str]| {
-        experiments
-            .iter()
-            .any(|e| e.kind == Loop::Closed || e.signals.iter().any(|s| signals.contains(s)))
-    };
-    let rate = sees(&["omega_meas"]);
-    let structural: [(bool, Vec<Axis>, EffectOf); 7] = [
-        (rate, vec![root_axis(MAX_DELAY)], |x| Effect::TimeDelay {
-            delay_s: x[0] * x[0],
-        }),
-        (
-            sees(&["omega_meas", "theta_meas"]),
-            vec![root_axis(MAX_BACKLASH)],
-            |x| Effect::Backlash {
-                width_rad: x[0] * x[0],
-            },
-        ),
-        (
-            rate,
-            vec![log_axis(5.0, 300.0, 60.0), log_axis(0.01, 1.0, 0.1)],
-            |x| Effect::ComplexPole {
-                pole_hz: x[0].exp(),
-                pole_zeta: x[1].exp(),
-            },
-        ),
-        (
-            true,
-            vec![
-                log_axis(2.0, 100.0, 10.0),
-                log_axis(1.2, 100.0, 10.0),
-                log_axis(0.02, 1.0, 0.2),
-                log_axis(0.02, 1.0, 0.2),
-            ],
-            two_mass_drive,
-        ),
-        (rate, vec![log_axis(1.0, 300.0, 20.0)], |x| {
-            Effect::RealZero {
-                zero_hz: x[0].exp(),
-            }
-        }),
-        (rate, vec![log_axis(1.0, 300.0, 20.0)], |x| {
-            Effect::RhpZero {
-                zero_hz: x[0].exp(),
-            }
-        }),
-        (rate, vec![log_axis(0.02, 20.0, 0.5)], |x| {
-            Effect::HighPass {
-                corner_hz: x[0].exp(),
-            }
-        }),
-    ];
-    for (visible, axes, effect) in structural {
-        let base = *base;
-        // Offered only where the record shows it and the baseline lacks it.
-        let at_start = effect(&axes.iter().map(|a| a.start).collect::<Vec<_>>());
-        if !(visible && at_start.plant_parameters(&base).is_some()) {
-            continue;
-        }
-        // A latency or a backlash starts at none; a mode or a zero is there wherever it is.
-        let start_is_baseline = at_start.is_nil();
-        v.candidates.push(Candidate {
-            name: effect(&[0.0; 4]).name().to_string(),
-            axes,
-            assign: Box::new(move |x| assignments(effect(x), &base)),
-            start_is_baseline,
-        });
-        v.meanings.push(Meaning::Structural(effect));
-    }
+    v.offer_parameters(base, seeded);
+    v.offer_structural(base, experiments);
     v
+}
+
+impl Vocabulary {
+    /// The plant parameters of [`PARAMETERS`] the baseline `base` has, each searched around its
+    /// value (`seeded` ones refine the value they were seeded with).
+    fn offer_parameters(&mut self, base: &DriveParams, seeded: &[PlantParam]) {
+        for &(param, cause, points) in PARAMETERS {
+            // The negative direction's friction is its own parameter only on an asymmetric baseline.
+            let negative = matches!(param, P::FrictionCoulombNeg | P::FrictionViscousNeg);
+            if negative && !base.friction_asymmetric {
+                continue;
+            }
+            let baseline = base.get(param);
+            let (axis, to_value): (Axis, Box<dyn Fn(f64) -> f64 + Sync>) =
+                if param == P::CurrentBias {
+                    (
+                        Axis {
+                            lo: -BIAS_RANGE,
+                            hi: BIAS_RANGE,
+                            start: 0.0,
+                            points,
+                            square_root: false,
+                        },
+                        Box::new(move |x| baseline + x),
+                    )
+                } else if baseline > 0.0 {
+                    (
+                        Axis {
+                            lo: -FACTOR_RANGE.ln(),
+                            hi: FACTOR_RANGE.ln(),
+                            start: 0.0,
+                            points,
+                            square_root: false,
+                        },
+                        Box::new(move |x| baseline * x.exp()),
+                    )
+                } else {
+                    continue;
+                };
+            self.candidates.push(Candidate {
+                name: param.name().to_string(),
+                axes: vec![axis],
+                assign: Box::new(move |x| named(&[(param, to_value(x[0]))])),
+                start_is_baseline: !seeded.contains(&param),
+            });
+            self.meanings.push(Meaning::Parameter(param, cause));
+        }
+    }
+
+    /// The structural effects the baseline lacks, where a record of `experiments` shows them.
+    fn offer_structural(&mut self, base: &DriveParams, experiments: &[Experiment]) {
+        let sees = |signals: &[&str]| {
+            experiments
+                .iter()
+                .any(|e| e.kind == Loop::Closed || e.signals.iter().any(|s| signals.contains(s)))
+        };
+        let rate = sees(&["omega_meas"]);
+        let structural: [(bool, Vec<Axis>, EffectOf); 7] = [
+            (rate, vec![root_axis(MAX_DELAY)], |x| Effect::TimeDelay {
+                delay_s: x[0] * x[0],
+            }),
+            (
+                sees(&["omega_meas", "theta_meas"]),
+                vec![root_axis(MAX_BACKLASH)],
+                |x| Effect::Backlash {
+                    width_rad: x[0] * x[0],
+                },
+            ),
+            (
+                rate,
+                vec![log_axis(5.0, 300.0, 60.0), log_axis(0.01, 1.0, 0.1)],
+                |x| Effect::ComplexPole {
+                    pole_hz: x[0].exp(),
+                    pole_zeta: x[1].exp(),
+                },
+            ),
+            (
+                true,
+                vec![
+                    log_axis(2.0, 100.0, 10.0),
+                    log_axis(1.2, 100.0, 10.0),
+                    log_axis(0.02, 1.0, 0.2),
+                    log_axis(0.02, 1.0, 0.2),
+                ],
+                two_mass_drive,
+            ),
+            (rate, vec![log_axis(1.0, 300.0, 20.0)], |x| {
+                Effect::RealZero {
+                    zero_hz: x[0].exp(),
+                }
+            }),
+            (rate, vec![log_axis(1.0, 300.0, 20.0)], |x| {
+                Effect::RhpZero {
+                    zero_hz: x[0].exp(),
+                }
+            }),
+            (rate, vec![log_axis(0.02, 20.0, 0.5)], |x| {
+                Effect::HighPass {
+                    corner_hz: x[0].exp(),
+                }
+            }),
+        ];
+        for (visible, axes, effect) in structural {
+            let base = *base;
+            // Offered only where the record shows it and the baseline lacks it.
+            let at_start = effect(&axes.iter().map(|a| a.start).collect::<Vec<_>>());
+            if !(visible && at_start.plant_parameters(&base).is_some()) {
+                continue;
+            }
+            // A latency or a backlash starts at none; a mode or a zero is there wherever it is.
+            let start_is_baseline = at_start.is_nil();
+            self.candidates.push(Candidate {
+                name: effect(&[0.0; 4]).name().to_string(),
+                axes,
+                assign: Box::new(move |x| assignments(effect(x), &base)),
+                start_is_baseline,
+            });
+            self.meanings.push(Meaning::Structural(effect));
+        }
+    }
 }
 
 /// A two-mass drive (the thesis's pseudo dynamics, eq. 2.1) from its coordinates: the
