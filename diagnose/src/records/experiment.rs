@@ -132,53 +132,9 @@ impl Experiment {
             from_s: g.from,
             to_s: g.to,
         }));
-        let (kind, command) = match (record.column("rate_cmd"), record.column("u_cmd")) {
-            (Some(r), _) => (Loop::Closed, r.to_vec()),
-            (None, Some(u)) => (Loop::Open, u.to_vec()),
-            (None, None) => {
-                return Err(format!(
-                "{}: no input column: an open-loop record needs u_cmd, a closed-loop one rate_cmd",
-                path.display()
-            )
-                .into())
-            }
-        };
-        let mut signals: Vec<&'static str> = PLANT_SIGNALS
-            .iter()
-            .copied()
-            .filter(|s| record.column(s).is_some())
-            .collect();
-        if kind == Loop::Closed && record.column("u_cmd").is_some() {
-            signals.push("u_cmd");
-        }
-        if signals.is_empty() {
-            return Err(format!(
-                "{}: no measured signal (one of {}{})",
-                path.display(),
-                PLANT_SIGNALS.join(", "),
-                if kind == Loop::Closed { ", u_cmd" } else { "" }
-            )
-            .into());
-        }
-        let noise = signals
-            .iter()
-            .map(|s| {
-                let y = record.column(s).expect("listed");
-                let (noise, weight) = noise_variance(y, &vec![true; y.len()]);
-                match data::quantum(y).filter(|_| SENSORS.contains(s)) {
-                    // The quantisation's own noise, q²/12, at least.
-                    Some(step) => {
-                        data_findings.push(DataFinding::Quantized {
-                            signal: s.to_string(),
-                            step,
-                        });
-                        let q = step * step / 12.0;
-                        (noise.max(q), weight.max(q))
-                    }
-                    None => (noise, weight),
-                }
-            })
-            .collect();
+        let (kind, command) = Self::input(&record, path)?;
+        let signals = Self::compared_signals(&record, kind, path)?;
+        let noise = Self::noise_of(&record, &signals, &mut data_findings);
         let included = vec![vec![true; record.time.len()]; signals.len()];
         let after_gaps: Vec<usize> = record
             .gaps()
@@ -210,6 +166,70 @@ impl Experiment {
             row_convention,
             segments: None,
         })
+    }
+
+    /// Whether `record` is of a closed loop (it has `rate_cmd`) or an open one (`u_cmd`), and
+    /// that command.
+    fn input(record: &TimeRecord, path: &Path) -> Result<(Loop, Vec<f64>)> {
+        match (record.column("rate_cmd"), record.column("u_cmd")) {
+            (Some(r), _) => Ok((Loop::Closed, r.to_vec())),
+            (None, Some(u)) => Ok((Loop::Open, u.to_vec())),
+            (None, None) => Err(format!(
+                "{}: no input column: an open-loop record needs u_cmd, a closed-loop one rate_cmd",
+                path.display()
+            )
+            .into()),
+        }
+    }
+
+    /// The signals of `record` a replay is compared with: the plant's, and a closed loop's
+    /// `u_cmd`; an error when there is none.
+    fn compared_signals(record: &TimeRecord, kind: Loop, path: &Path) -> Result<Vec<&'static str>> {
+        let mut signals: Vec<&'static str> = PLANT_SIGNALS
+            .iter()
+            .copied()
+            .filter(|s| record.column(s).is_some())
+            .collect();
+        if kind == Loop::Closed && record.column("u_cmd").is_some() {
+            signals.push("u_cmd");
+        }
+        if signals.is_empty() {
+            return Err(format!(
+                "{}: no measured signal (one of {}{})",
+                path.display(),
+                PLANT_SIGNALS.join(", "),
+                if kind == Loop::Closed { ", u_cmd" } else { "" }
+            )
+            .into());
+        }
+        Ok(signals)
+    }
+
+    /// Each signal's noise variance and weight, at least a quantised sensor's own q²/12 (the
+    /// quantisation found is added to `data_findings`).
+    fn noise_of(
+        record: &TimeRecord,
+        signals: &[&'static str],
+        data_findings: &mut Vec<DataFinding>,
+    ) -> Vec<(f64, f64)> {
+        signals
+            .iter()
+            .map(|s| {
+                let y = record.column(s).expect("listed");
+                let (noise, weight) = noise_variance(y, &vec![true; y.len()]);
+                match data::quantum(y).filter(|_| SENSORS.contains(s)) {
+                    Some(step) => {
+                        data_findings.push(DataFinding::Quantized {
+                            signal: s.to_string(),
+                            step,
+                        });
+                        let q = step * step / 12.0;
+                        (noise.max(q), weight.max(q))
+                    }
+                    None => (noise, weight),
+                }
+            })
+            .collect()
     }
 
     /// Segments of about `seconds` for this record, each to start from the measured motion
