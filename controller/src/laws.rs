@@ -210,6 +210,99 @@ fn spellings(values: &[(&str, &str)]) -> String {
     all.join(", ")
 }
 
+/// A discrete model of the sampled plant `g`'s sample time.
+fn discrete_like(
+    g: &StateSpace,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+) -> StateSpace {
+    StateSpace {
+        a,
+        b,
+        c,
+        d,
+        dt: g.dt,
+    }
+}
+
+/// The classical law (`filter`, integral gain `ki` per sample, `gain`) on the sampled plant
+/// `g`: the loop broken at the plant input, and closed.
+fn classical_loop(
+    g: &StateSpace,
+    filter: &Discrete<MAX_FILTER_ORDER>,
+    ki: f64,
+    gain: f64,
+) -> Result<(StateSpace, StateSpace), String> {
+    // States: the filter's, then the integral before this sample's increment.
+    let nf = MAX_FILTER_ORDER;
+    let mut a = DMatrix::zeros(nf + 1, nf + 1);
+    let mut c = DMatrix::zeros(1, nf + 1);
+    for j in 0..nf {
+        for i in 0..nf {
+            a[(i, j)] = filter.a[(i, j)];
+        }
+        a[(nf, j)] = ki * filter.c[(0, j)];
+        c[(0, j)] = gain * (1.0 + ki) * filter.c[(0, j)];
+    }
+    a[(nf, nf)] = 1.0;
+    c[(0, nf)] = gain;
+    let mut b = DMatrix::zeros(nf + 1, 1);
+    for i in 0..nf {
+        b[(i, 0)] = filter.b[i];
+    }
+    b[(nf, 0)] = ki * filter.d;
+    let d = DMatrix::from_element(1, 1, gain * (1.0 + ki) * filter.d);
+    let loop_transfer = discrete_like(g, a, b, c, d).series(g);
+    let closed_loop = loop_transfer
+        .unity_feedback()
+        .map_err(|e| format!("closed loop: {e}"))?;
+    Ok((loop_transfer, closed_loop))
+}
+
+/// The observer-based state feedback (the predictor observer's `Ad − Ld C`, `Bd` and `Ld`; the
+/// gain `k`; the reference scaling `n_ref`) on the sampled plant `g`: the loop broken at the
+/// plant input, and closed.
+fn state_feedback_loop(
+    g: &StateSpace,
+    (observer, bd, ld): (&SMatrix<f64, NO, NO>, &SVector<f64, NO>, &SVector<f64, NO>),
+    k: &SMatrix<f64, 1, NO>,
+    n_ref: f64,
+) -> (StateSpace, StateSpace) {
+    // States: the plant's, then the observer's. The observer hears the controller's own
+    // command and the plant's measured rate, as in `sample`.
+    let np = g.order();
+    let n = np + NO;
+    let observer = DMatrix::from_fn(NO, NO, |i, j| observer[(i, j)]);
+    let bd = DMatrix::from_fn(NO, 1, |i, _| bd[i]);
+    let ld = DMatrix::from_fn(NO, 1, |i, _| ld[i]);
+    let k = DMatrix::from_fn(1, NO, |_, j| k[(0, j)]);
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((0, 0), (np, np)).copy_from(&g.a);
+    a.view_mut((np, 0), (NO, np)).copy_from(&(&ld * &g.c));
+    a.view_mut((np, np), (NO, NO))
+        .copy_from(&(&observer - &bd * &k));
+    // Broken at the plant input: the test signal drives the plant alone (the observer keeps
+    // its own u), and the loop returns K x̂ = −u.
+    let mut b_plant = DMatrix::zeros(n, 1);
+    b_plant.view_mut((0, 0), (np, 1)).copy_from(&g.b);
+    let mut c = DMatrix::zeros(1, n);
+    c.view_mut((0, np), (1, NO)).copy_from(&k);
+    let loop_transfer = discrete_like(g, a.clone(), b_plant.clone(), c, DMatrix::zeros(1, 1));
+    // Closed: u = n r − K x̂ drives the plant and the observer alike.
+    let mut a_closed = a;
+    a_closed
+        .view_mut((0, np), (np, NO))
+        .copy_from(&(-(&g.b * &k)));
+    let mut b_ref = b_plant;
+    b_ref.view_mut((np, 0), (NO, 1)).copy_from(&bd);
+    let mut c_closed = DMatrix::zeros(1, n);
+    c_closed.view_mut((0, 0), (1, np)).copy_from(&g.c);
+    let closed_loop = discrete_like(g, a_closed, b_ref * n_ref, c_closed, DMatrix::zeros(1, 1));
+    (loop_transfer, closed_loop)
+}
+
 /// The classical filterset: `u = g (f + ω_pi ∫ f)`, `f = lead · LPF1 · LPF2 · e`, `g = K · rate-to-volts`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClassicalParams {
@@ -588,6 +681,31 @@ impl RateController {
             .runtime
             .as_ref()
             .ok_or("the controller was not initialised after a parameter change")?;
+        let g = self.sampled_plant(plant)?;
+        let (loop_transfer, closed_loop) = match runtime {
+            Runtime::Classical {
+                filter,
+                integral_gain,
+                gain,
+            } => classical_loop(&g, filter, *integral_gain, *gain)?,
+            Runtime::StateFeedback {
+                observer,
+                bd,
+                ld,
+                k,
+                n_ref,
+            } => state_feedback_loop(&g, (observer, bd, ld), k, *n_ref),
+        };
+        Ok(SampledLoop {
+            loop_transfer,
+            closed_loop,
+        })
+    }
+
+    /// The plant's rate loop from the command to the fed-back rate, sampled with a zero-order
+    /// hold at the controller's sample time; an error for a pure delay, which has no finite
+    /// linear model here.
+    fn sampled_plant(&self, plant: &DriveParams) -> Result<StateSpace, String> {
         if plant.extension.delay > 0.0 {
             return Err(format!(
                 "extension.delay = {} s: a pure delay has no finite linear model here, and margins \
@@ -595,100 +713,13 @@ impl RateController {
                 plant.extension.delay
             ));
         }
-        let ts = self.params.sample_time;
         let rate = LinearDrive::new(plant)
             .map_err(|e| e.to_string())?
             .rate_loop(plant, self.params.feedback.sensor());
         let continuous = StateSpace::new(rate.a, rate.b, rate.c, DMatrix::zeros(1, 1))
             .map_err(|e| format!("plant model: {e}"))?;
-        let g =
-            c2d(&continuous, ts, Discretization::Zoh).map_err(|e| format!("sample_time: {e}"))?;
-        let (np, ones) = (g.order(), DMatrix::from_element(1, 1, 1.0));
-        let discrete = |a, b, c, d| StateSpace {
-            a,
-            b,
-            c,
-            d,
-            dt: Some(ts),
-        };
-        match runtime {
-            Runtime::Classical {
-                filter,
-                integral_gain,
-                gain,
-            } => {
-                // States: the filter's, then the integral before this sample's increment.
-                let nf = MAX_FILTER_ORDER;
-                let (ki, gain) = (*integral_gain, *gain);
-                let mut a = DMatrix::zeros(nf + 1, nf + 1);
-                let mut c = DMatrix::zeros(1, nf + 1);
-                for j in 0..nf {
-                    for i in 0..nf {
-                        a[(i, j)] = filter.a[(i, j)];
-                    }
-                    a[(nf, j)] = ki * filter.c[(0, j)];
-                    c[(0, j)] = gain * (1.0 + ki) * filter.c[(0, j)];
-                }
-                a[(nf, nf)] = 1.0;
-                c[(0, nf)] = gain;
-                let mut b = DMatrix::zeros(nf + 1, 1);
-                for i in 0..nf {
-                    b[(i, 0)] = filter.b[i];
-                }
-                b[(nf, 0)] = ki * filter.d;
-                let law = discrete(a, b, c, &ones * (gain * (1.0 + ki) * filter.d));
-                let loop_transfer = law.series(&g);
-                let closed_loop = loop_transfer
-                    .unity_feedback()
-                    .map_err(|e| format!("closed loop: {e}"))?;
-                Ok(SampledLoop {
-                    loop_transfer,
-                    closed_loop,
-                })
-            }
-            Runtime::StateFeedback {
-                observer,
-                bd,
-                ld,
-                k,
-                n_ref,
-            } => {
-                // States: the plant's, then the observer's. The observer hears the
-                // controller's own command and the plant's measured rate, as in `sample`.
-                let n = np + NO;
-                let observer = DMatrix::from_fn(NO, NO, |i, j| observer[(i, j)]);
-                let bd = DMatrix::from_fn(NO, 1, |i, _| bd[i]);
-                let ld = DMatrix::from_fn(NO, 1, |i, _| ld[i]);
-                let k = DMatrix::from_fn(1, NO, |_, j| k[(0, j)]);
-                let mut a = DMatrix::zeros(n, n);
-                a.view_mut((0, 0), (np, np)).copy_from(&g.a);
-                a.view_mut((np, 0), (NO, np)).copy_from(&(&ld * &g.c));
-                a.view_mut((np, np), (NO, NO))
-                    .copy_from(&(&observer - &bd * &k));
-                // Broken at the plant input: the test signal drives the plant alone (the
-                // observer keeps its own u), and the loop returns K x̂ = −u.
-                let mut b_plant = DMatrix::zeros(n, 1);
-                b_plant.view_mut((0, 0), (np, 1)).copy_from(&g.b);
-                let mut c = DMatrix::zeros(1, n);
-                c.view_mut((0, np), (1, NO)).copy_from(&k);
-                let loop_transfer = discrete(a.clone(), b_plant.clone(), c, DMatrix::zeros(1, 1));
-                // Closed: u = n r − K x̂ drives the plant and the observer alike.
-                let mut a_closed = a;
-                a_closed
-                    .view_mut((0, np), (np, NO))
-                    .copy_from(&(-(&g.b * &k)));
-                let mut b_ref = b_plant;
-                b_ref.view_mut((np, 0), (NO, 1)).copy_from(&bd);
-                let mut c_closed = DMatrix::zeros(1, n);
-                c_closed.view_mut((0, 0), (1, np)).copy_from(&g.c);
-                let closed_loop =
-                    discrete(a_closed, b_ref * *n_ref, c_closed, DMatrix::zeros(1, 1));
-                Ok(SampledLoop {
-                    loop_transfer,
-                    closed_loop,
-                })
-            }
-        }
+        c2d(&continuous, self.params.sample_time, Discretization::Zoh)
+            .map_err(|e| format!("sample_time: {e}"))
     }
 
     /// A controller with these parameters (checked by [`RateController::initialize`]).
