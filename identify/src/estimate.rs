@@ -110,21 +110,7 @@ pub fn estimate(record: &TimeRecord, request: &Request) -> Result<Estimate, Stri
     let y = column(&request.output)?;
     let dt = sample_interval(&record.time)?;
     let fs = 1.0 / dt;
-    let output = if request.differentiate {
-        ANGLES
-            .iter()
-            .find(|(a, _)| *a == request.output)
-            .map(|(_, rate)| *rate)
-            .ok_or_else(|| {
-                format!(
-                    "{} is not an angle: only {} are differentiated",
-                    request.output,
-                    ANGLES.iter().map(|a| a.0).collect::<Vec<_>>().join(" and ")
-                )
-            })?
-    } else {
-        request.output.as_str()
-    };
+    let output = estimated_output(request)?;
     // An angle's first difference over T; the input shortened to match.
     let difference: Vec<f64>;
     let (x, y) = if request.differentiate {
@@ -133,49 +119,7 @@ pub fn estimate(record: &TimeRecord, request: &Request) -> Result<Estimate, Stri
     } else {
         (x, y)
     };
-    let period = match request.averaging {
-        Averaging::Auto(_) => spectral::period(x),
-        Averaging::Welch(_) => None,
-        Averaging::Periods(p) => Some(p),
-    };
-    let (mut spectra, method) = match (period, request.averaging) {
-        (Some(p), averaging) => {
-            // A period found by looking needs two to be seen; a period the user gives may be
-            // the whole record.
-            let whole = x.len() / p;
-            let needed = if matches!(averaging, Averaging::Periods(_)) {
-                1
-            } else {
-                2
-            };
-            if whole < needed {
-                return Err(format!("{} samples hold no whole period of {p}", x.len()));
-            }
-            let skipped = usize::from(whole >= 3);
-            let s = spectral::period_average(x, y, fs, p, skipped)?;
-            let periods = s.segments;
-            (
-                s,
-                Method::Periods {
-                    period: p,
-                    periods,
-                    skipped,
-                },
-            )
-        }
-        (None, Averaging::Auto(w) | Averaging::Welch(w)) => {
-            let s = spectral::welch(x, y, fs, &w)?;
-            let segments = s.segments;
-            (
-                s,
-                Method::Welch {
-                    settings: w,
-                    segments,
-                },
-            )
-        }
-        (None, Averaging::Periods(_)) => unreachable!("a period is given"),
-    };
+    let (mut spectra, method) = averaged(x, y, fs, request.averaging)?;
     if request.differentiate {
         for (p, f) in spectra.pxy.iter_mut().zip(&spectra.freq_hz) {
             *p *= spectral::difference_to_derivative(*f, dt);
@@ -184,15 +128,7 @@ pub fn estimate(record: &TimeRecord, request: &Request) -> Result<Estimate, Stri
             *p *= spectral::difference_to_derivative(*f, dt).norm_sqr();
         }
     }
-    let strongest = spectra.pxx.iter().skip(1).fold(0.0f64, |m, v| m.max(*v));
-    let keep: Vec<bool> = spectra
-        .pxx
-        .iter()
-        .map(|p| match method {
-            Method::Periods { .. } => *p >= spectral::EXCITED * strongest,
-            Method::Welch { .. } => *p > 0.0,
-        })
-        .collect();
+    let keep = excited(&spectra, &method);
     let nyquist = fs / 2.0;
     let from = request
         .from_hz
@@ -222,6 +158,88 @@ pub fn estimate(record: &TimeRecord, request: &Request) -> Result<Estimate, Stri
         fs,
         samples: x.len(),
     })
+}
+
+/// The signal the estimate is a response of: the output, or its rate when it is an angle
+/// differentiated.
+fn estimated_output(request: &Request) -> Result<&str, String> {
+    if !request.differentiate {
+        return Ok(request.output.as_str());
+    }
+    ANGLES
+        .iter()
+        .find(|(a, _)| *a == request.output)
+        .map(|(_, rate)| *rate)
+        .ok_or_else(|| {
+            format!(
+                "{} is not an angle: only {} are differentiated",
+                request.output,
+                ANGLES.iter().map(|a| a.0).collect::<Vec<_>>().join(" and ")
+            )
+        })
+}
+
+/// The cross-spectra of `x` and `y` sampled at `fs` (Hz), averaged over whole periods (given,
+/// or found by looking when `averaging` is automatic) or by Welch's method, and how.
+fn averaged(
+    x: &[f64],
+    y: &[f64],
+    fs: f64,
+    averaging: Averaging,
+) -> Result<(CrossSpectra, Method), String> {
+    let period = match averaging {
+        Averaging::Auto(_) => spectral::period(x),
+        Averaging::Welch(_) => None,
+        Averaging::Periods(p) => Some(p),
+    };
+    match (period, averaging) {
+        (Some(p), averaging) => {
+            // A period found by looking needs two to be seen; a period the user gives may be
+            // the whole record.
+            let whole = x.len() / p;
+            let needed = if matches!(averaging, Averaging::Periods(_)) {
+                1
+            } else {
+                2
+            };
+            if whole < needed {
+                return Err(format!("{} samples hold no whole period of {p}", x.len()));
+            }
+            let skipped = usize::from(whole >= 3);
+            let s = spectral::period_average(x, y, fs, p, skipped)?;
+            let periods = s.segments;
+            let method = Method::Periods {
+                period: p,
+                periods,
+                skipped,
+            };
+            Ok((s, method))
+        }
+        (None, Averaging::Auto(w) | Averaging::Welch(w)) => {
+            let s = spectral::welch(x, y, fs, &w)?;
+            let segments = s.segments;
+            let method = Method::Welch {
+                settings: w,
+                segments,
+            };
+            Ok((s, method))
+        }
+        (None, Averaging::Periods(_)) => unreachable!("a period is given"),
+    }
+}
+
+/// Which bins the input excites: over whole periods, those within [`spectral::EXCITED`] of the
+/// strongest; by Welch's method, every bin with input power.
+fn excited(spectra: &CrossSpectra, method: &Method) -> Vec<bool> {
+    let strongest = spectra.pxx.iter().skip(1).fold(0.0f64, |m, v| m.max(*v));
+    spectra
+        .pxx
+        .iter()
+        .map(|p| match method {
+            Method::Periods { .. } => *p >= spectral::EXCITED * strongest,
+            Method::Welch { .. } => *p > 0.0,
+        })
+        .collect()
 }
 
 impl Estimate {
