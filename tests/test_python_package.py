@@ -108,6 +108,26 @@ def test_a_law_the_params_contradict_is_refused_in_keywords(plant_fmu):
     assert "--law lqr and law=1 (classical) of --set or --params disagree: give one" in stderr
 
 
+def test_an_estimate_is_the_command_lines_csv_and_its_refusals_name_keywords(plant_fmu, tmp_path):
+    """frf_estimate returns the library's estimate as arrays: the numbers the command's CSV
+    holds; a bad averaging or point count is refused by its keyword."""
+    record = ROOT / "data" / "open_loop_steps.csv"
+    est = gimbal_fmi.frf_estimate(record, "u_cmd", "theta", differentiate=True, points=30)
+    text = cli("frf-estimate", record, "--input", "u_cmd", "--output", "theta", "--differentiate",
+               "--points", "30", "--spectra").stdout
+    comments = [line for line in text.splitlines() if line.startswith("#")]
+    rows = [line.split(",") for line in text.splitlines() if not line.startswith("#")]
+    for k, name in enumerate(rows[0]):
+        assert np.array_equal(est[name], [float(r[k]) for r in rows[1:]]), name
+    assert (est["input"], est["output"]) == ("u_cmd", "omega")
+    assert comments[0].endswith(est["estimated_from"]), (comments[0], est["estimated_from"])
+    for keyword, value in [("periodic", "sometimes"), ("points", "many")]:
+        with pytest.raises(gimbal_fmi.GimbalError) as caught:
+            gimbal_fmi.frf_estimate(record, "u_cmd", "theta", **{keyword: value})
+        message = str(caught.value)
+        assert message.startswith(f"{keyword} ") and "--" not in message, message
+
+
 def test_design_and_frf_agree_with_the_command_line(plant_fmu):
     ours = gimbal_fmi.design(method="lqr", q=[1.0, 0.2, 0.1], params={"load.inertia": 0.5})
     assert ours == json.loads(

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use gimbal_sim::frf::{FrfRequest, Method};
 use gimbal_sim::parameters::{plant_params, with_file};
+use identify::frf::Frf;
 
 use crate::args::parse_assignment;
 use crate::progress::Progress;
@@ -50,6 +51,18 @@ pub fn sine_progress<'a>(
 
 /// Run `gimbal frf`; returns the CSV, or where it was written.
 pub fn run(args: &FrfArgs) -> Result<String, String> {
+    let text = response(args)?.to_csv();
+    Ok(match &args.output {
+        Some(path) => {
+            gimbal_sim::output::write_file(path, &text)?;
+            format!("wrote {}", path.display())
+        }
+        None => text,
+    })
+}
+
+/// The frequency response `gimbal frf` prints.
+pub fn response(args: &FrfArgs) -> Result<Frf, String> {
     let request = FrfRequest {
         set: with_file(args.params.as_deref(), &args.set).map_err(crate::said)?,
         from_hz: args.from_hz,
@@ -80,12 +93,31 @@ pub fn run(args: &FrfArgs) -> Result<String, String> {
         &sine_progress(&progress, "stepped sine"),
     )
     .map_err(crate::said)?;
-    let text = frf.to_csv();
-    Ok(match &args.output {
-        Some(path) => {
-            gimbal_sim::output::write_file(path, &text)?;
-            format!("wrote {}", path.display())
-        }
-        None => text,
+    Ok(frf)
+}
+
+/// [`response`] for the arguments of `gimbal frf` alone (`argv` without the command's name),
+/// errors worded `wording`: the typed result the Python package returns.
+pub fn response_of<I, T>(argv: I, wording: crate::Wording) -> Result<Frf, String>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    use clap::Parser;
+    /// `gimbal frf` alone.
+    #[derive(clap::Parser)]
+    #[command(name = "gimbal frf")]
+    struct Command {
+        #[command(flatten)]
+        args: FrfArgs,
+    }
+    crate::worded(wording, || {
+        let argv = std::iter::once(std::ffi::OsString::from("frf"))
+            .chain(argv.into_iter().map(Into::into));
+        response(
+            &Command::try_parse_from(argv)
+                .map_err(crate::parse_error)?
+                .args,
+        )
     })
 }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use gimbal_diagnose::records::RECORD_SIGNALS;
-use identify::estimate::{estimate, Averaging, Request};
+use identify::estimate::{estimate, Averaging, Estimate, Request};
 use identify::record::TimeRecord;
 use measured::spectral::{Detrend, Welch, Window};
 
@@ -95,6 +95,53 @@ fn default_segment(n: usize) -> usize {
 
 /// Run `gimbal frf-estimate`; returns the CSV, or where it was written and how.
 pub fn run(args: &FrfEstimateArgs) -> Result<String, String> {
+    let estimate = estimated(args)?;
+    let source = args.record.display().to_string();
+    let text = estimate.to_csv(&source, args.spectra);
+    Ok(match &args.output_file {
+        Some(path) => {
+            gimbal_sim::output::write_file(path, &text)?;
+            format!(
+                "wrote {} ({} points, {} to {} Hz; {})",
+                path.display(),
+                estimate.frf.freq_hz.len(),
+                estimate.frf.freq_hz[0],
+                estimate.frf.freq_hz[estimate.frf.freq_hz.len() - 1],
+                estimate.describe()
+            )
+        }
+        None => text,
+    })
+}
+
+/// [`estimated`] for the arguments of `gimbal frf-estimate` alone (`argv` without the
+/// command's name), errors worded `wording`: the typed result the Python package returns.
+pub fn estimate_of<I, T>(argv: I, wording: crate::Wording) -> Result<Estimate, String>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    use clap::Parser;
+    /// `gimbal frf-estimate` alone.
+    #[derive(clap::Parser)]
+    #[command(name = "gimbal frf-estimate")]
+    struct Command {
+        #[command(flatten)]
+        args: FrfEstimateArgs,
+    }
+    crate::worded(wording, || {
+        let argv = std::iter::once(std::ffi::OsString::from("frf-estimate"))
+            .chain(argv.into_iter().map(Into::into));
+        estimated(
+            &Command::try_parse_from(argv)
+                .map_err(crate::parse_error)?
+                .args,
+        )
+    })
+}
+
+/// The response `gimbal frf-estimate` estimates from its record.
+fn estimated(args: &FrfEstimateArgs) -> Result<Estimate, String> {
     let columns = args.layout.column_map()?;
     let record = TimeRecord::load(
         &args.record,
@@ -123,17 +170,16 @@ pub fn run(args: &FrfEstimateArgs) -> Result<String, String> {
         "auto" => Averaging::Auto(welch),
         "off" => Averaging::Welch(welch),
         p => Averaging::Periods(p.parse::<usize>().ok().filter(|p| *p >= 4).ok_or_else(|| {
-            format!("--periodic {p:?}: auto, off, or a period of at least 4 samples")
+            let flag = crate::said_flag("--periodic");
+            format!("{flag} {p:?}: auto, off, or a period of at least 4 samples")
         })?),
     };
     let points = match args.points.as_str() {
         "all" => None,
-        p => Some(
-            p.parse::<usize>()
-                .ok()
-                .filter(|p| *p >= 1)
-                .ok_or_else(|| format!("--points {p:?}: a number of points, or all"))?,
-        ),
+        p => Some(p.parse::<usize>().ok().filter(|p| *p >= 1).ok_or_else(|| {
+            let flag = crate::said_flag("--points");
+            format!("{flag} {p:?}: a number of points, or all")
+        })?),
     };
     let request = Request {
         input: args.input.clone(),
@@ -144,21 +190,5 @@ pub fn run(args: &FrfEstimateArgs) -> Result<String, String> {
         from_hz: args.from_hz,
         to_hz: args.to_hz,
     };
-    let source = args.record.display().to_string();
-    let estimate = estimate(&record, &request).map_err(|e| format!("{source}: {e}"))?;
-    let text = estimate.to_csv(&source, args.spectra);
-    Ok(match &args.output_file {
-        Some(path) => {
-            gimbal_sim::output::write_file(path, &text)?;
-            format!(
-                "wrote {} ({} points, {} to {} Hz; {})",
-                path.display(),
-                estimate.frf.freq_hz.len(),
-                estimate.frf.freq_hz[0],
-                estimate.frf.freq_hz[estimate.frf.freq_hz.len() - 1],
-                estimate.describe()
-            )
-        }
-        None => text,
-    })
+    estimate(&record, &request).map_err(|e| format!("{}: {e}", args.record.display()))
 }

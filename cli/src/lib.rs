@@ -16,6 +16,8 @@ mod records_report;
 mod reproduce_cmd;
 mod simulate_cmd;
 
+pub use frf_cmd::response_of as frf_response;
+pub use frf_estimate_cmd::estimate_of as frf_estimate;
 pub use simulate_cmd::{simulate_with_trace, simulate_with_trace_worded};
 
 use clap::{Parser, Subcommand};

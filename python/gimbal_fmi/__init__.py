@@ -2,7 +2,8 @@
 
 Each function runs the `gimbal` command of the same name in-process (the Rust code of the
 command line, through the native module), with keyword arguments for its options: results are
-those `gimbal ... --json` prints, bit for bit, and a refused input raises `GimbalError` with the
+those `gimbal ... --json` prints, bit for bit (`frf` and `frf_estimate` return the library's
+responses as arrays directly, the same numbers the command's CSV holds), and a refused input raises `GimbalError` with the
 command line's reason, the setting named by its keyword argument (`law="lqx": invalid value`,
 `params load.inerta: neither FMU has ...`) where the library or the argument parser names it. The FMUs are
 loaded once per process.
@@ -16,7 +17,6 @@ Units are SI: rad/s, s, A, V, Hz for frequencies.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import os
 import tempfile
@@ -25,7 +25,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ._native import GimbalError, run as _run, simulate as _simulate
+from ._native import GimbalError, frf as _frf, frf_estimate as _frf_estimate, run as _run, simulate as _simulate
 
 __all__ = ["GimbalError", "simulate", "design", "frf", "frf_estimate", "diagnose", "fmu_folder"]
 
@@ -156,11 +156,12 @@ def frf(
     fmu_dir: str | os.PathLike | None = None,
 ) -> dict:
     """The plant's frequency response from u_cmd (`gimbal frf`): analytic, or `stepped-sine`
-    through the FMU. Returns numpy arrays freq_hz, mag_db, phase_deg and the `input`/`output`."""
-    argv = ["frf", "--from-hz", _number(from_hz), "--to-hz", _number(to_hz)]
+    through the FMU. Returns numpy arrays freq_hz, mag_db, phase_deg and the `input`/`output`,
+    as the library computes them (no text read back)."""
+    argv = ["--from-hz", _number(from_hz), "--to-hz", _number(to_hz)]
     argv += ["--points", str(int(points)), "--method", method, "--signal", signal]
     argv += ["--fmu-dir", fmu_folder(fmu_dir)]
-    return _table(_run(argv + _sets(params)))
+    return _response(*_frf(argv + _sets(params)))
 
 
 def _layout(columns: str | Mapping[str, str] | None, sample_time: float | None) -> list[str]:
@@ -195,8 +196,9 @@ def frf_estimate(
     Welch's averaging or over whole periods of a periodic input. `record` is a CSV or MATLAB
     (v4, v5, v7.3) file; `columns` maps signals to its columns. Returns numpy arrays freq_hz,
     mag_db, phase_deg, coherence and the spectra pxx, pyy, pxy_re, pxy_im, with `input`,
-    `output` and `estimated from` (how)."""
-    argv = ["frf-estimate", os.fspath(record), "--input", input, "--output", output, "--spectra"]
+    `output` and `estimated_from` (how: the averaging and its segments or periods), as the
+    library computes them (no text read back)."""
+    argv = [os.fspath(record), "--input", input, "--output", output]
     argv += _layout(columns, sample_time)
     argv += ["--window", window, "--periodic", str(periodic), "--points", str(points)]
     for flag, value in [("--segment", segment), ("--overlap", overlap)]:
@@ -207,24 +209,13 @@ def frf_estimate(
             argv += [flag, _number(value)]
     if differentiate:
         argv.append("--differentiate")
-    return _table(_run(argv))
+    input_name, output_name, how, columns = _frf_estimate(argv)
+    return {"estimated_from": how, **_response(input_name, output_name, columns)}
 
 
-def _table(text: str) -> dict:
-    """A CSV with `# key: value` comment lines as a dict of those and numpy columns."""
-    meta = {}
-    rows = []
-    for line in text.splitlines():
-        if line.startswith("#"):
-            key, _, value = line[1:].partition(":")
-            meta[key.strip()] = value.strip()
-        else:
-            rows.append(line)
-    table = list(csv.reader(io.StringIO("\n".join(rows))))
-    result: dict = dict(meta)
-    for k, name in enumerate(table[0]):
-        result[name] = np.array([float(row[k]) for row in table[1:]])
-    return result
+def _response(input_name: str, output_name: str, columns: list[tuple[str, list[float]]]) -> dict:
+    """A response's signal names and its columns as numpy arrays."""
+    return {"input": input_name, "output": output_name, **{n: np.asarray(v) for n, v in columns}}
 
 
 def diagnose(

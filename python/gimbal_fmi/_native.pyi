@@ -15,3 +15,10 @@ def start_values(fmu_dir: str) -> list[tuple[str, float]]:
 
 def law_name(text: str) -> str | None:
     """The one name of the control law `text` spells (`place` is `pole_placement`), or None."""
+
+def frf(argv: list[str]) -> tuple[str, str, list[tuple[str, list[float]]]]:
+    """`gimbal frf ARGV...`'s response: input and output names, and the columns by name."""
+
+def frf_estimate(argv: list[str]) -> tuple[str, str, str, list[tuple[str, list[float]]]]:
+    """`gimbal frf-estimate ARGV...`'s estimate: input and output names, how it was estimated,
+    and the columns by name (with the spectra)."""

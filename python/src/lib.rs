@@ -53,6 +53,57 @@ fn simulate(py: Python<'_>, argv: Vec<String>, trace: bool) -> PyResult<(String,
     Ok((text, Some(columns)))
 }
 
+/// A frequency response's columns by name: freq_hz, mag_db, phase_deg and, when measured,
+/// coherence.
+fn response_columns(
+    freq_hz: Vec<f64>,
+    mag_db: Vec<f64>,
+    phase_deg: Vec<f64>,
+    coherence: Option<Vec<f64>>,
+) -> Columns {
+    let mut columns = vec![
+        ("freq_hz".to_string(), freq_hz),
+        ("mag_db".to_string(), mag_db),
+        ("phase_deg".to_string(), phase_deg),
+    ];
+    columns.extend(coherence.map(|c| ("coherence".to_string(), c)));
+    columns
+}
+
+/// `gimbal frf ARGV...`'s response, typed: its input and output names and its columns.
+#[pyfunction]
+fn frf(py: Python<'_>, argv: Vec<String>) -> PyResult<(String, String, Columns)> {
+    let r = py
+        .detach(|| gimbal_cli::frf_response(argv, gimbal_cli::Wording::Keywords))
+        .map_err(GimbalError::new_err)?;
+    let columns = response_columns(r.freq_hz, r.mag_db, r.phase_deg, r.coherence);
+    Ok((r.input, r.output, columns))
+}
+
+/// `gimbal frf-estimate ARGV...`'s estimate, typed: its input and output names, how it was
+/// estimated, and its columns with the spectra (pxx, pyy, pxy_re, pxy_im).
+#[pyfunction]
+fn frf_estimate(py: Python<'_>, argv: Vec<String>) -> PyResult<(String, String, String, Columns)> {
+    let e = py
+        .detach(|| gimbal_cli::frf_estimate(argv, gimbal_cli::Wording::Keywords))
+        .map_err(GimbalError::new_err)?;
+    let how = e.describe();
+    let s = e.spectra;
+    let mut columns = response_columns(
+        e.frf.freq_hz,
+        e.frf.mag_db,
+        e.frf.phase_deg,
+        e.frf.coherence,
+    );
+    columns.extend([
+        ("pxx".to_string(), s.pxx),
+        ("pyy".to_string(), s.pyy),
+        ("pxy_re".to_string(), s.pxy.iter().map(|p| p.re).collect()),
+        ("pxy_im".to_string(), s.pxy.iter().map(|p| p.im).collect()),
+    ]);
+    Ok((e.frf.input, e.frf.output, how, columns))
+}
+
 /// The start values of both FMUs in `fmu_dir`, by name (a Boolean as 0 or 1), read by the
 /// project's master from their model descriptions.
 #[pyfunction]
@@ -72,6 +123,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(start_values, m)?)?;
+    m.add_function(wrap_pyfunction!(frf, m)?)?;
+    m.add_function(wrap_pyfunction!(frf_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(law_name, m)?)?;
     m.add("GimbalError", m.py().get_type::<GimbalError>())?;
     Ok(())
