@@ -103,21 +103,10 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    use clap::Parser;
-    /// `gimbal frf` alone.
-    #[derive(clap::Parser)]
-    #[command(name = "gimbal frf")]
-    struct Command {
-        #[command(flatten)]
-        args: FrfArgs,
-    }
     crate::worded(wording, || {
-        let argv = std::iter::once(std::ffi::OsString::from("frf"))
-            .chain(argv.into_iter().map(Into::into));
-        response(
-            &Command::try_parse_from(argv)
-                .map_err(crate::parse_error)?
-                .args,
-        )
+        response(&crate::parse_alone::<FrfArgs, _, _>(
+            ("frf", "gimbal frf"),
+            argv,
+        )?)
     })
 }

@@ -121,22 +121,11 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    use clap::Parser;
-    /// `gimbal frf-estimate` alone.
-    #[derive(clap::Parser)]
-    #[command(name = "gimbal frf-estimate")]
-    struct Command {
-        #[command(flatten)]
-        args: FrfEstimateArgs,
-    }
     crate::worded(wording, || {
-        let argv = std::iter::once(std::ffi::OsString::from("frf-estimate"))
-            .chain(argv.into_iter().map(Into::into));
-        estimated(
-            &Command::try_parse_from(argv)
-                .map_err(crate::parse_error)?
-                .args,
-        )
+        estimated(&crate::parse_alone::<FrfEstimateArgs, _, _>(
+            ("frf-estimate", "gimbal frf-estimate"),
+            argv,
+        )?)
     })
 }
 

@@ -124,6 +124,25 @@ pub fn law_named(text: &str) -> Option<&'static str> {
     gimbal_sim::simulate::Law::parse(text).map(gimbal_sim::simulate::Law::name)
 }
 
+/// The arguments of `command` alone (`argv` without the command's name, as the Python package
+/// passes them), parsed as `gimbal COMMAND` (`title`) would parse them; errors worded by the
+/// caller's wording.
+pub(crate) fn parse_alone<A, I, T>(
+    (command, title): (&'static str, &'static str),
+    argv: I,
+) -> Result<A, String>
+where
+    A: clap::Args + clap::FromArgMatches,
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let parser = A::augment_args(clap::Command::new(title));
+    let argv =
+        std::iter::once(std::ffi::OsString::from(command)).chain(argv.into_iter().map(Into::into));
+    let matches = parser.try_get_matches_from(argv).map_err(parse_error)?;
+    A::from_arg_matches(&matches).map_err(parse_error)
+}
+
 /// A library error as the caller says it: a setting by its flag, or by its keyword.
 pub(crate) fn said(e: gimbal_sim::Error) -> String {
     match WORDING.with(std::cell::Cell::get) {

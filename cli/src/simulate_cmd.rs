@@ -110,18 +110,10 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    use clap::Parser;
-    /// `gimbal simulate` alone.
-    #[derive(clap::Parser)]
-    #[command(name = "gimbal simulate")]
-    struct Simulate {
-        #[command(flatten)]
-        args: SimulateArgs,
-    }
-    let argv = std::iter::once(std::ffi::OsString::from("simulate"))
-        .chain(argv.into_iter().map(Into::into));
-    let parsed = Simulate::try_parse_from(argv).map_err(crate::parse_error)?;
-    run_traced(&parsed.args)
+    run_traced(&crate::parse_alone::<SimulateArgs, _, _>(
+        ("simulate", "gimbal simulate"),
+        argv,
+    )?)
 }
 
 fn run_traced(args: &SimulateArgs) -> Result<(String, Trace), String> {
