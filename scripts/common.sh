@@ -4,6 +4,8 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 VENV="$ROOT/.venv"
 PYTHON="$VENV/bin/python"
+# A fresh clone builds once: incremental state would only take disk (1.3 GB of a CI run).
+if [ "${CI:-}" = true ]; then export CARGO_INCREMENTAL=0; fi
 
 as_root() {
     if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi
