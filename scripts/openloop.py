@@ -50,6 +50,13 @@ def write_csv(result, path):
     np.savetxt(path, data, delimiter=",", header=",".join(names), comments="")
 
 
+def friction_torques(fmu):
+    """The FMU's real friction parameters (static, Coulomb and viscous, each direction), as its
+    model description publishes them: all zero is a drive without friction."""
+    return [v.name for v in read_model_description(fmu).modelVariables
+            if v.name.startswith("friction.") and v.causality == "parameter" and v.type == "Real"]
+
+
 def max_rate_experiment(fmu, out):
     """Full command from rest: steady rate and initial acceleration."""
     command = 10.0  # V, far beyond the 1.5 V that saturates the amplifier at 28 V
@@ -60,8 +67,7 @@ def max_rate_experiment(fmu, out):
     )
     frictionless = simulate_fmu(
         fmu, stop_time=0.01, output_interval=1e-3,
-        start_values={"u_cmd": command, "friction.static": 0.0,
-                      "friction.coulomb": 0.0, "friction.viscous": 0.0},
+        start_values={"u_cmd": command, **{name: 0.0 for name in friction_torques(fmu)}},
         output=["alpha"],
     )
     write_csv(result, out / "max_rate.csv")

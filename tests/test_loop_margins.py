@@ -40,14 +40,14 @@ def plant_parameters(plant_fmu, plant):
 
 def linear_figures(law, params):
     return gimbal_fmi.simulate(law=law, params=params, margins=True, duration=0.01,
-                               fmu_dir=FMUS)["linear"]
+                               fmu_dir=FMUS).linear
 
 
 def activity_ratio(law, params):
     """The command's activity in the last second of a 6 s run over that in the first."""
     run = gimbal_fmi.simulate(law=law, params=params, step=0.05, duration=6.0, arrays=True,
                               fmu_dir=FMUS)
-    t, du = run["trace"]["time"][1:], np.diff(run["trace"]["u_cmd"])
+    t, du = run.trace.time[1:], np.diff(run.trace.u_cmd)
     return math.sqrt(np.mean(du[t >= 5.0] ** 2) / np.mean(du[t < 1.0] ** 2))
 
 
@@ -62,7 +62,7 @@ def assert_margin_holds(law, params, name, critical, what):
 @pytest.mark.parametrize("law", LAWS)
 def test_gain_margin_is_where_the_fmu_loop_goes_unstable(plant_fmu, law, plant):
     params, amp_gain = plant_parameters(plant_fmu, plant)
-    gm_db = linear_figures(law, params)["gain_margin_db"]
+    gm_db = linear_figures(law, params).gain_margin_db
     assert gm_db is not None and gm_db > 0, gm_db
     assert_margin_holds(law, params, "amp.gain", 10 ** (gm_db / 20) * amp_gain,
                         f"the {gm_db:.2f} dB gain margin")
@@ -73,7 +73,7 @@ def test_gain_margin_is_where_the_fmu_loop_goes_unstable(plant_fmu, law, plant):
 def test_phase_margin_is_the_delay_the_fmu_loop_tolerates(plant_fmu, law, plant):
     params, _ = plant_parameters(plant_fmu, plant)
     linear = linear_figures(law, params)
-    pm_deg, crossover_hz = linear["phase_margin_deg"], linear["crossover_hz"]
+    pm_deg, crossover_hz = linear.phase_margin_deg, linear.crossover_hz
     assert pm_deg is not None and pm_deg > 0, linear
     critical_delay = math.radians(pm_deg) / (2 * math.pi * crossover_hz)
     assert_margin_holds(law, params, "extension.delay", critical_delay,

@@ -1,7 +1,8 @@
 """The gimbal_fmi package against the command line: the same inputs give the same numbers to
-the last bit, and the same refusals give the same messages."""
+the last bit in typed results, and the same refusals give the same messages."""
 
 import csv
+import dataclasses
 import json
 import subprocess
 
@@ -45,8 +46,11 @@ CASES = [
 def test_simulate_agrees_bit_for_bit_with_the_command_line(plant_fmu, kwargs, args):
     ours = gimbal_fmi.simulate(fmu_dir=FMUS, **kwargs)
     theirs = cli_json("simulate", "--json", *args)
-    assert ours == theirs
-    assert json.dumps(ours) == json.dumps(theirs)
+    assert isinstance(ours, gimbal_fmi.Simulation) and ours.trace is None
+    assert (ours.linear is not None) == kwargs.get("margins", False)
+    assert ours.as_dict() == theirs
+    assert json.dumps(ours.as_dict()) == json.dumps(theirs)
+    assert ours.rise_time_s == theirs["rise_time_s"] and ours.law == theirs["law"]
 
 
 def test_arrays_are_the_trace_the_command_line_writes(plant_fmu, tmp_path):
@@ -55,12 +59,15 @@ def test_arrays_are_the_trace_the_command_line_writes(plant_fmu, tmp_path):
     cli("simulate", "--law", "lqr", "--set", "motor.resistance=6.0", "-o", out, "--fmu-dir", FMUS)
     with open(out) as f:
         rows = list(csv.DictReader(f))
-    trace = ours.pop("trace")
-    for name, values in trace.items():
+    trace = ours.trace
+    for name in rows[0]:
         expected = np.array([float(r[name]) for r in rows])
-        assert np.array_equal(values.astype(float), expected), name
-    assert trace["amp_saturated"].dtype == bool
-    assert ours == gimbal_fmi.simulate(law="lqr", params={"motor.resistance": 6.0}, fmu_dir=FMUS)
+        assert np.array_equal(getattr(trace, name).astype(float), expected), name
+    assert trace.amp_saturated.dtype == bool
+    without = gimbal_fmi.simulate(law="lqr", params={"motor.resistance": 6.0}, fmu_dir=FMUS)
+    assert without.trace is None and ours != without
+    assert dataclasses.replace(ours, trace=None) == without
+    assert dataclasses.replace(without, trace=trace) == ours
 
 
 @pytest.mark.parametrize(
@@ -130,13 +137,17 @@ def test_an_estimate_is_the_command_lines_csv_and_its_refusals_name_keywords(pla
 
 def test_design_and_frf_agree_with_the_command_line(plant_fmu):
     ours = gimbal_fmi.design(method="lqr", q=[1.0, 0.2, 0.1], params={"load.inertia": 0.5})
-    assert ours == json.loads(
+    theirs = json.loads(
         cli("design", "--json", "--method", "lqr", "--q", "1.0,0.2,0.1", "--set", "load.inertia=0.5").stdout
     )
+    assert json.dumps(ours.as_dict()) == json.dumps(theirs)
+    assert ours.q == [1.0, 0.2, 0.1] and ours.riccati_residual is not None
     placed = gimbal_fmi.design(poles_hz=[-12, -18.5, -25], observer_hz=[-400, -410, -420])
-    assert placed == json.loads(
+    assert placed.as_dict() == json.loads(
         cli("design", "--json", "--poles-hz", "-12", "-18.5", "-25", "--observer-hz", "-400", "-410", "-420").stdout
     )
+    assert np.allclose(np.sort(placed.closed_loop_poles.real / (2 * np.pi)), [-25, -18.5, -12])
+    assert placed.K.shape == (3,) and placed.q is None and placed != ours
     response = gimbal_fmi.frf(1.0, 50.0, points=7, params={"motor.inductance": 0.006})
     text = cli("frf", "--from-hz", "1.0", "--to-hz", "50.0", "--points", "7", "--set", "motor.inductance=0.006").stdout
     rows = [line.split(",") for line in text.splitlines() if not line.startswith("#")]
@@ -179,3 +190,11 @@ def test_diagnose_takes_a_file_or_the_same_columns_as_arrays(plant_fmu, tmp_path
     assert from_arrays.pop("file") is None and from_file.pop("file") == str(path)
     assert from_arrays == from_file
     assert from_arrays["kind"] == "frf"
+
+
+def test_the_package_type_checks():
+    """The package's annotations hold, its result types included (what `py.typed` promises)."""
+    import sys
+    out = subprocess.run([sys.executable, "-m", "mypy", "--ignore-missing-imports", "-p", "gimbal_fmi"],
+                         capture_output=True, text=True, cwd=ROOT / "python")
+    assert out.returncode == 0 and out.stdout.startswith("Success"), out.stdout + out.stderr

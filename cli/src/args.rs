@@ -6,7 +6,7 @@ use gimbal_diagnose::records::{ColumnMap, Layout, RECORD_SIGNALS};
 use gimbal_sim::analysis::read_columns;
 use gimbal_sim::design::Method;
 use gimbal_sim::parameters::last_value;
-use gimbal_sim::simulate::{choice_value, Filterset, Law, RateCommand};
+use gimbal_sim::simulate::{choice_value, ControllerParam, Filterset, Law, RateCommand};
 
 /// Parse `NAME=VALUE` (for `--set`); `true` and `false` are 1 and 0, and a controller choice
 /// (`law`, `feedback`, `classical.filterset`, `design.model`) takes its names as well as its
@@ -150,11 +150,18 @@ impl LawArgs {
     /// the same or the command is refused.
     pub fn resolve(&self, set: &[(String, f64)]) -> Result<(Law, Filterset), String> {
         Ok((
-            one_setting("--law", "law", self.law, set, Law::from_i32, Law::name)?
-                .unwrap_or(Law::Classical),
+            one_setting(
+                "--law",
+                ControllerParam::Law,
+                self.law,
+                set,
+                Law::from_i32,
+                Law::name,
+            )?
+            .unwrap_or(Law::Classical),
             one_setting(
                 "--filterset",
-                "classical.filterset",
+                ControllerParam::Filterset,
                 self.filterset,
                 set,
                 Filterset::from_i32,
@@ -168,12 +175,13 @@ impl LawArgs {
 /// The choice `name` from the option `flag` and the last `--set name=` of `set`, which must agree.
 fn one_setting<T: Copy + PartialEq>(
     flag: &str,
-    name: &str,
+    param: ControllerParam,
     option: Option<T>,
     set: &[(String, f64)],
     from: fn(i32) -> Option<T>,
     label: fn(T) -> &'static str,
 ) -> Result<Option<T>, String> {
+    let name = param.name();
     let Some(value) = last_value(set, name) else {
         return Ok(option);
     };

@@ -57,17 +57,37 @@ impl DesignArgs {
 
 /// Run `gimbal design`; returns the text to print.
 pub fn run(args: &DesignArgs) -> Result<String, String> {
+    let design = design(args)?;
+    Ok(if args.json {
+        serde_json::to_string_pretty(&design).expect("designs serialise")
+    } else {
+        report(&design)
+    })
+}
+
+/// Parse `argv` as the arguments of `gimbal design` alone and run it, errors worded `wording`:
+/// the typed design the Python package returns.
+pub fn design_of(
+    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
+    wording: crate::Wording,
+) -> Result<Design, String> {
+    crate::run_alone(
+        ("design", "gimbal design"),
+        argv,
+        wording,
+        |args: DesignArgs| design(&args),
+    )
+}
+
+/// The design `args` ask for, its controller parameters written where asked for.
+fn design(args: &DesignArgs) -> Result<Design, String> {
     let request = args.request();
     let design = gimbal_sim::design::design(&request).map_err(crate::said)?;
     if let Some(path) = &args.write_params {
         let params = gimbal_sim::design::controller_parameters(&request).map_err(crate::said)?;
         gimbal_sim::ssp::write_ssv(path, "GimbalRateController", &params)?;
     }
-    Ok(if args.json {
-        serde_json::to_string_pretty(&design).expect("designs serialise")
-    } else {
-        report(&design)
-    })
+    Ok(design)
 }
 
 fn hz(p: &[f64; 2]) -> String {

@@ -146,16 +146,7 @@ pub(crate) fn in_linear_units(text: &str) -> String {
 /// whether the command succeeded or failed (then it says why: a refused input, or a parameter
 /// file or plot that could not be written), so no page of success stands beside a failure.
 pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
-    let outcome = diagnose(args).map_err(html::Failure::Refused);
-    let outcome = outcome.and_then(|o| match write_files(args, &o) {
-        Ok(()) => Ok(o),
-        Err(message) => Err(html::Failure::Unwritten(message)),
-    });
-    if let Some(path) = &args.report {
-        html::write(path, &page(args, &outcome))?;
-    }
-    let outcome = outcome.map_err(|(html::Failure::Refused(m) | html::Failure::Unwritten(m))| m)?;
-    let diagnosis = outcome.into_diagnosis();
+    let diagnosis = diagnosis(args)?;
     if args.json {
         return Ok(serde_json::to_string_pretty(&diagnosis).expect("diagnoses serialise"));
     }
@@ -167,6 +158,40 @@ pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
         Units::Rotary => text,
         Units::Linear => in_linear_units(&text),
     })
+}
+
+/// Parse `argv` as the arguments of `gimbal diagnose` alone and run it, errors worded
+/// `wording`: the typed diagnosis the Python package returns (its report page, if asked for,
+/// records the command as `gimbal diagnose ARGV...`).
+pub fn diagnosis_of(
+    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
+    wording: crate::Wording,
+) -> Result<Diagnosis, String> {
+    let argv: Vec<std::ffi::OsString> = argv.into_iter().map(Into::into).collect();
+    let said = ["gimbal", "diagnose"].map(std::borrow::Cow::from);
+    let invocation = shell_words::join(
+        said.into_iter()
+            .chain(argv.iter().map(|a| a.to_string_lossy())),
+    );
+    let names = ("diagnose", "gimbal diagnose");
+    crate::run_alone(names, argv, wording, |mut args: DiagnoseArgs| {
+        args.invocation = invocation;
+        diagnosis(&args)
+    })
+}
+
+/// Diagnose as `args` say, writing the files asked for, the report page last.
+fn diagnosis(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
+    let outcome = diagnose(args).map_err(html::Failure::Refused);
+    let outcome = outcome.and_then(|o| match write_files(args, &o) {
+        Ok(()) => Ok(o),
+        Err(message) => Err(html::Failure::Unwritten(message)),
+    });
+    if let Some(path) = &args.report {
+        html::write(path, &page(args, &outcome))?;
+    }
+    let outcome = outcome.map_err(|(html::Failure::Refused(m) | html::Failure::Unwritten(m))| m)?;
+    Ok(outcome.into_diagnosis())
 }
 
 /// The calibrated parameters (`--write-params`) and the plot (`--plot`), where asked for.

@@ -98,15 +98,11 @@ pub fn response(args: &FrfArgs) -> Result<Frf, String> {
 
 /// [`response`] for the arguments of `gimbal frf` alone (`argv` without the command's name),
 /// errors worded `wording`: the typed result the Python package returns.
-pub fn response_of<I, T>(argv: I, wording: crate::Wording) -> Result<Frf, String>
-where
-    I: IntoIterator<Item = T>,
-    T: Into<std::ffi::OsString> + Clone,
-{
-    crate::worded(wording, || {
-        response(&crate::parse_alone::<FrfArgs, _, _>(
-            ("frf", "gimbal frf"),
-            argv,
-        )?)
+pub fn response_of(
+    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
+    wording: crate::Wording,
+) -> Result<Frf, String> {
+    crate::run_alone(("frf", "gimbal frf"), argv, wording, |args: FrfArgs| {
+        response(&args)
     })
 }

@@ -116,16 +116,13 @@ pub fn run(args: &FrfEstimateArgs) -> Result<String, String> {
 
 /// [`estimated`] for the arguments of `gimbal frf-estimate` alone (`argv` without the
 /// command's name), errors worded `wording`: the typed result the Python package returns.
-pub fn estimate_of<I, T>(argv: I, wording: crate::Wording) -> Result<Estimate, String>
-where
-    I: IntoIterator<Item = T>,
-    T: Into<std::ffi::OsString> + Clone,
-{
-    crate::worded(wording, || {
-        estimated(&crate::parse_alone::<FrfEstimateArgs, _, _>(
-            ("frf-estimate", "gimbal frf-estimate"),
-            argv,
-        )?)
+pub fn estimate_of(
+    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
+    wording: crate::Wording,
+) -> Result<Estimate, String> {
+    let names = ("frf-estimate", "gimbal frf-estimate");
+    crate::run_alone(names, argv, wording, |args: FrfEstimateArgs| {
+        estimated(&args)
     })
 }
 

@@ -16,11 +16,14 @@ mod records_report;
 mod reproduce_cmd;
 mod simulate_cmd;
 
+pub use design_cmd::design_of;
+pub use diagnose_cmd::diagnosis_of;
 pub use frf_cmd::response_of as frf_response;
 pub use frf_estimate_cmd::estimate_of as frf_estimate;
-pub use simulate_cmd::{simulate_with_trace, simulate_with_trace_worded};
+pub use simulate_cmd::{simulation_of, Simulation};
 
 use clap::{Parser, Subcommand};
+use gimbal_sim::simulate::ControllerParam;
 
 /// The command line: one subcommand.
 #[derive(Parser)]
@@ -124,23 +127,25 @@ pub fn law_named(text: &str) -> Option<&'static str> {
     gimbal_sim::simulate::Law::parse(text).map(gimbal_sim::simulate::Law::name)
 }
 
-/// The arguments of `command` alone (`argv` without the command's name, as the Python package
-/// passes them), parsed as `gimbal COMMAND` (`title`) would parse them; errors worded by the
-/// caller's wording.
-pub(crate) fn parse_alone<A, I, T>(
+/// Run `command` on its arguments alone, parsed as `gimbal COMMAND` (`title`) would parse
+/// them, with `run`; errors worded `wording`. Only that command's arguments are parsed, which
+/// saves a study's runs the whole command line's.
+pub(crate) fn run_alone<A, R>(
     (command, title): (&'static str, &'static str),
-    argv: I,
-) -> Result<A, String>
+    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
+    wording: Wording,
+    run: impl FnOnce(A) -> Result<R, String>,
+) -> Result<R, String>
 where
     A: clap::Args + clap::FromArgMatches,
-    I: IntoIterator<Item = T>,
-    T: Into<std::ffi::OsString> + Clone,
 {
     let parser = A::augment_args(clap::Command::new(title));
     let argv =
         std::iter::once(std::ffi::OsString::from(command)).chain(argv.into_iter().map(Into::into));
-    let matches = parser.try_get_matches_from(argv).map_err(parse_error)?;
-    A::from_arg_matches(&matches).map_err(parse_error)
+    worded(wording, || {
+        let matches = parser.try_get_matches_from(argv).map_err(parse_error)?;
+        run(A::from_arg_matches(&matches).map_err(parse_error)?)
+    })
 }
 
 /// A library error as the caller says it: a setting by its flag, or by its keyword.
@@ -232,12 +237,12 @@ pub fn run(cli: Cli) -> Result<String, String> {
             let (law, filterset) = args.law.resolve(&[])?;
             let params = vec![
                 (
-                    "law".to_string(),
-                    gimbal_sim::ssp::Value::Integer(law as i32),
+                    ControllerParam::Law.name().to_string(),
+                    gimbal_sim::ssp::Value::Integer(law.into()),
                 ),
                 (
-                    "classical.filterset".to_string(),
-                    gimbal_sim::ssp::Value::Integer(filterset as i32),
+                    ControllerParam::Filterset.name().to_string(),
+                    gimbal_sim::ssp::Value::Integer(filterset.into()),
                 ),
             ];
             gimbal_sim::ssp::write_ssp(
@@ -250,15 +255,6 @@ pub fn run(cli: Cli) -> Result<String, String> {
         }
         Command::Simulate(args) => simulate_cmd::run(&args),
     }
-}
-
-/// [`run_args`] with errors worded `wording` (the Python package: keywords).
-pub fn run_args_worded<I, T>(argv: I, wording: Wording) -> Result<String, String>
-where
-    I: IntoIterator<Item = T>,
-    T: Into<std::ffi::OsString> + Clone,
-{
-    worded(wording, || run_args(argv))
 }
 
 /// Parse `argv` (without the program name) and run it, as `gimbal ARGV...` would; a parse error
@@ -313,14 +309,14 @@ fn parse_error(e: clap::Error) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{run_args, run_args_worded, Wording};
+    use super::{design_of, run_args, simulation_of, Wording};
 
     #[test]
     fn errors_name_flags_on_the_command_line_and_keywords_for_python() {
-        let bad_law = ["simulate", "--law", "lqx"];
-        let e = run_args_worded(bad_law, Wording::Keywords).unwrap_err();
+        let e = simulation_of(["--law", "lqx"], Wording::Keywords).unwrap_err();
         assert!(e.starts_with("law=\"lqx\": invalid value"), "{e}");
         assert!(!e.contains("--"), "{e}");
+        let bad_law = ["simulate", "--law", "lqx"];
         assert!(run_args(bad_law).unwrap_err().contains("'--law <LAW>'"));
         let two_poles = [
             "design",
@@ -330,7 +326,7 @@ mod tests {
             "place",
             "--poles-hz=-10,-15",
         ];
-        let e = run_args_worded(two_poles, Wording::Keywords).unwrap_err();
+        let e = design_of(&two_poles[1..], Wording::Keywords).unwrap_err();
         assert!(e.starts_with("poles_hz: 2 values given"), "{e}");
         let e = run_args(two_poles).unwrap_err();
         assert!(e.starts_with("--poles-hz: 2 values given"), "{e}");

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use gimbal_sim::cosim::Order;
 use gimbal_sim::parameters::{last_value, plant_params, split_plant_controller, with_file};
 use gimbal_sim::simulate::{
-    design_mismatch, loop_metrics, redesigned, ControllerParams, LoopMetrics, Metrics, RateCommand,
-    StepTest, Trace,
+    design_mismatch, loop_metrics, redesigned, ControllerParam, ControllerParams, LoopMetrics,
+    Metrics, RateCommand, StepTest, Trace,
 };
 
 use crate::args::{parse_assignment, parse_rate_command, LawArgs};
@@ -88,42 +88,61 @@ impl SimulateArgs {
 
 /// Run `gimbal simulate`; returns the text to print.
 pub fn run(args: &SimulateArgs) -> Result<String, String> {
-    Ok(run_traced(args)?.0)
+    let simulation = simulation(args)?;
+    if args.json {
+        return Ok(serde_json::to_string_pretty(&simulation).expect("metrics serialise"));
+    }
+    let mut text = report(&simulation.metrics);
+    if let Some(l) = &simulation.linear {
+        text += &loop_report(l);
+    }
+    if !simulation.design_model_differs.is_empty() {
+        text += &format!(
+            "\nnote: the controller designs on its own plant model (design.plant.*), which keeps \
+             {} at other values than the plant runs with; --redesign designs on the plant as set",
+            simulation.design_model_differs.join(", ")
+        );
+    }
+    Ok(text)
 }
 
-/// Parse `argv` as the arguments of `gimbal simulate` and run it: the text it prints and the
-/// recorded trace (for the Python package's arrays), errors worded `wording`.
-pub fn simulate_with_trace_worded<I, T>(
-    argv: I,
+/// A run of `gimbal simulate`, typed: what `--json` prints (the metrics, the plant parameters
+/// the design model does not share, with `--margins` the loop's linear figures) and the trace.
+#[derive(serde::Serialize, Debug, Clone, PartialEq)]
+pub struct Simulation {
+    /// The step-response metrics of the run.
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    /// The plant parameters set that the state-feedback laws' design model keeps at other
+    /// values (see [`design_mismatch`]).
+    pub design_model_differs: Vec<String>,
+    /// With `--margins`: the loop's linear figures.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub linear: Option<LoopMetrics>,
+    /// The recorded run.
+    #[serde(skip)]
+    pub trace: Trace,
+}
+
+/// Parse `argv` as the arguments of `gimbal simulate` alone and run it, errors worded
+/// `wording`: the typed result the Python package returns.
+pub fn simulation_of(
+    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
     wording: crate::Wording,
-) -> Result<(String, Trace), String>
-where
-    I: IntoIterator<Item = T>,
-    T: Into<std::ffi::OsString> + Clone,
-{
-    crate::worded(wording, || simulate_with_trace(argv))
+) -> Result<Simulation, String> {
+    let names = ("simulate", "gimbal simulate");
+    crate::run_alone(names, argv, wording, |args: SimulateArgs| simulation(&args))
 }
 
-/// [`simulate_with_trace_worded`] in the command line's words.
-pub fn simulate_with_trace<I, T>(argv: I) -> Result<(String, Trace), String>
-where
-    I: IntoIterator<Item = T>,
-    T: Into<std::ffi::OsString> + Clone,
-{
-    run_traced(&crate::parse_alone::<SimulateArgs, _, _>(
-        ("simulate", "gimbal simulate"),
-        argv,
-    )?)
-}
-
-fn run_traced(args: &SimulateArgs) -> Result<(String, Trace), String> {
+/// Run `args`, writing the trace (`-o`) and the plot (`--plot`) where asked for.
+fn simulation(args: &SimulateArgs) -> Result<Simulation, String> {
     let fmus = crate::fmu_cache::closed_loop(&args.fmu_dir.resolve()?)?;
     let fmus = fmus.as_ref();
     let mut test = args.test()?;
     if args.redesign {
         test = redesigned(fmus, &test);
     }
-    let differs = design_mismatch(fmus, &test);
+    let design_model_differs = design_mismatch(fmus, &test);
     let trace = gimbal_sim::simulate::run(fmus, &test).map_err(crate::said)?;
     let metrics = gimbal_sim::simulate::metrics(&test, &trace).map_err(crate::said)?;
     let linear = match args.margins {
@@ -141,28 +160,12 @@ fn run_traced(args: &SimulateArgs) -> Result<(String, Trace), String> {
             &Limits::of(&test.set)?,
         )?;
     }
-    let text = if args.json {
-        let report = Report {
-            metrics: &metrics,
-            design_model_differs: &differs,
-            linear: linear.as_ref(),
-        };
-        serde_json::to_string_pretty(&report).expect("metrics serialise")
-    } else {
-        let mut text = report(&metrics);
-        if let Some(l) = &linear {
-            text += &loop_report(l);
-        }
-        if !differs.is_empty() {
-            text += &format!(
-                "\nnote: the controller designs on its own plant model (design.plant.*), which keeps \
-                 {} at other values than the plant runs with; --redesign designs on the plant as set",
-                differs.join(", ")
-            );
-        }
-        text
-    };
-    Ok((text, trace))
+    Ok(Simulation {
+        metrics,
+        design_model_differs,
+        linear,
+        trace,
+    })
 }
 
 /// The loop's linear figures, as lines of the report.
@@ -178,18 +181,6 @@ fn loop_report(l: &LoopMetrics) -> String {
         or(l.gain_margin_db, "dB", "none (no phase crossover)"),
         or(l.bandwidth_hz, "Hz", "not reached"),
     )
-}
-
-/// What `gimbal simulate --json` prints: the metrics, and the plant parameters the design model
-/// does not share.
-#[derive(serde::Serialize)]
-struct Report<'a> {
-    #[serde(flatten)]
-    metrics: &'a Metrics,
-    design_model_differs: &'a [String],
-    /// With `--margins`: the loop's linear figures.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    linear: Option<&'a LoopMetrics>,
 }
 
 /// Write the trace as CSV.
@@ -295,7 +286,7 @@ impl Limits {
     /// The limits of a run with the parameters `set`.
     pub fn of(set: &[(String, f64)]) -> Result<Self, String> {
         let (plant, controller) = split_plant_controller(set);
-        let output_v = last_value(&controller, "output.limit")
+        let output_v = last_value(&controller, ControllerParam::OutputLimit.name())
             .unwrap_or(ControllerParams::default().output_limit);
         Ok(Self {
             current_a: plant_params(&plant).map_err(crate::said)?.max_current(),

@@ -3,7 +3,7 @@
 
 use fmu_src::state::{StateError, StateReader, StateWriter};
 use fmu_src::{Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
-use gimbal_controller::{DesignModel, Feedback, Filterset, Law, RateController, STATE_LEN};
+use gimbal_controller::{ControllerParam, RateController, STATE_LEN};
 use gimbal_physics::PlantParam;
 
 /// The controller model behind the FMU.
@@ -45,22 +45,7 @@ static INFO: ModelInfo = ModelInfo {
 };
 
 type V = Variable<ControllerFmu>;
-use Causality::{CalculatedParameter as Calculated, Input, Output, Parameter};
-
-macro_rules! indexed {
-    ($name:literal, $desc:literal, $unit:expr, $field:ident, $i:literal) => {
-        V::real($name, Parameter, $desc, |m| m.ctl.params().$field[$i])
-            .unit($unit, None)
-            .set_real(|m, v| m.ctl.params_mut().$field[$i] = v)
-    };
-}
-
-macro_rules! classical {
-    ($name:literal, $desc:literal, $field:ident) => {
-        V::real($name, Parameter, $desc, |m| m.ctl.params().custom.$field)
-            .set_real(|m, v| m.ctl.params_mut().custom.$field = v)
-    };
-}
+use Causality::{CalculatedParameter as Calculated, Input, Output};
 
 macro_rules! gain {
     ($name:literal, $desc:literal, $field:ident, $i:literal) => {
@@ -68,17 +53,27 @@ macro_rules! gain {
     };
 }
 
-/// Every variable of the controller FMU. The design model's plant parameters
-/// (`design.plant.*`) are generated from the plant's one declaration: those published first
-/// after `design.model`, those added since at the end, so that every earlier value reference
-/// stays what it was.
-static VARIABLES: [V; HEAD.len() + MIRROR.len() + MIDDLE.len()] = {
-    let (first, added) = MIRROR.split_at(MIRRORED_FIRST);
-    fmu_src::table(&[&HEAD, first, &MIDDLE, added])
+/// Every variable of the controller FMU: the signals, the controller's declared parameters
+/// with the design model's plant parameters (`design.plant.*`, generated from the plant's one
+/// declaration) after `design.model`, then the gains computed at initialisation. The plant
+/// parameters added since the first publication come last, so that every earlier value
+/// reference stays what it was.
+static VARIABLES: [V; SIGNALS.len() + PARAMETERS.len() + MIRROR.len() + CALCULATED.len()] = {
+    let (mirror_first, mirror_added) = MIRROR.split_at(MIRRORED_FIRST);
+    let (params_first, params_after) =
+        PARAMETERS.split_at(ControllerParam::PolePlacementPole1 as usize);
+    fmu_src::table(&[
+        &SIGNALS,
+        params_first,
+        mirror_first,
+        params_after,
+        &CALCULATED,
+        mirror_added,
+    ])
 };
 
-/// The inputs, outputs and parameters up to the design model's choice.
-const HEAD: [V; 22] = [
+/// The inputs and outputs.
+const SIGNALS: [V; 6] = [
     V::real("rate_cmd", Input, "Commanded azimuth rate (rad/s)", |m| {
         m.rate_cmd
     })
@@ -121,182 +116,116 @@ const HEAD: [V; 22] = [
         "True while the last sample hit the output limit",
         |m| m.ctl.saturated(),
     ),
-    V::choice("law", Parameter, "Control law", Law::CHOICES, |m| {
-        m.ctl.params().law as i32
-    })
-    .set_integer(|m, v| m.ctl.params_mut().law = Law::from_i32(v).expect("range checked")),
-    V::choice(
-        "feedback",
-        Parameter,
-        "Measured rate the law feeds back",
-        Feedback::CHOICES,
-        |m| m.ctl.params().feedback as i32,
-    )
-    .set_integer(|m, v| {
-        m.ctl.params_mut().feedback = Feedback::from_i32(v).expect("range checked")
-    }),
-    V::real("sample_time", Parameter, "DSP sample period (s)", |m| {
-        m.ctl.params().sample_time
-    })
-    .unit("s", Some("ms"))
-    .min(0.0)
-    .set_real(|m, v| m.ctl.params_mut().sample_time = v),
-    V::real(
-        "output.limit",
-        Parameter,
-        "Saturation of u_cmd: the DSP's full-scale analog output (V)",
-        |m| m.ctl.params().output_limit,
-    )
-    .unit("V", None)
-    .min(0.0)
-    .set_real(|m, v| m.ctl.params_mut().output_limit = v),
-    V::real(
-        "classical.rate_to_volts",
-        Parameter,
-        "Rate-to-volts scaling, 1.5 V per 2.5 rad/s (V.s/rad)",
-        |m| m.ctl.params().rate_to_volts,
-    )
-    .unit("V.s/rad", None)
-    .min(0.0)
-    .set_real(|m, v| m.ctl.params_mut().rate_to_volts = v),
-    V::choice(
-        "classical.filterset",
-        Parameter,
-        "Filterset of the classical law",
-        Filterset::CHOICES,
-        |m| m.ctl.params().filterset as i32,
-    )
-    .set_integer(|m, v| {
-        m.ctl.params_mut().filterset = Filterset::from_i32(v).expect("range checked")
-    }),
-    classical!(
-        "classical.loop_gain",
-        "Rate-loop gain K of the custom set (1)",
-        loop_gain
-    )
-    .min(0.0),
-    classical!(
-        "classical.pi_freq",
-        "PI corner (integral over proportional gain) of the custom set (Hz)",
-        pi_freq
-    )
-    .unit("Hz", None)
-    .min(0.0),
-    classical!(
-        "classical.lead_zero_freq",
-        "Lead zero of the custom set (Hz)",
-        lead_zero_freq
-    )
-    .unit("Hz", None)
-    .min(0.0),
-    classical!(
-        "classical.lead_gain_db",
-        "High-frequency gain of the lead of the custom set (dB)",
-        lead_gain_db
-    ),
-    classical!(
-        "classical.lowpass1_freq",
-        "First low-pass cut-off of the custom set (Hz)",
-        lowpass1_freq
-    )
-    .unit("Hz", None)
-    .min(0.0),
-    V::integer(
-        "classical.lowpass1_order",
-        Parameter,
-        "First low-pass order of the custom set: 0 none, 1, 2",
-        |m| m.ctl.params().custom.lowpass1_order,
-    )
-    .int_range(0, 2)
-    .set_integer(|m, v| m.ctl.params_mut().custom.lowpass1_order = v),
-    classical!(
-        "classical.lowpass2_freq",
-        "Second low-pass cut-off of the custom set (Hz)",
-        lowpass2_freq
-    )
-    .unit("Hz", None)
-    .min(0.0),
-    V::integer(
-        "classical.lowpass2_order",
-        Parameter,
-        "Second low-pass order of the custom set: 0 none, 1, 2",
-        |m| m.ctl.params().custom.lowpass2_order,
-    )
-    .int_range(0, 2)
-    .set_integer(|m, v| m.ctl.params_mut().custom.lowpass2_order = v),
-    classical!(
-        "classical.lowpass_damping",
-        "Damping ratio of 2nd-order low-passes of the custom set (1)",
-        lowpass_damping
-    )
-    .min(0.0),
-    V::choice(
-        "design.model",
-        Parameter,
-        "Design model of the state-feedback laws",
-        DesignModel::CHOICES,
-        |m| m.ctl.params().design_model as i32,
-    )
-    .set_integer(|m, v| {
-        m.ctl.params_mut().design_model = DesignModel::from_i32(v).expect("range checked")
-    }),
 ];
 
-/// The rows after the first mirrored plant parameters: poles, weights and the gains.
-const MIDDLE: [V; 36] = [
-    indexed!("pole_placement.pole1_freq", "First closed-loop pole, negative real; used when the design model has at least 1 states (Hz)", "Hz", pp_poles_hz, 0),
-    indexed!("pole_placement.pole2_freq", "Second closed-loop pole, negative real; used when the design model has at least 2 states (Hz)", "Hz", pp_poles_hz, 1),
-    indexed!("pole_placement.pole3_freq", "Third closed-loop pole, negative real; used when the design model has at least 3 states (Hz)", "Hz", pp_poles_hz, 2),
-    indexed!("pole_placement.pole4_freq", "Fourth closed-loop pole, negative real; used when the design model has at least 4 states (Hz)", "Hz", pp_poles_hz, 3),
-    indexed!("pole_placement.pole5_freq", "Fifth closed-loop pole, negative real; used when the design model has at least 5 states (Hz)", "Hz", pp_poles_hz, 4),
-    indexed!("pole_placement.pole6_freq", "Sixth closed-loop pole, negative real; used when the design model has at least 6 states (Hz)", "Hz", pp_poles_hz, 5),
-    indexed!("observer.pole1_freq", "First observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 0),
-    indexed!("observer.pole2_freq", "Second observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 1),
-    indexed!("observer.pole3_freq", "Third observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 2),
-    indexed!("observer.pole4_freq", "Fourth observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 3),
-    indexed!("observer.pole5_freq", "Fifth observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 4),
-    indexed!("observer.pole6_freq", "Sixth observer pole of the design states, negative real (Hz)", "Hz", observer_poles_hz, 5),
-    V::real("observer.disturbance_pole_freq", Parameter, "Observer pole of the disturbance estimate, negative real (Hz)", |m| m.ctl.params().disturbance_pole_hz)
-        .unit("Hz", None)
-        .set_real(|m, v| m.ctl.params_mut().disturbance_pole_hz = v),
-    V::boolean("observer.estimate_disturbance", Parameter, "Estimate and cancel a constant input disturbance (friction, bias): integral action the thesis's designs lack", |m| m.ctl.params().estimate_disturbance)
-        .set_boolean(|m, v| m.ctl.params_mut().estimate_disturbance = v),
-    V::real("lqr.q1", Parameter, "LQR state weight on the first design state (1)", |m| m.ctl.params().lqr_q[0])
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().lqr_q[0] = v),
-    V::real("lqr.q2", Parameter, "LQR state weight on the second design state (1)", |m| m.ctl.params().lqr_q[1])
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().lqr_q[1] = v),
-    V::real("lqr.q3", Parameter, "LQR state weight on the third design state (1)", |m| m.ctl.params().lqr_q[2])
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().lqr_q[2] = v),
-    V::real("lqr.q4", Parameter, "LQR state weight on the fourth design state (1)", |m| m.ctl.params().lqr_q[3])
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().lqr_q[3] = v),
-    V::real("lqr.q5", Parameter, "LQR state weight on the fifth design state (1)", |m| m.ctl.params().lqr_q[4])
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().lqr_q[4] = v),
-    V::real("lqr.q6", Parameter, "LQR state weight on the sixth design state (1)", |m| m.ctl.params().lqr_q[5])
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().lqr_q[5] = v),
-    V::real("lqr.r", Parameter, "LQR input weight; 0 means the Frobenius norm of Q, the thesis's choice (1)", |m| m.ctl.params().lqr_r)
-        .min(0.0)
-        .set_real(|m, v| m.ctl.params_mut().lqr_r = v),
-    V::integer("design.order", Calculated, "Number of states of the design model, computed at initialisation", |m| m.ctl.gains().order as i32),
-    gain!("gain.k1", "State-feedback gain on the first design state, computed at initialisation (1)", k, 0),
-    gain!("gain.k2", "State-feedback gain on the second design state, computed at initialisation (1)", k, 1),
-    gain!("gain.k3", "State-feedback gain on the third design state, computed at initialisation (1)", k, 2),
-    gain!("gain.k4", "State-feedback gain on the fourth design state, computed at initialisation (1)", k, 3),
-    gain!("gain.k5", "State-feedback gain on the fifth design state, computed at initialisation (1)", k, 4),
-    gain!("gain.k6", "State-feedback gain on the sixth design state, computed at initialisation (1)", k, 5),
-    gain!("gain.l1", "Discrete observer gain entry 1: the design states, then the disturbance estimate (1)", l, 0),
-    gain!("gain.l2", "Discrete observer gain entry 2: the design states, then the disturbance estimate (1)", l, 1),
-    gain!("gain.l3", "Discrete observer gain entry 3: the design states, then the disturbance estimate (1)", l, 2),
-    gain!("gain.l4", "Discrete observer gain entry 4: the design states, then the disturbance estimate (1)", l, 3),
-    gain!("gain.l5", "Discrete observer gain entry 5: the design states, then the disturbance estimate (1)", l, 4),
-    gain!("gain.l6", "Discrete observer gain entry 6: the design states, then the disturbance estimate (1)", l, 5),
-    gain!("gain.l7", "Discrete observer gain entry 7: the design states, then the disturbance estimate (1)", l, 6),
-    V::real("gain.n", Calculated, "Reference scaling H_k(0)^-1 of the state-feedback laws (1)", |m| m.ctl.gains().n_ref),
+macro_rules! parameter_rows {
+    ($( $id:ident = $name:literal : $kind:ident $(($values:expr))?, $($field:ident).+ $([$index:literal])?;
+        unit: $unit:expr, display: $display:expr, min: $min:expr, max: $max:expr,
+        min_excluded: $min_excluded:literal, doc: $doc:literal; )*) => {
+        /// A row for every controller parameter, by [`ControllerParam`].
+        const PARAMETERS: [V; ControllerParam::ALL.len()] = [$(
+            fmu_src::parameter_variable!($kind $(($values))?, $name, $doc,
+                unit: $unit, display: $display, min: $min, max: $max,
+                get: |m: &ControllerFmu| m.ctl.params().$($field).+ $([$index])?,
+                set: |m| m.ctl.params_mut().$($field).+ $([$index])?),
+        )*];
+    };
+}
+
+gimbal_controller::controller_parameters!(parameter_rows);
+
+/// The gains the design computes at initialisation.
+const CALCULATED: [V; 15] = [
+    V::integer(
+        "design.order",
+        Calculated,
+        "Number of states of the design model, computed at initialisation",
+        |m| m.ctl.gains().order as i32,
+    ),
+    gain!(
+        "gain.k1",
+        "State-feedback gain on the first design state, computed at initialisation (1)",
+        k,
+        0
+    ),
+    gain!(
+        "gain.k2",
+        "State-feedback gain on the second design state, computed at initialisation (1)",
+        k,
+        1
+    ),
+    gain!(
+        "gain.k3",
+        "State-feedback gain on the third design state, computed at initialisation (1)",
+        k,
+        2
+    ),
+    gain!(
+        "gain.k4",
+        "State-feedback gain on the fourth design state, computed at initialisation (1)",
+        k,
+        3
+    ),
+    gain!(
+        "gain.k5",
+        "State-feedback gain on the fifth design state, computed at initialisation (1)",
+        k,
+        4
+    ),
+    gain!(
+        "gain.k6",
+        "State-feedback gain on the sixth design state, computed at initialisation (1)",
+        k,
+        5
+    ),
+    gain!(
+        "gain.l1",
+        "Discrete observer gain entry 1: the design states, then the disturbance estimate (1)",
+        l,
+        0
+    ),
+    gain!(
+        "gain.l2",
+        "Discrete observer gain entry 2: the design states, then the disturbance estimate (1)",
+        l,
+        1
+    ),
+    gain!(
+        "gain.l3",
+        "Discrete observer gain entry 3: the design states, then the disturbance estimate (1)",
+        l,
+        2
+    ),
+    gain!(
+        "gain.l4",
+        "Discrete observer gain entry 4: the design states, then the disturbance estimate (1)",
+        l,
+        3
+    ),
+    gain!(
+        "gain.l5",
+        "Discrete observer gain entry 5: the design states, then the disturbance estimate (1)",
+        l,
+        4
+    ),
+    gain!(
+        "gain.l6",
+        "Discrete observer gain entry 6: the design states, then the disturbance estimate (1)",
+        l,
+        5
+    ),
+    gain!(
+        "gain.l7",
+        "Discrete observer gain entry 7: the design states, then the disturbance estimate (1)",
+        l,
+        6
+    ),
+    V::real(
+        "gain.n",
+        Calculated,
+        "Reference scaling H_k(0)^-1 of the state-feedback laws (1)",
+        |m| m.ctl.gains().n_ref,
+    ),
 ];
 
 macro_rules! design_plant_rows {
@@ -394,18 +323,6 @@ impl FmuModel for ControllerFmu {
 
 #[cfg(feature = "export")]
 fmu_src::export_fmu!(ControllerFmu);
-
-/// The controller the FMU runs with `settings` (names of its variable table and values, in
-/// order), initialised: for importers that analyse the law in-process, such as the loop
-/// margins of a study, without loading the FMU.
-pub fn rate_controller(settings: &[(String, f64)]) -> Result<RateController, String> {
-    let mut model = ControllerFmu::new();
-    for (name, value) in settings {
-        fmu_src::set_by_name(&mut model, name, *value)?;
-    }
-    model.ctl.initialize()?;
-    Ok(model.ctl)
-}
 
 #[cfg(test)]
 mod tests {

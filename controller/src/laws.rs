@@ -6,7 +6,9 @@ use control_design::{
     c2d, lqr, observer_gain, place, reference_gain, Complex, DMatrix, DVector, Discretization,
     StateSpace, TransferFunction,
 };
-use gimbal_physics::{DriveParams, LinearDrive, ParamKind, PlantParam, RateSensor};
+use gimbal_physics::{AsNumber, DriveParams, LinearDrive, ParamKind, PlantParam, RateSensor};
+
+use crate::params::{ControllerParam, DESIGN_PLANT_PREFIX};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest filter order of the classical law (lead 1 + two 2nd-order low-passes).
@@ -122,6 +124,32 @@ macro_rules! choices {
                 spellings(Self::CHOICES)
             }
         }
+
+        impl From<$t> for i32 {
+            fn from(value: $t) -> i32 {
+                value as i32
+            }
+        }
+
+        impl TryFrom<i32> for $t {
+            /// The number no value stands for.
+            type Error = i32;
+
+            fn try_from(value: i32) -> Result<Self, i32> {
+                Self::from_i32(value).ok_or(value)
+            }
+        }
+
+        /// The value as its number; a number no value stands for reads as the first value
+        /// (the declaration's check comes first, see [`ControllerParams::set`]).
+        impl AsNumber for $t {
+            fn to_number(self) -> f64 {
+                self as i32 as f64
+            }
+            fn from_number(value: f64) -> Self {
+                Self::from_i32(value.round() as i32).unwrap_or([$(<$t>::$v),+][0])
+            }
+        }
     };
 }
 choices!(Law, [
@@ -144,44 +172,31 @@ choices!(Feedback, [
 ], aliases []);
 
 /// The value (1-based) of the controller choice called `name` (`law`, `feedback`,
-/// `classical.filterset`, `design.model`) that `text` spells, or `None` when `name` is not a
-/// choice; an error lists the spellings when `text` is none of them.
+/// `classical.filterset`, `design.model`, a plant choice of the design model) that `text`
+/// spells, or `None` when `name` is not a choice; an error lists the spellings when `text` is
+/// none of them.
 pub fn choice_value(name: &str, text: &str) -> Option<Result<i32, String>> {
-    fn read<T: Copy>(
+    fn read<T: Into<i32>>(
         parse: fn(&str) -> Option<T>,
-        code: fn(T) -> i32,
         text: &str,
         all: String,
         name: &str,
     ) -> Result<i32, String> {
         parse(text)
-            .map(code)
+            .map(Into::into)
             .ok_or_else(|| format!("{name} = {text:?} is none of {all}"))
     }
-    Some(match name {
-        "law" => read(Law::parse, |x| x as i32, text, Law::spellings(), name),
-        "feedback" => read(
-            Feedback::parse,
-            |x| x as i32,
-            text,
-            Feedback::spellings(),
-            name,
-        ),
-        "classical.filterset" => read(
-            Filterset::parse,
-            |x| x as i32,
-            text,
-            Filterset::spellings(),
-            name,
-        ),
-        "design.model" => read(
-            DesignModel::parse,
-            |x| x as i32,
-            text,
-            DesignModel::spellings(),
-            name,
-        ),
-        _ => return plant_choice_value(name, text),
+    let Some(param) = ControllerParam::named(name) else {
+        return plant_choice_value(name, text);
+    };
+    Some(match param {
+        ControllerParam::Law => read(Law::parse, text, Law::spellings(), name),
+        ControllerParam::Feedback => read(Feedback::parse, text, Feedback::spellings(), name),
+        ControllerParam::Filterset => read(Filterset::parse, text, Filterset::spellings(), name),
+        ControllerParam::DesignModel => {
+            read(DesignModel::parse, text, DesignModel::spellings(), name)
+        }
+        _ => return None,
     })
 }
 
@@ -189,7 +204,7 @@ pub fn choice_value(name: &str, text: &str) -> Option<Result<i32, String>> {
 /// model mirrors it, `design.plant.amp.mode`) that `text` spells, or `None` when `name` is no
 /// plant choice.
 fn plant_choice_value(name: &str, text: &str) -> Option<Result<i32, String>> {
-    let param = PlantParam::named(name.strip_prefix("design.plant.").unwrap_or(name))?;
+    let param = PlantParam::named(name.strip_prefix(DESIGN_PLANT_PREFIX).unwrap_or(name))?;
     let ParamKind::Choice(values) = param.kind() else {
         return None;
     };

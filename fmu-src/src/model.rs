@@ -429,7 +429,8 @@ const fn whole(bound: Option<f64>) -> Option<i32> {
 }
 
 /// One parameter row of a variable table from a parameter declared elsewhere, by its kind:
-/// `Real`, `Integer`, `Boolean`, `Choice(VALUES)` (an Integer numbering `VALUES` from 1) or
+/// `Real`, `Integer`, `Boolean`, `Choice(VALUES)` (an Integer numbering `VALUES` from 1, the
+/// field any type with `Into<i32>` and `TryFrom<i32>`) or
 /// `Flag` (an on/off field published as an Integer 0 or 1). The row reads the field through
 /// `get` and writes it through `set`, both given as the field's place.
 #[macro_export]
@@ -453,8 +454,8 @@ macro_rules! parameter_variable {
             .set_boolean(|$n: &mut $model2, v| $place_mut = v)
     };
     (@Choice($values:expr), $name:expr, $doc:expr, |$m:ident: &$model:ty| $place:expr, |$n:ident: &mut $model2:ty| $place_mut:expr) => {
-        $crate::Variable::choice($name, $crate::Causality::Parameter, $doc, $values, |$m: &$model| $place)
-            .set_integer(|$n: &mut $model2, v| $place_mut = v)
+        $crate::Variable::choice($name, $crate::Causality::Parameter, $doc, $values, |$m: &$model| $place.into())
+            .set_integer(|$n: &mut $model2, v| $place_mut = v.try_into().expect("range checked"))
     };
     (@Flag, $name:expr, $doc:expr, |$m:ident: &$model:ty| $place:expr, |$n:ident: &mut $model2:ty| $place_mut:expr) => {
         $crate::Variable::integer($name, $crate::Causality::Parameter, $doc, |$m: &$model| $place as i32)

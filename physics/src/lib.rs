@@ -14,7 +14,7 @@ pub use drive::{
     N_STATES,
 };
 pub use params::{
-    Compliance, DriveParams, Extension, ParamError, ParamKind, ParamSpec, PlantParam,
+    AsNumber, Compliance, DriveParams, Extension, ParamError, ParamKind, ParamSpec, PlantParam,
     UnknownParameter, AMP_MODES, CURRENT_AMPLIFIER, PARAMETERS, VOLTAGE_AMPLIFIER,
 };
 

@@ -193,18 +193,18 @@ impl Default for DriveParams {
     }
 }
 
-/// A parameter value the physics cannot use.
+/// A parameter value the model cannot use.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ParamError {
+pub struct ParamError<P = PlantParam> {
     /// The parameter.
-    pub param: PlantParam,
+    pub param: P,
     /// The offending value.
     pub value: f64,
     /// What it must be instead.
     pub requirement: String,
 }
 
-impl fmt::Display for ParamError {
+impl<P: fmt::Display> fmt::Display for ParamError<P> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
@@ -214,7 +214,7 @@ impl fmt::Display for ParamError {
     }
 }
 
-impl std::error::Error for ParamError {}
+impl<P: fmt::Display + fmt::Debug> std::error::Error for ParamError<P> {}
 
 /// A name that is no plant parameter's.
 #[derive(Clone, Debug, PartialEq)]
@@ -249,12 +249,13 @@ pub enum ParamKind {
     Flag,
 }
 
-/// The declaration of one plant parameter: what the model interface, its documentation, the
-/// parameter files and the command line all say about it.
+/// The declaration of one parameter of a model (the plant's by default, the controller's with
+/// its own ids): what the model interface, its documentation, the parameter files and the
+/// command line all say about it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParamSpec {
+pub struct ParamSpec<P = PlantParam> {
     /// The typed identity.
-    pub id: PlantParam,
+    pub id: P,
     /// The dotted name (`friction.viscous`), the same everywhere outside the code.
     pub name: &'static str,
     /// How the value is held.
@@ -271,17 +272,14 @@ pub struct ParamSpec {
     /// Whether `min` itself is excluded: the value must lie above it (a resistance, a
     /// frequency, a damping that lets a mode settle).
     pub min_excluded: bool,
-    /// Whether the control design's plant model uses it (the linearisation depends on it): the
-    /// controller's design model has a parameter for each of these.
-    pub design: bool,
     /// What it is, with its unit in words.
     pub doc: &'static str,
 }
 
-impl ParamSpec {
-    /// Whether `value` is one the physics can use: a finite number within the bounds, one of a
+impl<P: Copy> ParamSpec<P> {
+    /// Whether `value` is one the model can use: a finite number within the bounds, one of a
     /// choice's values; any switch. The error names the parameter and what it must be.
-    pub fn check(&self, value: f64) -> Result<(), ParamError> {
+    pub fn check(&self, value: f64) -> Result<(), ParamError<P>> {
         let ok = match self.kind {
             ParamKind::Boolean | ParamKind::Flag => true,
             ParamKind::Choice(values) => (1..=values.len()).any(|k| k as f64 == value),
@@ -326,9 +324,12 @@ impl ParamSpec {
     }
 }
 
-/// A parameter value seen as a number: switches as 0 or 1, whole numbers rounded on the way in.
-trait AsNumber: Copy {
+/// A parameter value seen as a number: switches as 0 or 1, whole numbers rounded on the way in
+/// (a choice's value as its number, checked against its declaration before it is read).
+pub trait AsNumber: Copy {
+    /// The value as a number.
     fn to_number(self) -> f64;
+    /// The value a number stands for.
     fn from_number(value: f64) -> Self;
 }
 
@@ -552,6 +553,14 @@ macro_rules! declare_parameters {
         impl PlantParam {
             /// Every parameter, in declaration order.
             pub const ALL: [PlantParam; [$($name),*].len()] = [$(PlantParam::$id),*];
+
+            /// Whether the control design's plant model uses it (the linearisation depends on
+            /// it): the controller's design model has a parameter for each of these.
+            pub const fn in_design_model(self) -> bool {
+                match self {
+                    $( PlantParam::$id => $design, )*
+                }
+            }
         }
 
         /// Every parameter's declaration, in the order of [`PlantParam::ALL`].
@@ -565,7 +574,6 @@ macro_rules! declare_parameters {
                 min: $min,
                 max: $max,
                 min_excluded: $min_excluded,
-                design: $design,
                 doc: $doc,
             },
         )*];

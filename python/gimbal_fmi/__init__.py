@@ -1,15 +1,17 @@
 """The gimbal azimuth drive's FMUs from Python.
 
 Each function runs the `gimbal` command of the same name in-process (the Rust code of the
-command line, through the native module), with keyword arguments for its options: results are
-those `gimbal ... --json` prints, bit for bit (`frf` and `frf_estimate` return the library's
-responses as arrays directly, the same numbers the command's CSV holds), and a refused input raises `GimbalError` with the
-command line's reason, the setting named by its keyword argument (`law="lqx": invalid value`,
-`params load.inerta: neither FMU has ...`) where the library or the argument parser names it. The FMUs are
-loaded once per process.
+command line, through the native module), with keyword arguments for its options, and returns
+the library's typed result, not text read back: `simulate` a `Simulation`, `design` a `Design`
+(their `as_dict()` is what `gimbal ... --json` prints, bit for bit), `frf` and `frf_estimate`
+the response as numpy arrays (the numbers the command's CSV holds), `diagnose` the diagnosis
+as the dicts and lists of its JSON. A refused input raises `GimbalError` with the command
+line's reason, the setting named by its keyword argument (`law="lqx": invalid value`,
+`params load.inerta: neither FMU has ...`) where the library or the argument parser names it.
+The FMUs are loaded once per process.
 
     >>> import gimbal_fmi
-    >>> gimbal_fmi.simulate(law="lqr", params={"load.inertia": 0.3})["rise_time_s"]
+    >>> gimbal_fmi.simulate(law="lqr", params={"load.inertia": 0.3}).rise_time_s
 
 Units are SI: rad/s, s, A, V, Hz for frequencies.
 """
@@ -17,7 +19,6 @@ Units are SI: rad/s, s, A, V, Hz for frequencies.
 from __future__ import annotations
 
 import csv
-import json
 import os
 import tempfile
 from pathlib import Path
@@ -25,9 +26,14 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ._native import GimbalError, frf as _frf, frf_estimate as _frf_estimate, run as _run, simulate as _simulate
+from . import _native
+from ._native import GimbalError
+from .results import Design, LoopMetrics, Simulation, Trace, plain
 
-__all__ = ["GimbalError", "simulate", "design", "frf", "frf_estimate", "diagnose", "fmu_folder"]
+__all__ = [
+    "GimbalError", "simulate", "design", "frf", "frf_estimate", "diagnose", "fmu_folder",
+    "Simulation", "LoopMetrics", "Trace", "Design",
+]
 
 _PACKAGED_FMUS = Path(__file__).with_name("fmus")
 
@@ -83,23 +89,23 @@ def simulate(
     margins: bool = False,
     arrays: bool = False,
     fmu_dir: str | os.PathLike | None = None,
-) -> dict:
-    """A rate step (or `rate_cmd`) through the closed loop of both FMUs: `gimbal simulate --json`.
+) -> Simulation:
+    """A rate step (or `rate_cmd`) through the closed loop of both FMUs: `gimbal simulate`.
 
     law: classical, pole_placement or lqr (any spelling the command line takes, or 1, 2, 3).
     params: plant or controller parameters by name (SI units), as `--set NAME=VALUE`.
     step: commanded step (rad/s); rate_cmd: `sine:A:F`, `ramp:S`, `step:R` or a CSV path instead.
     duration, step_size: simulated time and communication step (s).
-    margins: add `linear` (phase and gain margins, crossover and bandwidth of the sampled loop
-    on the plant's linearisation with these parameters).
-    arrays: add `trace`, a dict of numpy arrays (time, rate_cmd, omega, omega_meas, u_cmd,
+    margins: add `linear`, a `LoopMetrics` (phase and gain margins, crossover and bandwidth of
+    the sampled loop on the plant's linearisation with these parameters).
+    arrays: add `trace`, a `Trace` of numpy arrays (time, rate_cmd, omega, omega_meas, u_cmd,
     current, amp_saturated).
 
-    Returns the metrics: rise_time_s, overshoot_percent, settling_time_s (None when not
-    reached), tracking errors, peak_current_a, saturated, final_rate_rad_s, and
-    design_model_differs.
+    Returns a `Simulation`: rise_time_s, overshoot_percent, settling_time_s (None when not
+    reached), tracking errors, peak_current_a, saturated, final_rate_rad_s,
+    design_model_differs, and `linear` and `trace` when asked for.
     """
-    argv = ["--json", "--duration", _number(duration), "--master", master]
+    argv = ["--duration", _number(duration), "--master", master]
     argv += ["--fmu-dir", fmu_folder(fmu_dir)]
     argv += ["--step", _number(step)] if rate_cmd is None else ["--rate-cmd", rate_cmd]
     for option, value in (("--law", law), ("--filterset", filterset), ("--step-size", step_size)):
@@ -109,12 +115,7 @@ def simulate(
         argv += ["--params", os.fspath(params_file)]
     argv += [flag for flag, on in (("--redesign", redesign), ("--margins", margins)) if on]
     argv += _sets(params)
-    text, columns = _simulate(argv, arrays)
-    result = json.loads(text)
-    if columns is not None:
-        result["trace"] = {name: np.asarray(values) for name, values in columns}
-        result["trace"]["amp_saturated"] = result["trace"]["amp_saturated"].astype(bool)
-    return result
+    return Simulation.of(*_native.simulate(argv, arrays))
 
 
 def design(
@@ -127,11 +128,12 @@ def design(
     observer_hz: Sequence[float] | None = None,
     params: Mapping[str, float] | None = None,
     write_params: str | os.PathLike | None = None,
-) -> dict:
-    """A state-feedback and observer design (`gimbal design --json`): K, L, N, the closed-loop
-    and observer poles, controllability and observability. Poles in Hz (negative, real);
-    `write_params` writes the controller FMU's parameters for the design (.ssv)."""
-    argv = ["design", "--json", "--model", model, "--method", method]
+) -> Design:
+    """A state-feedback and observer design (`gimbal design`), a `Design`: K, L, N, the
+    closed-loop and observer poles (complex, rad/s), controllability and observability. Poles
+    asked for in Hz (negative, real); `write_params` writes the controller FMU's parameters for
+    the design (.ssv)."""
+    argv = ["--model", model, "--method", method]
     if poles_hz is not None:
         argv.append(f"--poles-hz={_list(poles_hz)}")
     if q is not None:
@@ -142,7 +144,7 @@ def design(
         argv.append(f"--observer-hz={_list(observer_hz)}")
     if write_params is not None:
         argv += ["--write-params", os.fspath(write_params)]
-    return json.loads(_run(argv + _sets(params)))
+    return Design.of(_native.design(argv + _sets(params)))
 
 
 def frf(
@@ -161,7 +163,7 @@ def frf(
     argv = ["--from-hz", _number(from_hz), "--to-hz", _number(to_hz)]
     argv += ["--points", str(int(points)), "--method", method, "--signal", signal]
     argv += ["--fmu-dir", fmu_folder(fmu_dir)]
-    return _response(*_frf(argv + _sets(params)))
+    return _response(*_native.frf(argv + _sets(params)))
 
 
 def _layout(columns: str | Mapping[str, str] | None, sample_time: float | None) -> list[str]:
@@ -201,16 +203,16 @@ def frf_estimate(
     argv = [os.fspath(record), "--input", input, "--output", output]
     argv += _layout(columns, sample_time)
     argv += ["--window", window, "--periodic", str(periodic), "--points", str(points)]
-    for flag, value in [("--segment", segment), ("--overlap", overlap)]:
-        if value is not None:
-            argv += [flag, str(int(value))]
-    for flag, value in [("--from-hz", from_hz), ("--to-hz", to_hz)]:
-        if value is not None:
-            argv += [flag, _number(value)]
+    for flag, count in [("--segment", segment), ("--overlap", overlap)]:
+        if count is not None:
+            argv += [flag, str(int(count))]
+    for flag, hz in [("--from-hz", from_hz), ("--to-hz", to_hz)]:
+        if hz is not None:
+            argv += [flag, _number(hz)]
     if differentiate:
         argv.append("--differentiate")
-    input_name, output_name, how, columns = _frf_estimate(argv)
-    return {"estimated_from": how, **_response(input_name, output_name, columns)}
+    input_name, output_name, how, estimated = _native.frf_estimate(argv)
+    return {"estimated_from": how, **_response(input_name, output_name, estimated)}
 
 
 def _response(input_name: str, output_name: str, columns: list[tuple[str, list[float]]]) -> dict:
@@ -232,8 +234,9 @@ def diagnose(
     report: str | os.PathLike | None = None,
     fmu_dir: str | os.PathLike | None = None,
 ) -> dict:
-    """Diagnose a measured frequency response or time records (`gimbal diagnose --json`): what
-    the model gets wrong, the named causes, the extended model and its gain.
+    """Diagnose a measured frequency response or time records (`gimbal diagnose`): what the
+    model gets wrong, the named causes, the extended model and its gain, as the dicts and lists
+    of `gimbal diagnose --json` (the library's diagnosis, not its text read back).
 
     measured: a CSV or MATLAB path (or several records), or columns as arrays by name (freq_hz,
     mag_db, phase_deg[, coherence] for a response; time with u_cmd or rate_cmd and the measured
@@ -257,7 +260,7 @@ def diagnose(
             paths = [os.fspath(measured)]
         else:
             paths = [os.fspath(p) for p in measured]
-        argv = ["diagnose", "--json", *paths, "--fmu-dir", fmu_folder(fmu_dir)]
+        argv = [*paths, "--fmu-dir", fmu_folder(fmu_dir)]
         if law is not None:
             argv += ["--law", _number(law)]
         if validate is not None:
@@ -271,7 +274,7 @@ def diagnose(
         if report is not None:
             argv += ["--report", os.fspath(report)]
         argv += _layout(columns, sample_time)
-        result = json.loads(_run(argv + _sets(params)))
+        result = plain(_native.diagnose(argv + _sets(params)))
     if isinstance(measured, Mapping) and "file" in result:
         result["file"] = None  # the temporary CSV is gone: the data came as arrays
     return result

@@ -3,12 +3,16 @@
 class GimbalError(Exception):
     """A command refused its input or failed; the message names the keyword argument."""
 
-def run(argv: list[str]) -> str:
-    """Run `gimbal ARGV...` (without the program name); returns what it prints."""
+def simulate(argv: list[str], trace: bool) -> tuple[dict, list[tuple[str, list[float]]] | None]:
+    """Run `gimbal simulate ARGV...`; returns the run's figures (the fields of its JSON, numbers
+    not finite as NaN or infinity) and, with `trace`, the trace's columns by name."""
 
-def simulate(argv: list[str], trace: bool) -> tuple[str, list[tuple[str, list[float]]] | None]:
-    """Run `gimbal simulate ARGV...`; returns what it prints and, with `trace`, the trace's
-    columns by name."""
+def design(argv: list[str]) -> dict:
+    """`gimbal design ARGV...`'s design: the fields of its JSON (poles as [re, im] pairs)."""
+
+def diagnose(argv: list[str]) -> dict:
+    """`gimbal diagnose ARGV...`'s diagnosis: the fields of its JSON (numbers not finite as NaN
+    or infinity)."""
 
 def start_values(fmu_dir: str) -> list[tuple[str, float]]:
     """The start values of both FMUs in `fmu_dir` by name (a Boolean as 0 or 1)."""

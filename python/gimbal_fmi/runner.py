@@ -60,10 +60,10 @@ def run_one(run: Run, study: Study) -> dict:
         )
         error = None
     except GimbalError as e:
-        result, error = {}, str(e)
-    linear = result.get("linear", {})
+        result, error = None, str(e)
     for m in study.metrics:
-        value = linear.get(m) if m in LOOP_METRICS else result.get(m)
+        source = result if m not in LOOP_METRICS or result is None else result.linear
+        value = getattr(source, m, None)
         if m == "saturated":
             row[m] = None if value is None else bool(value)
         elif value is None and m in UNBOUNDED_WHEN_ABSENT and error is None:

@@ -50,11 +50,14 @@ import math
 import re
 import tomllib
 import zlib
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .results import LoopMetrics
 
 #: Metrics of the nonlinear run (`gimbal simulate --json`).
 RUN_METRICS = (
@@ -68,7 +71,7 @@ RUN_METRICS = (
     "final_rate_rad_s",
 )
 #: Metrics of the linearised loop (`gimbal simulate --margins`).
-LOOP_METRICS = ("phase_margin_deg", "gain_margin_db", "crossover_hz", "bandwidth_hz")
+LOOP_METRICS = tuple(f.name for f in dataclasses.fields(LoopMetrics))
 METRICS = RUN_METRICS + LOOP_METRICS
 SAMPLERS = ("random", "sobol")
 LAWS = ("classical", "pole_placement", "lqr")

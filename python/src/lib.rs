@@ -1,8 +1,10 @@
 //! `gimbal_fmi._native`: the `gimbal` command line's commands in-process, for the Python
 //! package. Arguments are the command line's, so every number is the same as `gimbal ...`
-//! prints; errors name the keyword arguments, not the flags; the FMUs stay loaded between calls. Python's `gimbal_fmi` wraps these
-//! functions with keyword arguments and types; its study code reads the FMUs' start values and
-//! the law names through them, the command line's own vocabulary.
+//! prints; results are the library's typed results as Python objects (no text read back);
+//! errors name the keyword arguments, not the flags; the FMUs stay loaded between calls.
+//! Python's `gimbal_fmi` wraps these functions with keyword arguments and result types; its
+//! study code reads the FMUs' start values and the law names through them, the command line's
+//! own vocabulary.
 
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
@@ -15,27 +17,33 @@ create_exception!(
     "A command refused its input or failed; the message names the keyword argument."
 );
 
-/// Run `gimbal ARGV...`; returns what it prints. The simulation runs without the GIL.
-#[pyfunction]
-fn run(py: Python<'_>, argv: Vec<String>) -> PyResult<String> {
-    py.detach(|| gimbal_cli::run_args_worded(argv, gimbal_cli::Wording::Keywords))
-        .map_err(GimbalError::new_err)
-}
-
 /// A trace's columns by name.
 type Columns = Vec<(String, Vec<f64>)>;
 
-/// Run `gimbal simulate ARGV...` (only that command's arguments are parsed, which saves a
-/// study's runs the whole command line's); returns what it prints and, with `trace`, the
-/// trace's columns by name (time, rate_cmd, omega, omega_meas, u_cmd, current, amp_saturated).
+/// A typed result of the library as Python objects (dicts, lists, numbers, strings), as its
+/// serde form has it: the same fields and values `--json` prints, without the text between.
+fn objects<T: serde::Serialize>(py: Python<'_>, value: &T) -> PyResult<Py<PyAny>> {
+    Ok(pythonize::pythonize(py, value)?.unbind())
+}
+
+/// `gimbal simulate ARGV...` (only that command's arguments are parsed, which saves a study's
+/// runs the whole command line's): the run's figures as `--json` has them and, with `trace`,
+/// the trace's columns by name (time, rate_cmd, omega, omega_meas, u_cmd, current,
+/// amp_saturated). The simulation runs without the GIL.
 #[pyfunction]
-fn simulate(py: Python<'_>, argv: Vec<String>, trace: bool) -> PyResult<(String, Option<Columns>)> {
-    let (text, recorded) = py
-        .detach(|| gimbal_cli::simulate_with_trace_worded(argv, gimbal_cli::Wording::Keywords))
+fn simulate(
+    py: Python<'_>,
+    argv: Vec<String>,
+    trace: bool,
+) -> PyResult<(Py<PyAny>, Option<Columns>)> {
+    let run = py
+        .detach(|| gimbal_cli::simulation_of(argv, gimbal_cli::Wording::Keywords))
         .map_err(GimbalError::new_err)?;
+    let figures = objects(py, &run)?;
     if !trace {
-        return Ok((text, None));
+        return Ok((figures, None));
     }
+    let recorded = run.trace;
     let saturated = recorded
         .amp_saturated
         .iter()
@@ -50,7 +58,32 @@ fn simulate(py: Python<'_>, argv: Vec<String>, trace: bool) -> PyResult<(String,
         ("current".to_string(), recorded.current),
         ("amp_saturated".to_string(), saturated),
     ];
-    Ok((text, Some(columns)))
+    Ok((figures, Some(columns)))
+}
+
+/// The library's result of `call` as Python objects; the call runs without the GIL.
+fn typed<T: serde::Serialize + Send>(
+    py: Python<'_>,
+    call: impl FnOnce() -> Result<T, String> + Send,
+) -> PyResult<Py<PyAny>> {
+    let value = py.detach(call).map_err(GimbalError::new_err)?;
+    objects(py, &value)
+}
+
+/// `gimbal design ARGV...`'s design, typed, as Python objects.
+#[pyfunction]
+fn design(py: Python<'_>, argv: Vec<String>) -> PyResult<Py<PyAny>> {
+    typed(py, || {
+        gimbal_cli::design_of(argv, gimbal_cli::Wording::Keywords)
+    })
+}
+
+/// `gimbal diagnose ARGV...`'s diagnosis, typed, as Python objects.
+#[pyfunction]
+fn diagnose(py: Python<'_>, argv: Vec<String>) -> PyResult<Py<PyAny>> {
+    typed(py, || {
+        gimbal_cli::diagnosis_of(argv, gimbal_cli::Wording::Keywords)
+    })
 }
 
 /// A frequency response's columns by name: freq_hz, mag_db, phase_deg and, when measured,
@@ -120,7 +153,8 @@ fn law_name(text: &str) -> Option<&'static str> {
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnose, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(start_values, m)?)?;
     m.add_function(wrap_pyfunction!(frf, m)?)?;

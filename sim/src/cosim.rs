@@ -209,7 +209,8 @@ impl<'f> Rig<'f> {
             u_cmd: md.real("u_cmd")?,
         };
         let instance = initialised(fmu, "controller", start, controller)?;
-        let sample_time = instance.get_real(md.real("sample_time")?)?;
+        let sample_time =
+            instance.get_real(md.real(gimbal_controller::ControllerParam::SampleTime.name())?)?;
         let mut rig = Self::open_loop(fmus, plant, start)?;
         rig.controller = Some(Controller {
             instance,

@@ -8,6 +8,7 @@ use control_design::{
     is_controllable, is_observable, lqr, observer_gain, place, poles, reference_gain, Complex,
     DMatrix, DVector,
 };
+use gimbal_controller::{ControllerParam, Law, DESIGN_PLANT_PREFIX};
 use gimbal_physics::{PlantParam, PARAMETERS};
 use serde::Serialize;
 
@@ -45,6 +46,27 @@ pub struct DesignRequest {
     pub set: Assignments,
 }
 
+/// The controller parameters `params` (one per design state) at `values`, by name; more values
+/// than the largest design model has states are refused.
+fn indexed(params: &[ControllerParam], values: &[f64]) -> Result<Vec<(String, ssp::Value)>> {
+    if values.len() > params.len() {
+        return Err(Error::setting(
+            Setting::WriteParams,
+            format!(
+                ": the controller FMU has {} of these, {} to {}, not {}",
+                params.len(),
+                params[0],
+                params[params.len() - 1],
+                values.len()
+            ),
+        ));
+    }
+    let named = params.iter().zip(values);
+    Ok(named
+        .map(|(p, v)| (p.name().to_string(), ssp::Value::Real(*v)))
+        .collect())
+}
+
 /// The controller FMU parameters (names as in its modelDescription) that run `args`.
 pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::Value)>> {
     use ssp::Value::{Integer, Real};
@@ -58,28 +80,29 @@ pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::V
             ))
         }
     };
-    let mut out = vec![
-        (
-            "law".to_string(),
-            Integer(match args.method {
-                Method::Place => 2,
-                Method::Lqr => 3,
-            }),
-        ),
-        ("design.model".to_string(), Integer(design_model)),
-    ];
-    let indexed = |prefix: &str, suffix: &str, values: &[f64]| -> Vec<(String, ssp::Value)> {
-        values
-            .iter()
-            .enumerate()
-            .map(|(k, v)| (format!("{prefix}{}{suffix}", k + 1), Real(*v)))
-            .collect()
+    let law = match args.method {
+        Method::Place => Law::PolePlacement,
+        Method::Lqr => Law::Lqr,
     };
-    out.extend(indexed("pole_placement.pole", "_freq", &args.poles_hz));
-    out.extend(indexed("observer.pole", "_freq", &args.observer_hz));
-    out.extend(indexed("lqr.q", "", &args.q));
+    let mut out = vec![
+        (ControllerParam::Law.name().to_string(), Integer(law.into())),
+        (
+            ControllerParam::DesignModel.name().to_string(),
+            Integer(design_model),
+        ),
+    ];
+    out.extend(indexed(
+        &ControllerParam::POLE_PLACEMENT_POLES,
+        &args.poles_hz,
+    )?);
+    out.extend(indexed(
+        &ControllerParam::OBSERVER_POLES,
+        &args.observer_hz,
+    )?);
+    out.extend(indexed(&ControllerParam::LQR_STATE_WEIGHTS, &args.q)?);
     // 0: the controller FMU's code for "the Frobenius norm of Q".
-    out.push(("lqr.r".into(), Real(lqr_r(&args.r)?.unwrap_or(0.0))));
+    let r = Real(lqr_r(&args.r)?.unwrap_or(0.0));
+    out.push((ControllerParam::LqrR.name().to_string(), r));
     let params = plant_params(&args.set)?;
     let extension = args
         .set
@@ -91,9 +114,9 @@ pub fn controller_parameters(args: &DesignRequest) -> Result<Vec<(String, ssp::V
             format!(": the controller FMU's design model has no measurement-side extension, and {name} is set"),
         ));
     }
-    for spec in PARAMETERS.iter().filter(|spec| spec.design) {
+    for spec in PARAMETERS.iter().filter(|spec| spec.id.in_design_model()) {
         let value = ssp::Value::of(spec.id, params.get(spec.id));
-        out.push((format!("design.plant.{}", spec.name), value));
+        out.push((format!("{DESIGN_PLANT_PREFIX}{}", spec.name), value));
     }
     Ok(out)
 }

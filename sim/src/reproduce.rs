@@ -8,7 +8,7 @@ use control_design::{
     bandwidth, margin, place, reference_gain, step_info, step_response, Complex, DMatrix,
     StateSpace, StepInfo,
 };
-use gimbal_controller::{ClassicalParams, ClassicalPreset};
+use gimbal_controller::{ClassicalParams, ClassicalPreset, ControllerParam};
 use gimbal_physics::PlantParam;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -391,12 +391,15 @@ fn state_feedback_row(
 ) -> Result<(Row, Plotted)> {
     let k = thesis_gains(thesis, poles)?;
     let (t, y, info) = linear_step(&state_feedback_loop(thesis, &k)?)?;
-    let mut set = vec![("design.model".to_string(), 2.0)];
-    if let Some(p) = poles {
-        for (i, f) in p.iter().enumerate() {
-            set.push((format!("pole_placement.pole{}_freq", i + 1), *f));
-        }
-    }
+    let thesis_model = ControllerParam::DesignModel.name().to_string();
+    let mut set = vec![(
+        thesis_model,
+        gimbal_controller::DesignModel::ThesisLinear as i32 as f64,
+    )];
+    let placed = ControllerParam::POLE_PLACEMENT_POLES
+        .iter()
+        .zip(poles.iter().flatten());
+    set.extend(placed.map(|(param, f)| (param.name().to_string(), *f)));
     let [calibrated, calibrated_unfiltered] =
         on_published_plant(fmus, *law, Filterset::Gimbal, &set, published)?;
     let (trace, pinfo) = plant_run(fmus, *law, Filterset::Gimbal, set)?;

@@ -3,6 +3,7 @@
 use std::f64::consts::TAU;
 
 use control_design::{bandwidth_on, margin_on, step_info};
+use gimbal_controller::DESIGN_PLANT_PREFIX;
 use gimbal_physics::PlantParam;
 use serde::Serialize;
 
@@ -10,7 +11,7 @@ use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
 use crate::error::{Error, Result, Setting};
 use crate::parameters::{last_value, split_plant_controller, Assignments};
 
-pub use gimbal_controller::{choice_value, ControllerParams, Filterset, Law};
+pub use gimbal_controller::{choice_value, ControllerParam, ControllerParams, Filterset, Law};
 
 /// A choice serialised by the one name the project reports it by.
 fn by_name<S: serde::Serializer>(law: &Law, s: S) -> std::result::Result<S::Ok, S::Error> {
@@ -31,8 +32,11 @@ fn filterset_by_name<S: serde::Serializer>(
 /// The controller settings for `law` and `filterset`, then `extra` (which win).
 pub fn controller_settings(law: Law, filterset: Filterset, extra: &[(String, f64)]) -> Assignments {
     let mut settings = vec![
-        ("law".to_string(), law as i32 as f64),
-        ("classical.filterset".to_string(), filterset as i32 as f64),
+        (ControllerParam::Law.name().to_string(), law as i32 as f64),
+        (
+            ControllerParam::Filterset.name().to_string(),
+            filterset as i32 as f64,
+        ),
     ];
     settings.extend_from_slice(extra);
     settings
@@ -194,13 +198,14 @@ pub fn design_mismatch(fmus: &Fmus, test: &StepTest) -> Vec<String> {
     let value_of = |name: &str| last_value(&test.set, name);
     let mut names: Vec<String> = Vec::new();
     for (name, _) in &test.set {
-        let Some(param) = PlantParam::named(name).filter(|p| p.spec().design) else {
+        let Some(param) = PlantParam::named(name).filter(|p| p.in_design_model()) else {
             continue;
         };
         if names.contains(name) {
             continue;
         }
-        let designed = value_of(&format!("design.plant.{name}")).unwrap_or(defaults.get(param));
+        let designed =
+            value_of(&format!("{DESIGN_PLANT_PREFIX}{name}")).unwrap_or(defaults.get(param));
         if value_of(name) != Some(designed) {
             names.push(name.clone());
         }
@@ -214,7 +219,8 @@ pub fn redesigned(fmus: &Fmus, test: &StepTest) -> StepTest {
     let mut out = test.clone();
     for name in design_mismatch(fmus, test) {
         let value = last_value(&test.set, &name).expect("a name of the set");
-        out.set.push((format!("design.plant.{name}"), value));
+        out.set
+            .push((format!("{DESIGN_PLANT_PREFIX}{name}"), value));
     }
     out
 }
@@ -363,7 +369,7 @@ pub const LOOP_GRID_POINTS: usize = 1000;
 pub fn loop_metrics(fmus: &Fmus, test: &StepTest) -> Result<LoopMetrics> {
     let (plant, extra) = route(fmus, &test.set)?;
     let settings = controller_settings(test.law, test.filterset, &extra);
-    let controller = gimbal_rate_controller::rate_controller(&settings)?;
+    let controller = gimbal_controller::RateController::with_settings(&settings)?;
     let sampled = controller
         .sampled_loop(&crate::parameters::plant_params(&plant)?)
         .map_err(|e| Error::setting(Setting::Margins, format!(": {e}")))?;

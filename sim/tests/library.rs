@@ -95,7 +95,7 @@ fn loop_metrics_on_the_coarse_grid_are_those_of_the_fine_grid() {
         let test = StepTest::new(law, Filterset::Gimbal, 2.0);
         let m = gimbal_sim::simulate::loop_metrics(&fmus, &test).unwrap();
         let settings = controller_settings(law, Filterset::Gimbal, &[]);
-        let controller = gimbal_rate_controller::rate_controller(&settings).unwrap();
+        let controller = gimbal_controller::RateController::with_settings(&settings).unwrap();
         let plant = plant_params(&test.set).unwrap();
         let sampled = controller.sampled_loop(&plant).unwrap();
         let fine = control_design::margin(&sampled.loop_transfer);
