@@ -327,6 +327,8 @@ fn diagnose(args: &DiagnoseArgs) -> Result<Outcome, String> {
     Ok(Outcome::Records(Box::new(outcome)))
 }
 
+/// The plot of `--plot`: gain and phase of the measured response against the baseline `model`
+/// and the `extended` one, then the gain residuals.
 fn draw(
     path: &std::path::Path,
     measured: &Frf,
@@ -338,78 +340,58 @@ fn draw(
     let ext = Frf::from_complex(f.clone(), extended, "", "");
     let pts = |y: &[f64]| f.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
     let phase = |y: &[f64]| pts(&plot::unwrapped(y));
-    let residual: Vec<f64> = measured
-        .mag_db
-        .iter()
-        .zip(&baseline.mag_db)
-        .map(|(m, b)| m - b)
-        .collect();
-    let residual_ext: Vec<f64> = measured
-        .mag_db
-        .iter()
-        .zip(&ext.mag_db)
-        .map(|(m, b)| m - b)
-        .collect();
-    plot::panels(
-        path,
-        "Measured against the model",
-        "frequency (Hz)",
-        &[
-            Panel {
-                y_label: "gain (dB)",
-                series: vec![
-                    Series {
-                        label: "measured",
-                        points: pts(&measured.mag_db),
-                    },
-                    Series {
-                        label: "baseline model",
-                        points: pts(&baseline.mag_db),
-                    },
-                    Series {
-                        label: "extended model",
-                        points: pts(&ext.mag_db),
-                    },
-                ],
-                log_x: true,
-                ..Default::default()
+    let residual = |model: &Frf| -> Vec<f64> {
+        let gains = measured.mag_db.iter().zip(&model.mag_db);
+        gains.map(|(m, b)| m - b).collect()
+    };
+    let three = |y_label, measured, baseline, extended| Panel {
+        y_label,
+        series: vec![
+            Series {
+                label: "measured",
+                points: measured,
             },
-            Panel {
-                y_label: "phase, unwrapped (deg)",
-                series: vec![
-                    Series {
-                        label: "measured",
-                        points: phase(&measured.phase_deg),
-                    },
-                    Series {
-                        label: "baseline model",
-                        points: phase(&baseline.phase_deg),
-                    },
-                    Series {
-                        label: "extended model",
-                        points: phase(&ext.phase_deg),
-                    },
-                ],
-                log_x: true,
-                ..Default::default()
+            Series {
+                label: "baseline model",
+                points: baseline,
             },
-            Panel {
-                y_label: "residual gain (dB)",
-                series: vec![
-                    Series {
-                        label: "measured - baseline",
-                        points: pts(&residual),
-                    },
-                    Series {
-                        label: "measured - extended",
-                        points: pts(&residual_ext),
-                    },
-                ],
-                log_x: true,
-                ..Default::default()
+            Series {
+                label: "extended model",
+                points: extended,
             },
         ],
-    )
+        log_x: true,
+        ..Default::default()
+    };
+    let residuals = Panel {
+        y_label: "residual gain (dB)",
+        series: vec![
+            Series {
+                label: "measured - baseline",
+                points: pts(&residual(&baseline)),
+            },
+            Series {
+                label: "measured - extended",
+                points: pts(&residual(&ext)),
+            },
+        ],
+        log_x: true,
+        ..Default::default()
+    };
+    let gain = three(
+        "gain (dB)",
+        pts(&measured.mag_db),
+        pts(&baseline.mag_db),
+        pts(&ext.mag_db),
+    );
+    let phases = three(
+        "phase, unwrapped (deg)",
+        phase(&measured.phase_deg),
+        phase(&baseline.phase_deg),
+        phase(&ext.phase_deg),
+    );
+    let title = "Measured against the model";
+    plot::panels(path, title, "frequency (Hz)", &[gain, phases, residuals])
 }
 
 fn errors(e: &ErrorReport) -> String {

@@ -103,9 +103,9 @@ const PANEL_HEIGHT: u32 = 330;
 
 type Area<'b> = DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>;
 
-/// Draw `panel` into `area` over the x axis called `x_label`.
-fn draw_panel(area: &Area, panel: &Panel, x_label: &str) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| e.to_string();
+/// The axes' ranges of `panel`, `(x0, x1, y0, y1)`: its data and references, with headroom
+/// above for the legend, which then covers none of the data.
+fn extent(panel: &Panel) -> (f64, f64, f64, f64) {
     let xs = || {
         panel
             .series
@@ -131,7 +131,6 @@ fn draw_panel(area: &Area, panel: &Panel, x_label: &str) -> Result<(), String> {
             .flat_map(|s| s.points.iter().map(|p| p.1))
             .chain(horizontal),
     );
-    // Headroom above the data for the legend, which then covers none of it.
     let labels = panel
         .references
         .iter()
@@ -140,6 +139,13 @@ fn draw_panel(area: &Area, panel: &Panel, x_label: &str) -> Result<(), String> {
     let lines = (panel.series.len() + labels.count()) as f64;
     let (legend_px, plot_px) = (18.0 * lines + 14.0, PANEL_HEIGHT as f64 - 76.0);
     let y1 = y1 + (y1 - y0) * (legend_px / (plot_px - legend_px)).clamp(0.0, 3.0);
+    (x0, x1, y0, y1)
+}
+
+/// Draw `panel` into `area` over the x axis called `x_label`.
+fn draw_panel(area: &Area, panel: &Panel, x_label: &str) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| e.to_string();
+    let (x0, x1, y0, y1) = extent(panel);
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(12)

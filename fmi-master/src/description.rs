@@ -199,96 +199,126 @@ pub fn attribute(e: &BytesStart, key: &str) -> Option<String> {
         })
 }
 
+/// A model description as far as it is read, with what its checks need at the end.
+struct Reading {
+    md: ModelDescription,
+    version: Option<String>,
+    guid: Option<String>,
+    co_simulation: bool,
+    /// The ScalarVariable whose type element comes next.
+    current: Option<ScalarVariable>,
+    /// The ModelStructure section whose Unknowns come next.
+    section: Option<String>,
+}
+
+impl Reading {
+    /// Take in the element `e` that starts at line `at`.
+    fn start(&mut self, e: &BytesStart, at: usize) -> Result<(), String> {
+        let attr = |key: &str| attribute(e, key);
+        let flag = |key: &str| attr(key).is_some_and(|v| v == "true");
+        let md = &mut self.md;
+        let element = e.name().as_ref().to_string();
+        match element.as_str() {
+            "fmiModelDescription" => {
+                self.version = attr("fmiVersion");
+                self.guid = attr("guid");
+                md.model_name = attr("modelName").unwrap_or_default();
+            }
+            "CoSimulation" => {
+                self.co_simulation = true;
+                md.model_identifier =
+                    attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
+                md.can_get_and_set_state = flag("canGetAndSetFMUstate");
+                md.can_serialize_state = flag("canSerializeFMUstate");
+            }
+            "Category" => md.log_categories.extend(attr("name")),
+            "ScalarVariable" => self.current = Some(scalar_variable(e, at)?),
+            "Outputs" | "Derivatives" | "InitialUnknowns" => self.section = Some(element.clone()),
+            "Unknown" => {
+                let index = attr("index")
+                    .and_then(|i| i.parse().ok())
+                    .ok_or_else(|| format!("line {at}: an Unknown without a valid index"))?;
+                match self.section.as_deref() {
+                    Some("Outputs") => md.structure.outputs.push((index, at)),
+                    Some("Derivatives") => md.structure.derivatives.push((index, at)),
+                    Some("InitialUnknowns") => md.structure.initial_unknowns.push((index, at)),
+                    _ => {}
+                }
+            }
+            kind => {
+                if let (Some(kind), Some(mut variable)) =
+                    (Kind::from_element(kind), self.current.take())
+                {
+                    variable.kind = kind;
+                    variable.start = attr("start");
+                    variable.derivative = attr("derivative").and_then(|d| d.parse().ok());
+                    md.by_name
+                        .entry(variable.name.clone())
+                        .or_insert(md.variables.len());
+                    md.variables.push(variable);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The description read, if it is one of an FMI 2.0 co-simulation FMU.
+    fn finish(self) -> Result<ModelDescription, String> {
+        match self.version.as_deref() {
+            Some("2.0") => {}
+            Some(v) => return Err(format!("fmiVersion {v:?}: only FMI 2.0 is supported")),
+            None => return Err("no fmiModelDescription element with an fmiVersion".into()),
+        }
+        let mut md = self.md;
+        md.guid = self.guid.ok_or("fmiModelDescription has no guid")?;
+        if !self.co_simulation {
+            return Err("no <CoSimulation> element: not a co-simulation FMU".into());
+        }
+        Ok(md)
+    }
+}
+
 impl ModelDescription {
     /// Parse a modelDescription.xml; an error says what is wrong and where.
     pub fn parse(xml: &str) -> Result<Self, String> {
         let mut reader = quick_xml::Reader::from_str(xml);
-        let mut md = ModelDescription {
-            model_name: String::new(),
-            guid: String::new(),
-            model_identifier: String::new(),
-            can_get_and_set_state: false,
-            can_serialize_state: false,
-            log_categories: Vec::new(),
-            variables: Vec::new(),
-            structure: Structure::default(),
-            by_name: HashMap::new(),
+        let mut reading = Reading {
+            md: ModelDescription {
+                model_name: String::new(),
+                guid: String::new(),
+                model_identifier: String::new(),
+                can_get_and_set_state: false,
+                can_serialize_state: false,
+                log_categories: Vec::new(),
+                variables: Vec::new(),
+                structure: Structure::default(),
+                by_name: HashMap::new(),
+            },
+            version: None,
+            guid: None,
+            co_simulation: false,
+            current: None,
+            section: None,
         };
-        let (mut version, mut guid, mut co_simulation) = (None, None, false);
         let lines = LineIndex::new(xml);
-        let mut current: Option<ScalarVariable> = None;
-        let mut section: Option<String> = None;
         loop {
             let at = lines.line(reader.buffer_position() as usize);
             let event = reader
                 .read_event()
                 .map_err(|e| format!("byte {}: {e}", reader.buffer_position()))?;
-            let e = match event {
-                Event::Start(e) | Event::Empty(e) => e,
+            match event {
+                Event::Start(e) | Event::Empty(e) => reading.start(&e, at)?,
                 Event::End(e) => {
-                    if section.as_deref() == Some(e.name().as_ref().to_string().as_str()) {
-                        section = None;
+                    let name = e.name().as_ref().to_string();
+                    if reading.section.as_deref() == Some(name.as_str()) {
+                        reading.section = None;
                     }
-                    continue;
                 }
                 Event::Eof => break,
-                _ => continue,
-            };
-            let attr = |key: &str| attribute(&e, key);
-            let flag = |key: &str| attr(key).is_some_and(|v| v == "true");
-            let element = e.name().as_ref().to_string();
-            match element.as_str() {
-                "fmiModelDescription" => {
-                    version = attr("fmiVersion");
-                    guid = attr("guid");
-                    md.model_name = attr("modelName").unwrap_or_default();
-                }
-                "CoSimulation" => {
-                    co_simulation = true;
-                    md.model_identifier =
-                        attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
-                    md.can_get_and_set_state = flag("canGetAndSetFMUstate");
-                    md.can_serialize_state = flag("canSerializeFMUstate");
-                }
-                "Category" => md.log_categories.extend(attr("name")),
-                "ScalarVariable" => current = Some(scalar_variable(&e, at)?),
-                "Outputs" | "Derivatives" | "InitialUnknowns" => section = Some(element.clone()),
-                "Unknown" => {
-                    let index = attr("index")
-                        .and_then(|i| i.parse().ok())
-                        .ok_or_else(|| format!("line {at}: an Unknown without a valid index"))?;
-                    match section.as_deref() {
-                        Some("Outputs") => md.structure.outputs.push((index, at)),
-                        Some("Derivatives") => md.structure.derivatives.push((index, at)),
-                        Some("InitialUnknowns") => md.structure.initial_unknowns.push((index, at)),
-                        _ => {}
-                    }
-                }
-                kind => {
-                    if let (Some(kind), Some(mut variable)) =
-                        (Kind::from_element(kind), current.take())
-                    {
-                        variable.kind = kind;
-                        variable.start = attr("start");
-                        variable.derivative = attr("derivative").and_then(|d| d.parse().ok());
-                        md.by_name
-                            .entry(variable.name.clone())
-                            .or_insert(md.variables.len());
-                        md.variables.push(variable);
-                    }
-                }
+                _ => {}
             }
         }
-        match version.as_deref() {
-            Some("2.0") => {}
-            Some(v) => return Err(format!("fmiVersion {v:?}: only FMI 2.0 is supported")),
-            None => return Err("no fmiModelDescription element with an fmiVersion".into()),
-        }
-        md.guid = guid.ok_or("fmiModelDescription has no guid")?;
-        if !co_simulation {
-            return Err("no <CoSimulation> element: not a co-simulation FMU".into());
-        }
-        Ok(md)
+        reading.finish()
     }
 
     /// The variable called `name`.

@@ -29,6 +29,88 @@ pub struct Frf {
     pub output: String,
 }
 
+/// The header row of a response file and the signal names of the comments above it.
+struct Header<'a> {
+    /// Line number of the header row.
+    line: usize,
+    /// The header row.
+    text: &'a str,
+    /// The input signal (`# input: NAME`; `u_cmd` if not said).
+    input: String,
+    /// The output signal (`# output: NAME`; `omega_meas` if not said).
+    output: String,
+}
+
+/// Where each column of a response file is.
+struct Columns {
+    freq_hz: usize,
+    mag_db: usize,
+    phase_deg: usize,
+    coherence: Option<usize>,
+}
+
+impl<'a> Header<'a> {
+    /// The header of `lines` (numbered, trimmed), read up to it; `None` if there is none.
+    fn read(lines: &mut impl Iterator<Item = (usize, &'a str)>) -> Option<Self> {
+        let (mut input, mut output) = ("u_cmd".to_string(), "omega_meas".to_string());
+        for (n, l) in lines {
+            if l.is_empty() {
+                continue;
+            }
+            let Some(comment) = l.strip_prefix('#') else {
+                return Some(Header {
+                    line: n,
+                    text: l,
+                    input,
+                    output,
+                });
+            };
+            let body = comment.trim_start_matches('#').trim();
+            if let Some(v) = body.strip_prefix("input:") {
+                input = v.trim().to_string();
+            } else if let Some(v) = body.strip_prefix("output:") {
+                output = v.trim().to_string();
+            }
+        }
+        None
+    }
+
+    /// The columns it names; the error (in `file`) says which are missing.
+    fn columns(&self, file: &str) -> Result<Columns, DataError> {
+        let names: Vec<&str> = self.text.split(',').map(str::trim).collect();
+        let index = |name: &str| names.iter().position(|c| *c == name);
+        let (Some(freq_hz), Some(mag_db), Some(phase_deg)) =
+            (index("freq_hz"), index("mag_db"), index("phase_deg"))
+        else {
+            let message = format!(
+                "the header must name freq_hz, mag_db and phase_deg (found {:?}); a time record \
+                 needs a time column",
+                self.text
+            );
+            return Err(located(file, Some(self.line), None, message));
+        };
+        Ok(Columns {
+            freq_hz,
+            mag_db,
+            phase_deg,
+            coherence: index("coherence"),
+        })
+    }
+}
+
+/// An error in `file`, at `line` and in `column` where known.
+fn located(file: &str, line: Option<usize>, column: Option<&str>, message: String) -> DataError {
+    let e = DataError::file(file, message);
+    let e = match line {
+        Some(l) => e.at(l, RowUnit::Line),
+        None => e,
+    };
+    match column {
+        Some(c) => e.in_column(c),
+        None => e,
+    }
+}
+
 /// Wrap phases into a continuous curve (steps above 180° are taken as wraps).
 pub fn unwrap_deg(phase: &mut [f64]) {
     for k in 1..phase.len() {
@@ -71,121 +153,75 @@ impl Frf {
 
     /// Parse the text of a file called `file`.
     pub fn parse(file: &str, text: &str) -> Result<Self, DataError> {
-        let err = |line: Option<usize>, column: Option<&str>, message: String| {
-            let e = DataError::file(file, message);
-            let e = match line {
-                Some(l) => e.at(l, RowUnit::Line),
-                None => e,
-            };
-            match column {
-                Some(c) => e.in_column(c),
-                None => e,
-            }
-        };
-        let (mut input, mut output) = ("u_cmd".to_string(), "omega_meas".to_string());
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim()));
-        let (header_line, header) = loop {
-            match lines.next() {
-                None => {
-                    return Err(err(
-                        None,
-                        None,
-                        "no header row freq_hz,mag_db,phase_deg".into(),
-                    ))
-                }
-                Some((_, "")) => continue,
-                Some((_, l)) if l.starts_with('#') => {
-                    let body = l.trim_start_matches('#').trim();
-                    if let Some(v) = body.strip_prefix("input:") {
-                        input = v.trim().to_string();
-                    } else if let Some(v) = body.strip_prefix("output:") {
-                        output = v.trim().to_string();
-                    }
-                }
-                Some((n, l)) => break (n, l),
-            }
-        };
-        let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-        let index = |name: &str| columns.iter().position(|c| *c == name);
-        let (Some(i_f), Some(i_m), Some(i_p)) =
-            (index("freq_hz"), index("mag_db"), index("phase_deg"))
-        else {
-            return Err(err(
-                Some(header_line),
+        let header = Header::read(&mut lines).ok_or_else(|| {
+            located(
+                file,
                 None,
-                format!(
-                    "the header must name freq_hz, mag_db and phase_deg (found {header:?}); \
-                     a time record needs a time column"
-                ),
-            ));
-        };
-        let i_c = index("coherence");
+                None,
+                "no header row freq_hz,mag_db,phase_deg".into(),
+            )
+        })?;
+        let columns = header.columns(file)?;
         let mut out = Frf {
             freq_hz: Vec::new(),
             mag_db: Vec::new(),
             phase_deg: Vec::new(),
-            coherence: i_c.map(|_| Vec::new()),
-            input,
-            output,
+            coherence: columns.coherence.map(|_| Vec::new()),
+            input: header.input,
+            output: header.output,
         };
         for (n, l) in lines {
-            if l.is_empty() || l.starts_with('#') {
-                continue;
-            }
-            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-            let cell = |i: usize, name: &str| -> Result<f64, DataError> {
-                let text = cells.get(i).copied().unwrap_or("");
-                match text.parse::<f64>() {
-                    Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(err(
-                        Some(n),
-                        Some(name),
-                        format!("{text:?} is not a finite number"),
-                    )),
-                }
-            };
-            let f = cell(i_f, "freq_hz")?;
-            if f <= 0.0 {
-                return Err(err(
-                    Some(n),
-                    Some("freq_hz"),
-                    format!("{f} Hz is not positive"),
-                ));
-            }
-            if out.freq_hz.last().is_some_and(|&last| f <= last) {
-                return Err(err(
-                    Some(n),
-                    Some("freq_hz"),
-                    format!("{f} Hz does not increase"),
-                ));
-            }
-            out.freq_hz.push(f);
-            out.mag_db.push(cell(i_m, "mag_db")?);
-            out.phase_deg.push(cell(i_p, "phase_deg")?);
-            if let (Some(i), Some(c)) = (i_c, out.coherence.as_mut()) {
-                let v = cell(i, "coherence")?;
-                if !(0.0..=1.0).contains(&v) {
-                    return Err(err(
-                        Some(n),
-                        Some("coherence"),
-                        format!("{v} is outside [0, 1]"),
-                    ));
-                }
-                c.push(v);
+            if !(l.is_empty() || l.starts_with('#')) {
+                out.push_row(&columns, l, |column, message| {
+                    located(file, Some(n), Some(column), message)
+                })?;
             }
         }
         if out.freq_hz.len() < MIN_POINTS {
-            return Err(err(
-                None,
-                None,
-                format!(
-                    "{} points; at least {MIN_POINTS} are needed",
-                    out.freq_hz.len()
-                ),
-            ));
+            let message = format!(
+                "{} points; at least {MIN_POINTS} are needed",
+                out.freq_hz.len()
+            );
+            return Err(located(file, None, None, message));
         }
         unwrap_deg(&mut out.phase_deg);
         Ok(out)
+    }
+
+    /// Add the point of the data row `line`; `err` locates a refusal in its column.
+    fn push_row(
+        &mut self,
+        columns: &Columns,
+        line: &str,
+        err: impl Fn(&str, String) -> DataError,
+    ) -> Result<(), DataError> {
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let cell = |i: usize, name: &str| -> Result<f64, DataError> {
+            let text = cells.get(i).copied().unwrap_or("");
+            match text.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(err(name, format!("{text:?} is not a finite number"))),
+            }
+        };
+        let f = cell(columns.freq_hz, "freq_hz")?;
+        if f <= 0.0 {
+            return Err(err("freq_hz", format!("{f} Hz is not positive")));
+        }
+        if self.freq_hz.last().is_some_and(|&last| f <= last) {
+            return Err(err("freq_hz", format!("{f} Hz does not increase")));
+        }
+        self.freq_hz.push(f);
+        self.mag_db.push(cell(columns.mag_db, "mag_db")?);
+        self.phase_deg.push(cell(columns.phase_deg, "phase_deg")?);
+        if let (Some(i), Some(c)) = (columns.coherence, self.coherence.as_mut()) {
+            let v = cell(i, "coherence")?;
+            if !(0.0..=1.0).contains(&v) {
+                return Err(err("coherence", format!("{v} is outside [0, 1]")));
+            }
+            c.push(v);
+        }
+        Ok(())
     }
 
     /// Read a file.

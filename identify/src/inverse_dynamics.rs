@@ -170,12 +170,10 @@ impl Filtered {
     }
 }
 
-/// The least-squares rigid body of the records `data`, fitted together (each filtered alone).
-pub fn estimate(data: &[Data], options: &Options) -> Result<Estimate, String> {
-    let records: Vec<Filtered> = data
-        .iter()
-        .map(|d| Filtered::new(d, options.corner_hz))
-        .collect::<Result<_, _>>()?;
+/// The coefficients the `records` determine: inertia, viscous and Coulomb friction, each
+/// direction's with `asymmetric` options and motion both ways, a torque offset where it can be
+/// told from Coulomb friction.
+fn coefficient_names(records: &[Filtered], options: &Options) -> Vec<&'static str> {
     let moves = |forward: bool| {
         records
             .iter()
@@ -193,6 +191,17 @@ pub fn estimate(data: &[Data], options: &Options) -> Result<Estimate, String> {
     if both_ways && !asymmetric {
         names.push("offset");
     }
+    names
+}
+
+/// The least-squares rigid body of the records `data`, fitted together (each filtered alone).
+pub fn estimate(data: &[Data], options: &Options) -> Result<Estimate, String> {
+    let records: Vec<Filtered> = data
+        .iter()
+        .map(|d| Filtered::new(d, options.corner_hz))
+        .collect::<Result<_, _>>()?;
+    let names = coefficient_names(&records, options);
+    let asymmetric = names.contains(&"coulomb_neg");
     let p = names.len();
     let rows: Vec<(&Filtered, usize)> = records
         .iter()

@@ -243,90 +243,111 @@ pub fn search(
     let mut findings: Vec<Finding> = Vec::new();
     let excess = |c: f64| (c - noise_floor).max(0.0);
     while findings.len() < settings.max_findings && current > NOISE_MARGIN * noise_floor {
-        let kept = findings_assignments(&findings);
-        let open: Vec<usize> = (0..candidates.len())
-            .filter(|i| !findings.iter().any(|f| f.candidate == *i))
-            .collect();
-        let stage = format!(
-            "effect {} of at most {}",
-            findings.len() + 1,
-            settings.max_findings
-        );
-        let done = AtomicUsize::new(0);
-        progress(0, open.len(), &stage);
-        let fitted: Vec<(usize, Vec<f64>, f64)> = open
-            .par_iter()
-            .map(|&i| {
-                let fitted = minimise(&candidates[i], &kept, cost, settings);
-                progress(done.fetch_add(1, Ordering::Relaxed) + 1, open.len(), &stage);
-                fitted.map(|(x, v)| (i, x, v))
-            })
-            .collect::<Result<_, String>>()?;
-        let mut scored: Vec<(usize, Vec<f64>, f64)> = fitted;
-        scored.sort_by(|a, b| a.2.total_cmp(&b.2));
-        // Effects that trade off against one kept earlier only show once the kept ones may
-        // move too: the leading candidates are refined jointly with them before the choice.
-        let tried: Vec<(Vec<Finding>, f64)> = scored
-            .into_iter()
-            .take(if findings.is_empty() {
-                1
-            } else {
-                settings.joint
-            })
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|(i, x, _)| {
-                let mut tentative = findings.clone();
-                tentative.push(Finding {
-                    candidate: i,
-                    assignments: (candidates[i].assign)(&x),
-                    x,
-                    delta_bic: 0.0,
-                });
-                let refined = refine(candidates, &mut tentative, cost, progress)?;
-                Ok((tentative, refined))
-            })
-            .collect::<Result<_, String>>()?;
-        let best = tried.into_iter().min_by(|a, b| a.1.total_cmp(&b.1));
-        match best {
-            Some((mut tentative, c)) => {
-                let k = tentative.len() - 1;
-                // The joint refinement may have moved the kept effects to a better point that
-                // they reach without the candidate too: that fall is theirs, not its.
-                let alone = cost(&findings_assignments(&tentative[..k]))?;
-                if alone < current {
-                    findings = tentative[..k].to_vec();
-                    current = alone;
-                }
-                let candidate = &candidates[tentative[k].candidate];
-                let delta = bic(c) + candidate.axes.len() as f64 * n.ln() - bic(current);
-                let moved = !candidate.start_is_baseline
-                    || candidate
-                        .axes
-                        .iter()
-                        .zip(&tentative[k].x)
-                        .any(|(a, x)| a.moved(*x, settings.min_shift));
-                if delta < -settings.bic_margin
-                    && excess(c) < (1.0 - settings.min_improvement) * excess(current)
-                    && moved
-                {
-                    tentative[k].delta_bic = delta;
-                    // Converge what is kept, so the next candidate is credited only with what
-                    // it adds, not with what the kept ones still had to move.
-                    findings = tentative;
-                    current = refine(candidates, &mut findings, cost, progress)?;
-                } else {
-                    break;
-                }
-            }
-            _ => break,
+        let scored = fit_open(candidates, &findings, cost, settings, progress)?;
+        let best = best_jointly(candidates, &findings, scored, cost, settings, progress)?;
+        let Some((mut tentative, c)) = best else {
+            break;
+        };
+        let k = tentative.len() - 1;
+        // The joint refinement may have moved the kept effects to a better point that they
+        // reach without the candidate too: that fall is theirs, not its.
+        let alone = cost(&findings_assignments(&tentative[..k]))?;
+        if alone < current {
+            findings = tentative[..k].to_vec();
+            current = alone;
         }
+        let candidate = &candidates[tentative[k].candidate];
+        let delta = bic(c) + candidate.axes.len() as f64 * n.ln() - bic(current);
+        let moved = !candidate.start_is_baseline
+            || candidate
+                .axes
+                .iter()
+                .zip(&tentative[k].x)
+                .any(|(a, x)| a.moved(*x, settings.min_shift));
+        let earns = delta < -settings.bic_margin
+            && excess(c) < (1.0 - settings.min_improvement) * excess(current);
+        if !(earns && moved) {
+            break;
+        }
+        tentative[k].delta_bic = delta;
+        // Converge what is kept, so the next candidate is credited only with what it adds,
+        // not with what the kept ones still had to move.
+        findings = tentative;
+        current = refine(candidates, &mut findings, cost, progress)?;
     }
     Ok(Fit {
         cost: cost(&findings_assignments(&findings))?,
         findings,
         baseline_cost,
     })
+}
+
+/// Each candidate not yet among `findings` fitted alone beside them (in parallel), best first:
+/// its index, its coordinates and its cost.
+fn fit_open(
+    candidates: &[Candidate],
+    findings: &[Finding],
+    cost: &Cost,
+    settings: &Settings,
+    progress: &Progress,
+) -> Result<Vec<(usize, Vec<f64>, f64)>, String> {
+    let kept = findings_assignments(findings);
+    let open: Vec<usize> = (0..candidates.len())
+        .filter(|i| !findings.iter().any(|f| f.candidate == *i))
+        .collect();
+    let stage = format!(
+        "effect {} of at most {}",
+        findings.len() + 1,
+        settings.max_findings
+    );
+    let done = AtomicUsize::new(0);
+    progress(0, open.len(), &stage);
+    let mut scored: Vec<(usize, Vec<f64>, f64)> = open
+        .par_iter()
+        .map(|&i| {
+            let fitted = minimise(&candidates[i], &kept, cost, settings);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, open.len(), &stage);
+            fitted.map(|(x, v)| (i, x, v))
+        })
+        .collect::<Result<_, String>>()?;
+    scored.sort_by(|a, b| a.2.total_cmp(&b.2));
+    Ok(scored)
+}
+
+/// The leading candidates of `scored`, each refined jointly with `findings` (effects that
+/// trade off against one kept earlier only show once the kept ones may move too): the best of
+/// them as the findings it would make, with its cost; `None` when there is none.
+fn best_jointly(
+    candidates: &[Candidate],
+    findings: &[Finding],
+    scored: Vec<(usize, Vec<f64>, f64)>,
+    cost: &Cost,
+    settings: &Settings,
+    progress: &Progress,
+) -> Result<Option<(Vec<Finding>, f64)>, String> {
+    let leaders = if findings.is_empty() {
+        1
+    } else {
+        settings.joint
+    };
+    let tried: Vec<(Vec<Finding>, f64)> = scored
+        .into_iter()
+        .take(leaders)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|(i, x, _)| {
+            let mut tentative = findings.to_vec();
+            tentative.push(Finding {
+                candidate: i,
+                assignments: (candidates[i].assign)(&x),
+                x,
+                delta_bic: 0.0,
+            });
+            let refined = refine(candidates, &mut tentative, cost, progress)?;
+            Ok((tentative, refined))
+        })
+        .collect::<Result<_, String>>()?;
+    Ok(tried.into_iter().min_by(|a, b| a.1.total_cmp(&b.1)))
 }
 
 fn findings_assignments(findings: &[Finding]) -> Assignments {

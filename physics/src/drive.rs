@@ -1263,37 +1263,7 @@ impl LinearDrive {
     /// unobservable and left out). The current is a state only with inductance, the
     /// compliance states only when it is enabled.
     pub fn rate_loop(&self, params: &DriveParams, sensor: RateSensor) -> RateLoopModel {
-        // Local order: the drive states, then the sensor's.
-        let mut states: Vec<(usize, &'static str)> = Vec::new();
-        if params.winding_state() {
-            states.push((I, "current"));
-        }
-        states.push((W, "omega"));
-        if params.compliance.enabled {
-            states.push((Q1, "compliance.q1"));
-            states.push((Q2, "compliance.q2"));
-        }
-        let drive = states.len();
-        match sensor {
-            RateSensor::Encoder => {
-                states.push((Z1, "encoder.error"));
-                states.push((Z2, "encoder.rate"));
-                if params.extension.mode_enabled {
-                    states.push((EM1, "extension.mode.1"));
-                    states.push((EM2, "extension.mode.2"));
-                }
-                if params.extension.lag_enabled {
-                    states.push((EL, "extension.lag"));
-                }
-                if params.extension.highpass_enabled {
-                    states.push((EH, "extension.highpass"));
-                }
-            }
-            RateSensor::Gyro => {
-                states.push((G1, "gyro.rate"));
-                states.push((G2, "gyro.acceleration"));
-            }
-        }
+        let (states, drive) = Self::rate_loop_states(params, sensor);
         let n = states.len();
         let local = |full: usize| states.iter().position(|&(s, _)| s == full);
         let mut a = DMatrix::zeros(n, n);
@@ -1345,6 +1315,45 @@ impl LinearDrive {
             c,
             states: states.iter().map(|&(_, name)| name).collect(),
         }
+    }
+
+    /// The states of [`Self::rate_loop`] (their indices in the full model and names) in its
+    /// local order, the drive's then the sensor's, and how many are the drive's.
+    fn rate_loop_states(
+        params: &DriveParams,
+        sensor: RateSensor,
+    ) -> (Vec<(usize, &'static str)>, usize) {
+        let mut states: Vec<(usize, &'static str)> = Vec::new();
+        if params.winding_state() {
+            states.push((I, "current"));
+        }
+        states.push((W, "omega"));
+        if params.compliance.enabled {
+            states.push((Q1, "compliance.q1"));
+            states.push((Q2, "compliance.q2"));
+        }
+        let drive = states.len();
+        match sensor {
+            RateSensor::Encoder => {
+                states.push((Z1, "encoder.error"));
+                states.push((Z2, "encoder.rate"));
+                if params.extension.mode_enabled {
+                    states.push((EM1, "extension.mode.1"));
+                    states.push((EM2, "extension.mode.2"));
+                }
+                if params.extension.lag_enabled {
+                    states.push((EL, "extension.lag"));
+                }
+                if params.extension.highpass_enabled {
+                    states.push((EH, "extension.highpass"));
+                }
+            }
+            RateSensor::Gyro => {
+                states.push((G1, "gyro.rate"));
+                states.push((G2, "gyro.acceleration"));
+            }
+        }
+        (states, drive)
     }
 
     /// Complex frequency response `C (jωI − A)⁻¹ B + D` at `freq_hz` for output `output`

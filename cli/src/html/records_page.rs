@@ -116,13 +116,6 @@ fn summary(d: &RecordDiagnosis) -> String {
 /// One record: the command on top, then each signal measured and replayed.
 fn record_chart(index: usize, replayed: &Replayed, report: &RecordReport) -> Chart {
     let e = &replayed.experiment;
-    let time = &e.record.time;
-    let along = |y: &[f64]| {
-        time.iter()
-            .copied()
-            .zip(y.iter().copied())
-            .collect::<Vec<_>>()
-    };
     let gaps: Vec<Band> = report
         .gaps
         .iter()
@@ -142,61 +135,13 @@ fn record_chart(index: usize, replayed: &Replayed, report: &RecordReport) -> Cha
         COMMAND_HEIGHT,
         vec![Line {
             label: "recorded command".into(),
-            points: along(e.command()),
+            points: along(&e.record.time, e.command()),
         }],
     );
     command.bands.extend(gaps.iter().cloned());
     let mut panels = vec![command];
-    for (k, name) in e.signals.iter().enumerate() {
-        let mut panel = Panel::new(
-            Axis::linear(name, unit_of(name)),
-            SIGNAL_HEIGHT,
-            vec![
-                Line {
-                    label: "measured".into(),
-                    points: along(e.measured(name)),
-                },
-                Line {
-                    label: "baseline model".into(),
-                    points: along(&replayed.baseline[k]),
-                },
-                Line {
-                    label: "extended model".into(),
-                    points: along(&replayed.extended[k]),
-                },
-            ],
-        );
-        if let Some(fit) = report.signals.get(*name) {
-            panel.bands.push(Band {
-                label: "80 % of the baseline's squared error".into(),
-                from: fit.error_window_s[0],
-                to: fit.error_window_s[1],
-                kind: BandKind::Error,
-            });
-        }
-        if let Some(u) = report.unexplained.as_ref().and_then(|u| u.get(*name)) {
-            panel.bands.push(Band {
-                label: "80 % of what the extended model leaves unexplained".into(),
-                from: u.window_s[0],
-                to: u.window_s[1],
-                kind: BandKind::Unexplained,
-            });
-        }
-        panel.bands.extend(gaps.iter().cloned());
-        let excluded: Vec<(f64, f64)> = time
-            .iter()
-            .zip(e.measured(name))
-            .zip(e.included(k))
-            .filter(|(_, used)| !**used)
-            .map(|((t, v), _)| (*t, *v))
-            .collect();
-        if !excluded.is_empty() {
-            panel.dots.push(Dots {
-                label: "clipped samples, left out of the fit".into(),
-                points: excluded,
-            });
-        }
-        panels.push(panel);
+    for k in 0..e.signals.len() {
+        panels.push(signal_panel(replayed, report, k, &gaps));
     }
     for finding in &report.data_findings {
         mark_data_finding(finding, command_name, &e.signals, &mut panels);
@@ -219,6 +164,68 @@ fn record_chart(index: usize, replayed: &Replayed, report: &RecordReport) -> Cha
         x: Axis::linear("time", "s"),
         panels,
     }
+}
+
+/// The points of `y` over `time`.
+fn along(time: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    time.iter().copied().zip(y.iter().copied()).collect()
+}
+
+/// The panel of the record's signal `k`: measured, baseline and extended, the windows of the
+/// baseline's error and of what is left unexplained, the `gaps`, the samples left out.
+fn signal_panel(replayed: &Replayed, report: &RecordReport, k: usize, gaps: &[Band]) -> Panel {
+    let e = &replayed.experiment;
+    let time = &e.record.time;
+    let name = e.signals[k];
+    let mut panel = Panel::new(
+        Axis::linear(name, unit_of(name)),
+        SIGNAL_HEIGHT,
+        vec![
+            Line {
+                label: "measured".into(),
+                points: along(time, e.measured(name)),
+            },
+            Line {
+                label: "baseline model".into(),
+                points: along(time, &replayed.baseline[k]),
+            },
+            Line {
+                label: "extended model".into(),
+                points: along(time, &replayed.extended[k]),
+            },
+        ],
+    );
+    if let Some(fit) = report.signals.get(name) {
+        panel.bands.push(Band {
+            label: "80 % of the baseline's squared error".into(),
+            from: fit.error_window_s[0],
+            to: fit.error_window_s[1],
+            kind: BandKind::Error,
+        });
+    }
+    if let Some(u) = report.unexplained.as_ref().and_then(|u| u.get(name)) {
+        panel.bands.push(Band {
+            label: "80 % of what the extended model leaves unexplained".into(),
+            from: u.window_s[0],
+            to: u.window_s[1],
+            kind: BandKind::Unexplained,
+        });
+    }
+    panel.bands.extend(gaps.iter().cloned());
+    let excluded: Vec<(f64, f64)> = time
+        .iter()
+        .zip(e.measured(name))
+        .zip(e.included(k))
+        .filter(|(_, used)| !**used)
+        .map(|((t, v), _)| (*t, *v))
+        .collect();
+    if !excluded.is_empty() {
+        panel.dots.push(Dots {
+            label: "clipped samples, left out of the fit".into(),
+            points: excluded,
+        });
+    }
+    panel
 }
 
 /// A fault of the data marked on its signal's panel: a late column's note, a clip's limits,

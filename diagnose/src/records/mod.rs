@@ -859,8 +859,33 @@ impl Models<'_> {
     }
 }
 
-/// Diagnose time records.
-pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
+impl Replayed {
+    /// Each of `experiments` with its `baseline` and `extended` replays, then the `held_out`
+    /// record's.
+    fn all(
+        experiments: Vec<Experiment>,
+        baseline: Vec<Vec<Vec<f64>>>,
+        extended: Vec<Vec<Vec<f64>>>,
+        held_out: Option<Replayed>,
+    ) -> Vec<Replayed> {
+        experiments
+            .into_iter()
+            .zip(baseline)
+            .zip(extended)
+            .map(|((experiment, baseline), extended)| Replayed {
+                experiment,
+                baseline,
+                extended,
+                held_out: false,
+            })
+            .chain(held_out)
+            .collect()
+    }
+}
+
+/// The records of `job` read (in segments, if asked) and the held-out one, with the encoder's
+/// rate lag of the baseline plant.
+fn read_job(job: &RecordJob) -> Result<(Vec<Experiment>, Option<Experiment>, f64)> {
     let mut experiments = read_all(job.records.iter(), job.layout)?;
     let mut held_out = read_all(job.validate.into_iter(), job.layout)?.pop();
     let rate_lag = encoder_lag(&plant_params(job.plant)?);
@@ -869,6 +894,12 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
             e.shoot(seconds, rate_lag)?;
         }
     }
+    Ok((experiments, held_out, rate_lag))
+}
+
+/// Diagnose time records.
+pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
+    let (mut experiments, held_out, rate_lag) = read_job(job)?;
     let plant = with_the_records_encoder(job.plant, experiments.iter().chain(held_out.iter()))?;
     let params = plant_params(&plant)?;
     let closed = experiments
@@ -917,18 +948,7 @@ pub fn diagnose_records(job: &RecordJob) -> Result<RecordOutcome> {
     let noise = experiments.iter().map(Experiment::noise_floor).sum();
     let held_out = held_out.map(|e| models.held_out(e)).transpose()?;
     let (validation, held_out) = held_out.unzip();
-    let replayed = experiments
-        .into_iter()
-        .zip(baseline)
-        .zip(extended)
-        .map(|((experiment, baseline), extended)| Replayed {
-            experiment,
-            baseline,
-            extended,
-            held_out: false,
-        })
-        .chain(held_out)
-        .collect();
+    let replayed = Replayed::all(experiments, baseline, extended, held_out);
     let diagnosis = RecordDiagnosis {
         records,
         findings,
