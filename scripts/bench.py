@@ -62,8 +62,9 @@ def build_baseline(rev):
         run(["git", "worktree", "add", "--detach", str(tree), rev])
     print(f"building the baseline {rev} in {tree} (release) ...", file=sys.stderr)
     run(["cargo", "build", "--release", "--quiet", "-p", "plant-fmu", "-p", "controller-fmu"], cwd=tree)
-    # The command line by its binary: its package was `gimbal` before it was `gimbal-cli`.
-    run(["cargo", "build", "--release", "--quiet", "--bin", "gimbal"], cwd=tree)
+    # The packaging tools and the command line by their binaries, whose packages were renamed.
+    run(["cargo", "build", "--release", "--quiet", "--bin", "plant-fmu-tool", "--bin", "controller-fmu-tool",
+         "--bin", "gimbal"], cwd=tree)
     for tool, lib in [("plant-fmu-tool", "libgimbal_azimuth_plant.so"),
                       ("controller-fmu-tool", "libgimbal_rate_controller.so")]:
         run([f"target/release/{tool}", "package", "--library", f"target/release/{lib}", "--out", "build/fmus"],
