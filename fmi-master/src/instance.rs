@@ -203,18 +203,23 @@ impl<'a> Instance<'a> {
         }
         match Status::of(ffi()) {
             None => Ok(()),
-            Some(status) => {
-                if status == Status::Fatal {
-                    self.fatal.set(true);
-                }
-                Err(Error::Call {
-                    instance: self.name.clone(),
-                    function,
-                    context: context(),
-                    status,
-                    message: self.sink.last_error.lock().ok().and_then(|mut m| m.take()),
-                })
-            }
+            Some(status) => Err(self.failed(function, status, context())),
+        }
+    }
+
+    /// The error of a call that returned `status` (out of line: the calls only branch to it).
+    #[cold]
+    #[inline(never)]
+    fn failed(&self, function: &'static str, status: Status, context: String) -> Error {
+        if status == Status::Fatal {
+            self.fatal.set(true);
+        }
+        Error::Call {
+            instance: self.name.clone(),
+            function,
+            context,
+            status,
+            message: self.sink.last_error.lock().ok().and_then(|mut m| m.take()),
         }
     }
 

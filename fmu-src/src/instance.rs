@@ -373,52 +373,61 @@ impl<M: FmuModel> Instance<M> {
         Ok(())
     }
 
+    #[inline]
     fn variable(
         &self,
         vr: u32,
         expected: BaseType,
         function: &str,
     ) -> CallResult<&'static Variable<M>> {
+        match M::variables().get(vr as usize) {
+            Some(var) if var.base_type() == expected => Ok(var),
+            _ => Err(Self::wrong_reference(vr, expected, function)),
+        }
+    }
+
+    /// Why `vr` is not a variable of type `expected` (kept out of line: the read and write
+    /// paths only branch to it).
+    #[cold]
+    #[inline(never)]
+    fn wrong_reference(vr: u32, expected: BaseType, function: &str) -> Failure {
         let vars = M::variables();
-        let var = vars.get(vr as usize).ok_or_else(|| {
-            Failure::error(format!(
+        match vars.get(vr as usize) {
+            None => Failure::error(format!(
                 "{function}: unknown value reference {vr} (this FMU has 0..{})",
                 vars.len().saturating_sub(1)
-            ))
-        })?;
-        if var.base_type() != expected {
-            return Err(Failure::error(format!(
+            )),
+            Some(var) => Failure::error(format!(
                 "{function}: value reference {vr} ({}) is a {}, not a {}",
                 var.name,
                 var.base_type().as_str(),
                 expected.as_str()
-            )));
+            )),
         }
-        Ok(var)
     }
 
     /// Whether `var` may be written now (FMI 2.0: parameters before initialisation ends,
     /// inputs at any time).
     fn check_settable(&self, var: &Variable<M>, vr: u32, function: &str) -> CallResult {
-        let allowed = match var.causality {
-            Causality::Input => true,
-            Causality::Parameter => {
-                matches!(self.phase, Phase::Instantiated | Phase::InitializationMode)
-            }
-            Causality::CalculatedParameter
-            | Causality::Output
-            | Causality::Local
-            | Causality::Independent => false,
-        };
+        let allowed = var.causality == Causality::Input
+            || (var.causality == Causality::Parameter
+                && matches!(self.phase, Phase::Instantiated | Phase::InitializationMode));
         if allowed {
             return Ok(());
         }
-        Err(Failure::error(format!(
+        Err(self.not_settable(var, vr, function))
+    }
+
+    /// Why `var` cannot be written now (out of line, as [`Instance::wrong_reference`]).
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&self, var: &Variable<M>, vr: u32, function: &str) -> Failure {
+        Failure::error(format!(
             "{function}: {} {} (value reference {vr}) cannot be set in state {:?}",
             var.causality.as_str(),
             var.name,
             self.phase
-        )))
+        ))
     }
 
     /// Let the model update its outputs if anything changed since it last did.
@@ -663,15 +672,28 @@ fn check_bounds<T: PartialOrd + std::fmt::Display + Copy>(
 ) -> CallResult {
     let below = min.is_some_and(|m| value < m);
     let above = max.is_some_and(|m| value > m);
-    if !(below || above) {
-        return Ok(());
+    if below || above {
+        return Err(out_of_bounds(name, vr, value, min, max));
     }
+    Ok(())
+}
+
+/// Why `value` is refused by [`check_bounds`] (out of line: the write path only branches to it).
+#[cold]
+#[inline(never)]
+fn out_of_bounds<T: std::fmt::Display>(
+    name: &str,
+    vr: u32,
+    value: T,
+    min: Option<T>,
+    max: Option<T>,
+) -> Failure {
     let range = |b: Option<T>| b.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
-    Err(Failure::error(format!(
+    Failure::error(format!(
         "{name} (value reference {vr}) = {value} is outside [{}, {}]",
         range(min),
         range(max)
-    )))
+    ))
 }
 
 /// Call the master's logger. The message is passed as the format string with `%` doubled,
