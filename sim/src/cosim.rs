@@ -69,11 +69,19 @@ pub fn start_values(dir: &Path) -> Result<Vec<(String, f64)>> {
 }
 
 impl Fmus {
-    /// Load the plant from `dir`, and the controller too when `closed_loop`.
+    /// Load the plant from `dir`, and the controller too when `closed_loop` (on a second
+    /// thread: unpacking a binary is most of a short run's start-up).
     pub fn load(dir: &Path, closed_loop: bool) -> Result<Self> {
-        Ok(Self {
-            plant: load(dir, PLANT_FMU)?,
-            controller: closed_loop.then(|| load(dir, CONTROLLER_FMU)).transpose()?,
+        std::thread::scope(|scope| {
+            let controller = closed_loop.then(|| scope.spawn(|| load(dir, CONTROLLER_FMU)));
+            let plant = load(dir, PLANT_FMU);
+            let controller = controller
+                .map(|c| c.join().expect("loading an FMU does not panic"))
+                .transpose();
+            Ok(Self {
+                plant: plant?,
+                controller: controller?,
+            })
         })
     }
 }
