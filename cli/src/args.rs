@@ -12,19 +12,39 @@ use gimbal_sim::simulate::{choice_value, ControllerParam, Filterset, Law, RateCo
 /// (`law`, `feedback`, `classical.filterset`, `design.model`) takes its names as well as its
 /// values (`law=lqr`, `law=pole-placement`, `law=3`).
 pub fn parse_assignment(text: &str) -> Result<(String, f64), String> {
-    let (name, value) = text
-        .split_once('=')
-        .ok_or_else(|| format!("--set {text:?}: expected NAME=VALUE"))?;
-    let name = name.trim();
+    let (name, value) = text.split_once('=').ok_or_else(|| {
+        let set = crate::said_flag("--set");
+        format!("{set} {text:?}: expected NAME=VALUE")
+    })?;
+    assignment(name.trim(), value)
+}
+
+/// The parameter `name` set to the value spelled `value`: a number, `true` or `false`, or one
+/// of a controller choice's names (see [`parse_assignment`]).
+pub fn assignment(name: &str, value: &str) -> Result<(String, f64), String> {
+    let set = crate::said_flag("--set");
     let value = match (value.trim(), choice_value(name, value)) {
         ("true", _) => 1.0,
         ("false", _) => 0.0,
-        (_, Some(choice)) => choice.map_err(|e| format!("--set {e}"))? as f64,
+        (_, Some(choice)) => choice.map_err(|e| format!("{set} {e}"))? as f64,
         (v, None) => v
             .parse::<f64>()
-            .map_err(|_| format!("--set {name}: {v:?} is not a number"))?,
+            .map_err(|_| format!("{set} {name}: {v:?} is not a number"))?,
     };
     Ok((name.to_string(), value))
+}
+
+/// One of the named values of an option (`gauss-seidel`, `stepped-sine`, `hann`), as the
+/// command line's parser reads it, for callers that do not go through it.
+pub fn choice<E: clap::ValueEnum>(text: &str) -> Result<E, String> {
+    E::from_str(text, true).map_err(|_| {
+        let names: Vec<String> = E::value_variants()
+            .iter()
+            .filter_map(|v| v.to_possible_value())
+            .map(|v| v.get_name().to_string())
+            .collect();
+        format!("{text:?} is none of {}", names.join(", "))
+    })
 }
 
 /// Where a record's signals are in its file: the columns named after signals, or a map.
@@ -77,13 +97,14 @@ pub fn parse_law(text: &str) -> Result<Law, String> {
 /// (rad/s, Hz, rad/s²), or a CSV file with `time` and `rate_cmd` columns (interpolated
 /// linearly, held beyond its ends), such as `gimbal simulate -o` writes.
 pub fn parse_rate_command(text: &str) -> Result<RateCommand, String> {
+    let flag = crate::said_flag("--rate-cmd");
     let number = |field: &str, what: &str| {
         field
             .trim()
             .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("--rate-cmd {text}: the {what} {field:?} is not a number"))
+            .ok_or_else(|| format!("{flag} {text}: the {what} {field:?} is not a number"))
     };
     let fields: Vec<&str> = text.split(':').collect();
     match fields.as_slice() {
@@ -96,7 +117,7 @@ pub fn parse_rate_command(text: &str) -> Result<RateCommand, String> {
             slope: number(slope, "slope")?,
         }),
         [kind @ ("step" | "sine" | "ramp"), ..] => Err(format!(
-            "--rate-cmd {text}: {kind} takes {}",
+            "{flag} {text}: {kind} takes {}",
             match *kind {
                 "sine" => "sine:AMPLITUDE:FREQ_HZ",
                 "ramp" => "ramp:SLOPE",
@@ -105,9 +126,9 @@ pub fn parse_rate_command(text: &str) -> Result<RateCommand, String> {
         )),
         _ => {
             let (time, rate) = read_columns(Path::new(text), "time", "rate_cmd")
-                .map_err(|e| format!("--rate-cmd {e}"))?;
+                .map_err(|e| format!("{flag} {e}"))?;
             if time.is_empty() {
-                return Err(format!("--rate-cmd {text}: no rows"));
+                return Err(format!("{flag} {text}: no rows"));
             }
             Ok(RateCommand::Series { time, rate })
         }

@@ -6,11 +6,22 @@ use gimbal_sim::design::{Design, DesignRequest, Method};
 
 use crate::args::{parse_assignment, parse_method};
 
+/// The design model when none is given.
+const MODEL: &str = "plant";
+/// The closed-loop poles designed for when none are given (Hz): the controller FMU's.
+const POLES_HZ: [f64; 3] = [-10.0, -15.0, -20.0];
+/// The diagonal of the LQR state weight when none is given.
+const Q: [f64; 3] = [1.0, 0.1, 0.1];
+/// The LQR input weight when none is given: R = ||Q||_F, the thesis's choice.
+const R: &str = "frobenius";
+/// The observer poles designed for when none are given (Hz).
+const OBSERVER_HZ: [f64; 3] = [-500.0, -520.0, -530.0];
+
 /// Arguments of `gimbal design`.
 #[derive(clap::Args, Debug)]
 pub struct DesignArgs {
     /// Design model: thesis-linear, plant, or a JSON file with A, B, C, D.
-    #[arg(long, default_value = "plant")]
+    #[arg(long, default_value = MODEL)]
     pub model: String,
     /// Design method: place (or pole_placement, pole-placement, 2) or lqr (3), the controller
     /// FMU's law names and values.
@@ -18,16 +29,16 @@ pub struct DesignArgs {
     pub method: Method,
     /// Closed-loop poles (Hz, real, negative), one per state: `-10,-15,-20` or `-10 -15 -20`.
     /// The default is the controller FMU's (`pole_placement.pole1..3_freq`).
-    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true, default_values_t = [-10.0, -15.0, -20.0])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true, default_values_t = POLES_HZ)]
     pub poles_hz: Vec<f64>,
     /// Diagonal of the LQR state weight Q, one per state.
-    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [1.0, 0.1, 0.1])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = Q)]
     pub q: Vec<f64>,
     /// LQR input weight: a number, or `frobenius` for R = ||Q||_F (the thesis's choice).
-    #[arg(long, default_value = "frobenius")]
+    #[arg(long, default_value = R)]
     pub r: String,
     /// Observer poles (Hz, real, negative), one per state.
-    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true, default_values_t = [-500.0, -520.0, -530.0])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true, default_values_t = OBSERVER_HZ)]
     pub observer_hz: Vec<f64>,
     /// Plant parameter overrides for `--model plant` (NAME=VALUE, repeatable).
     #[arg(long = "set", value_parser = parse_assignment)]
@@ -38,6 +49,23 @@ pub struct DesignArgs {
     /// Write the controller FMU parameters that run this design (SSP parameter values, .ssv).
     #[arg(long)]
     pub write_params: Option<std::path::PathBuf>,
+}
+
+/// The command's defaults: what `gimbal design` alone designs.
+impl Default for DesignArgs {
+    fn default() -> Self {
+        Self {
+            model: MODEL.into(),
+            method: Method::Place,
+            poles_hz: POLES_HZ.to_vec(),
+            q: Q.to_vec(),
+            r: R.into(),
+            observer_hz: OBSERVER_HZ.to_vec(),
+            set: Vec::new(),
+            json: false,
+            write_params: None,
+        }
+    }
 }
 
 impl DesignArgs {
@@ -65,22 +93,8 @@ pub fn run(args: &DesignArgs) -> Result<String, String> {
     })
 }
 
-/// Parse `argv` as the arguments of `gimbal design` alone and run it, errors worded `wording`:
-/// the typed design the Python package returns.
-pub fn design_of(
-    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
-    wording: crate::Wording,
-) -> Result<Design, String> {
-    crate::run_alone(
-        ("design", "gimbal design"),
-        argv,
-        wording,
-        |args: DesignArgs| design(&args),
-    )
-}
-
 /// The design `args` ask for, its controller parameters written where asked for.
-fn design(args: &DesignArgs) -> Result<Design, String> {
+pub fn design(args: &DesignArgs) -> Result<Design, String> {
     let request = args.request();
     let design = gimbal_sim::design::design(&request).map_err(crate::said)?;
     if let Some(path) = &args.write_params {

@@ -57,7 +57,7 @@ pub struct DiagnoseArgs {
     /// Units of the text report: `rotary` (rad, N.m, kg.m2) or `linear`, for a linear axis
     /// modelled as its rotary equivalent (m, N, kg). The numbers are the same SI values; JSON
     /// and .ssv files keep the rotary names.
-    #[arg(long, value_enum, default_value = "rotary")]
+    #[arg(long, value_enum, default_value_t)]
     pub units: Units,
     /// Draw measured, baseline and extended responses (PNG).
     #[arg(long)]
@@ -91,9 +91,10 @@ fn write_params(path: Option<&Path>, calibrated: &[(PlantParam, f64)]) -> Result
 }
 
 /// The units a text report is printed in.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Units {
     /// rad, rad/s, N.m, kg.m2.
+    #[default]
     Rotary,
     /// m, m/s, N, kg: a linear axis as its rotary equivalent.
     Linear,
@@ -160,28 +161,8 @@ pub fn run(args: &DiagnoseArgs) -> Result<String, String> {
     })
 }
 
-/// Parse `argv` as the arguments of `gimbal diagnose` alone and run it, errors worded
-/// `wording`: the typed diagnosis the Python package returns (its report page, if asked for,
-/// records the command as `gimbal diagnose ARGV...`).
-pub fn diagnosis_of(
-    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
-    wording: crate::Wording,
-) -> Result<Diagnosis, String> {
-    let argv: Vec<std::ffi::OsString> = argv.into_iter().map(Into::into).collect();
-    let said = ["gimbal", "diagnose"].map(std::borrow::Cow::from);
-    let invocation = shell_words::join(
-        said.into_iter()
-            .chain(argv.iter().map(|a| a.to_string_lossy())),
-    );
-    let names = ("diagnose", "gimbal diagnose");
-    crate::run_alone(names, argv, wording, |mut args: DiagnoseArgs| {
-        args.invocation = invocation;
-        diagnosis(&args)
-    })
-}
-
 /// Diagnose as `args` say, writing the files asked for, the report page last.
-fn diagnosis(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
+pub fn diagnosis(args: &DiagnoseArgs) -> Result<Diagnosis, String> {
     let outcome = diagnose(args).map_err(html::Failure::Refused);
     let outcome = outcome.and_then(|o| match write_files(args, &o) {
         Ok(()) => Ok(o),

@@ -95,14 +95,3 @@ pub fn response(args: &FrfArgs) -> Result<Frf, String> {
     .map_err(crate::said)?;
     Ok(frf)
 }
-
-/// [`response`] for the arguments of `gimbal frf` alone (`argv` without the command's name),
-/// errors worded `wording`: the typed result the Python package returns.
-pub fn response_of(
-    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
-    wording: crate::Wording,
-) -> Result<Frf, String> {
-    crate::run_alone(("frf", "gimbal frf"), argv, wording, |args: FrfArgs| {
-        response(&args)
-    })
-}

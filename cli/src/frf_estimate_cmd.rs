@@ -24,11 +24,12 @@ pub enum WindowArg {
 }
 
 /// Trend removal by name.
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
 pub enum DetrendArg {
     /// Nothing.
     None,
     /// Each segment's mean (scipy's default).
+    #[default]
     Constant,
     /// Each segment's straight line.
     Linear,
@@ -62,7 +63,7 @@ pub struct FrfEstimateArgs {
     #[arg(long)]
     pub overlap: Option<usize>,
     /// What each segment loses before its transform.
-    #[arg(long, value_enum, default_value = "constant")]
+    #[arg(long, value_enum, default_value_t)]
     pub detrend: DetrendArg,
     /// Whole-period averaging: `auto` (when the input repeats), `off`, or the period in samples.
     #[arg(long, default_value = "auto")]
@@ -114,20 +115,8 @@ pub fn run(args: &FrfEstimateArgs) -> Result<String, String> {
     })
 }
 
-/// [`estimated`] for the arguments of `gimbal frf-estimate` alone (`argv` without the
-/// command's name), errors worded `wording`: the typed result the Python package returns.
-pub fn estimate_of(
-    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
-    wording: crate::Wording,
-) -> Result<Estimate, String> {
-    let names = ("frf-estimate", "gimbal frf-estimate");
-    crate::run_alone(names, argv, wording, |args: FrfEstimateArgs| {
-        estimated(&args)
-    })
-}
-
 /// The response `gimbal frf-estimate` estimates from its record.
-fn estimated(args: &FrfEstimateArgs) -> Result<Estimate, String> {
+pub fn estimated(args: &FrfEstimateArgs) -> Result<Estimate, String> {
     let columns = args.layout.column_map()?;
     let record = TimeRecord::load(
         &args.record,

@@ -1,9 +1,11 @@
 //! The `gimbal` command line as a library: argument parsing, text and JSON reports, and plots
-//! over the gimbal-sim library. The `gimbal` binary and the Python package (`gimbal_fmi`) run
-//! the same commands through [`run`], so both print the same numbers and the same errors.
+//! over the gimbal-sim library. The `gimbal` binary runs a command line through [`run`]; the
+//! Python package (`gimbal_fmi`) builds each command's typed arguments ([`SimulateArgs`], ...)
+//! from its keyword arguments and calls the command's function ([`simulation`], ...) inside
+//! [`worded`], so both give the same numbers and the same refusals.
 
 mod analyze_cmd;
-mod args;
+pub mod args;
 mod design_cmd;
 mod diagnose_cmd;
 mod fmu_cache;
@@ -16,11 +18,11 @@ mod records_report;
 mod reproduce_cmd;
 mod simulate_cmd;
 
-pub use design_cmd::design_of;
-pub use diagnose_cmd::diagnosis_of;
-pub use frf_cmd::response_of as frf_response;
-pub use frf_estimate_cmd::estimate_of as frf_estimate;
-pub use simulate_cmd::{simulation_of, Simulation};
+pub use design_cmd::{design, DesignArgs};
+pub use diagnose_cmd::{diagnosis, DiagnoseArgs};
+pub use frf_cmd::{response, FrfArgs};
+pub use frf_estimate_cmd::{estimated as frf_estimate, FrfEstimateArgs};
+pub use simulate_cmd::{simulation, SimulateArgs, Simulation};
 
 use clap::{Parser, Subcommand};
 use gimbal_sim::simulate::ControllerParam;
@@ -108,8 +110,9 @@ thread_local! {
     static WORDING: std::cell::Cell<Wording> = const { std::cell::Cell::new(Wording::Flags) };
 }
 
-/// Run `call` with errors worded `wording`.
-fn worded<R>(wording: Wording, call: impl FnOnce() -> R) -> R {
+/// Run `call` with errors worded `wording`: a caller that builds a command's arguments itself
+/// (the Python package) builds and runs them inside it.
+pub fn worded<R>(wording: Wording, call: impl FnOnce() -> R) -> R {
     let before = WORDING.with(|w| w.replace(wording));
     let out = call();
     WORDING.with(|w| w.set(before));
@@ -125,27 +128,6 @@ pub fn start_values(fmu_dir: &std::path::Path) -> Result<Vec<(String, f64)>, Str
 /// `pole-placement` or 2 are `pole_placement`); `None` for no law.
 pub fn law_named(text: &str) -> Option<&'static str> {
     gimbal_sim::simulate::Law::parse(text).map(gimbal_sim::simulate::Law::name)
-}
-
-/// Run `command` on its arguments alone, parsed as `gimbal COMMAND` (`title`) would parse
-/// them, with `run`; errors worded `wording`. Only that command's arguments are parsed, which
-/// saves a study's runs the whole command line's.
-pub(crate) fn run_alone<A, R>(
-    (command, title): (&'static str, &'static str),
-    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
-    wording: Wording,
-    run: impl FnOnce(A) -> Result<R, String>,
-) -> Result<R, String>
-where
-    A: clap::Args + clap::FromArgMatches,
-{
-    let parser = A::augment_args(clap::Command::new(title));
-    let argv =
-        std::iter::once(std::ffi::OsString::from(command)).chain(argv.into_iter().map(Into::into));
-    worded(wording, || {
-        let matches = parser.try_get_matches_from(argv).map_err(parse_error)?;
-        run(A::from_arg_matches(&matches).map_err(parse_error)?)
-    })
 }
 
 /// A library error as the caller says it: a setting by its flag, or by its keyword.
@@ -309,26 +291,34 @@ fn parse_error(e: clap::Error) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{design_of, run_args, simulation_of, Wording};
+    use super::{design, run_args, worded, DesignArgs, Wording};
 
     #[test]
     fn errors_name_flags_on_the_command_line_and_keywords_for_python() {
-        let e = simulation_of(["--law", "lqx"], Wording::Keywords).unwrap_err();
-        assert!(e.starts_with("law=\"lqx\": invalid value"), "{e}");
-        assert!(!e.contains("--"), "{e}");
         let bad_law = ["simulate", "--law", "lqx"];
         assert!(run_args(bad_law).unwrap_err().contains("'--law <LAW>'"));
-        let two_poles = [
-            "design",
-            "--model",
-            "thesis-linear",
-            "--method",
-            "place",
-            "--poles-hz=-10,-15",
-        ];
-        let e = design_of(&two_poles[1..], Wording::Keywords).unwrap_err();
+        let two_poles = DesignArgs {
+            model: "thesis-linear".into(),
+            poles_hz: vec![-10.0, -15.0],
+            ..DesignArgs::default()
+        };
+        let e = worded(Wording::Keywords, || design(&two_poles)).unwrap_err();
         assert!(e.starts_with("poles_hz: 2 values given"), "{e}");
-        let e = run_args(two_poles).unwrap_err();
+        let cli = ["design", "--model", "thesis-linear", "--poles-hz=-10,-15"];
+        let e = run_args(cli).unwrap_err();
         assert!(e.starts_with("--poles-hz: 2 values given"), "{e}");
+        let e = worded(Wording::Keywords, || super::args::assignment("law", "pid")).unwrap_err();
+        assert!(e.starts_with("params law") && !e.contains("--"), "{e}");
+    }
+
+    #[test]
+    fn the_design_defaults_are_the_commands() {
+        use clap::{Args, FromArgMatches};
+        let parser = DesignArgs::augment_args(clap::Command::new("design"));
+        let parsed = DesignArgs::from_arg_matches(&parser.get_matches_from(["design"])).unwrap();
+        assert_eq!(
+            format!("{parsed:?}"),
+            format!("{:?}", DesignArgs::default())
+        );
     }
 }

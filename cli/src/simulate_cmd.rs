@@ -124,18 +124,8 @@ pub struct Simulation {
     pub trace: Trace,
 }
 
-/// Parse `argv` as the arguments of `gimbal simulate` alone and run it, errors worded
-/// `wording`: the typed result the Python package returns.
-pub fn simulation_of(
-    argv: impl IntoIterator<Item = impl Into<std::ffi::OsString>>,
-    wording: crate::Wording,
-) -> Result<Simulation, String> {
-    let names = ("simulate", "gimbal simulate");
-    crate::run_alone(names, argv, wording, |args: SimulateArgs| simulation(&args))
-}
-
 /// Run `args`, writing the trace (`-o`) and the plot (`--plot`) where asked for.
-fn simulation(args: &SimulateArgs) -> Result<Simulation, String> {
+pub fn simulation(args: &SimulateArgs) -> Result<Simulation, String> {
     let fmus = crate::fmu_cache::closed_loop(&args.fmu_dir.resolve()?)?;
     let fmus = fmus.as_ref();
     let mut test = args.test()?;

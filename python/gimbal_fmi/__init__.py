@@ -1,8 +1,9 @@
 """The gimbal azimuth drive's FMUs from Python.
 
 Each function runs the `gimbal` command of the same name in-process (the Rust code of the
-command line, through the native module), with keyword arguments for its options, and returns
-the library's typed result, not text read back: `simulate` a `Simulation`, `design` a `Design`
+command line, through the native module): its keyword arguments become the command's typed
+arguments (read with the command line's own readers of law names, choices and rate commands; no
+argv), and it returns the library's typed result, not text read back: `simulate` a `Simulation`, `design` a `Design`
 (their `as_dict()` is what `gimbal ... --json` prints, bit for bit), `frf` and `frf_estimate`
 the response as numpy arrays (the numbers the command's CSV holds), `diagnose` the diagnosis
 as the dicts and lists of its JSON. A refused input raises `GimbalError` with the command
@@ -50,28 +51,16 @@ def fmu_folder(path: str | os.PathLike | None = None) -> str:
     return "build/fmus"
 
 
-def _number(value: float | int | bool | str) -> str:
-    """A value as the command line reads it: floats by their shortest exact repr, so the
-    Rust side parses the very same double; choice names pass as they are."""
-    if isinstance(value, str):
-        return value
-    if isinstance(value, (bool, np.bool_)):
-        return "1" if value else "0"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    return repr(float(value))
+Params = Mapping[str, "float | int | bool | str"]
 
 
-def _sets(params: Mapping[str, float | int | bool | str] | None) -> list[str]:
-    out: list[str] = []
-    for name, value in (params or {}).items():
-        out += ["--set", f"{name}={_number(value)}"]
-    return out
+def _params(params: Params | None) -> list[tuple[str, float | int | bool | str]]:
+    """Parameter settings in the order given: numbers as they are, a choice by name or value."""
+    return list((params or {}).items())
 
 
-def _list(values: Sequence[float]) -> str:
-    """A list option's value, given as `--option=a,b,c` (a leading minus is then no flag)."""
-    return ",".join(_number(v) for v in values)
+def _path(path: str | os.PathLike | None) -> str | None:
+    return None if path is None else os.fspath(path)
 
 
 def simulate(
@@ -105,17 +94,11 @@ def simulate(
     reached), tracking errors, peak_current_a, saturated, final_rate_rad_s,
     design_model_differs, and `linear` and `trace` when asked for.
     """
-    argv = ["--duration", _number(duration), "--master", master]
-    argv += ["--fmu-dir", fmu_folder(fmu_dir)]
-    argv += ["--step", _number(step)] if rate_cmd is None else ["--rate-cmd", rate_cmd]
-    for option, value in (("--law", law), ("--filterset", filterset), ("--step-size", step_size)):
-        if value is not None:
-            argv += [option, _number(value)]
-    if params_file is not None:
-        argv += ["--params", os.fspath(params_file)]
-    argv += [flag for flag, on in (("--redesign", redesign), ("--margins", margins)) if on]
-    argv += _sets(params)
-    return Simulation.of(*_native.simulate(argv, arrays))
+    return Simulation.of(*_native.simulate(
+        law=law, filterset=filterset, params=_params(params), params_file=_path(params_file),
+        step=float(step), rate_cmd=rate_cmd, duration=float(duration),
+        step_size=None if step_size is None else float(step_size), master=master,
+        redesign=bool(redesign), margins=bool(margins), fmu_dir=fmu_folder(fmu_dir), trace=bool(arrays)))
 
 
 def design(
@@ -133,18 +116,14 @@ def design(
     closed-loop and observer poles (complex, rad/s), controllability and observability. Poles
     asked for in Hz (negative, real); `write_params` writes the controller FMU's parameters for
     the design (.ssv)."""
-    argv = ["--model", model, "--method", method]
-    if poles_hz is not None:
-        argv.append(f"--poles-hz={_list(poles_hz)}")
-    if q is not None:
-        argv.append(f"--q={_list(q)}")
-    if r is not None:
-        argv += ["--r", _number(r)]
-    if observer_hz is not None:
-        argv.append(f"--observer-hz={_list(observer_hz)}")
-    if write_params is not None:
-        argv += ["--write-params", os.fspath(write_params)]
-    return Design.of(_native.design(argv + _sets(params)))
+    return Design.of(_native.design(
+        model=model, method=method, poles_hz=_floats(poles_hz), q=_floats(q),
+        r=None if r is None or isinstance(r, str) else repr(float(r)),
+        observer_hz=_floats(observer_hz), params=_params(params), write_params=_path(write_params)))
+
+
+def _floats(values: Sequence[float] | None) -> list[float] | None:
+    return None if values is None else [float(v) for v in values]
 
 
 def frf(
@@ -160,22 +139,16 @@ def frf(
     """The plant's frequency response from u_cmd (`gimbal frf`): analytic, or `stepped-sine`
     through the FMU. Returns numpy arrays freq_hz, mag_db, phase_deg and the `input`/`output`,
     as the library computes them (no text read back)."""
-    argv = ["--from-hz", _number(from_hz), "--to-hz", _number(to_hz)]
-    argv += ["--points", str(int(points)), "--method", method, "--signal", signal]
-    argv += ["--fmu-dir", fmu_folder(fmu_dir)]
-    return _response(*_native.frf(argv + _sets(params)))
+    return _response(*_native.frf(
+        from_hz=float(from_hz), to_hz=float(to_hz), points=int(points), method=method, signal=signal,
+        params=_params(params), fmu_dir=fmu_folder(fmu_dir)))
 
 
-def _layout(columns: str | Mapping[str, str] | None, sample_time: float | None) -> list[str]:
-    """`--columns` and `--sample-time` from keyword arguments: columns as the command line's
-    text, or a mapping SIGNAL -> COLUMN[*SCALE]."""
-    argv: list[str] = []
-    if columns is not None:
-        text = columns if isinstance(columns, str) else ",".join(f"{k}={v}" for k, v in columns.items())
-        argv += ["--columns", text]
-    if sample_time is not None:
-        argv += ["--sample-time", _number(sample_time)]
-    return argv
+def _columns(columns: str | Mapping[str, str] | None) -> str | None:
+    """Where the signals are: the command line's text, or a mapping SIGNAL -> COLUMN[*SCALE]."""
+    if columns is None or isinstance(columns, str):
+        return columns
+    return ",".join(f"{k}={v}" for k, v in columns.items())
 
 
 def frf_estimate(
@@ -200,19 +173,16 @@ def frf_estimate(
     mag_db, phase_deg, coherence and the spectra pxx, pyy, pxy_re, pxy_im, with `input`,
     `output` and `estimated_from` (how: the averaging and its segments or periods), as the
     library computes them (no text read back)."""
-    argv = [os.fspath(record), "--input", input, "--output", output]
-    argv += _layout(columns, sample_time)
-    argv += ["--window", window, "--periodic", str(periodic), "--points", str(points)]
-    for flag, count in [("--segment", segment), ("--overlap", overlap)]:
-        if count is not None:
-            argv += [flag, str(int(count))]
-    for flag, hz in [("--from-hz", from_hz), ("--to-hz", to_hz)]:
-        if hz is not None:
-            argv += [flag, _number(hz)]
-    if differentiate:
-        argv.append("--differentiate")
-    input_name, output_name, how, estimated = _native.frf_estimate(argv)
+    input_name, output_name, how, estimated = _native.frf_estimate(
+        record=os.fspath(record), input=input, output=output, columns=_columns(columns),
+        sample_time=_float(sample_time), differentiate=bool(differentiate), window=window,
+        segment=None if segment is None else int(segment), overlap=None if overlap is None else int(overlap),
+        periodic=periodic, points=points, from_hz=_float(from_hz), to_hz=_float(to_hz))
     return {"estimated_from": how, **_response(input_name, output_name, estimated)}
+
+
+def _float(value: float | None) -> float | None:
+    return None if value is None else float(value)
 
 
 def _response(input_name: str, output_name: str, columns: list[tuple[str, list[float]]]) -> dict:
@@ -260,21 +230,19 @@ def diagnose(
             paths = [os.fspath(measured)]
         else:
             paths = [os.fspath(p) for p in measured]
-        argv = [*paths, "--fmu-dir", fmu_folder(fmu_dir)]
-        if law is not None:
-            argv += ["--law", _number(law)]
-        if validate is not None:
-            argv += ["--validate", os.fspath(validate)]
-        if rerun_fmu:
-            argv.append("--rerun-fmu")
-        if write_params is not None:
-            argv += ["--write-params", os.fspath(write_params)]
-        if segments is not None:
-            argv += ["--segments", _number(segments)]
-        if report is not None:
-            argv += ["--report", os.fspath(report)]
-        argv += _layout(columns, sample_time)
-        result = plain(_native.diagnose(argv + _sets(params)))
+        settings = dict(law=law, params=params, validate=validate, rerun_fmu=rerun_fmu,
+                        write_params=write_params, columns=columns, sample_time=sample_time,
+                        segments=segments, report=report)
+        if isinstance(measured, Mapping):
+            given = ["{" + ", ".join(f"{n!r}: [...]" for n in measured) + "}"]
+        else:
+            given = [repr(paths[0] if isinstance(measured, (str, os.PathLike)) else paths)]
+        given += [f"{k}={v!r}" for k, v in settings.items() if v is not None and v is not False]
+        result = plain(_native.diagnose(
+            measured=paths, law=law, params=_params(params), validate=_path(validate),
+            rerun_fmu=bool(rerun_fmu), write_params=_path(write_params), columns=_columns(columns),
+            sample_time=_float(sample_time), segments=_float(segments), report=_path(report),
+            fmu_dir=fmu_folder(fmu_dir), invocation=f"gimbal_fmi.diagnose({', '.join(given)})"))
     if isinstance(measured, Mapping) and "file" in result:
         result["file"] = None  # the temporary CSV is gone: the data came as arrays
     return result
