@@ -168,6 +168,7 @@ def test_diagnose_writes_its_report_page_and_one_that_says_why_it_refused(plant_
     page = tmp_path / "report.html"
     result = gimbal_fmi.diagnose(ROOT / "data" / "measured_frf.csv", report=page)
     assert embedded_diagnosis(page.read_text()) == result
+    assert "gimbal_fmi.diagnose(" in page.read_text(), "the page cites the call that made it"
     broken = tmp_path / "broken.csv"
     broken.write_text("freq_hz,mag_db,phase_deg\n1,0,0\n2,x,0\n")
     with pytest.raises(gimbal_fmi.GimbalError) as caught:
@@ -187,9 +188,16 @@ def test_diagnose_takes_a_file_or_the_same_columns_as_arrays(plant_fmu, tmp_path
         w.writerows(zip(*(map(repr, map(float, c)) for c in columns.values())))
     from_file = gimbal_fmi.diagnose(path)
     assert from_file == json.loads(cli("diagnose", "--json", path).stdout)
-    assert from_arrays.pop("file") is None and from_file.pop("file") == str(path)
-    assert from_arrays == from_file
-    assert from_arrays["kind"] == "frf"
+    arrays, file = from_arrays.as_dict(), from_file.as_dict()
+    assert arrays.pop("file") is None and file.pop("file") == str(path)
+    assert arrays == file
+    assert from_arrays.kind == from_arrays["kind"] == "frf"
+    assert from_file.findings[0].effect == file["findings"][0]["effect"]
+    assert from_file.extended_parameters == file["extended_parameters"]
+    with pytest.raises(AttributeError, match="read-only"):
+        from_file.kind = "time"
+    with pytest.raises(AttributeError, match="no field 'finding'"):
+        from_file.finding
 
 
 def test_the_package_type_checks():

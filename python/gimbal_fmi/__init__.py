@@ -3,11 +3,11 @@
 Each function runs the `gimbal` command of the same name in-process (the Rust code of the
 command line, through the native module): its keyword arguments become the command's typed
 arguments (read with the command line's own readers of law names, choices and rate commands; no
-argv), and it returns the library's typed result, not text read back: `simulate` a `Simulation`, `design` a `Design`
-(their `as_dict()` is what `gimbal ... --json` prints, bit for bit), `frf` and `frf_estimate`
-the response as numpy arrays (the numbers the command's CSV holds), `diagnose` the diagnosis
-as the dicts and lists of its JSON. A refused input raises `GimbalError` with the command
-line's reason, the setting named by its keyword argument (`law="lqx": invalid value`,
+argv), and it returns the library's typed result, not text read back: `simulate` a
+`Simulation`, `design` a `Design`, `diagnose` a `Diagnosis` (their `as_dict()` is what `gimbal
+... --json` prints, bit for bit), `frf` and `frf_estimate` the response as numpy arrays (the
+numbers the command's CSV holds). A refused input raises `GimbalError` with the command
+line's reason, the setting named by its keyword argument (`law="lqx": ... is none of`,
 `params load.inerta: neither FMU has ...`) where the library or the argument parser names it.
 The FMUs are loaded once per process.
 
@@ -29,11 +29,11 @@ import numpy as np
 
 from . import _native
 from ._native import GimbalError
-from .results import Design, LoopMetrics, Simulation, Trace, plain
+from .results import Design, Diagnosis, Fields, LoopMetrics, Simulation, Trace, plain
 
 __all__ = [
     "GimbalError", "simulate", "design", "frf", "frf_estimate", "diagnose", "fmu_folder",
-    "Simulation", "LoopMetrics", "Trace", "Design",
+    "Simulation", "LoopMetrics", "Trace", "Design", "Diagnosis", "Fields",
 ]
 
 _PACKAGED_FMUS = Path(__file__).with_name("fmus")
@@ -57,6 +57,11 @@ Params = Mapping[str, "float | int | bool | str"]
 def _params(params: Params | None) -> list[tuple[str, float | int | bool | str]]:
     """Parameter settings in the order given: numbers as they are, a choice by name or value."""
     return list((params or {}).items())
+
+
+def _said(value: object) -> str:
+    """A keyword argument's value as a call cites it (a path as its text)."""
+    return repr(os.fspath(value) if isinstance(value, os.PathLike) else value)
 
 
 def _path(path: str | os.PathLike | None) -> str | None:
@@ -203,10 +208,11 @@ def diagnose(
     segments: float | None = None,
     report: str | os.PathLike | None = None,
     fmu_dir: str | os.PathLike | None = None,
-) -> dict:
+) -> Diagnosis:
     """Diagnose a measured frequency response or time records (`gimbal diagnose`): what the
-    model gets wrong, the named causes, the extended model and its gain, as the dicts and lists
-    of `gimbal diagnose --json` (the library's diagnosis, not its text read back).
+    model gets wrong, the named causes, the extended model and its gain, a `Diagnosis`: the
+    library's diagnosis with its fields as attributes (`d.findings[0].effect`), equal to the
+    dict `gimbal diagnose --json` prints (`as_dict()` is that dict).
 
     measured: a CSV or MATLAB path (or several records), or columns as arrays by name (freq_hz,
     mag_db, phase_deg[, coherence] for a response; time with u_cmd or rate_cmd and the measured
@@ -236,8 +242,8 @@ def diagnose(
         if isinstance(measured, Mapping):
             given = ["{" + ", ".join(f"{n!r}: [...]" for n in measured) + "}"]
         else:
-            given = [repr(paths[0] if isinstance(measured, (str, os.PathLike)) else paths)]
-        given += [f"{k}={v!r}" for k, v in settings.items() if v is not None and v is not False]
+            given = [_said(paths[0] if isinstance(measured, (str, os.PathLike)) else paths)]
+        given += [f"{k}={_said(v)}" for k, v in settings.items() if v is not None and v is not False]
         result = plain(_native.diagnose(
             measured=paths, law=law, params=_params(params), validate=_path(validate),
             rerun_fmu=bool(rerun_fmu), write_params=_path(write_params), columns=_columns(columns),
@@ -245,5 +251,5 @@ def diagnose(
             fmu_dir=fmu_folder(fmu_dir), invocation=f"gimbal_fmi.diagnose({', '.join(given)})"))
     if isinstance(measured, Mapping) and "file" in result:
         result["file"] = None  # the temporary CSV is gone: the data came as arrays
-    return result
+    return Diagnosis(result)
 

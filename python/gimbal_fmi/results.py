@@ -1,6 +1,7 @@
-"""The typed results of `simulate` and `design`: the library's own results (the Rust structs
-behind `gimbal simulate --json` and `gimbal design --json`), field for field, in SI units.
-`as_dict()` gives each as the command's JSON has it, key for key and number for number.
+"""The typed results of `simulate`, `design` and `diagnose`: the library's own results (the
+Rust structs behind `gimbal simulate --json`, `gimbal design --json` and `gimbal diagnose
+--json`), field for field, in SI units. `as_dict()` gives each as the command's JSON has it, key
+for key and number for number.
 
 A figure the run cannot give (no gain crossover, a settling time not reached, the step
 metrics of a sine command) is None, as the command's JSON writes it null.
@@ -11,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 
@@ -188,3 +189,56 @@ class Design:
         if not isinstance(other, Design):
             return NotImplemented
         return self.as_dict() == other.as_dict()
+
+
+def _view(value: Any) -> Any:
+    """A nested result as a `Fields` (a dict) or a list of them; anything else as it is."""
+    if isinstance(value, dict):
+        return Fields(value)
+    if isinstance(value, list):
+        return [_view(v) for v in value]
+    return value
+
+
+class Fields(Mapping[str, Any]):
+    """A result of the library, read-only, its fields as attributes (`finding.effect`) and by
+    key (`parameters["friction.viscous"]`, for names that are not identifiers); nested results
+    likewise. Equal to the dict of the command's JSON it mirrors."""
+
+    __slots__ = ("_fields",)
+
+    def __init__(self, fields: Mapping[str, Any]):
+        object.__setattr__(self, "_fields", dict(fields))
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return _view(self._fields[name])
+        except KeyError:
+            raise AttributeError(f"{type(self).__name__} has no field {name!r} (it has {', '.join(self._fields)})") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"{type(self).__name__} is read-only")
+
+    def __getitem__(self, key: str) -> Any:
+        return _view(self._fields[key])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._fields)
+
+    def __len__(self) -> int:
+        return len(self._fields)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({', '.join(self._fields)})"
+
+    def as_dict(self) -> dict:
+        """The result as the command's JSON has it (a copy)."""
+        return plain(self._fields)
+
+
+class Diagnosis(Fields):
+    """A diagnosis (`diagnose`): `kind` is `frf` for a measured frequency response (its
+    `findings`, `baseline` and `extended` errors, `unexplained`, `data_findings`,
+    `uncertainty`, ...) or `time` for time records (`records`, `findings`,
+    `calibrated_parameters`, `gain`, `validation`, `rigid_body`, `uncertainty`, ...), the fields
+    of `gimbal diagnose --json` (docs/diagnosis.md says what each means)."""
