@@ -151,17 +151,8 @@ macro_rules! declare_parameters {
 
         /// Every controller parameter's declaration, in the order of [`ControllerParam::ALL`].
         pub static CONTROLLER_PARAMETERS: [ParamSpec<ControllerParam>; ControllerParam::ALL.len()] = [$(
-            ParamSpec {
-                id: ControllerParam::$id,
-                name: $name,
-                kind: ParamKind::$kind $(($choices))?,
-                unit: $unit,
-                display_unit: $display,
-                min: $min,
-                max: $max,
-                min_excluded: $min_excluded,
-                doc: $doc,
-            },
+            gimbal_physics::param_spec!(ControllerParam::$id, $name, ParamKind::$kind $(($choices))?;
+                $unit, $display, $min, $max, $min_excluded, $doc),
         )*];
 
         impl ControllerParams {
@@ -204,10 +195,7 @@ impl ControllerParam {
 
     /// The parameter called `name`, if any.
     pub fn named(name: &str) -> Option<ControllerParam> {
-        CONTROLLER_PARAMETERS
-            .iter()
-            .find(|s| s.name == name)
-            .map(|s| s.id)
+        ParamSpec::find(&CONTROLLER_PARAMETERS, name)
     }
 
     /// The pole-placement poles, one per state of the largest design model.

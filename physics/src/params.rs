@@ -276,7 +276,33 @@ pub struct ParamSpec<P = PlantParam> {
     pub doc: &'static str,
 }
 
+/// One row of a model's declaration table: the [`ParamSpec`] of parameter `id` (the
+/// plant's and the controller's declaration macros build their tables with it).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! param_spec {
+    ($id:expr, $name:expr, $kind:expr; $unit:expr, $display:expr, $min:expr, $max:expr,
+     $min_excluded:expr, $doc:expr) => {
+        $crate::ParamSpec {
+            id: $id,
+            name: $name,
+            kind: $kind,
+            unit: $unit,
+            display_unit: $display,
+            min: $min,
+            max: $max,
+            min_excluded: $min_excluded,
+            doc: $doc,
+        }
+    };
+}
+
 impl<P: Copy> ParamSpec<P> {
+    /// The id of the parameter called `name` in a model's declaration `table`, if any.
+    pub fn find(table: &[ParamSpec<P>], name: &str) -> Option<P> {
+        table.iter().find(|s| s.name == name).map(|s| s.id)
+    }
+
     /// Whether `value` is one the model can use: a finite number within the bounds, one of a
     /// choice's values; any switch. The error names the parameter and what it must be.
     pub fn check(&self, value: f64) -> Result<(), ParamError<P>> {
@@ -565,17 +591,8 @@ macro_rules! declare_parameters {
 
         /// Every parameter's declaration, in the order of [`PlantParam::ALL`].
         pub static PARAMETERS: [ParamSpec; PlantParam::ALL.len()] = [$(
-            ParamSpec {
-                id: PlantParam::$id,
-                name: $name,
-                kind: ParamKind::$kind $(($choices))?,
-                unit: $unit,
-                display_unit: $display,
-                min: $min,
-                max: $max,
-                min_excluded: $min_excluded,
-                doc: $doc,
-            },
+            $crate::param_spec!(PlantParam::$id, $name, ParamKind::$kind $(($choices))?;
+                $unit, $display, $min, $max, $min_excluded, $doc),
         )*];
 
         impl DriveParams {
@@ -627,7 +644,7 @@ impl PlantParam {
 
     /// The parameter called `name`, if any.
     pub fn named(name: &str) -> Option<PlantParam> {
-        PARAMETERS.iter().find(|s| s.name == name).map(|s| s.id)
+        ParamSpec::find(&PARAMETERS, name)
     }
 
     /// Every dotted name, in declaration order.
