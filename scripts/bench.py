@@ -39,6 +39,8 @@ import numpy as np
 from fmpy import read_model_description, simulate_fmu
 from scipy.integrate import solve_ivp
 
+from gimbal_fmi import PlantParam as P
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BASELINE = "4dc4b24"  # the last commit before the output cache, the whole-step solver and gimbal-sim
 MARK_START, MARK_END = "<!-- bench:start -->", "<!-- bench:end -->"
@@ -166,10 +168,11 @@ def scipy_plant(fmu, workdir, repeat, smoothing=0.01):
     rows = list(csv.DictReader(open(trace)))
     t_rec = np.array([float(r["time"]) for r in rows])
     u_rec = np.array([float(r["u_cmd"]) for r in rows])  # applied from each row on
-    p = plant_parameters(fmu)
-    ka, vbus, kt, kb, r = p["amp.gain"], p["amp.bus_voltage"], p["motor.kt"], p["motor.kb"], p["motor.resistance"]
-    n, j, tc, b = p["drive.ratio"], p["load.inertia"], p["friction.coulomb"], p["friction.viscous"]
-    wc, zeta = 2 * np.pi * p["encoder.filter_freq"], p["encoder.filter_damping"]
+    start = plant_parameters(fmu)
+    p = {member: start[member.value] for member in P if member.value in start}
+    ka, vbus, kt, kb, r = p[P.AMP_GAIN], p[P.AMP_BUS_VOLTAGE], p[P.MOTOR_KT], p[P.MOTOR_KB], p[P.MOTOR_RESISTANCE]
+    n, j, tc, b = p[P.DRIVE_RATIO], p[P.LOAD_INERTIA], p[P.FRICTION_COULOMB], p[P.FRICTION_VISCOUS]
+    wc, zeta = 2 * np.pi * p[P.ENCODER_FILTER_FREQ], p[P.ENCODER_FILTER_DAMPING]
     h = t_rec[1] - t_rec[0]
 
     def rhs(t, x):

@@ -206,3 +206,24 @@ def test_the_package_type_checks():
     out = subprocess.run([sys.executable, "-m", "mypy", "--ignore-missing-imports", "-p", "gimbal_fmi"],
                          capture_output=True, text=True, cwd=ROOT / "python")
     assert out.returncode == 0 and out.stdout.startswith("Success"), out.stdout + out.stderr
+
+
+def test_the_parameter_vocabulary_is_the_fmus(plant_fmu):
+    """Every declared parameter is a parameter of its FMU (fmpy's reading of the model
+    descriptions) with the declared unit, and the typed ids name them."""
+    from fmpy import read_model_description
+    variables = {}
+    for model in ("GimbalAzimuthPlant", "GimbalRateController"):
+        md = read_model_description(str(ROOT / "build" / "fmus" / f"{model}.fmu"))
+        variables[model] = {v.name: v for v in md.modelVariables}
+    assert gimbal_fmi.PARAMETERS and len({(p.model, p.name) for p in gimbal_fmi.PARAMETERS}) == len(gimbal_fmi.PARAMETERS)
+    for p in gimbal_fmi.PARAMETERS:
+        v = variables[p.model][p.name]
+        assert v.causality == "parameter", p.name
+        if p.kind == "real":
+            assert v.type == "Real" and (v.declaredType.unit if v.declaredType else v.unit) == p.unit, p.name
+    viscous = gimbal_fmi.PlantParam.FRICTION_VISCOUS.value
+    assert viscous in variables["GimbalAzimuthPlant"]
+    assert gimbal_fmi.ControllerParam.LAW.value in variables["GimbalRateController"]
+    slower = gimbal_fmi.simulate(params={viscous: 0.05}, fmu_dir=FMUS)
+    assert slower != gimbal_fmi.simulate(fmu_dir=FMUS)

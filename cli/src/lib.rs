@@ -12,6 +12,7 @@ mod fmu_cache;
 mod frf_cmd;
 mod frf_estimate_cmd;
 mod html;
+mod parameters;
 mod plot;
 mod progress;
 mod records_report;
@@ -22,6 +23,7 @@ pub use design_cmd::{design, DesignArgs};
 pub use diagnose_cmd::{diagnosis, DiagnoseArgs};
 pub use frf_cmd::{response, FrfArgs};
 pub use frf_estimate_cmd::{estimated as frf_estimate, FrfEstimateArgs};
+pub use parameters::{declared_parameters, DeclaredParameter};
 pub use simulate_cmd::{simulation, SimulateArgs, Simulation};
 
 use clap::{Parser, Subcommand};

@@ -30,10 +30,12 @@ import numpy as np
 from . import _native
 from ._native import GimbalError
 from .results import Design, Diagnosis, Fields, LoopMetrics, Simulation, Trace, plain
+from .vocabulary import PARAMETERS, ControllerParam, Parameter, PlantParam
 
 __all__ = [
     "GimbalError", "simulate", "design", "frf", "frf_estimate", "diagnose", "fmu_folder",
     "Simulation", "LoopMetrics", "Trace", "Design", "Diagnosis", "Fields",
+    "PARAMETERS", "Parameter", "PlantParam", "ControllerParam",
 ]
 
 _PACKAGED_FMUS = Path(__file__).with_name("fmus")

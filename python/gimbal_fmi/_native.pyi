@@ -31,6 +31,10 @@ def diagnose(*, measured: list[str], law: str | int | None, params: Params, vali
 def start_values(fmu_dir: str) -> list[tuple[str, float]]:
     """The start values of both FMUs in `fmu_dir` by name (a Boolean as 0 or 1)."""
 
+def parameters() -> list[dict]:
+    """Both FMUs' parameters as their models declare them: model, id, name, kind, choices,
+    unit, display_unit, min, max, doc (the plant's first)."""
+
 def law_name(text: str) -> str | None:
     """The one name of the control law `text` spells (`place` is `pole_placement`), or None."""
 

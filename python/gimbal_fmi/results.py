@@ -202,7 +202,8 @@ def _view(value: Any) -> Any:
 
 class Fields(Mapping[str, Any]):
     """A result of the library, read-only, its fields as attributes (`finding.effect`) and by
-    key (`parameters["friction.viscous"]`, for names that are not identifiers); nested results
+    key (a parameter's dotted name, `extended_parameters[PlantParam.X.value]`, where the name is no
+identifier); nested results
     likewise. Equal to the dict of the command's JSON it mirrors."""
 
     __slots__ = ("_fields",)

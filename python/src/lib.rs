@@ -365,6 +365,13 @@ fn start_values(fmu_dir: std::path::PathBuf) -> PyResult<Vec<(String, f64)>> {
     gimbal_cli::start_values(&fmu_dir).map_err(GimbalError::new_err)
 }
 
+/// Both FMUs' parameters as their models declare them (model, id, name, kind, choices, unit,
+/// display_unit, min, max, doc), the plant's first.
+#[pyfunction]
+fn parameters(py: Python<'_>) -> PyResult<Py<PyAny>> {
+    objects(py, &gimbal_cli::declared_parameters())
+}
+
 /// The one name of the control law `text` spells, as the command line reads it (`place` is
 /// `pole_placement`); `None` for no law.
 #[pyfunction]
@@ -381,6 +388,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(frf, m)?)?;
     m.add_function(wrap_pyfunction!(frf_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(law_name, m)?)?;
+    m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add("GimbalError", m.py().get_type::<GimbalError>())?;
     Ok(())
 }
