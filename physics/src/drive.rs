@@ -29,6 +29,10 @@
 //! own, which stay what they were without them, so a base at rest leaves every result of the
 //! drive bit for bit as it was.
 
+mod continuous;
+
+pub use continuous::{N_EVENT_INDICATORS, RESTICK_HYSTERESIS};
+
 use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::delay::DelayLine;
