@@ -111,3 +111,45 @@ def test_the_states_are_the_ones_named(fmu):
         status = status_of(lambda: m.slave.doStep(m.time, 1e-3))
         m.free()
         assert (status == FMI2_OK) == (state == "step_complete"), (state, status)
+
+
+#: Every function of fmi2Functions.h (FMI 2.0.4): the common ones, co-simulation's, model exchange's.
+FMI2_FUNCTIONS = [
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
+    "fmi2Reset", "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal",
+    "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate",
+    "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep",
+    "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+    "fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode", "fmi2CompletedIntegratorStep",
+    "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives", "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates",
+]
+
+
+@pytest.mark.parametrize("function", FMI2_FUNCTIONS[34:])
+def test_every_function_of_the_header_is_there_and_model_exchange_is_refused(fmu, function):
+    """All 44 functions are exported (a master may look them all up); a Model Exchange one, on
+    these co-simulation FMUs, returns fmi2Error with a message that says why, in any state but
+    fatal, and the instance can still be freed."""
+    import ctypes
+    md, unzip_dir = fmu
+    m = Master(md, unzip_dir, f"me-{function}")
+    assert len(FMI2_FUNCTIONS) == 44 and all(hasattr(m.slave.dll, f) for f in FMI2_FUNCTIONS)
+    m.instantiate()
+    m.slave.setupExperiment(startTime=0.0)
+    m.slave.enterInitializationMode()
+    m.slave.exitInitializationMode()
+    out = (ctypes.c_double * 4)()
+    flags = (ctypes.c_int * 2)()
+    arguments = {
+        "fmi2NewDiscreteStates": [ctypes.byref((ctypes.c_int * 6)())],
+        "fmi2CompletedIntegratorStep": [0, ctypes.byref(flags, 0), ctypes.byref(flags, 4)],
+        "fmi2SetTime": [ctypes.c_double(0.0)],
+    }.get(function, [out, ctypes.c_size_t(0)] if "States" in function or "Get" in function else [])
+    status = getattr(m.slave.dll, function)(ctypes.c_void_p(m.slave.component), *arguments)
+    assert status == fmi2Error, (function, status)
+    assert function in m.last_error() and "co-simulation only" in m.last_error(), m.messages
+    m.free()

@@ -41,16 +41,22 @@ GetString SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFM
 SerializedFMUstateSize SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative
 SetRealInputDerivatives GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus
 GetIntegerStatus GetBooleanStatus GetStringStatus""".split()
+FMI2_MODEL_EXCHANGE_FUNCTIONS = """
+EnterEventMode NewDiscreteStates EnterContinuousTimeMode CompletedIntegratorStep SetTime
+SetContinuousStates GetDerivatives GetEventIndicators GetContinuousStates
+GetNominalsOfContinuousStates""".split()
 
 
-def test_library_exports_exactly_the_34_fmi2_functions(plant_dir):
+def test_library_exports_exactly_the_44_fmi2_functions(plant_dir):
+    """The 34 of co-simulation and the 10 of Model Exchange (which these FMUs refuse, see
+    test_fmi_every_call.py), nothing else."""
     nm = shutil.which("nm")
     assert nm, "binutils' nm is needed to list the exported symbols"
     so = f"{plant_dir}/binaries/linux64/GimbalAzimuthPlant.so"
     listing = subprocess.run([nm, "-D", "--defined-only", so], check=True,
                              capture_output=True, text=True).stdout
     exported = sorted(line.split()[-1] for line in listing.splitlines() if line.strip())
-    assert exported == sorted("fmi2" + f for f in FMI2_CO_SIMULATION_FUNCTIONS)
+    assert exported == sorted("fmi2" + f for f in FMI2_CO_SIMULATION_FUNCTIONS + FMI2_MODEL_EXCHANGE_FUNCTIONS)
 
 
 @pytest.mark.parametrize("package", ["plant-fmu", "controller-fmu"])

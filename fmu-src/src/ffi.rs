@@ -591,8 +591,9 @@ pub unsafe fn get_boolean_status<M: FmuModel>(
     }
 }
 
-/// Define the 34 FMI 2.0 co-simulation functions for a model type, each checked at compile
-/// time against the standard header's `fmi2XxxTYPE`. Invoke once, in the model's cdylib.
+/// Define the 44 FMI 2.0 functions for a model type (Model Exchange's refusing: co-simulation
+/// only), each checked at compile time against the standard header's `fmi2XxxTYPE`. Invoke
+/// once, in the model's cdylib.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
@@ -614,6 +615,8 @@ macro_rules! export_fmu {
             const NO_INTERPOLATION: &str =
                 "canInterpolateInputs is false and maxOutputDerivativeOrder is 0";
             const SYNCHRONOUS: &str = "this FMU steps synchronously; there is no pending step";
+            const CO_SIMULATION_ONLY: &str =
+                "this FMU is for co-simulation only (its modelDescription has no <ModelExchange>)";
 
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
@@ -934,9 +937,144 @@ macro_rules! export_fmu {
                     rt::unsupported::<M>(c, Call::GetStatus, "fmi2GetStringStatus", SYNCHRONOUS)
                 }
             }
+            // The Model Exchange functions of fmi2Functions.h: exported so that a master that
+            // looks up all 44 loads the FMU, refused because it declares co-simulation only.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2EnterEventMode",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                _info: *mut fmi2EventInfo,
+            ) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2NewDiscreteStates",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2EnterContinuousTimeMode",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                _no_prior_state: fmi2Boolean,
+                _enter_event_mode: *mut fmi2Boolean,
+                _terminate: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2CompletedIntegratorStep",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, _time: fmi2Real) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(c, Call::ModelExchange, "fmi2SetTime", CO_SIMULATION_ONLY)
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                _x: *const fmi2Real,
+                _nx: usize,
+            ) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2SetContinuousStates",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                _derivatives: *mut fmi2Real,
+                _nx: usize,
+            ) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2GetDerivatives",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                _indicators: *mut fmi2Real,
+                _ni: usize,
+            ) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2GetEventIndicators",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                _x: *mut fmi2Real,
+                _nx: usize,
+            ) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2GetContinuousStates",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                _nominals: *mut fmi2Real,
+                _nx: usize,
+            ) -> fmi2Status {
+                unsafe {
+                    rt::unsupported::<M>(
+                        c,
+                        Call::ModelExchange,
+                        "fmi2GetNominalsOfContinuousStates",
+                        CO_SIMULATION_ONLY,
+                    )
+                }
+            }
 
             // Compile-time check of every signature against the standard header's typedefs.
-            const _: [(); 34] = [
+            const _: [(); 44] = [
                 {
                     let _: fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
                 },
@@ -1038,6 +1176,37 @@ macro_rules! export_fmu {
                 },
                 {
                     let _: fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+                },
+                {
+                    let _: fmi2EnterEventModeTYPE = Some(fmi2EnterEventMode);
+                },
+                {
+                    let _: fmi2NewDiscreteStatesTYPE = Some(fmi2NewDiscreteStates);
+                },
+                {
+                    let _: fmi2EnterContinuousTimeModeTYPE = Some(fmi2EnterContinuousTimeMode);
+                },
+                {
+                    let _: fmi2CompletedIntegratorStepTYPE = Some(fmi2CompletedIntegratorStep);
+                },
+                {
+                    let _: fmi2SetTimeTYPE = Some(fmi2SetTime);
+                },
+                {
+                    let _: fmi2SetContinuousStatesTYPE = Some(fmi2SetContinuousStates);
+                },
+                {
+                    let _: fmi2GetDerivativesTYPE = Some(fmi2GetDerivatives);
+                },
+                {
+                    let _: fmi2GetEventIndicatorsTYPE = Some(fmi2GetEventIndicators);
+                },
+                {
+                    let _: fmi2GetContinuousStatesTYPE = Some(fmi2GetContinuousStates);
+                },
+                {
+                    let _: fmi2GetNominalsOfContinuousStatesTYPE =
+                        Some(fmi2GetNominalsOfContinuousStates);
                 },
             ];
         }

@@ -86,6 +86,8 @@ pub enum Call {
     DoStep,
     CancelStep,
     GetStatus,
+    /// A Model Exchange function, on an FMU that has none: refused in any state but fatal.
+    ModelExchange,
 }
 
 const INST: u8 = Phase::Instantiated as u8;
@@ -116,6 +118,7 @@ impl Call {
             Call::DoStep => DONE,
             Call::CancelStep => 0,
             Call::GetStatus => DONE | TERM,
+            Call::ModelExchange => INST | INIT | DONE | TERM | ERR,
         }
     }
 }

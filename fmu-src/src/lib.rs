@@ -1,7 +1,7 @@
 //! A generic FMI 2.0 co-simulation export layer.
 //!
 //! A model implements [`FmuModel`] (a variable table plus `initialize`/`do_step` and state
-//! encoding); [`export_fmu!`] then defines the 34 `fmi2*` C functions in the model's cdylib.
+//! encoding); [`export_fmu!`] then defines the 44 `fmi2*` C functions in the model's cdylib.
 //! The layer enforces the FMI 2.0 state machine, checks every argument, routes messages through
 //! the master's logger, and never lets a Rust panic cross the C boundary.
 
