@@ -1,0 +1,40 @@
+"""The FMI cross-check bundle (scripts/cross_check.py, issue 22 §5 for the FMI 2.0 co-simulation
+variant): the layout and files the cross-check rules ask for, passed by fmpy's validator of a
+vendor repository, which must also catch a fault planted in a copy."""
+
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+from fmpy.cross_check.validate_vendor_repo import read_csv, validate_repo, validate_test_fmu
+
+from conftest import ROOT
+
+
+def test_the_bundle_passes_the_cross_check_validator_and_a_planted_fault_fails(plant_fmu, controller_fmu, tmp_path):
+    out = tmp_path / "bundle"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "cross_check.py"), "--out", str(out)], check=True,
+                   capture_output=True)
+    count, _, problems = validate_repo(str(out))
+    models = sorted(out.glob("fmus/2.0/cs/*/gimbal-fmi/*/*"))
+    assert problems == [] and count == len(models) >= 2, (count, problems, models)
+    for model_dir in models:
+        name = model_dir.name
+        assert {p.name for p in model_dir.iterdir()} == {
+            f"{name}.fmu", f"{name}_in.csv", f"{name}_ref.csv", f"{name}_ref.opt", "ReadMe.md"}
+        header = (model_dir / f"{name}_ref.csv").read_text().splitlines()[0]
+        assert header.startswith('"time",') and len(header.split(",")) <= 11, header
+    plant = next(m for m in models if m.name == "GimbalAzimuthPlant")
+    ref = read_csv(str(plant / "GimbalAzimuthPlant_ref.csv"))
+    assert np.count_nonzero(np.diff(ref["stuck"])) >= 2, "the reference sticks and breaks away"
+    faulty = tmp_path / "faulty"
+    shutil.copytree(plant, faulty / plant.relative_to(out))
+    ref_csv = faulty / plant.relative_to(out) / "GimbalAzimuthPlant_ref.csv"
+    lines = ref_csv.read_text().splitlines()
+    lines[2], lines[3] = lines[3], lines[2]
+    ref_csv.write_text("\n".join(lines) + "\n")
+    found = validate_test_fmu(str(faulty / plant.relative_to(out)))
+    assert any("monotonically" in p for p in found), found
+    _, _, problems = validate_repo(str(faulty))
+    assert problems, "the repository walker reports the planted fault too"
