@@ -223,6 +223,34 @@ struct EventRow {
     u: InputRow,
 }
 
+impl EventRow {
+    /// Whether the row weighs the drive's own states and inputs only (the base and the gyro
+    /// never feed back into the drive, so their coefficients come out exactly zero).
+    fn on_drive_only(&self) -> bool {
+        self.x
+            .columns(N_DRIVE, N_STATES - N_DRIVE)
+            .iter()
+            .all(|c| *c == 0.0)
+            && self
+                .u
+                .columns(N_DRIVE_INPUTS, N_INPUTS - N_DRIVE_INPUTS)
+                .iter()
+                .all(|c| *c == 0.0)
+    }
+
+    /// The event function at state `x` and inputs `u`. On a row of the drive alone, the sums
+    /// stop before the zero coefficients: the terms left out are zeros, which change a sum at
+    /// most by the sign of a zero, and no event test tells +0 from -0.
+    fn value(&self, x: &State, u: &Inputs, drive_only: bool) -> f64 {
+        if drive_only {
+            (self.x.fixed_columns::<N_DRIVE>(0) * x.fixed_rows::<N_DRIVE>(0))[0]
+                + (self.u.fixed_columns::<N_DRIVE_INPUTS>(0) * u.fixed_rows::<N_DRIVE_INPUTS>(0))[0]
+        } else {
+            (self.x * x)[0] + (self.u * u)[0]
+        }
+    }
+}
+
 /// A communication step of `substeps` equal sub-steps propagated in one product, for a friction
 /// mode: when nothing in the drive needs the sub-steps themselves (an ideal encoder, no backlash,
 /// no measurement delay) and the event function stays on its side at every sub-step end, the
@@ -232,6 +260,8 @@ struct EventRow {
 struct WholeMode {
     step: Propagator,
     events: [EventRow; MAX_WHOLE_SUBSTEPS],
+    /// Whether every event row is on the drive alone ([`EventRow::on_drive_only`]).
+    drive_only: bool,
 }
 
 /// [`WholeMode`] for each motion (stuck, forward, reverse), for steps of `substeps` sub-steps.
@@ -678,7 +708,7 @@ impl Drive {
                 self.params.breakaway_toward(-1.0),
             );
             for row in &mode.events[..substeps] {
-                let e = (row.x * self.x)[0] + (row.u * u)[0];
+                let e = row.value(&self.x, &u, mode.drive_only);
                 let event = match motion {
                     Motion::Stuck => e >= forward || -e >= backward,
                     sliding => -sliding.sign() * e >= 0.0,
@@ -960,7 +990,12 @@ fn whole_mode(
         };
         *row = event(&acc.phi, &acc.gamma);
     }
-    WholeMode { step: acc, events }
+    let drive_only = events.iter().all(EventRow::on_drive_only);
+    WholeMode {
+        step: acc,
+        events,
+        drive_only,
+    }
 }
 
 /// Why a step was refused.
@@ -1385,6 +1420,29 @@ impl LinearDrive {
             y * (-jw * self.measurement_delay).exp()
         } else {
             y
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_whole_steps_event_rows_weigh_the_drive_alone() {
+        let mut p = DriveParams::default();
+        for extended in [false, true] {
+            p.compliance.enabled = extended;
+            p.extension.mode_enabled = extended;
+            p.friction_asymmetric = extended;
+            let mut d = Drive::new(p);
+            d.prepare().unwrap();
+            d.step(0.1, 0.0, 1e-3).unwrap();
+            let whole = d.prepared.as_ref().and_then(|p| p.whole.as_ref()).unwrap();
+            assert!(
+                whole.modes.iter().all(|m| m.drive_only),
+                "extended: {extended}"
+            );
         }
     }
 }
