@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{15db50f0-caaa-558d-b6cc-69dc413b2abc}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{113fdd16-9d1a-577f-bf45-b3dc5974321f}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="2">
+  <ModelExchange modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="V">
@@ -56,6 +57,23 @@
     <Unit name="s">
       <BaseUnit s="1"/>
       <DisplayUnit name="ms" factor="1000.0"/>
+    </Unit>
+    <Unit name="N.m.s2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N.m.s">
+      <BaseUnit kg="1" m="2" s="-1"/>
+    </Unit>
+    <Unit name="rad.s">
+      <BaseUnit s="1" rad="1"/>
+      <DisplayUnit name="deg.s" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="A/s">
+      <BaseUnit s="-1" A="1"/>
+    </Unit>
+    <Unit name="rad/s3">
+      <BaseUnit s="-3" rad="1"/>
+      <DisplayUnit name="deg/s3" factor="57.29577951308232"/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -264,6 +282,90 @@
     <ScalarVariable name="init.omega" valueReference="65" description="Load rate relative to the base at the start, sliding that way with the encoder filter and the gyro settled on it; 0 starts the drive at rest (rad/s)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
+    <ScalarVariable name="state.current" valueReference="66" description="Winding current; follows the amplifier at once without inductance (A)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.omega" valueReference="67" description="Load rate relative to the base (rad/s)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.theta" valueReference="68" description="Load angle relative to the base (rad)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.compliance[1]" valueReference="69" description="First state of the compliance pair filtering the motor torque, T/b0 at rest; zero when compliance is off (N.m.s2)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m.s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.compliance[2]" valueReference="70" description="Second state of the compliance pair, the first&apos;s rate (N.m.s)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.encoder_filter.angle" valueReference="71" description="Encoder angle through the rate filter&apos;s 2nd-order low-pass (rad)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.encoder_filter.rate" valueReference="72" description="Its rate: the filtered encoder rate before the extension (rad/s)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.extension.mode[1]" valueReference="73" description="First state of the extension&apos;s measurement-side mode; zero when it is off (rad.s)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.extension.mode[2]" valueReference="74" description="Second state of the extension&apos;s mode, the first&apos;s rate (rad)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.extension.lag" valueReference="75" description="State of the extension&apos;s first-order lag; zero when it is off (rad/s)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.extension.highpass" valueReference="76" description="State of the extension&apos;s high-pass: its low-passed input; zero when it is off (rad/s)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.gyro.rate" valueReference="77" description="Rate gyro&apos;s output state: the load&apos;s rate in space through its 2nd-order response (rad/s)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="state.gyro.acceleration" valueReference="78" description="Rate gyro&apos;s second state, its output&apos;s rate (rad/s2)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.current)" valueReference="79" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="A/s" derivative="67"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.omega)" valueReference="80" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="68"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.theta)" valueReference="81" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="69"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.compliance[1])" valueReference="82" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m.s" derivative="70"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.compliance[2])" valueReference="83" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m" derivative="71"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.encoder_filter.angle)" valueReference="84" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="72"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.encoder_filter.rate)" valueReference="85" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="73"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.extension.mode[1])" valueReference="86" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad" derivative="74"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.extension.mode[2])" valueReference="87" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="75"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.extension.lag)" valueReference="88" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="76"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.extension.highpass)" valueReference="89" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="77"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.gyro.rate)" valueReference="90" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="78"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(state.gyro.acceleration)" valueReference="91" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s3" derivative="79"/>
+    </ScalarVariable>
+    <ScalarVariable name="indicator.friction[1]" valueReference="92" description="Stick-slip event indicator 1: while stuck, the margin of the applied torque to breakaway forward; while sliding, the rate in the sliding direction plus a 1e-9 rad/s hysteresis, zero at re-stick (N.m while stuck, rad/s while sliding)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="indicator.friction[2]" valueReference="93" description="Stick-slip event indicator 2: while stuck, the margin to breakaway backward (N.m); while sliding, 1 (1)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -282,6 +384,21 @@
       <Unknown index="16" dependencies="1"/>
       <Unknown index="17" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="4"/>
       <Unknown index="5"/>
@@ -305,6 +422,32 @@
       <Unknown index="57"/>
       <Unknown index="58"/>
       <Unknown index="59"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
 """Write the FMUs as an FMI cross-check bundle (https://github.com/modelica/fmi-cross-check):
-fmus/2.0/cs/{linux64,win64}/gimbal-fmi/VERSION/MODEL/ with the .fmu, MODEL_in.csv (the inputs),
-MODEL_ref.csv (the outputs, at most 10 variables, quoted header), MODEL_ref.opt and a README,
-as the cross-check rules ask. The reference results are fmpy's run of each FMU on the inputs
-(an independent master; co-simulation at the step size of _ref.opt, inputs held over a step).
-Only the FMI 2.0 co-simulation variant exists so far (issue 22 adds Model Exchange and FMI 3.0).
+fmus/2.0/{cs,me}/{linux64,win64}/gimbal-fmi/VERSION/MODEL/ with the .fmu, MODEL_in.csv (the
+inputs), MODEL_ref.csv (the outputs, at most 10 variables, quoted header), MODEL_ref.opt and a
+README, as the cross-check rules ask. The reference results are fmpy's run of each FMU on the
+inputs (an independent master): co-simulation at the step size of _ref.opt, inputs held over a
+step; Model Exchange with CVode, the inputs held over each step as input events (a duplicate row
+at each step in _in.csv). Each .fmu of the bundle carries its reference result and inputs under
+extra/org.fmi-standard.fmi-ls-ref/, as the Reference FMUs do. FMI 3.0 is still to come (issue 22).
 
     .venv/bin/python scripts/cross_check.py [--fmus build/fmus] [--out build/cross-check]
 """
@@ -20,7 +22,12 @@ from fmpy import read_model_description, simulate_fmu
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TOOL = "gimbal-fmi"
-STEP, STOP = 1e-3, 4.0
+STEP = 1e-3
+#: Stop time (s) per interface: Model Exchange handles an input event per step, so its run is
+#: shorter; both hold the plant's first breakaway, re-stick and breakaway again.
+STOP = {"cs": 4.0, "me": 2.0}
+RELATIVE_TOLERANCE = {"cs": 1e-6, "me": 1e-8}
+LS_REF = "extra/org.fmi-standard.fmi-ls-ref"
 
 #: Per FMU: its inputs as functions of time and the outputs the reference records.
 MODELS = {
@@ -54,27 +61,77 @@ def write_csv(path, names, columns):
             w.writerow([float(v) for v in row])
 
 
-def write_model(fmu, model_dir, spec, version):
-    model = fmu.stem
-    model_dir.mkdir(parents=True, exist_ok=True)
-    shutil.copy(fmu, model_dir / fmu.name)
-    t = np.arange(0.0, STOP + STEP / 2, STEP)
+def held(t, columns):
+    """The inputs held over each step, as input events: rows (t_k, v_{k-1}) and (t_k, v_k)."""
+    times, held_columns = [t[0]], [[c[0]] for c in columns]
+    for k in range(1, len(t)):
+        times += [t[k], t[k]]
+        for out, c in zip(held_columns, columns):
+            out += [c[k - 1], c[k]]
+    return np.array(times), [np.array(c) for c in held_columns]
+
+
+def reference(fmu, interface, spec):
+    """The inputs (time and columns, as _in.csv has them) and fmpy's result on them."""
+    stop = STOP[interface]
+    t = np.arange(0.0, stop + STEP / 2, STEP)
     names = list(spec["inputs"])
     inputs = [np.asarray(spec["inputs"][n](t), dtype=float) for n in names]
-    write_csv(model_dir / f"{model}_in.csv", ["time", *names], [t, *inputs])
+    if interface == "me":
+        t, inputs = held(t, inputs)
     signal = np.array(list(zip(t, *inputs)), dtype=[("time", float)] + [(n, float) for n in names])
-    result = simulate_fmu(str(fmu), fmi_type="CoSimulation", start_time=0.0, stop_time=STOP, step_size=STEP,
-                          output_interval=STEP, input=signal, output=spec["outputs"])
-    write_csv(model_dir / f"{model}_ref.csv", ["time", *spec["outputs"]],
-              [result["time"], *(result[n].astype(float) for n in spec["outputs"])])
+    options = {"cs": dict(fmi_type="CoSimulation", step_size=STEP),
+               "me": dict(fmi_type="ModelExchange", solver="CVode",
+                          relative_tolerance=RELATIVE_TOLERANCE["me"])}[interface]
+    result = simulate_fmu(str(fmu), start_time=0.0, stop_time=stop, output_interval=STEP, input=signal,
+                          output=spec["outputs"], **options)
+    return (["time", *names], [t, *inputs]), (["time", *spec["outputs"]],
+                                             [result["time"], *(result[n].astype(float) for n in spec["outputs"])])
+
+
+MANIFEST = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiReferences
+    xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+    xmlns:fmi-ls="http://fmi-standard.org/fmi-ls-manifest"
+    fmi-ls:fmi-ls-name="org.fmi-standard.fmi-ls-ref"
+    fmi-ls:fmi-ls-version="1.0.0-alpha.1">
+    <Related type="text/csv" source="{model}_ref.csv" role="result" description="{description}"/>
+    <Related type="text/csv" source="{model}_in.csv" role="input" description="The inputs of that run"/>
+</fmiReferences>
+"""
+
+
+def embed_reference(fmu, model_dir, model, description):
+    """Add the reference result and its inputs to the bundle's copy of the FMU."""
+    with zipfile.ZipFile(fmu, "a", compression=zipfile.ZIP_DEFLATED) as z:
+        z.writestr(f"{LS_REF}/fmi-ls-manifest.xml", MANIFEST.format(model=model, description=description))
+        for suffix in ("_ref.csv", "_in.csv"):
+            z.write(model_dir / f"{model}{suffix}", f"{LS_REF}/{model}{suffix}")
+
+
+def write_model(fmu, model_dir, interface, spec, version, runs):
+    """One model directory; `runs` caches the references, computed once per interface."""
+    model = fmu.stem
+    model_dir.mkdir(parents=True, exist_ok=True)
+    if (model, interface) not in runs:
+        runs[model, interface] = reference(fmu, interface, spec)
+    inputs, outputs = runs[model, interface]
+    write_csv(model_dir / f"{model}_in.csv", *inputs)
+    write_csv(model_dir / f"{model}_ref.csv", *outputs)
+    stop = STOP[interface]
     (model_dir / f"{model}_ref.opt").write_text(
-        f"StartTime, 0.0\nStopTime, {STOP}\nStepSize, {STEP}\nRelTol, 1e-6\n")
+        f"StartTime, 0.0\nStopTime, {stop}\nStepSize, {STEP}\nRelTol, {RELATIVE_TOLERANCE[interface]}\n")
+    how = {"cs": f"FMI 2.0 co-simulation at {STEP:g} s steps, inputs held over each step",
+           "me": f"FMI 2.0 Model Exchange with CVode (relative tolerance {RELATIVE_TOLERANCE['me']:g}), the "
+                 f"inputs held over each {STEP:g} s step as input events (a duplicate row at each step)"}[interface]
+    about = f"{spec['about']}; {how}, from 0 to {stop:g} s, run by fmpy (simulate_fmu) with the linux64 binary"
     md = read_model_description(str(fmu))
     (model_dir / "ReadMe.md").write_text(
         f"# {model} {version}\n\n{md.description.rstrip('.')}. Exported by {TOOL} {version}.\n\n"
-        f"Reference: {spec['about']}; FMI 2.0 co-simulation at {STEP:g} s steps from 0 to {STOP:g} s, "
-        f"inputs held over each step, run by fmpy (simulate_fmu) with the linux64 binary (the win64 one "
-        f"is built from the same source).\n")
+        f"Reference: {about} (the win64 one is built from the same source). The .fmu carries this "
+        f"reference and its inputs under {LS_REF}/.\n")
+    shutil.copy(fmu, model_dir / fmu.name)
+    embed_reference(model_dir / fmu.name, model_dir, model, f"fmpy's run: {about}")
 
 
 def main():
@@ -83,12 +140,14 @@ def main():
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "build" / "cross-check")
     args = parser.parse_args()
     version = read_model_description(str(args.fmus / "GimbalAzimuthPlant.fmu")).generationTool.split()[-1]
+    runs = {}
     for model, spec in MODELS.items():
         fmu = args.fmus / f"{model}.fmu"
-        for platform in platforms(fmu):
-            model_dir = args.out / "fmus" / "2.0" / "cs" / platform / TOOL / version / model
-            write_model(fmu, model_dir, spec, version)
-            print(f"wrote {model_dir}")
+        for interface in ("cs", "me"):
+            for platform in platforms(fmu):
+                model_dir = args.out / "fmus" / "2.0" / interface / platform / TOOL / version / model
+                write_model(fmu, model_dir, interface, spec, version, runs)
+                print(f"wrote {model_dir}")
 
 
 if __name__ == "__main__":

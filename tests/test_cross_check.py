@@ -1,13 +1,16 @@
-"""The FMI cross-check bundle (scripts/cross_check.py, issue 22 §5 for the FMI 2.0 co-simulation
-variant): the layout and files the cross-check rules ask for, passed by fmpy's validator of a
-vendor repository, which must also catch a fault planted in a copy."""
+"""The FMI cross-check bundle (scripts/cross_check.py, issue 22 §5 for the FMI 2.0 variants,
+co-simulation and Model Exchange): the layout and files the cross-check rules ask for, passed by
+fmpy's validator of a vendor repository, which must also catch a fault planted in a copy; each
+.fmu carries its reference under extra/org.fmi-standard.fmi-ls-ref/."""
 
 import shutil
 import subprocess
 import sys
+import zipfile
 
 import numpy as np
 from fmpy.cross_check.validate_vendor_repo import read_csv, validate_repo, validate_test_fmu
+from fmpy.validation import validate_fmu
 
 from conftest import ROOT
 
@@ -17,17 +20,25 @@ def test_the_bundle_passes_the_cross_check_validator_and_a_planted_fault_fails(p
     subprocess.run([sys.executable, str(ROOT / "scripts" / "cross_check.py"), "--out", str(out)], check=True,
                    capture_output=True)
     count, _, problems = validate_repo(str(out))
-    models = sorted(out.glob("fmus/2.0/cs/*/gimbal-fmi/*/*"))
-    assert problems == [] and count == len(models) >= 2, (count, problems, models)
+    models = sorted(out.glob("fmus/2.0/*/*/gimbal-fmi/*/*"))
+    assert {m.relative_to(out).parts[2] for m in models} == {"cs", "me"}
+    assert problems == [] and count == len(models) >= 4, (count, problems, models)
     for model_dir in models:
         name = model_dir.name
         assert {p.name for p in model_dir.iterdir()} == {
             f"{name}.fmu", f"{name}_in.csv", f"{name}_ref.csv", f"{name}_ref.opt", "ReadMe.md"}
         header = (model_dir / f"{name}_ref.csv").read_text().splitlines()[0]
         assert header.startswith('"time",') and len(header.split(",")) <= 11, header
+        fmu = model_dir / f"{name}.fmu"
+        extra = "extra/org.fmi-standard.fmi-ls-ref/"
+        with zipfile.ZipFile(fmu) as z:
+            assert z.read(f"{extra}{name}_ref.csv") == (model_dir / f"{name}_ref.csv").read_bytes()
+            assert f'source="{name}_ref.csv" role="result"' in z.read(f"{extra}fmi-ls-manifest.xml").decode()
+        assert validate_fmu(str(fmu)) == [], fmu
+    for plant in (m for m in models if m.name == "GimbalAzimuthPlant"):
+        ref = read_csv(str(plant / "GimbalAzimuthPlant_ref.csv"))
+        assert np.count_nonzero(np.diff(ref["stuck"])) >= 2, f"{plant}: the reference sticks and breaks away"
     plant = next(m for m in models if m.name == "GimbalAzimuthPlant")
-    ref = read_csv(str(plant / "GimbalAzimuthPlant_ref.csv"))
-    assert np.count_nonzero(np.diff(ref["stuck"])) >= 2, "the reference sticks and breaks away"
     faulty = tmp_path / "faulty"
     shutil.copytree(plant, faulty / plant.relative_to(out))
     ref_csv = faulty / plant.relative_to(out) / "GimbalAzimuthPlant_ref.csv"

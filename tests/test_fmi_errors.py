@@ -162,10 +162,11 @@ def raw_instantiate(plant_md, plant_dir, guid=None, kind=fmi2CoSimulation, callb
     return component
 
 
-def test_guid_mismatch_type_mismatch_missing_logger_and_name_give_null(plant_md, plant_dir):
+def test_guid_mismatch_unknown_type_missing_logger_and_name_give_null(plant_md, plant_dir):
     assert raw_instantiate(plant_md, plant_dir) is not None
     assert raw_instantiate(plant_md, plant_dir, guid="{not-this-fmu}") is None
-    assert raw_instantiate(plant_md, plant_dir, kind=fmi2ModelExchange) is None
+    assert raw_instantiate(plant_md, plant_dir, kind=fmi2ModelExchange) is not None, "both interfaces"
+    assert raw_instantiate(plant_md, plant_dir, kind=7) is None
     assert raw_instantiate(plant_md, plant_dir, callbacks=fmi2CallbackFunctions()) is None
     assert raw_instantiate(plant_md, plant_dir, name=b"") is None
 

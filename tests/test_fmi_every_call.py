@@ -130,11 +130,10 @@ FMI2_FUNCTIONS = [
 
 
 @pytest.mark.parametrize("function", FMI2_FUNCTIONS[34:])
-def test_every_function_of_the_header_is_there_and_model_exchange_is_refused(fmu, function):
+def test_every_function_of_the_header_is_there_and_model_exchange_is_refused_in_co_simulation(fmu, function):
     """All 44 functions are exported (a master may look them all up); a Model Exchange one, on
-    these co-simulation FMUs, returns fmi2Error with a message that says why, in any state but
-    fatal, and the instance can still be freed."""
-    import ctypes
+    a co-simulation instance, returns fmi2Error with a message that says why, and the instance
+    can still be freed."""
     md, unzip_dir = fmu
     m = Master(md, unzip_dir, f"me-{function}")
     assert len(FMI2_FUNCTIONS) == 44 and all(hasattr(m.slave.dll, f) for f in FMI2_FUNCTIONS)
@@ -142,14 +141,99 @@ def test_every_function_of_the_header_is_there_and_model_exchange_is_refused(fmu
     m.slave.setupExperiment(startTime=0.0)
     m.slave.enterInitializationMode()
     m.slave.exitInitializationMode()
-    out = (ctypes.c_double * 4)()
-    flags = (ctypes.c_int * 2)()
-    arguments = {
-        "fmi2NewDiscreteStates": [ctypes.byref((ctypes.c_int * 6)())],
-        "fmi2CompletedIntegratorStep": [0, ctypes.byref(flags, 0), ctypes.byref(flags, 4)],
-        "fmi2SetTime": [ctypes.c_double(0.0)],
-    }.get(function, [out, ctypes.c_size_t(0)] if "States" in function or "Get" in function else [])
-    status = getattr(m.slave.dll, function)(ctypes.c_void_p(m.slave.component), *arguments)
+    status = call_model_exchange(m.slave.dll, m.slave.component, function, 0)
     assert status == fmi2Error, (function, status)
-    assert function in m.last_error() and "co-simulation only" in m.last_error(), m.messages
+    assert function in m.last_error() and "is a Model Exchange function" in m.last_error(), m.messages
     m.free()
+
+
+def call_model_exchange(dll, component, function, n):
+    """Call Model Exchange function `function` through ctypes with vectors of `n` elements."""
+    import ctypes
+    from fmpy.fmi2 import fmi2EventInfo
+    vector = (ctypes.c_double * max(n, 1))()
+    enter, stop = ctypes.c_int(), ctypes.c_int()
+    arguments = {
+        "fmi2NewDiscreteStates": [ctypes.byref(fmi2EventInfo())],
+        "fmi2CompletedIntegratorStep": [0, ctypes.byref(enter), ctypes.byref(stop)],
+        "fmi2SetTime": [ctypes.c_double(0.0)],
+        "fmi2EnterEventMode": [],
+        "fmi2EnterContinuousTimeMode": [],
+    }.get(function, [vector, ctypes.c_size_t(n)])
+    return getattr(dll, function)(ctypes.c_void_p(component), *arguments)
+
+
+#: Where each Model Exchange function is legal (FMI 2.0 section 3.2.3), of the states below.
+ME_STATES = ["instantiated", "initialization_mode", "event_mode", "continuous_time_mode", "terminated"]
+ME_LEGAL = {
+    "fmi2EnterEventMode": {"event_mode", "continuous_time_mode"},
+    "fmi2NewDiscreteStates": {"event_mode"},
+    "fmi2EnterContinuousTimeMode": {"event_mode"},
+    "fmi2CompletedIntegratorStep": {"continuous_time_mode"},
+    "fmi2SetTime": {"event_mode", "continuous_time_mode"},
+    "fmi2SetContinuousStates": {"continuous_time_mode"},
+    "fmi2GetDerivatives": {"event_mode", "continuous_time_mode", "terminated"},
+    "fmi2GetEventIndicators": {"initialization_mode", "event_mode", "continuous_time_mode", "terminated"},
+    "fmi2GetContinuousStates": {"initialization_mode", "event_mode", "continuous_time_mode", "terminated"},
+    "fmi2GetNominalsOfContinuousStates": {"instantiated", "event_mode", "continuous_time_mode", "terminated"},
+}
+
+
+def me_instance(md, unzip_dir, state, name):
+    """A fresh Model Exchange instance of the FMU in `state`, and its log."""
+    from fmpy.fmi2 import FMU2Model, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    messages = []
+    model = FMU2Model(guid=md.guid, unzipDirectory=unzip_dir,
+                      modelIdentifier=md.modelExchange.modelIdentifier, instanceName=name)
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: messages.append(msg.decode()))
+    model._keep_callbacks = callbacks
+    model.instantiate(callbacks=callbacks, loggingOn=True)
+    steps = ["initialization_mode", "event_mode", "continuous_time_mode"]
+    if state != "instantiated":
+        model.setupExperiment(startTime=0.0)
+        model.enterInitializationMode()
+    if state in steps[1:] or state == "terminated":
+        model.exitInitializationMode()
+        model.newDiscreteStates()
+    if state == "continuous_time_mode":
+        model.enterContinuousTimeMode()
+    if state == "terminated":
+        model.terminate()
+    return model, messages
+
+
+@pytest.mark.parametrize("state", ME_STATES)
+def test_every_model_exchange_function_in_every_state(fmu, state):
+    """Each Model Exchange function, on a Model Exchange instance, returns fmi2OK where the
+    standard's table allows it and fmi2Error with a logged reason where it does not; none is
+    fatal. The vectors have the modelDescription's sizes."""
+    md, unzip_dir = fmu
+    sizes = {"fmi2GetEventIndicators": md.numberOfEventIndicators}
+    wrong = []
+    for function, legal in ME_LEGAL.items():
+        model, messages = me_instance(md, unzip_dir, state, f"me-{state}-{function}")
+        n = sizes.get(function, md.numberOfContinuousStates)
+        status = call_model_exchange(model.dll, model.component, function, n)
+        expected = FMI2_OK if state in legal else fmi2Error
+        if status != expected:
+            wrong.append(f"{function} in {state}: status {status}, expected {expected}; log {messages[-1:]}")
+        elif status != FMI2_OK and not any(function in m for m in messages):
+            wrong.append(f"{function} in {state} refused without a reason naming it: {messages}")
+        model.freeInstance()
+    assert not wrong, "\n".join(wrong)
+
+
+def test_model_exchange_vectors_of_another_size_are_refused_by_name(fmu):
+    """A vector of the wrong length is refused with the FMU's own count, not read past."""
+    md, unzip_dir = fmu
+    model, messages = me_instance(md, unzip_dir, "continuous_time_mode", "me-sizes")
+    for function in ["fmi2GetDerivatives", "fmi2GetContinuousStates", "fmi2SetContinuousStates",
+                     "fmi2GetNominalsOfContinuousStates", "fmi2GetEventIndicators"]:
+        n = (md.numberOfEventIndicators if function == "fmi2GetEventIndicators" else md.numberOfContinuousStates)
+        status = call_model_exchange(model.dll, model.component, function, n + 1)
+        assert status == fmi2Error, function
+        assert "this FMU has" in messages[-1], messages[-1]
+        model.freeInstance()
+        model, messages = me_instance(md, unzip_dir, "continuous_time_mode", "me-sizes")
+    model.freeInstance()

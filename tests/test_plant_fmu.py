@@ -18,6 +18,7 @@ LEGAL = {  # (causality, variability) -> allowed initial values (FMI 2.0 table)
     ("input", "continuous"): {None, "exact"},  # fmpy reports the implied default
     ("output", "continuous"): {"calculated", "exact", "approx"},
     ("output", "discrete"): {"calculated", "exact", "approx"},
+    ("local", "continuous"): {"calculated", "exact", "approx"},
 }
 
 
@@ -78,7 +79,10 @@ def test_every_variable_is_documented_with_units_and_legal_attributes(plant_md):
     for v in md.modelVariables:
         assert v.description, v.name
         assert v.initial in LEGAL[(v.causality, v.variability)], v.name
-        if v.type == "Real" and "(1)" not in v.description:
+        # A stick-slip indicator is a torque margin while stuck and a rate while sliding: its
+        # description names both units.
+        by_mode = v.name.startswith("indicator.") and "while stuck" in v.description
+        if v.type == "Real" and "(1)" not in v.description and not by_mode:
             assert v.unit in units, f"{v.name} has no SI unit"
             unit = units[v.unit]
             if v.displayUnit:
@@ -100,8 +104,17 @@ def test_model_structure_lists_every_output_and_calculated_value(plant_md):
     md = plant_md
     outputs = [v for v in md.modelVariables if v.causality == "output"]
     assert [u.variable for u in md.outputs] == outputs
-    calculated = [v for v in md.modelVariables if v.initial == "calculated"]
-    assert [u.variable for u in md.initialUnknowns] == calculated
+    derivatives = [v for v in md.modelVariables if v.derivative is not None]
+    assert [u.variable for u in md.derivatives] == derivatives and len(derivatives) == 13
+    states = {id(v.derivative) for v in derivatives}
+
+    def initial_unknown(v):  # FMI 2.0 section 2.2.8
+        computed = v.initial in ("calculated", "approx")
+        if v.causality in ("output", "calculatedParameter"):
+            return computed
+        return computed and (v.derivative is not None or id(v) in states)
+
+    assert [u.variable for u in md.initialUnknowns] == [v for v in md.modelVariables if initial_unknown(v)]
     deps = {u.variable.name: [d.name for d in (u.dependencies or [])] for u in md.outputs}
     assert deps["theta"] == [] and deps["omega_meas"] == []
     assert deps["current"] == ["u_cmd"]

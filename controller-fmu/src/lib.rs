@@ -2,7 +2,7 @@
 //! FMU. This crate only binds [`gimbal_controller::RateController`] to a variable table.
 
 use fmu_src::state::{StateError, StateReader, StateWriter};
-use fmu_src::{Causality, DefaultExperiment, FmuModel, ModelInfo, Variable};
+use fmu_src::{Causality, DefaultExperiment, EventUpdate, FmuModel, ModelInfo, Variable};
 use gimbal_controller::{ControllerParam, RateController, STATE_LEN};
 use gimbal_physics::PlantParam;
 
@@ -24,6 +24,16 @@ pub struct ControllerFmu {
     prepared: bool,
 }
 
+impl ControllerFmu {
+    /// The measured rate the chosen feedback uses (rad/s).
+    fn fed_back_rate(&self) -> f64 {
+        self.ctl
+            .params()
+            .feedback
+            .select(self.omega_meas, self.omega_gyro)
+    }
+}
+
 static INFO: ModelInfo = ModelInfo {
     model_name: "GimbalRateController",
     model_identifier: "GimbalRateController",
@@ -42,6 +52,7 @@ static INFO: ModelInfo = ModelInfo {
     // 1 until the design model's plant parameters were generated from the plant's declaration,
     // which put them (and so the serialized parameters) in the declaration's order; 2 since.
     state_version: 2,
+    model_exchange: true,
 };
 
 type V = Variable<ControllerFmu>;
@@ -277,12 +288,20 @@ impl FmuModel for ControllerFmu {
 
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {
         let start = *self.start.get_or_insert(time);
-        let rate = self
-            .ctl
-            .params()
-            .feedback
-            .select(self.omega_meas, self.omega_gyro);
+        let rate = self.fed_back_rate();
         self.ctl.step(start, time, step, self.rate_cmd, rate)
+    }
+
+    /// Under an external integrator the controller is its sample instants as time events: the
+    /// first at the first event (the end of initialisation), each naming the next.
+    fn event_update(&mut self, time: f64) -> Result<EventUpdate, String> {
+        let start = *self.start.get_or_insert(time);
+        let rate = self.fed_back_rate();
+        let next = self.ctl.sample_at(start, time, self.rate_cmd, rate)?;
+        Ok(EventUpdate {
+            states_changed: false,
+            next_event_time: Some(next),
+        })
     }
 
     fn write_state(&self, out: &mut StateWriter) {

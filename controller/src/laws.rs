@@ -956,11 +956,32 @@ impl RateController {
                 "a {step} s communication step holds more than {MAX_SAMPLES_PER_STEP:e} samples of {ts} s"
             ));
         }
-        loop {
-            let instant = start + self.next_sample as f64 * ts;
-            if instant >= end - tolerance {
-                return Ok(());
-            }
+        self.sample_before(start, end - tolerance, rate_cmd, omega_meas);
+        Ok(())
+    }
+
+    /// A time event at `time` (s) under an external integrator: every sample instant up to
+    /// `time` not yet processed is, with the present inputs. Returns the next sample instant,
+    /// the next time event (s). Relative to the start time `start`.
+    pub fn sample_at(
+        &mut self,
+        start: f64,
+        time: f64,
+        rate_cmd: f64,
+        omega_meas: f64,
+    ) -> Result<f64, String> {
+        if self.runtime.is_none() {
+            return Err("the controller was not initialised after a parameter change".into());
+        }
+        let ts = self.params.sample_time;
+        self.sample_before(start, time + 1e-9 * ts, rate_cmd, omega_meas);
+        Ok(start + self.next_sample as f64 * ts)
+    }
+
+    /// Process every sample instant before `end` (s) not yet processed.
+    fn sample_before(&mut self, start: f64, end: f64, rate_cmd: f64, omega_meas: f64) {
+        let ts = self.params.sample_time;
+        while start + self.next_sample as f64 * ts < end {
             self.sample(rate_cmd, omega_meas);
             self.next_sample += 1;
         }

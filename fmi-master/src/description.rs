@@ -187,17 +187,7 @@ impl ModelDescription {
     }
 }
 
-/// The value of attribute `key` of an element, unescaped.
-pub fn attribute(e: &BytesStart, key: &str) -> Option<String> {
-    e.attributes()
-        .flatten()
-        .find(|a| a.key.as_ref() == key)
-        .and_then(|a| {
-            a.normalized_value(quick_xml::XmlVersion::default())
-                .ok()
-                .map(|v| v.into_owned())
-        })
-}
+pub use fmu_src::structure::attribute;
 
 /// A model description as far as it is read, with what its checks need at the end.
 struct Reading {

@@ -7,7 +7,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use fmi_sys::fmi2::*;
 
-use crate::instance::{send_log, Call, CallResult, Failure, Instance, Snapshot};
+use crate::instance::{send_log, Call, CallResult, Failure, Instance, Interface, Snapshot};
 use crate::model::FmuModel;
 
 /// fmi2GetTypesPlatform.
@@ -146,11 +146,22 @@ pub unsafe fn instantiate<M: FmuModel>(
         if name.is_empty() {
             return refuse("instanceName is NULL or empty".into());
         }
-        if fmu_type != fmi2Type_fmi2CoSimulation {
-            return refuse(format!(
-                "fmuType {fmu_type} is not fmi2CoSimulation; {identifier} supports co-simulation only"
-            ));
-        }
+        let interface = match fmu_type {
+            t if t == fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            t if t == fmi2Type_fmi2ModelExchange && M::info().model_exchange => {
+                Interface::ModelExchange
+            }
+            t if t == fmi2Type_fmi2ModelExchange => {
+                return refuse(format!(
+                    "fmuType fmi2ModelExchange: {identifier} supports co-simulation only"
+                ))
+            }
+            t => {
+                return refuse(format!(
+                    "fmuType {t} is neither fmi2ModelExchange nor fmi2CoSimulation"
+                ))
+            }
+        };
         let guid = guid();
         let given = if fmu_guid.is_null() {
             String::from("NULL")
@@ -166,7 +177,8 @@ pub unsafe fn instantiate<M: FmuModel>(
                  and the binary come from different builds"
             ));
         }
-        let instance = Instance::<M>::new(name, guid, callbacks, logging_on != 0);
+        let instance =
+            Instance::<M>::for_interface(interface, name, guid, callbacks, logging_on != 0);
         Box::into_raw(Box::new(instance)) as fmi2Component
     }));
     outcome.unwrap_or_else(|payload| {
@@ -506,6 +518,128 @@ pub unsafe fn unsupported<M: FmuModel>(
     }
 }
 
+/// fmi2EnterEventMode, fmi2EnterContinuousTimeMode: a change of Model Exchange phase.
+///
+/// # Safety
+/// See [`with_instance`].
+pub unsafe fn enter_mode<M: FmuModel>(c: fmi2Component, event_mode: bool) -> fmi2Status {
+    let (call, function) = if event_mode {
+        (Call::EnterEventMode, "fmi2EnterEventMode")
+    } else {
+        (Call::EnterContinuousTimeMode, "fmi2EnterContinuousTimeMode")
+    };
+    unsafe {
+        with_instance::<M>(c, call, function, |inst| {
+            if event_mode {
+                inst.enter_event_mode()
+            } else {
+                inst.enter_continuous_time_mode()
+            }
+            Ok(())
+        })
+    }
+}
+
+/// fmi2NewDiscreteStates: the model's event, reported in `info`.
+///
+/// # Safety
+/// See [`with_instance`]; `info` valid or NULL.
+pub unsafe fn new_discrete_states<M: FmuModel>(
+    c: fmi2Component,
+    info: *mut fmi2EventInfo,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(
+            c,
+            Call::NewDiscreteStates,
+            "fmi2NewDiscreteStates",
+            |inst| {
+                let info = out(info, "fmi2NewDiscreteStates: eventInfo")?;
+                let update = inst.new_discrete_states()?;
+                *info = fmi2EventInfo {
+                    valuesOfContinuousStatesChanged: update.states_changed as fmi2Boolean,
+                    nextEventTimeDefined: update.next_event_time.is_some() as fmi2Boolean,
+                    nextEventTime: update.next_event_time.unwrap_or(0.0),
+                    ..fmi2EventInfo::default()
+                };
+                Ok(())
+            },
+        )
+    }
+}
+
+/// fmi2CompletedIntegratorStep: an event at the step's end when an indicator was crossed unseen
+/// (see [`Instance::completed_integrator_step`]); the models here never ask to terminate.
+///
+/// # Safety
+/// See [`with_instance`]; the flags valid or NULL.
+pub unsafe fn completed_integrator_step<M: FmuModel>(
+    c: fmi2Component,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2CompletedIntegratorStep";
+    unsafe {
+        with_instance::<M>(c, Call::CompletedIntegratorStep, F, |inst| {
+            let event = inst.completed_integrator_step();
+            *out(
+                enter_event_mode,
+                "fmi2CompletedIntegratorStep: enterEventMode",
+            )? = event as fmi2Boolean;
+            *out(
+                terminate,
+                "fmi2CompletedIntegratorStep: terminateSimulation",
+            )? = 0;
+            Ok(())
+        })
+    }
+}
+
+/// fmi2SetTime.
+///
+/// # Safety
+/// See [`with_instance`].
+pub unsafe fn set_time<M: FmuModel>(c: fmi2Component, time: f64) -> fmi2Status {
+    unsafe { with_instance::<M>(c, Call::SetTime, "fmi2SetTime", |inst| inst.set_time(time)) }
+}
+
+/// fmi2SetContinuousStates.
+///
+/// # Safety
+/// See [`with_instance`]; `x` must hold `nx` elements.
+pub unsafe fn set_continuous_states<M: FmuModel>(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    const F: &str = "fmi2SetContinuousStates";
+    unsafe {
+        with_instance::<M>(c, Call::SetContinuousStates, F, |inst| {
+            inst.set_continuous_states(slice(x, nx, "x")?)
+        })
+    }
+}
+
+/// fmi2GetDerivatives, fmi2GetEventIndicators, fmi2GetContinuousStates and
+/// fmi2GetNominalsOfContinuousStates: a vector of `n` values filled by `read`.
+///
+/// # Safety
+/// See [`with_instance`]; `values` must hold `n` elements.
+pub unsafe fn get_vector<M: FmuModel>(
+    c: fmi2Component,
+    call: Call,
+    function: &str,
+    values: *mut fmi2Real,
+    n: usize,
+    read: impl FnOnce(&mut Instance<M>, &mut [f64]) -> CallResult,
+) -> fmi2Status {
+    unsafe {
+        with_instance::<M>(c, call, function, |inst| {
+            read(inst, slice_mut(values, n, "the vector")?)
+        })
+    }
+}
+
 /// fmi2GetDirectionalDerivative.
 ///
 /// # Safety
@@ -591,8 +725,7 @@ pub unsafe fn get_boolean_status<M: FmuModel>(
     }
 }
 
-/// Define the 44 FMI 2.0 functions for a model type (Model Exchange's refusing: co-simulation
-/// only), each checked at compile time against the standard header's `fmi2XxxTYPE`. Invoke
+/// Define the 44 FMI 2.0 functions of both interfaces for a model type, each checked at compile time against the standard header's `fmi2XxxTYPE`. Invoke
 /// once, in the model's cdylib.
 #[macro_export]
 macro_rules! export_fmu {
@@ -615,8 +748,6 @@ macro_rules! export_fmu {
             const NO_INTERPOLATION: &str =
                 "canInterpolateInputs is false and maxOutputDerivativeOrder is 0";
             const SYNCHRONOUS: &str = "this FMU steps synchronously; there is no pending step";
-            const CO_SIMULATION_ONLY: &str =
-                "this FMU is for co-simulation only (its modelDescription has no <ModelExchange>)";
 
             #[unsafe(no_mangle)]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
@@ -937,138 +1068,109 @@ macro_rules! export_fmu {
                     rt::unsupported::<M>(c, Call::GetStatus, "fmi2GetStringStatus", SYNCHRONOUS)
                 }
             }
-            // The Model Exchange functions of fmi2Functions.h: exported so that a master that
-            // looks up all 44 loads the FMU, refused because it declares co-simulation only.
+            // The Model Exchange functions (a co-simulation instance never reaches their
+            // phases, so the state machine refuses them there with its reason).
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-                unsafe {
-                    rt::unsupported::<M>(
-                        c,
-                        Call::ModelExchange,
-                        "fmi2EnterEventMode",
-                        CO_SIMULATION_ONLY,
-                    )
-                }
+                unsafe { rt::enter_mode::<M>(c, true) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2NewDiscreteStates(
                 c: fmi2Component,
-                _info: *mut fmi2EventInfo,
+                info: *mut fmi2EventInfo,
             ) -> fmi2Status {
-                unsafe {
-                    rt::unsupported::<M>(
-                        c,
-                        Call::ModelExchange,
-                        "fmi2NewDiscreteStates",
-                        CO_SIMULATION_ONLY,
-                    )
-                }
+                unsafe { rt::new_discrete_states::<M>(c, info) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-                unsafe {
-                    rt::unsupported::<M>(
-                        c,
-                        Call::ModelExchange,
-                        "fmi2EnterContinuousTimeMode",
-                        CO_SIMULATION_ONLY,
-                    )
-                }
+                unsafe { rt::enter_mode::<M>(c, false) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
                 c: fmi2Component,
-                _no_prior_state: fmi2Boolean,
-                _enter_event_mode: *mut fmi2Boolean,
-                _terminate: *mut fmi2Boolean,
+                _no_set_fmu_state_prior: fmi2Boolean,
+                enter_event_mode: *mut fmi2Boolean,
+                terminate: *mut fmi2Boolean,
             ) -> fmi2Status {
-                unsafe {
-                    rt::unsupported::<M>(
-                        c,
-                        Call::ModelExchange,
-                        "fmi2CompletedIntegratorStep",
-                        CO_SIMULATION_ONLY,
-                    )
-                }
+                unsafe { rt::completed_integrator_step::<M>(c, enter_event_mode, terminate) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, _time: fmi2Real) -> fmi2Status {
-                unsafe {
-                    rt::unsupported::<M>(c, Call::ModelExchange, "fmi2SetTime", CO_SIMULATION_ONLY)
-                }
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+                unsafe { rt::set_time::<M>(c, time) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetContinuousStates(
                 c: fmi2Component,
-                _x: *const fmi2Real,
-                _nx: usize,
+                x: *const fmi2Real,
+                nx: usize,
             ) -> fmi2Status {
-                unsafe {
-                    rt::unsupported::<M>(
-                        c,
-                        Call::ModelExchange,
-                        "fmi2SetContinuousStates",
-                        CO_SIMULATION_ONLY,
-                    )
-                }
+                unsafe { rt::set_continuous_states::<M>(c, x, nx) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDerivatives(
                 c: fmi2Component,
-                _derivatives: *mut fmi2Real,
-                _nx: usize,
+                derivatives: *mut fmi2Real,
+                nx: usize,
             ) -> fmi2Status {
                 unsafe {
-                    rt::unsupported::<M>(
+                    rt::get_vector::<M>(
                         c,
-                        Call::ModelExchange,
+                        Call::GetDerivatives,
                         "fmi2GetDerivatives",
-                        CO_SIMULATION_ONLY,
+                        derivatives,
+                        nx,
+                        |i, v| i.derivatives(v),
                     )
                 }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetEventIndicators(
                 c: fmi2Component,
-                _indicators: *mut fmi2Real,
-                _ni: usize,
+                indicators: *mut fmi2Real,
+                ni: usize,
             ) -> fmi2Status {
                 unsafe {
-                    rt::unsupported::<M>(
+                    rt::get_vector::<M>(
                         c,
-                        Call::ModelExchange,
+                        Call::GetEventIndicators,
                         "fmi2GetEventIndicators",
-                        CO_SIMULATION_ONLY,
+                        indicators,
+                        ni,
+                        |i, v| i.event_indicators(v),
                     )
                 }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetContinuousStates(
                 c: fmi2Component,
-                _x: *mut fmi2Real,
-                _nx: usize,
+                x: *mut fmi2Real,
+                nx: usize,
             ) -> fmi2Status {
                 unsafe {
-                    rt::unsupported::<M>(
+                    rt::get_vector::<M>(
                         c,
-                        Call::ModelExchange,
+                        Call::GetContinuousStates,
                         "fmi2GetContinuousStates",
-                        CO_SIMULATION_ONLY,
+                        x,
+                        nx,
+                        |i, v| i.continuous_states(v),
                     )
                 }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
                 c: fmi2Component,
-                _nominals: *mut fmi2Real,
-                _nx: usize,
+                nominals: *mut fmi2Real,
+                nx: usize,
             ) -> fmi2Status {
                 unsafe {
-                    rt::unsupported::<M>(
+                    rt::get_vector::<M>(
                         c,
-                        Call::ModelExchange,
+                        Call::GetNominals,
                         "fmi2GetNominalsOfContinuousStates",
-                        CO_SIMULATION_ONLY,
+                        nominals,
+                        nx,
+                        |i, v| i.nominals(v),
                     )
                 }
             }

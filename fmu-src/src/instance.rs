@@ -1,5 +1,6 @@
-//! One FMU instance: the FMI 2.0 co-simulation state machine, argument checks, logging,
-//! and the typed access to the model's variable table. Pure Rust; `ffi` turns C calls into
+//! One FMU instance: the FMI 2.0 state machines of Model Exchange and co-simulation, argument
+//! checks, logging, and the typed access to the model's variable table (the Model Exchange calls in
+//! [`continuous`]). Pure Rust; `ffi` turns C calls into
 //! calls on this type.
 
 use std::ffi::{CStr, CString};
@@ -9,8 +10,12 @@ use fmi_sys::fmi2::{
     fmi2Status_fmi2Error, fmi2Status_fmi2Fatal, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
 };
 
-use crate::model::{Accessor, BaseType, Causality, FmuModel, Variable};
+use crate::model::{Accessor, BaseType, Causality, FmuModel, Role, Variable};
 use crate::state::{self, StateError, StateReader, StateWriter};
+
+mod continuous;
+
+pub use continuous::{count, rows, Kind};
 
 /// Log categories every FMU of this layer offers (listed in `<LogCategories>`).
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
@@ -31,21 +36,34 @@ const CAT_WARNING: usize = 1;
 const CAT_FATAL: usize = 2;
 const CAT_CALLS: usize = 3;
 
-/// States of the FMI 2.0 co-simulation state machine (synchronous slaves only).
+/// The interface an instance was made for (`fmuType` of fmi2Instantiate).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    /// The master integrates the model's continuous states (fmi2ModelExchange).
+    ModelExchange,
+    /// The model steps itself between communication points (fmi2CoSimulation).
+    CoSimulation,
+}
+
+/// States of the FMI 2.0 state machines of both interfaces (synchronous slaves only).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     /// After fmi2Instantiate or fmi2Reset.
     Instantiated = 1 << 0,
     /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
     InitializationMode = 1 << 1,
-    /// Ready for fmi2DoStep.
+    /// Co-simulation: ready for fmi2DoStep.
     StepComplete = 1 << 2,
+    /// Model Exchange: discrete states may change (fmi2NewDiscreteStates).
+    EventMode = 1 << 3,
     /// After fmi2Terminate.
     Terminated = 1 << 4,
     /// After any call that returned fmi2Error.
     Error = 1 << 5,
     /// After a fatal fault (a caught panic): only fmi2FreeInstance is allowed.
     Fatal = 1 << 6,
+    /// Model Exchange: the master integrates; relations are frozen.
+    ContinuousTimeMode = 1 << 7,
 }
 
 impl Phase {
@@ -54,8 +72,10 @@ impl Phase {
             Phase::Instantiated,
             Phase::InitializationMode,
             Phase::StepComplete,
+            Phase::EventMode,
             Phase::Terminated,
             Phase::Error,
+            Phase::ContinuousTimeMode,
         ]
         .into_iter()
         .find(|p| *p as u8 == v)
@@ -86,39 +106,91 @@ pub enum Call {
     DoStep,
     CancelStep,
     GetStatus,
-    /// A Model Exchange function, on an FMU that has none: refused in any state but fatal.
-    ModelExchange,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominals,
 }
 
 const INST: u8 = Phase::Instantiated as u8;
 const INIT: u8 = Phase::InitializationMode as u8;
 const DONE: u8 = Phase::StepComplete as u8;
 const TERM: u8 = Phase::Terminated as u8;
+const EVENT: u8 = Phase::EventMode as u8;
+const CT: u8 = Phase::ContinuousTimeMode as u8;
 const ERR: u8 = Phase::Error as u8;
 const FATAL: u8 = Phase::Fatal as u8;
 
 impl Call {
-    /// The phases in which the call is legal (FMI 2.0 standard, section 4.2.4).
+    /// The phases in which the call is legal (FMI 2.0 standard, sections 3.2.3 and 4.2.4; a
+    /// co-simulation instance never enters Event or Continuous-Time Mode, a Model Exchange
+    /// one never Step Complete, so one table serves both).
     pub const fn allowed(self) -> u8 {
+        const LIVE: u8 = INST | INIT | DONE | EVENT | CT | TERM | ERR;
         match self {
-            Call::SetDebugLogging => INST | INIT | DONE | TERM | ERR,
-            Call::FreeInstance => INST | INIT | DONE | TERM | ERR | FATAL,
+            Call::SetDebugLogging | Call::Reset => LIVE,
+            Call::FreeInstance => LIVE | FATAL,
             Call::SetupExperiment | Call::EnterInitializationMode => INST,
             Call::ExitInitializationMode => INIT,
-            Call::Terminate => DONE,
-            Call::Reset => INST | INIT | DONE | TERM | ERR,
-            Call::Get | Call::GetDirectionalDerivative => INIT | DONE | TERM | ERR,
-            Call::Set | Call::SetRealInputDerivatives => INST | INIT | DONE,
+            Call::Terminate => DONE | EVENT | CT,
+            Call::Get | Call::GetDirectionalDerivative => INIT | DONE | EVENT | CT | TERM | ERR,
+            Call::Set => INST | INIT | DONE | EVENT | CT,
+            Call::SetRealInputDerivatives => INST | INIT | DONE,
             Call::GetFmuState
             | Call::SetFmuState
             | Call::FreeFmuState
             | Call::SerializeFmuState
-            | Call::DeserializeFmuState => INST | INIT | DONE | TERM | ERR,
+            | Call::DeserializeFmuState => LIVE,
             Call::GetRealOutputDerivatives => DONE | TERM | ERR,
             Call::DoStep => DONE,
             Call::CancelStep => 0,
             Call::GetStatus => DONE | TERM,
-            Call::ModelExchange => INST | INIT | DONE | TERM | ERR,
+            Call::EnterEventMode | Call::SetTime => EVENT | CT,
+            Call::NewDiscreteStates | Call::EnterContinuousTimeMode => EVENT,
+            Call::CompletedIntegratorStep | Call::SetContinuousStates => CT,
+            Call::GetDerivatives => EVENT | CT | TERM | ERR,
+            Call::GetEventIndicators | Call::GetContinuousStates => INIT | EVENT | CT | TERM | ERR,
+            Call::GetNominals => INST | EVENT | CT | TERM | ERR,
+        }
+    }
+}
+
+impl Call {
+    /// The interface a call belongs to, if only one (the rest are common to both).
+    pub const fn interface(self) -> Option<Interface> {
+        match self {
+            Call::EnterEventMode
+            | Call::NewDiscreteStates
+            | Call::EnterContinuousTimeMode
+            | Call::CompletedIntegratorStep
+            | Call::SetTime
+            | Call::SetContinuousStates
+            | Call::GetDerivatives
+            | Call::GetEventIndicators
+            | Call::GetContinuousStates
+            | Call::GetNominals => Some(Interface::ModelExchange),
+            Call::SetRealInputDerivatives
+            | Call::GetRealOutputDerivatives
+            | Call::DoStep
+            | Call::CancelStep
+            | Call::GetStatus => Some(Interface::CoSimulation),
+            _ => None,
+        }
+    }
+}
+
+impl Interface {
+    /// How messages name it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "co-simulation",
         }
     }
 }
@@ -170,6 +242,7 @@ pub struct Instance<M: FmuModel> {
     logger: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
     enabled_categories: [bool; LOG_CATEGORIES.len()],
+    interface: Interface,
     phase: Phase,
     time: f64,
     stop_time: Option<f64>,
@@ -179,8 +252,19 @@ pub struct Instance<M: FmuModel> {
 }
 
 impl<M: FmuModel> Instance<M> {
-    /// Create an instance; `callbacks` must carry a logger (checked by the caller).
+    /// Create a co-simulation instance; `callbacks` must carry a logger (checked by the caller).
     pub fn new(
+        name: CString,
+        guid: &'static str,
+        callbacks: &fmi2CallbackFunctions,
+        logging_on: bool,
+    ) -> Self {
+        Self::for_interface(Interface::CoSimulation, name, guid, callbacks, logging_on)
+    }
+
+    /// Create an instance for `interface` (see [`Instance::new`]).
+    pub fn for_interface(
+        interface: Interface,
         name: CString,
         guid: &'static str,
         callbacks: &fmi2CallbackFunctions,
@@ -192,6 +276,7 @@ impl<M: FmuModel> Instance<M> {
             logger: callbacks.logger,
             environment: callbacks.componentEnvironment,
             enabled_categories: [logging_on; LOG_CATEGORIES.len()],
+            interface,
             phase: Phase::Instantiated,
             time: 0.0,
             stop_time: None,
@@ -242,13 +327,28 @@ impl<M: FmuModel> Instance<M> {
 
     /// Check the state machine for `call` (named `function` in messages).
     pub fn check_phase(&self, call: Call, function: &str) -> CallResult {
-        if call.allowed() & self.phase as u8 != 0 {
+        let interface = call.interface().unwrap_or(self.interface);
+        if interface == self.interface && call.allowed() & self.phase as u8 != 0 {
             return Ok(());
         }
-        Err(Failure::error(format!(
+        Err(self.illegal(interface, function))
+    }
+
+    /// Why a call is illegal now (out of line, as [`Instance::wrong_reference`]).
+    #[cold]
+    #[inline(never)]
+    fn illegal(&self, interface: Interface, function: &str) -> Failure {
+        if interface != self.interface {
+            return Failure::error(format!(
+                "{function} is a {} function; this instance was made for {} (fmuType of fmi2Instantiate)",
+                interface.as_str(),
+                self.interface.as_str()
+            ));
+        }
+        Failure::error(format!(
             "{function}: illegal call in state {:?}",
             self.phase
-        )))
+        ))
     }
 
     /// Record a failure: log it and move to the error (or fatal) state.
@@ -322,13 +422,19 @@ impl<M: FmuModel> Instance<M> {
         self.phase = Phase::InitializationMode;
     }
 
-    /// fmi2ExitInitializationMode: the model checks its parameters and prepares.
+    /// fmi2ExitInitializationMode: the model checks its parameters and prepares; a Model
+    /// Exchange instance then enters Event Mode, where its first event is.
     pub fn exit_initialization(&mut self) -> CallResult {
         self.outputs_stale = true;
-        self.model
-            .initialize()
-            .map_err(|e| Failure::error(format!("fmi2ExitInitializationMode: {e}")))?;
-        self.phase = Phase::StepComplete;
+        let refused = |e: String| Failure::error(format!("fmi2ExitInitializationMode: {e}"));
+        self.model.initialize().map_err(refused)?;
+        self.phase = match self.interface {
+            Interface::CoSimulation => Phase::StepComplete,
+            Interface::ModelExchange => {
+                self.model.start_continuous_time().map_err(refused)?;
+                Phase::EventMode
+            }
+        };
         Ok(())
     }
 
@@ -526,10 +632,11 @@ impl<M: FmuModel> Instance<M> {
         Ok(())
     }
 
-    /// fmi2GetDirectionalDerivative: `dv_unknown = (∂outputs/∂inputs) · dv_known` at the current
-    /// state, by a central difference along the seed direction on copies of the model (the
-    /// outputs here are piecewise linear in the inputs, so this is exact away from the kinks
-    /// of saturation and friction). Unknowns must be Real outputs, knowns Real inputs.
+    /// fmi2GetDirectionalDerivative: `dv_unknown = (∂unknowns/∂knowns) · dv_known` at the
+    /// current state, by a central difference along the seed direction on copies of the model
+    /// (the models here are piecewise linear in their inputs and states, so this is exact but
+    /// for rounding away from the kinks of saturation and friction). Unknowns are Real outputs
+    /// or state derivatives, knowns Real inputs or continuous states.
     pub fn directional_derivative(
         &self,
         unknowns: &[u32],
@@ -543,12 +650,15 @@ impl<M: FmuModel> Instance<M> {
             .zip(seed)
             .map(|(&vr, &dv)| {
                 let var = self.variable(vr, BaseType::Real, F)?;
-                match (&var.accessor, var.causality) {
-                    (Accessor::Real { get, set: Some(set), .. }, Causality::Input) if dv.is_finite() => {
+                match (&var.accessor, var.causality, &var.role) {
+                    (Accessor::Real { get, set: Some(set), .. }, Causality::Input, _)
+                    | (Accessor::Real { get, .. }, _, Role::State { set, .. })
+                        if dv.is_finite() =>
+                    {
                         Ok((*set, get(&self.model)))
                     }
                     _ => Err(Failure::error(format!(
-                        "{F}: known {} (value reference {vr}) must be a Real input with a finite seed",
+                        "{F}: known {} (value reference {vr}) must be a Real input or a continuous state with a finite seed",
                         var.name
                     ))),
                 }
@@ -558,10 +668,11 @@ impl<M: FmuModel> Instance<M> {
             .iter()
             .map(|&vr| {
                 let var = self.variable(vr, BaseType::Real, F)?;
-                match (&var.accessor, var.causality) {
-                    (Accessor::Real { get, .. }, Causality::Output) => Ok(*get),
+                match (&var.accessor, var.causality, var.role) {
+                    (Accessor::Real { get, .. }, Causality::Output, _)
+                    | (Accessor::Real { get, .. }, _, Role::Derivative(_)) => Ok(*get),
                     _ => Err(Failure::error(format!(
-                        "{F}: unknown {} (value reference {vr}) must be a Real output",
+                        "{F}: unknown {} (value reference {vr}) must be a Real output or a state derivative",
                         var.name
                     ))),
                 }

@@ -149,6 +149,36 @@ impl BaseType {
     }
 }
 
+/// What a Real row is to an integrator outside the model (Model Exchange); most rows are
+/// [`Role::Plain`].
+pub enum Role<M> {
+    /// A value of the model, no more.
+    Plain,
+    /// A continuous state: the states are the table's state rows in order, each followed in
+    /// order by its [`Role::Derivative`] row.
+    State {
+        /// Writes the state (fmi2SetContinuousStates), leaving the friction mode and any other
+        /// discrete state as they are.
+        set: fn(&mut M, f64),
+        /// Its physical scale, in the variable's unit: what the integrator's absolute tolerance
+        /// is relative to.
+        nominal: f64,
+    },
+    /// The time derivative of the state row named.
+    Derivative(&'static str),
+    /// An event indicator: positive while the model's discrete state (a friction mode) holds;
+    /// the state must change where it crosses zero.
+    EventIndicator,
+}
+
+impl<M> Clone for Role<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for Role<M> {}
+
 /// One row of the variable table. Its value reference is its index in the table.
 pub struct Variable<M> {
     /// Structured name (`amp.gain`, `omega_meas`).
@@ -161,6 +191,8 @@ pub struct Variable<M> {
     pub accessor: Accessor<M>,
     /// For an output: the inputs it depends on directly (no state in between).
     pub direct_inputs: &'static [&'static str],
+    /// What the row is to an external integrator.
+    pub role: Role<M>,
 }
 
 impl<M> Clone for Variable<M> {
@@ -192,6 +224,7 @@ impl<M> Variable<M> {
                 set: None,
             },
             direct_inputs: &[],
+            role: Role::Plain,
         }
     }
 
@@ -214,6 +247,7 @@ impl<M> Variable<M> {
                 set: None,
             },
             direct_inputs: &[],
+            role: Role::Plain,
         }
     }
 
@@ -237,6 +271,7 @@ impl<M> Variable<M> {
                 set: None,
             },
             direct_inputs: &[],
+            role: Role::Plain,
         }
     }
 
@@ -253,6 +288,7 @@ impl<M> Variable<M> {
             causality,
             accessor: Accessor::Boolean { get, set: None },
             direct_inputs: &[],
+            role: Role::Plain,
         }
     }
 
@@ -371,6 +407,24 @@ impl<M> Variable<M> {
     /// Declare the inputs an output depends on directly.
     pub const fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
         self.direct_inputs = inputs;
+        self
+    }
+
+    /// Make a local Real row a continuous state of physical scale `nominal`, written by `set`.
+    pub const fn state(mut self, nominal: f64, set: fn(&mut M, f64)) -> Self {
+        self.role = Role::State { set, nominal };
+        self
+    }
+
+    /// Make a local Real row the time derivative of the state row `state`.
+    pub const fn derivative_of(mut self, state: &'static str) -> Self {
+        self.role = Role::Derivative(state);
+        self
+    }
+
+    /// Make a local Real row an event indicator.
+    pub const fn event_indicator(mut self) -> Self {
+        self.role = Role::EventIndicator;
         self
     }
 }
@@ -541,6 +595,18 @@ pub struct ModelInfo {
     /// settable variables write); bump it when that changes shape, and an older state is
     /// refused by name instead of misread.
     pub state_version: u16,
+    /// Whether the model also runs under an external integrator (FMI Model Exchange): its
+    /// state, derivative and event-indicator rows and [`FmuModel::event_update`] define it.
+    pub model_exchange: bool,
+}
+
+/// What an event (fmi2NewDiscreteStates) did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// Whether a continuous state was reinitialised (the integrator must restart).
+    pub states_changed: bool,
+    /// The next instant at which the model must be given an event, if any (s).
+    pub next_event_time: Option<f64>,
 }
 
 /// The `DefaultExperiment` element.
@@ -583,6 +649,19 @@ pub trait FmuModel: Clone + Send + 'static {
     /// anything changed (a dirty flag), so a master reading many outputs evaluates the model
     /// once. The default does nothing, for models whose getters read stored values.
     fn update_outputs(&mut self) {}
+
+    /// Called at `fmi2ExitInitializationMode` of a Model Exchange instance, after
+    /// [`FmuModel::initialize`]: refuse what has no continuous-time form (the error names the
+    /// parameter) and prepare for an external integrator.
+    fn start_continuous_time(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// An event at `time` (s), of an external integrator (fmi2NewDiscreteStates): change the
+    /// discrete state (the friction mode, a sample) as the state and inputs now call for.
+    fn event_update(&mut self, _time: f64) -> Result<EventUpdate, String> {
+        Ok(EventUpdate::default())
+    }
 
     /// Write the internal state needed to restore this model exactly. Parameters and inputs
     /// are written by the export layer through the variable table before this is called.

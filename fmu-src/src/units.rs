@@ -67,6 +67,31 @@ pub const CATALOGUE: &[UnitDef] = &[
         display: &[du("deg/s2", DEG_PER_RAD)],
     },
     UnitDef {
+        name: "rad/s3",
+        base: base(0, 0, -3, 0, 1),
+        display: &[du("deg/s3", DEG_PER_RAD)],
+    },
+    UnitDef {
+        name: "rad.s",
+        base: base(0, 0, 1, 0, 1),
+        display: &[du("deg.s", DEG_PER_RAD)],
+    },
+    UnitDef {
+        name: "A/s",
+        base: base(0, 0, -1, 1, 0),
+        display: &[],
+    },
+    UnitDef {
+        name: "N.m.s",
+        base: base(1, 2, -1, 0, 0),
+        display: &[],
+    },
+    UnitDef {
+        name: "N.m.s2",
+        base: base(1, 2, 0, 0, 0),
+        display: &[],
+    },
+    UnitDef {
         name: "V",
         base: base(1, 2, -3, -1, 0),
         display: &[],

@@ -4,8 +4,20 @@ use std::io;
 
 use quick_xml::Writer;
 
-use crate::model::{Accessor, Causality, FmuModel, Variable};
+use crate::instance::{count, rows, Kind};
+use crate::model::{Accessor, Causality, FmuModel, Role, Variable};
 use crate::units::{self, UnitDef};
+
+/// What the `<ModelExchange>` element promises; the export layer implements exactly this.
+const ME_CAPABILITIES: &[(&str, &str)] = &[
+    ("needsExecutionTool", "false"),
+    ("completedIntegratorStepNotNeeded", "false"),
+    ("canBeInstantiatedOnlyOncePerProcess", "false"),
+    ("canNotUseMemoryManagementFunctions", "true"),
+    ("canGetAndSetFMUstate", "true"),
+    ("canSerializeFMUstate", "true"),
+    ("providesDirectionalDerivative", "true"),
+];
 
 /// What the `<CoSimulation>` element promises; the export layer implements exactly this.
 const CAPABILITIES: &[(&str, &str)] = &[
@@ -59,6 +71,7 @@ fn render<M: FmuModel>(guid: &str) -> String {
 fn write_document<M: FmuModel>(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Result<()> {
     let info = M::info();
     let generation_tool = concat!("fmu-src ", env!("CARGO_PKG_VERSION"));
+    let indicators = count::<M>(Kind::EventIndicator).to_string();
     w.create_element("fmiModelDescription")
         .with_attributes([
             ("fmiVersion", "2.0"),
@@ -69,9 +82,15 @@ fn write_document<M: FmuModel>(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Resul
             ("version", info.version),
             ("generationTool", generation_tool),
             ("variableNamingConvention", "structured"),
-            ("numberOfEventIndicators", "0"),
+            ("numberOfEventIndicators", &indicators),
         ])
         .write_inner_content(|w| {
+            if info.model_exchange {
+                w.create_element("ModelExchange")
+                    .with_attribute(("modelIdentifier", info.model_identifier))
+                    .with_attributes(ME_CAPABILITIES.iter().copied())
+                    .write_empty()?;
+            }
             w.create_element("CoSimulation")
                 .with_attribute(("modelIdentifier", info.model_identifier))
                 .with_attributes(CAPABILITIES.iter().copied())
@@ -186,7 +205,10 @@ fn has_start(causality: Causality) -> bool {
 }
 
 /// The attributes of a variable's type element (`unit`, `displayUnit`, `min`, `max`, `start`).
-pub(crate) fn type_attributes<M>(var: &Variable<M>, defaults: &M) -> Vec<(&'static str, String)> {
+pub(crate) fn type_attributes<M: FmuModel>(
+    var: &Variable<M>,
+    defaults: &M,
+) -> Vec<(&'static str, String)> {
     let start = has_start(var.causality);
     let mut attrs = Vec::new();
     match &var.accessor {
@@ -202,6 +224,9 @@ pub(crate) fn type_attributes<M>(var: &Variable<M>, defaults: &M) -> Vec<(&'stat
             attrs.extend(display_unit.map(|u| ("displayUnit", u.to_string())));
             attrs.extend(min.map(|v| ("min", real_to_string(v))));
             attrs.extend(max.map(|v| ("max", real_to_string(v))));
+            if let Role::Derivative(state) = var.role {
+                attrs.push(("derivative", index_of::<M>(state).to_string()));
+            }
             if start {
                 attrs.push(("start", real_to_string(get(defaults))));
             }
@@ -255,8 +280,18 @@ fn index_of<M: FmuModel>(name: &str) -> usize {
     M::variables()
         .iter()
         .position(|v| v.name == name)
-        .unwrap_or_else(|| panic!("variable table names unknown input {name:?}"))
+        .unwrap_or_else(|| panic!("variable table names unknown variable {name:?}"))
         + 1
+}
+
+/// Whether the variable is an initial unknown (FMI 2.0 section 2.2.8): an output or a local
+/// state or derivative computed at initialisation, or a calculated parameter.
+fn is_initial_unknown<M>(var: &Variable<M>) -> bool {
+    let calculated = initial_of(var.causality) == Some("calculated");
+    match var.causality {
+        Causality::Output | Causality::CalculatedParameter => calculated,
+        _ => calculated && matches!(var.role, Role::State { .. } | Role::Derivative(_)),
+    }
 }
 
 fn write_structure<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
@@ -280,10 +315,21 @@ fn write_structure<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
                 }
                 Ok(())
             })?;
+            // The schema wants at least one <Unknown> in a <Derivatives>.
+            if M::info().model_exchange && count::<M>(Kind::Derivative) > 0 {
+                w.create_element("Derivatives").write_inner_content(|w| {
+                    for var in rows::<M>(Kind::Derivative) {
+                        w.create_element("Unknown")
+                            .with_attribute(("index", index_of::<M>(var.name).to_string().as_str()))
+                            .write_empty()?;
+                    }
+                    Ok(())
+                })?;
+            }
             w.create_element("InitialUnknowns")
                 .write_inner_content(|w| {
                     for (i, var) in vars.iter().enumerate() {
-                        if initial_of(var.causality) == Some("calculated") {
+                        if is_initial_unknown(var) {
                             w.create_element("Unknown")
                                 .with_attribute(("index", (i + 1).to_string().as_str()))
                                 .write_empty()?;
@@ -296,11 +342,13 @@ fn write_structure<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     Ok(())
 }
 
-/// Whether the committed modelDescription at `path` is what the code generates (a test of each
-/// FMU crate calls this, so a stale committed file fails the build's tests).
+/// Whether the committed modelDescription at `path` keeps the ModelStructure rules and is what
+/// the code generates (a test of each FMU crate calls this, so a stale committed file fails the
+/// build's tests).
 pub fn check_committed<M: FmuModel>(path: &std::path::Path) -> Result<(), String> {
     let committed =
         std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::structure::check::<M>(&committed)?;
     if committed == model_description::<M>() {
         Ok(())
     } else {

@@ -31,7 +31,10 @@
 
 mod continuous;
 
-pub use continuous::{N_EVENT_INDICATORS, RESTICK_HYSTERESIS};
+pub use continuous::{
+    ContinuousState, CONTINUOUS_STATES, EVENT_INDICATORS, N_CONTINUOUS_STATES, N_EVENT_INDICATORS,
+    RESTICK_HYSTERESIS,
+};
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 

@@ -10,8 +10,9 @@ pub mod drive;
 pub mod params;
 
 pub use drive::{
-    Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, RateSensor, StepError, MAX_SUBSTEP,
-    N_STATES,
+    ContinuousState, Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, RateSensor,
+    StepError, CONTINUOUS_STATES, EVENT_INDICATORS, MAX_SUBSTEP, N_CONTINUOUS_STATES,
+    N_EVENT_INDICATORS, N_STATES,
 };
 pub use params::{
     AsNumber, Compliance, DriveParams, Extension, ParamError, ParamKind, ParamSpec, PlantParam,

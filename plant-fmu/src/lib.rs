@@ -5,7 +5,7 @@
 mod variables;
 
 use fmu_src::state::{StateError, StateReader, StateWriter};
-use fmu_src::{DefaultExperiment, FmuModel, ModelInfo, Variable};
+use fmu_src::{DefaultExperiment, EventUpdate, FmuModel, ModelInfo, Variable};
 use gimbal_physics::{Drive, DriveOutputs, Motion, N_STATES};
 
 /// The plant model behind the FMU: the drive, the inputs the master set, and the drive's
@@ -23,6 +23,32 @@ pub struct PlantFmu {
     outputs: DriveOutputs,
     /// Whether `initialize` prepared the drive (restored with a serialized state).
     prepared: bool,
+    /// Whether an external integrator integrates the drive (Model Exchange): the base rate
+    /// then follows its input (restored with a serialized state).
+    continuous: bool,
+}
+
+impl PlantFmu {
+    /// Under an external integrator the base rate is the input's, not a state ramped over a
+    /// step (see [`Drive::follow_base_rate`]).
+    fn follow_base_under_integrator(&mut self) {
+        if self.continuous {
+            self.drive.follow_base_rate(self.omega_base);
+        }
+    }
+
+    /// The time derivative of continuous state `k` for the present inputs (SI units).
+    fn derivative(&self, k: usize) -> f64 {
+        self.drive
+            .continuous_derivative(k, self.u_cmd, self.tau_ext)
+    }
+
+    /// Event indicator `k` for the present inputs; 1 (no event) before initialisation.
+    fn indicator(&self, k: usize) -> f64 {
+        self.drive
+            .event_indicators(self.u_cmd, self.tau_ext)
+            .map_or(1.0, |z| z[k])
+    }
 }
 
 static INFO: ModelInfo = ModelInfo {
@@ -44,8 +70,9 @@ static INFO: ModelInfo = ModelInfo {
     },
     documentation_html: include_str!("documentation.html"),
     // 1 until the base-motion port, which added the base acceleration and the base-rate and
-    // gyro inputs to the payload; 2 since.
-    state_version: 2,
+    // gyro inputs to the payload; 2 until Model Exchange added its flag; 3 since.
+    state_version: 3,
+    model_exchange: true,
 };
 
 impl FmuModel for PlantFmu {
@@ -69,6 +96,31 @@ impl FmuModel for PlantFmu {
         Ok(())
     }
 
+    fn start_continuous_time(&mut self) -> Result<(), String> {
+        self.drive.continuous_time_support().map_err(|param| {
+            format!(
+                "{} is not 0: it is discrete (counts, play or a delay line) and has no \
+                 continuous-time form; set it to 0 or run the FMU as co-simulation",
+                param.name()
+            )
+        })?;
+        self.continuous = true;
+        self.follow_base_under_integrator();
+        Ok(())
+    }
+
+    fn event_update(&mut self, _time: f64) -> Result<EventUpdate, String> {
+        self.follow_base_under_integrator();
+        let states_changed = self
+            .drive
+            .update_mode(self.u_cmd, self.tau_ext)
+            .map_err(|e| e.to_string())?;
+        Ok(EventUpdate {
+            states_changed,
+            next_event_time: None,
+        })
+    }
+
     fn do_step(&mut self, _time: f64, step: f64) -> Result<(), String> {
         self.drive
             .step_on_base(self.u_cmd, self.tau_ext, self.omega_base, step)
@@ -76,6 +128,7 @@ impl FmuModel for PlantFmu {
     }
 
     fn update_outputs(&mut self) {
+        self.follow_base_under_integrator();
         self.outputs = self.drive.outputs(self.u_cmd, self.tau_ext);
     }
 
@@ -85,6 +138,7 @@ impl FmuModel for PlantFmu {
         out.u8(motion.code());
         out.f64(base_accel);
         out.bool(self.prepared);
+        out.bool(self.continuous);
         let (elapsed, encoder_angle, samples) = self.drive.measurement_memory();
         out.f64(elapsed);
         out.f64(encoder_angle);
@@ -102,6 +156,7 @@ impl FmuModel for PlantFmu {
             .ok_or(StateError::Invalid("friction mode"))?;
         let base_accel = input.f64("base acceleration")?;
         self.prepared = input.bool("prepared flag")?;
+        self.continuous = input.bool("Model Exchange flag")?;
         if self.prepared {
             self.drive
                 .prepare()
@@ -201,7 +256,7 @@ mod tests {
         inst.exit_initialization().unwrap();
         run(&mut inst, 10);
         let bytes = inst.serialize(&inst.snapshot());
-        // The same envelope with the state version of the payload before the base-motion port:
+        // The same envelope with the state version of the payload before Model Exchange:
         // magic, format version, GUID, then the state version, and the checksum recomputed.
         let guid_len = u16::from_le_bytes([bytes[6], bytes[7]]) as usize;
         let at = 8 + guid_len;
@@ -210,17 +265,17 @@ mod tests {
             INFO.state_version
         );
         let mut old = bytes.clone();
-        old[at..at + 2].copy_from_slice(&1u16.to_le_bytes());
+        old[at..at + 2].copy_from_slice(&2u16.to_le_bytes());
         let body = old.len() - 4;
         let crc = crc32fast::hash(&old[..body]);
         old[body..].copy_from_slice(&crc.to_le_bytes());
         let e = instance().deserialize(&old).err().expect("refused");
         assert_eq!(
             e,
-            fmu_src::state::StateError::StateVersion { found: 1, reads: 2 }
+            fmu_src::state::StateError::StateVersion { found: 2, reads: 3 }
         );
         assert!(
-            e.to_string().contains("version 1 of this model's state"),
+            e.to_string().contains("version 2 of this model's state"),
             "{e}"
         );
     }
@@ -279,8 +334,29 @@ mod tests {
             assert!(!var.description.is_empty(), "{}", var.name);
             if let fmu_src::Accessor::Real { unit, .. } = var.accessor {
                 let dimensionless = var.description.contains("(1)");
-                assert!(unit.is_some() || dimensionless, "{} has no unit", var.name);
+                // A stick-slip indicator is a torque margin while stuck and a rate while
+                // sliding: its description gives both units.
+                let by_mode = matches!(var.role, fmu_src::Role::EventIndicator)
+                    && var.description.contains("while stuck")
+                    && var.description.contains("while sliding");
+                assert!(
+                    unit.is_some() || dimensionless || by_mode,
+                    "{} has no unit",
+                    var.name
+                );
             }
         }
+    }
+
+    #[test]
+    fn each_derivative_is_named_der_of_its_state() {
+        let states = fmu_src::instance::rows::<PlantFmu>(fmu_src::instance::Kind::State);
+        let derivatives = fmu_src::instance::rows::<PlantFmu>(fmu_src::instance::Kind::Derivative);
+        let mut n = 0;
+        for (state, derivative) in states.zip(derivatives) {
+            assert_eq!(derivative.name, format!("der({})", state.name));
+            n += 1;
+        }
+        assert_eq!(n, gimbal_physics::N_CONTINUOUS_STATES);
     }
 }

@@ -3,20 +3,33 @@
 //! generated from their one declaration, `gimbal_physics::drive_parameters!`.
 
 use fmu_src::{Causality, Variable};
-use gimbal_physics::PlantParam;
+use gimbal_physics::{PlantParam, CONTINUOUS_STATES, EVENT_INDICATORS, N_CONTINUOUS_STATES};
 
 use crate::PlantFmu;
 
-use Causality::{CalculatedParameter as Calculated, Input, Output};
+use Causality::{CalculatedParameter as Calculated, Input, Local, Output};
 
 type V = Variable<PlantFmu>;
 
 /// Every variable of the plant FMU: the inputs and outputs, the parameters published first, the
-/// calculated parameters, then the parameters added since (at the end, so that every earlier
-/// value reference stays what it was).
-pub static VARIABLES: [V; SIGNALS.len() + PARAMETERS.len() + CALCULATED.len()] = {
+/// calculated parameters, the parameters added since, then what an external integrator needs
+/// (at the end, so that every earlier value reference stays what it was).
+pub static VARIABLES: [V; SIGNALS.len()
+    + PARAMETERS.len()
+    + CALCULATED.len()
+    + STATES.len()
+    + DERIVATIVES.len()
+    + INDICATORS.len()] = {
     let (first, added) = PARAMETERS.split_at(PlantParam::AmpMode as usize);
-    fmu_src::table(&[&SIGNALS, first, &CALCULATED, added])
+    fmu_src::table(&[
+        &SIGNALS,
+        first,
+        &CALCULATED,
+        added,
+        &STATES,
+        &DERIVATIVES,
+        &INDICATORS,
+    ])
 };
 
 /// The inputs and outputs.
@@ -109,4 +122,55 @@ const CALCULATED: [V; 8] = [
     }),
     V::real("solver.max_substep", Calculated, "Longest internal sub-step of the exact-discretisation solver (s)", |_| gimbal_physics::MAX_SUBSTEP)
         .unit("s", None),
+];
+
+/// Rows `state.*` and `der(state.*)` for the continuous states of the physics, by index.
+macro_rules! state_rows {
+    ($($k:literal)*) => {
+        /// The continuous states of Model Exchange, in the order of the state vector.
+        const STATES: [V; N_CONTINUOUS_STATES] = [$({
+            let s = &CONTINUOUS_STATES[$k];
+            V::real(s.name, Local, s.doc, |m| m.drive.continuous_state($k))
+                .unit(s.unit, None)
+                .state(s.nominal, |m, v| m.drive.set_continuous_state($k, v))
+        },)*];
+        /// Their time derivatives, in the same order.
+        const DERIVATIVES: [V; N_CONTINUOUS_STATES] = [$({
+            let s = &CONTINUOUS_STATES[$k];
+            V::real(DERIVATIVE_NAMES[$k], Local, "Time derivative of the state of the same name, in the present friction mode", |m| m.derivative($k))
+                .unit(s.derivative_unit, None)
+                .derivative_of(s.name)
+        },)*];
+    };
+}
+
+state_rows!(0 1 2 3 4 5 6 7 8 9 10 11 12);
+
+/// `der(NAME)` for each state (the standard's name of a derivative).
+const DERIVATIVE_NAMES: [&str; N_CONTINUOUS_STATES] = [
+    "der(state.current)",
+    "der(state.omega)",
+    "der(state.theta)",
+    "der(state.compliance[1])",
+    "der(state.compliance[2])",
+    "der(state.encoder_filter.angle)",
+    "der(state.encoder_filter.rate)",
+    "der(state.extension.mode[1])",
+    "der(state.extension.mode[2])",
+    "der(state.extension.lag)",
+    "der(state.extension.highpass)",
+    "der(state.gyro.rate)",
+    "der(state.gyro.acceleration)",
+];
+
+/// The stick-slip event indicators.
+const INDICATORS: [V; 2] = [
+    V::real(EVENT_INDICATORS[0].0, Local, EVENT_INDICATORS[0].1, |m| {
+        m.indicator(0)
+    })
+    .event_indicator(),
+    V::real(EVENT_INDICATORS[1].0, Local, EVENT_INDICATORS[1].1, |m| {
+        m.indicator(1)
+    })
+    .event_indicator(),
 ];

@@ -14,12 +14,107 @@ use crate::params::PlantParam;
 /// while sliding, the rate in the sliding direction and a constant.
 pub const N_EVENT_INDICATORS: usize = 2;
 
+/// What each event indicator is, for the tables outside the physics.
+pub const EVENT_INDICATORS: [(&str, &str); N_EVENT_INDICATORS] = [
+    ("indicator.friction[1]", "Stick-slip event indicator 1: while stuck, the margin of the applied torque to breakaway forward; while sliding, the rate in the sliding direction plus a 1e-9 rad/s hysteresis, zero at re-stick (N.m while stuck, rad/s while sliding)"),
+    ("indicator.friction[2]", "Stick-slip event indicator 2: while stuck, the margin to breakaway backward (N.m); while sliding, 1 (1)"),
+];
+
 /// Rate (rad/s) added to a sliding load's rate indicator, so that the indicator is nonzero
 /// when the load has just broken away at zero rate: re-stick is located where the rate has
 /// passed this far through zero, a delay of this over the deceleration (1 ns at 1 rad/s²).
 pub const RESTICK_HYSTERESIS: f64 = 1e-9;
 
+/// Number of states an external integrator integrates: all but the base rate.
+pub const N_CONTINUOUS_STATES: usize = N_STATES - 1;
+
+/// A state an external integrator integrates, named for the tables outside the physics.
+pub struct ContinuousState {
+    /// Structured name (`state.omega`).
+    pub name: &'static str,
+    /// What the state is, with its unit in words.
+    pub doc: &'static str,
+    /// SI unit of the state.
+    pub unit: &'static str,
+    /// SI unit of its time derivative.
+    pub derivative_unit: &'static str,
+    /// Its physical scale (in `unit`): what an integrator's absolute tolerance is relative to.
+    pub nominal: f64,
+}
+
+const fn state(
+    name: &'static str,
+    doc: &'static str,
+    unit: &'static str,
+    derivative_unit: &'static str,
+    nominal: f64,
+) -> ContinuousState {
+    ContinuousState {
+        name,
+        doc,
+        unit,
+        derivative_unit,
+        nominal,
+    }
+}
+
+/// The states under an external integrator, in order: the drive's, then the gyro's. The base
+/// rate is no state there: it follows the base-rate input, which an integrator holds between
+/// the master's settings (so the base accelerates only at those instants, see
+/// [`Drive::follow_base_rate`]).
+pub const CONTINUOUS_STATES: [ContinuousState; N_CONTINUOUS_STATES] = [
+    state("state.current", "Winding current; follows the amplifier at once without inductance (A)", "A", "A/s", 1.0),
+    state("state.omega", "Load rate relative to the base (rad/s)", "rad/s", "rad/s2", 0.1),
+    state("state.theta", "Load angle relative to the base (rad)", "rad", "rad/s", 1.0),
+    state("state.compliance[1]", "First state of the compliance pair filtering the motor torque, T/b0 at rest; zero when compliance is off (N.m.s2)", "N.m.s2", "N.m.s", 1e-5),
+    state("state.compliance[2]", "Second state of the compliance pair, the first's rate (N.m.s)", "N.m.s", "N.m", 1e-3),
+    state("state.encoder_filter.angle", "Encoder angle through the rate filter's 2nd-order low-pass (rad)", "rad", "rad/s", 1.0),
+    state("state.encoder_filter.rate", "Its rate: the filtered encoder rate before the extension (rad/s)", "rad/s", "rad/s2", 0.1),
+    state("state.extension.mode[1]", "First state of the extension's measurement-side mode; zero when it is off (rad.s)", "rad.s", "rad", 1e-5),
+    state("state.extension.mode[2]", "Second state of the extension's mode, the first's rate (rad)", "rad", "rad/s", 1e-3),
+    state("state.extension.lag", "State of the extension's first-order lag; zero when it is off (rad/s)", "rad/s", "rad/s2", 0.1),
+    state("state.extension.highpass", "State of the extension's high-pass: its low-passed input; zero when it is off (rad/s)", "rad/s", "rad/s2", 0.1),
+    state("state.gyro.rate", "Rate gyro's output state: the load's rate in space through its 2nd-order response (rad/s)", "rad/s", "rad/s2", 0.1),
+    state("state.gyro.acceleration", "Rate gyro's second state, its output's rate (rad/s2)", "rad/s2", "rad/s3", 1.0),
+];
+
+/// The index in the full state of continuous state `k` (the base rate skipped).
+const fn full_index(k: usize) -> usize {
+    if k < WB {
+        k
+    } else {
+        k + 1
+    }
+}
+
 impl Drive {
+    /// Continuous state `k` of [`CONTINUOUS_STATES`].
+    pub fn continuous_state(&self, k: usize) -> f64 {
+        self.x[full_index(k)]
+    }
+
+    /// Set continuous state `k` of [`CONTINUOUS_STATES`] (an integrator's step); the friction
+    /// mode stays.
+    pub fn set_continuous_state(&mut self, k: usize, value: f64) {
+        self.x[full_index(k)] = value;
+        self.encoder_angle = self.x[TH];
+    }
+
+    /// The time derivative of continuous state `k` with `u_cmd` (V) and `tau_ext` (N·m)
+    /// applied, in the present friction mode; NaN before the drive is prepared.
+    pub fn continuous_derivative(&self, k: usize, u_cmd: f64, tau_ext: f64) -> f64 {
+        self.derivatives(u_cmd, tau_ext)
+            .map_or(f64::NAN, |dx| dx[full_index(k)])
+    }
+
+    /// Under an external integrator: the base turns at `omega_base` (rad/s) as the master last
+    /// set it, its acceleration between settings zero (the reaction −J·α_base on the relative
+    /// motion is left out: couple a base whose acceleration matters through co-simulation).
+    pub fn follow_base_rate(&mut self, omega_base: f64) {
+        self.x[WB] = omega_base;
+        self.base_accel = 0.0;
+    }
+
     /// Whether the drive can run under an external integrator; the parameter that keeps it
     /// discrete otherwise (a quantised encoder, backlash, a measurement delay).
     pub fn continuous_time_support(&self) -> Result<(), PlantParam> {
