@@ -17,8 +17,12 @@ Measured, each the median of N interleaved repetitions:
 - the same plant physics in scipy.integrate.solve_ivp (RK45 and LSODA, max_step 1 ms, Coulomb
   friction smoothed with tanh since an ODE solver cannot hold stick-slip), driven by the closed
   loop's recorded command, with its difference from the FMU driven by the same command;
+- the plant FMU alone in fmpy's masters under the same command, co-simulation beside Model
+  Exchange under CVode, with the Model Exchange runs' difference from the co-simulation;
 - the frequency-response diagnosis of the embedded 200-point measurement and the time-record
   diagnosis of the three embedded calibration records.
+
+`--only fmpy` measures the fmpy rows alone and prints them (docs/speed.md is left alone).
 """
 
 import argparse
@@ -159,15 +163,47 @@ def plant_parameters(fmu):
     return {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter" and v.type == "Real"}
 
 
+def recorded_command(workdir):
+    """The command of 10 s of the closed loop, per millisecond (time, u_cmd applied from each row on)."""
+    trace = pathlib.Path(workdir) / "closed_loop.csv"
+    run([str(ROOT / "target/release/gimbal"), "simulate", "--duration", "10", "-o", str(trace)])
+    rows = list(csv.DictReader(open(trace)))
+    return np.array([float(r["time"]) for r in rows]), np.array([float(r["u_cmd"]) for r in rows])
+
+
+def fmpy_plant(fmu, workdir, repeat):
+    """The plant FMU alone in fmpy's masters under the recorded closed-loop command: co-simulation
+    at 1 ms steps, and Model Exchange with CVode (relative tolerance 1e-6 and 1e-8) with the
+    command held per millisecond as input events; each Model Exchange run compared with the
+    co-simulation's rate."""
+    t_rec, u_rec = recorded_command(workdir)
+    h, duration = t_rec[1] - t_rec[0], t_rec[-1]
+    plain = np.array(list(zip(t_rec, u_rec)), dtype=[("time", float), ("u_cmd", float)])
+    held = [plain[0]]
+    for k in range(1, len(plain)):
+        held += [(t_rec[k], u_rec[k - 1]), plain[k]]
+    held = np.array(held, dtype=plain.dtype)
+    runs = {"cs": dict(fmi_type="CoSimulation", step_size=h, input=plain),
+            "me-1e-6": dict(fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-6, input=held),
+            "me-1e-8": dict(fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8, input=held)}
+    out, omega = {}, {}
+    for name, options in runs.items():
+        def once():
+            start = time.perf_counter()
+            result = simulate_fmu(str(fmu), stop_time=duration, output_interval=h, output=["omega"], **options)
+            omega[name] = result["omega"][np.searchsorted(result["time"], t_rec + 1e-12, side="right") - 1]
+            return time.perf_counter() - start
+        out[name] = {"real_time_factor": duration / median_of(max(1, repeat // 3), once)}
+    for name in runs:
+        out[name]["max_omega_difference"] = float(np.max(np.abs(omega[name] - omega["cs"])))
+    return out
+
+
 def scipy_plant(fmu, workdir, repeat, smoothing=0.01):
     """The plant's physics (static motor, Coulomb and viscous friction with the Coulomb term
     smoothed as Tc tanh(w / smoothing), encoder rate filter) under the recorded closed-loop
     command, by RK45 and LSODA with max_step 1 ms; compared with the FMU under the same command."""
-    trace = pathlib.Path(workdir) / "closed_loop.csv"
-    run([str(ROOT / "target/release/gimbal"), "simulate", "--duration", "10", "-o", str(trace)])
-    rows = list(csv.DictReader(open(trace)))
-    t_rec = np.array([float(r["time"]) for r in rows])
-    u_rec = np.array([float(r["u_cmd"]) for r in rows])  # applied from each row on
+    t_rec, u_rec = recorded_command(workdir)
     start = plant_parameters(fmu)
     p = {member: start[member.value] for member in P if member.value in start}
     ka, vbus, kt, kb, r = p[P.AMP_GAIN], p[P.AMP_BUS_VOLTAGE], p[P.MOTOR_KT], p[P.MOTOR_KB], p[P.MOTOR_RESISTANCE]
@@ -267,6 +303,8 @@ def table(results):
         f"| scipy RK45 | {sp['RK45']['real_time_factor']:.1f}× | {sp['RK45']['max_omega_difference']:.2e} rad/s |",
         f"| scipy LSODA | {sp['LSODA']['real_time_factor']:.1f}× | {sp['LSODA']['max_omega_difference']:.2e} rad/s |",
         "",
+        *fmpy_rows(results["fmpy"]),
+        "",
         "Diagnoses (whole commands):",
         "",
         "| | now | baseline | gain |",
@@ -280,12 +318,34 @@ def table(results):
     return "\n".join(lines)
 
 
+def fmpy_rows(fp):
+    """The plant alone in fmpy's masters: co-simulation beside Model Exchange under CVode."""
+    return [
+        "The plant FMU alone in fmpy's masters on the same command (the Model Exchange runs hold it per "
+        "millisecond as input events):",
+        "",
+        "| plant FMU in fmpy | real-time factor | largest rate difference from the co-simulation |",
+        "|---|---|---|",
+        f"| co-simulation, 1 ms steps | {fp['cs']['real_time_factor']:.2f}× | (the reference) |",
+        f"| Model Exchange, CVode, relative tolerance 1e-6 | {fp['me-1e-6']['real_time_factor']:.2f}× "
+        f"| {fp['me-1e-6']['max_omega_difference']:.2e} rad/s |",
+        f"| Model Exchange, CVode, relative tolerance 1e-8 | {fp['me-1e-8']['real_time_factor']:.2f}× "
+        f"| {fp['me-1e-8']['max_omega_difference']:.2e} rad/s |",
+    ]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--baseline", default=BASELINE, help="git revision to compare with")
     parser.add_argument("--repeat", type=int, default=7, help="repetitions per measurement")
     parser.add_argument("--no-readme", action="store_true", help="print the table, do not edit docs/speed.md")
+    parser.add_argument("--only", choices=["fmpy"], help="measure one part alone and print its rows")
     args = parser.parse_args()
+    if args.only == "fmpy":
+        with tempfile.TemporaryDirectory(prefix="gimbal-bench") as work:
+            rows = fmpy_rows(fmpy_plant(ROOT / "build/fmus/GimbalAzimuthPlant.fmu", work, args.repeat))
+        print("\n".join(rows))
+        return
     builds = {"current": build_current(), "baseline": build_baseline(args.baseline)}
     with tempfile.TemporaryDirectory(prefix="gimbal-bench") as work:
         print("plain C loop ...", file=sys.stderr)
@@ -296,7 +356,9 @@ def main():
         cmd = commands(builds, args.repeat)
         print("scipy ...", file=sys.stderr)
         sp = scipy_plant(builds["current"]["fmus"] / "GimbalAzimuthPlant.fmu", work, args.repeat)
-    results = {"c_loop": c, "engine": e, "commands": cmd, "scipy": sp, "repeat": args.repeat,
+        print("fmpy, co-simulation and Model Exchange ...", file=sys.stderr)
+        fp = fmpy_plant(builds["current"]["fmus"] / "GimbalAzimuthPlant.fmu", work, args.repeat)
+    results = {"c_loop": c, "engine": e, "commands": cmd, "scipy": sp, "fmpy": fp, "repeat": args.repeat,
                "baseline": args.baseline, "machine": machine(), "date": time.strftime("%Y-%m-%d")}
     text = table(results)
     print(text)

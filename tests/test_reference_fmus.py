@@ -47,8 +47,12 @@ def reference_fmus(tmp_path_factory):
     return fmus
 
 
-def fmi_run(fmu, points, start_values=None, repeat_from=None, unpack_in=None):
+def fmi_run(fmu, points, start_values=None, repeat_from=None, unpack_in=None, tolerance=None):
+    """fmi-run's JSON; with `tolerance` the FMU's Model Exchange interface under the master's
+    integrator at that relative tolerance."""
     args = [FMI_RUN, fmu, "--points", ",".join(repr(float(t)) for t in points)]
+    if tolerance is not None:
+        args += ["--model-exchange", "--tolerance", repr(tolerance)]
     for name, value in (start_values or {}).items():
         args += ["--set", f"{name}={int(value) if isinstance(value, bool) else value}"]
     if repeat_from is not None:
@@ -151,3 +155,50 @@ def test_resource_reads_its_file_from_a_folder_with_a_space_and_an_umlaut(refere
     ours = fmi_run(fmu, theirs["time"], unpack_in=folder)
     first = ord((SOURCE / "Resource" / "y.txt").read_text()[0])
     assert [row[1] for row in ours["rows"]] == [first] * len(theirs) == list(theirs["y"])
+
+
+#: The Reference FMUs with continuous states, events or both, for the master's integrator.
+MODEL_EXCHANGE = ["BouncingBall", "Dahlquist", "Stair", "VanDerPol"]
+
+
+@pytest.mark.parametrize("name", MODEL_EXCHANGE)
+def test_model_exchange_under_the_masters_integrator_meets_fmpys_cvode(reference_fmus, name):
+    """The master integrates each FMU's Model Exchange interface (Dormand–Prince 5(4), event
+    location by bisection) at relative tolerance 1e-8, fmpy's CVode at the same: every output
+    at every point within 5e-5 (measured: 7.7e-6 for VanDerPol, 7.6e-6 for the ball's velocity
+    around its bounces, 1.1e-7 for Dahlquist, Stair's counter equal), Stair ending at the same
+    time."""
+    stop, interval, start = EXPERIMENTS[name]
+    fmu = reference_fmus[name]
+    theirs = simulate_fmu(fmu, stop_time=stop, output_interval=interval, start_values=start,
+                          fmi_type="ModelExchange", relative_tolerance=1e-8, record_events=False)
+    points = np.round(np.arange(0.0, stop + interval / 2, interval), 10)
+    ours = fmi_run(fmu, points, start, tolerance=1e-8)
+    rows = np.array(ours["rows"], dtype=float)
+    n = min(len(rows), len(theirs))
+    if name == "Stair":  # where it ends, as its co-simulation run in fmpy finds it
+        ended = simulate_fmu(fmu, stop_time=stop, output_interval=interval, fmi_type="CoSimulation")
+        assert ours["ended_at"] == pytest.approx(ended["time"][-1]), ours["ended_at"]
+    for k, output in enumerate(ours["outputs"]):
+        worst = np.max(np.abs(rows[:n, k + 1] - theirs[output][:n].astype(float)))
+        assert worst < 5e-5, (name, output, worst)
+
+
+def test_the_masters_integrator_solves_dahlquist_to_its_tolerance(reference_fmus):
+    """x' = -k x from 1: the master's result within 1e-8 of exp(-k t) over 10 s at relative
+    tolerance 1e-8 (measured 1.8e-10; fmpy's CVode at the same tolerance: 1.1e-7)."""
+    points = np.round(np.arange(0.0, 10.05, 0.1), 10)
+    ours = np.array(fmi_run(reference_fmus["Dahlquist"], points, {"k": 0.7}, tolerance=1e-8)["rows"])
+    assert np.max(np.abs(ours[:, 1] - np.exp(-0.7 * ours[:, 0]))) < 1e-8
+
+
+def test_a_model_exchange_state_restored_continues_the_run(reference_fmus):
+    """The bouncing ball saved a third of the way, restored and deserialized into a fresh
+    instance: both continue identically (each restarts the integrator with an event at the
+    restored time) and within 1e-6 of the uninterrupted run."""
+    points = np.round(np.arange(0.0, 3.005, 0.01), 10)
+    ours = fmi_run(reference_fmus["BouncingBall"], points, tolerance=1e-8, repeat_from=100)
+    repeat = ours["repeat"]
+    assert repeat["restored"] == repeat["fresh"]
+    rest = np.array(ours["rows"][101:])
+    assert np.max(np.abs(np.array(repeat["restored"]) - rest)) < 1e-6

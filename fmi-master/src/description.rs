@@ -153,6 +153,10 @@ pub struct ModelDescription {
     pub guid: String,
     /// `<CoSimulation modelIdentifier>`: the shared library's name.
     pub model_identifier: String,
+    /// `<ModelExchange>`, when the FMU has that interface too.
+    pub model_exchange: Option<ModelExchange>,
+    /// `numberOfEventIndicators`.
+    pub event_indicators: usize,
     /// `canGetAndSetFMUstate`.
     pub can_get_and_set_state: bool,
     /// `canSerializeFMUstate`.
@@ -165,6 +169,16 @@ pub struct ModelDescription {
     /// unknowns, with their lines.
     pub structure: Structure,
     by_name: HashMap<String, usize>,
+}
+
+/// What `<ModelExchange>` says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelExchange {
+    /// `modelIdentifier`: the shared library's name for this interface.
+    pub model_identifier: String,
+    /// Whether `fmi2CompletedIntegratorStep` must be called (`completedIntegratorStepNotNeeded`
+    /// false or absent).
+    pub needs_completed_integrator_step: bool,
 }
 
 /// The indices (from 1, into the variables) a `<ModelStructure>` lists, each with its line.
@@ -213,6 +227,19 @@ impl Reading {
                 self.version = attr("fmiVersion");
                 self.guid = attr("guid");
                 md.model_name = attr("modelName").unwrap_or_default();
+                md.event_indicators = match attr("numberOfEventIndicators") {
+                    Some(n) => n.parse().map_err(|_| {
+                        format!("line {at}: numberOfEventIndicators=\"{n}\" is not a count")
+                    })?,
+                    None => 0,
+                };
+            }
+            "ModelExchange" => {
+                md.model_exchange = Some(ModelExchange {
+                    model_identifier: attr("modelIdentifier")
+                        .ok_or("<ModelExchange> has no modelIdentifier")?,
+                    needs_completed_integrator_step: !flag("completedIntegratorStepNotNeeded"),
+                })
             }
             "CoSimulation" => {
                 self.co_simulation = true;
@@ -277,6 +304,8 @@ impl ModelDescription {
                 model_name: String::new(),
                 guid: String::new(),
                 model_identifier: String::new(),
+                model_exchange: None,
+                event_indicators: 0,
                 can_get_and_set_state: false,
                 can_serialize_state: false,
                 log_categories: Vec::new(),

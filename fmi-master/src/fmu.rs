@@ -51,6 +51,19 @@ pub(crate) type Serialize =
 pub(crate) type Deserialize =
     unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
 
+pub(crate) type SetTime = unsafe extern "C" fn(fmi2Component, fmi2Real) -> fmi2Status;
+pub(crate) type GetVector = unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+pub(crate) type SetVector =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Real, usize) -> fmi2Status;
+pub(crate) type NewDiscreteStates =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status;
+pub(crate) type CompletedIntegratorStep = unsafe extern "C" fn(
+    fmi2Component,
+    fmi2Boolean,
+    *mut fmi2Boolean,
+    *mut fmi2Boolean,
+) -> fmi2Status;
+
 /// The standard header's function types are these signatures (checked at compile time).
 const _: () = {
     let _: fn(Instantiate) -> fmi2InstantiateTYPE = Some;
@@ -79,7 +92,32 @@ const _: () = {
     let _: fn(StateSize) -> fmi2SerializedFMUstateSizeTYPE = Some;
     let _: fn(Serialize) -> fmi2SerializeFMUstateTYPE = Some;
     let _: fn(Deserialize) -> fmi2DeSerializeFMUstateTYPE = Some;
+    let _: fn(Lifecycle) -> fmi2EnterEventModeTYPE = Some;
+    let _: fn(NewDiscreteStates) -> fmi2NewDiscreteStatesTYPE = Some;
+    let _: fn(Lifecycle) -> fmi2EnterContinuousTimeModeTYPE = Some;
+    let _: fn(CompletedIntegratorStep) -> fmi2CompletedIntegratorStepTYPE = Some;
+    let _: fn(SetTime) -> fmi2SetTimeTYPE = Some;
+    let _: fn(SetVector) -> fmi2SetContinuousStatesTYPE = Some;
+    let _: fn(GetVector) -> fmi2GetDerivativesTYPE = Some;
+    let _: fn(GetVector) -> fmi2GetEventIndicatorsTYPE = Some;
+    let _: fn(GetVector) -> fmi2GetContinuousStatesTYPE = Some;
+    let _: fn(GetVector) -> fmi2GetNominalsOfContinuousStatesTYPE = Some;
 };
+
+/// The Model Exchange functions (present when the FMU declares `<ModelExchange>` with the
+/// co-simulation's library).
+pub(crate) struct ModelExchangeApi {
+    pub enter_event_mode: Lifecycle,
+    pub new_discrete_states: NewDiscreteStates,
+    pub enter_continuous_time_mode: Lifecycle,
+    pub completed_integrator_step: CompletedIntegratorStep,
+    pub set_time: SetTime,
+    pub set_continuous_states: SetVector,
+    pub get_derivatives: GetVector,
+    pub get_event_indicators: GetVector,
+    pub get_continuous_states: GetVector,
+    pub get_nominals: GetVector,
+}
 
 /// The functions for saving and restoring states (present when the FMU declares them).
 pub(crate) struct StateApi {
@@ -117,6 +155,7 @@ pub(crate) struct Api {
     pub get_boolean_status: GetStatus<fmi2Boolean>,
     pub get_string_status: GetStatus<fmi2String>,
     pub states: Option<StateApi>,
+    pub model_exchange: Option<ModelExchangeApi>,
 }
 
 /// An unpacked, loaded FMU. Instances borrow it.
@@ -235,6 +274,7 @@ impl Fmu {
         } else {
             None
         };
+        let model_exchange = model_exchange_api(&library, path, &description)?;
         let api = Api {
             instantiate: resolve(&library, path, "fmi2Instantiate")?,
             free_instance: resolve(&library, path, "fmi2FreeInstance")?,
@@ -260,6 +300,7 @@ impl Fmu {
             get_boolean_status: resolve(&library, path, "fmi2GetBooleanStatus")?,
             get_string_status: resolve(&library, path, "fmi2GetStringStatus")?,
             states,
+            model_exchange,
         };
         Ok(Self {
             path: path.to_path_buf(),
@@ -284,6 +325,41 @@ impl Fmu {
     /// A new co-simulation instance called `name`.
     pub fn instantiate(&self, name: &str) -> Result<Instance<'_>, Error> {
         Instance::new(self, name)
+    }
+
+    /// A new Model Exchange instance called `name`, stepped like a co-simulation one by the
+    /// master's integrator at relative tolerance `tolerance` (see [`Instance::do_step`]).
+    pub fn instantiate_model_exchange(
+        &self,
+        name: &str,
+        tolerance: f64,
+    ) -> Result<Instance<'_>, Error> {
+        Instance::new_model_exchange(self, name, tolerance)
+    }
+}
+
+/// The Model Exchange functions, when the FMU has that interface in its co-simulation library.
+fn model_exchange_api(
+    library: &Library,
+    path: &Path,
+    description: &ModelDescription,
+) -> Result<Option<ModelExchangeApi>, Error> {
+    match &description.model_exchange {
+        Some(me) if me.model_identifier == description.model_identifier => {
+            Ok(Some(ModelExchangeApi {
+                enter_event_mode: resolve(library, path, "fmi2EnterEventMode")?,
+                new_discrete_states: resolve(library, path, "fmi2NewDiscreteStates")?,
+                enter_continuous_time_mode: resolve(library, path, "fmi2EnterContinuousTimeMode")?,
+                completed_integrator_step: resolve(library, path, "fmi2CompletedIntegratorStep")?,
+                set_time: resolve(library, path, "fmi2SetTime")?,
+                set_continuous_states: resolve(library, path, "fmi2SetContinuousStates")?,
+                get_derivatives: resolve(library, path, "fmi2GetDerivatives")?,
+                get_event_indicators: resolve(library, path, "fmi2GetEventIndicators")?,
+                get_continuous_states: resolve(library, path, "fmi2GetContinuousStates")?,
+                get_nominals: resolve(library, path, "fmi2GetNominalsOfContinuousStates")?,
+            }))
+        }
+        _ => Ok(None),
     }
 }
 

@@ -1,6 +1,6 @@
-//! One co-simulation instance of a loaded FMU: initialisation, typed get and set by resolved
-//! value reference, steps, and saved or serialized states. Freed (and terminated if running)
-//! on drop.
+//! One instance of a loaded FMU: initialisation, typed get and set by resolved value
+//! reference, steps (a Model Exchange instance integrated by the master, `model_exchange`), and
+//! saved or serialized states. Freed (and terminated if running) on drop.
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
@@ -10,6 +10,10 @@ use fmi_sys::fmi2::*;
 use crate::description::{BooleanRef, IntegerRef, Kind, RealRef, ScalarVariable, StringRef, Value};
 use crate::error::{Error, Status};
 use crate::fmu::{allocator, Fmu, GetStatus, StateApi};
+
+mod model_exchange;
+
+use model_exchange::Continuous;
 
 /// The standard's names for the log categories of warnings and errors; the master enables
 /// those an FMU declares (and no others: `logCalls` would format a message per call).
@@ -90,6 +94,8 @@ pub struct Instance<'a> {
     /// A call returned fmi2Fatal: nothing but fmi2FreeInstance may follow.
     fatal: std::cell::Cell<bool>,
     states: Vec<fmi2FMUstate>,
+    /// For a Model Exchange instance: the master's integrator and what it keeps between steps.
+    continuous: Option<Box<Continuous>>,
     /// Kept alive for the FMU, which may hold pointers to them until it is freed.
     _callbacks: Box<fmi2CallbackFunctions>,
     sink: Box<Sink>,
@@ -97,6 +103,11 @@ pub struct Instance<'a> {
 
 impl<'a> Instance<'a> {
     pub(crate) fn new(fmu: &'a Fmu, name: &str) -> Result<Self, Error> {
+        Self::create(fmu, name, fmi2Type_fmi2CoSimulation)
+    }
+
+    /// An instance of `fmuType` `kind`.
+    fn create(fmu: &'a Fmu, name: &str, kind: fmi2Type) -> Result<Self, Error> {
         let sink = Box::new(Sink {
             last_error: Mutex::new(None),
         });
@@ -121,7 +132,7 @@ impl<'a> Instance<'a> {
         let component = unsafe {
             (fmu.api.instantiate)(
                 instance_name.as_ptr(),
-                fmi2Type_fmi2CoSimulation,
+                kind,
                 guid.as_ptr(),
                 fmu.resource_location.as_ptr(),
                 &*callbacks,
@@ -142,6 +153,7 @@ impl<'a> Instance<'a> {
             running: false,
             fatal: std::cell::Cell::new(false),
             states: Vec::new(),
+            continuous: None,
             _callbacks: callbacks,
             sink,
         };
@@ -252,7 +264,8 @@ impl<'a> Instance<'a> {
         )
     }
 
-    /// fmi2ExitInitializationMode: the instance is then ready to step.
+    /// fmi2ExitInitializationMode: the instance is then ready to step (a Model Exchange one
+    /// after its first event, in Continuous-Time Mode).
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
         // SAFETY: a live component of this library.
         self.call(
@@ -261,6 +274,9 @@ impl<'a> Instance<'a> {
             String::new,
         )?;
         self.running = true;
+        if self.continuous.is_some() {
+            self.start_continuous_time()?;
+        }
         Ok(())
     }
 
@@ -286,8 +302,12 @@ impl<'a> Instance<'a> {
         )
     }
 
-    /// fmi2DoStep from `time` by `step`.
+    /// fmi2DoStep from `time` by `step`; a Model Exchange instance is integrated over the step
+    /// instead, its inputs held, its events handled where they fall.
     pub fn do_step(&mut self, time: f64, step: f64) -> Result<(), Error> {
+        if self.continuous.is_some() {
+            return self.integrate(time, step);
+        }
         // SAFETY: a live component of this library.
         let outcome = self.call(
             "fmi2DoStep",
@@ -505,6 +525,9 @@ impl<'a> Instance<'a> {
     /// fmi2GetRealStatus(fmi2LastSuccessfulTime): where the FMU's last step ended, after a
     /// step it discarded.
     pub fn last_successful_time(&self) -> Result<f64, Error> {
+        if let Some(c) = &self.continuous {
+            return Ok(c.time());
+        }
         let api = &self.fmu.api;
         self.status_of(
             "fmi2GetRealStatus",
@@ -518,6 +541,9 @@ impl<'a> Instance<'a> {
     /// fmi2GetBooleanStatus(fmi2Terminated): whether the FMU ended the simulation (a step it
     /// discarded because it has nothing left to compute, not because the step failed).
     pub fn terminated(&self) -> Result<bool, Error> {
+        if let Some(c) = &self.continuous {
+            return Ok(c.ended());
+        }
         let api = &self.fmu.api;
         let value = self.status_of(
             "fmi2GetBooleanStatus",
@@ -633,7 +659,11 @@ impl<'a> Instance<'a> {
             "fmi2SetFMUstate",
             || unsafe { (api.set)(self.component, state) },
             String::new,
-        )
+        )?;
+        if let Some(c) = &mut self.continuous {
+            c.restored();
+        }
+        Ok(())
     }
 
     /// fmi2SerializedFMUstateSize and fmi2SerializeFMUstate: the state as bytes.

@@ -1,4 +1,5 @@
-//! A small FMI 2.0 co-simulation master.
+//! A small FMI 2.0 master: co-simulation FMUs, and Model Exchange FMUs stepped alike by its own
+//! integrator (Dormand–Prince 5(4) with event location, `integrate`).
 //!
 //! [`Fmu::load`] unpacks an FMU, parses its [`ModelDescription`], refuses one that breaks the
 //! standard's rules (naming the rule, the variable and its line), and loads the library for this
@@ -15,11 +16,12 @@ mod description;
 mod error;
 mod fmu;
 mod instance;
+mod integrate;
 mod validate;
 
 pub use description::{
-    attribute, closest, BooleanRef, Causality, IntegerRef, Kind, ModelDescription, RealRef,
-    ScalarVariable, StringRef, Value,
+    attribute, closest, BooleanRef, Causality, IntegerRef, Kind, ModelDescription, ModelExchange,
+    RealRef, ScalarVariable, StringRef, Value,
 };
 pub use error::{Error, Status};
 pub use fmu::{file_uri, read_description, Fmu};

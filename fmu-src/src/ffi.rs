@@ -101,6 +101,23 @@ fn out<'a, T>(ptr: *mut T, what: &str) -> CallResult<&'a mut T> {
     unsafe { ptr.as_mut() }.ok_or_else(|| Failure::error(format!("{what} is NULL")))
 }
 
+/// The interface `fmuType` asks for, if the model has it.
+fn interface_of<M: FmuModel>(fmu_type: fmi2Type) -> Result<Interface, String> {
+    let identifier = M::info().model_identifier;
+    match fmu_type {
+        t if t == fmi2Type_fmi2CoSimulation => Ok(Interface::CoSimulation),
+        t if t == fmi2Type_fmi2ModelExchange && M::info().model_exchange => {
+            Ok(Interface::ModelExchange)
+        }
+        t if t == fmi2Type_fmi2ModelExchange => Err(format!(
+            "fmuType fmi2ModelExchange: {identifier} supports co-simulation only"
+        )),
+        t => Err(format!(
+            "fmuType {t} is neither fmi2ModelExchange nor fmi2CoSimulation"
+        )),
+    }
+}
+
 /// fmi2Instantiate. `guid` gives this build's GUID; it renders the modelDescription the first
 /// time, so it runs inside the panic guard like everything else.
 ///
@@ -146,21 +163,9 @@ pub unsafe fn instantiate<M: FmuModel>(
         if name.is_empty() {
             return refuse("instanceName is NULL or empty".into());
         }
-        let interface = match fmu_type {
-            t if t == fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
-            t if t == fmi2Type_fmi2ModelExchange && M::info().model_exchange => {
-                Interface::ModelExchange
-            }
-            t if t == fmi2Type_fmi2ModelExchange => {
-                return refuse(format!(
-                    "fmuType fmi2ModelExchange: {identifier} supports co-simulation only"
-                ))
-            }
-            t => {
-                return refuse(format!(
-                    "fmuType {t} is neither fmi2ModelExchange nor fmi2CoSimulation"
-                ))
-            }
+        let interface = match interface_of::<M>(fmu_type) {
+            Ok(interface) => interface,
+            Err(message) => return refuse(message),
         };
         let guid = guid();
         let given = if fmu_guid.is_null() {

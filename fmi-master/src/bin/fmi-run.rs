@@ -1,5 +1,6 @@
-//! `fmi-run`: run any FMI 2.0 co-simulation FMU through this master on given communication
-//! points and print every output at each, as JSON (Reals to the last bit). For comparing the
+//! `fmi-run`: run any FMI 2.0 FMU through this master on given communication points, as
+//! co-simulation or (`--model-exchange`) integrated by the master, and print every output at
+//! each, as JSON (Reals to the last bit). For comparing the
 //! master with other masters (fmpy's `simulate_fmu`) on other exporters' FMUs, and for checking
 //! that saved and serialized states repeat a run.
 
@@ -30,6 +31,14 @@ struct Args {
     /// the restored state and from the state deserialized into a fresh instance.
     #[arg(long)]
     repeat_from: Option<usize>,
+    /// Run the FMU's Model Exchange interface, integrated by the master (Dormand–Prince 5(4)
+    /// with event location) between the points.
+    #[arg(long)]
+    model_exchange: bool,
+    /// The integrator's relative tolerance (with --model-exchange); the absolute tolerance of
+    /// each state is this times its nominal.
+    #[arg(long, default_value_t = 1e-6)]
+    tolerance: f64,
 }
 
 fn assignment(text: &str) -> Result<(String, String), String> {
@@ -72,7 +81,11 @@ fn outputs(fmu: &Fmu) -> impl Iterator<Item = &fmi_master::ScalarVariable> {
 /// A started instance: start values set, initialised.
 fn started<'a>(fmu: &'a Fmu, name: &str, args: &Args) -> Result<Instance<'a>, Error> {
     let stop = *args.points.last().expect("points are required");
-    let mut inst = fmu.instantiate(name)?;
+    let mut inst = if args.model_exchange {
+        fmu.instantiate_model_exchange(name, args.tolerance)?
+    } else {
+        fmu.instantiate(name)?
+    };
     inst.setup_experiment(args.points[0], Some(stop))?;
     for (name, text) in &args.set {
         let variable = fmu.description().variable(name)?;
