@@ -299,3 +299,16 @@ fn the_controller_integrated_by_the_master_takes_its_samples_at_its_time_events(
     // takes the sample at the start of the next step: the same samples, one step earlier.
     assert_eq!(me[..49], cs[1..]);
 }
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
+fn a_tolerance_that_is_not_a_positive_number_is_refused_by_name() {
+    let fmu = fmu("GimbalAzimuthPlant.fmu");
+    for tolerance in [0.0, -1e-6, f64::NAN] {
+        let e = fmu
+            .instantiate_model_exchange("plant", tolerance)
+            .err()
+            .expect("refused");
+        assert!(e.to_string().contains("relative tolerance"), "{e}");
+    }
+}

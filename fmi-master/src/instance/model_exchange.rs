@@ -115,6 +115,14 @@ impl<'a> Instance<'a> {
         name: &str,
         tolerance: f64,
     ) -> Result<Self, Error> {
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(Error::Instantiate {
+                instance: name.to_string(),
+                message: Some(format!(
+                    "the integrator's relative tolerance {tolerance} is not a finite positive number"
+                )),
+            });
+        }
         if fmu.api.model_exchange.is_none() {
             return Err(Error::Instantiate {
                 instance: name.to_string(),
