@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
 """Write the FMUs as an FMI cross-check bundle (https://github.com/modelica/fmi-cross-check):
-fmus/2.0/{cs,me}/{linux64,win64}/gimbal-fmi/VERSION/MODEL/ with the .fmu, MODEL_in.csv (the
+fmus/2.0/{cs,me}/{linux64,win64}/gimbal-fmi/VERSION/MODEL/ and
+fmus/3.0/{cs,me}/{x86_64-linux,x86_64-windows}/gimbal-fmi/VERSION/MODEL/ with the .fmu, MODEL_in.csv (the
 inputs), MODEL_ref.csv (the outputs, at most 10 variables, quoted header), MODEL_ref.opt and a
 README, as the cross-check rules ask. The reference results are fmpy's run of each FMU on the
 inputs (an independent master): co-simulation at the step size of _ref.opt, inputs held over a
 step; Model Exchange with CVode, the inputs held over each step as input events (a duplicate row
 at each step in _in.csv). Each .fmu of the bundle carries its reference result and inputs under
-extra/org.fmi-standard.fmi-ls-ref/, as the Reference FMUs do. FMI 3.0 is still to come (issue 22).
+extra/org.fmi-standard.fmi-ls-ref/, as the Reference FMUs do. Each FMI version's reference is its
+own FMU's run.
 
     .venv/bin/python scripts/cross_check.py [--fmus build/fmus] [--out build/cross-check]
 """
@@ -28,6 +30,8 @@ STEP = 1e-3
 STOP = {"cs": 4.0, "me": 2.0}
 RELATIVE_TOLERANCE = {"cs": 1e-6, "me": 1e-8}
 LS_REF = "extra/org.fmi-standard.fmi-ls-ref"
+#: Per FMI version: the FMUs' folder under --fmus and the platforms (the binaries' folder names).
+VERSIONS = {"2.0": ("", ("linux64", "win64")), "3.0": ("fmi3", ("x86_64-linux", "x86_64-windows"))}
 
 #: Per FMU: its inputs as functions of time and the outputs the reference records.
 MODELS = {
@@ -47,10 +51,10 @@ MODELS = {
 }
 
 
-def platforms(fmu):
-    """The cross-check platforms whose binaries the FMU holds."""
+def platforms(fmu, known):
+    """The platforms among `known` whose binaries the FMU holds."""
     names = zipfile.ZipFile(fmu).namelist()
-    return [p for p in ("linux64", "win64") if any(n.startswith(f"binaries/{p}/") for n in names)]
+    return [p for p in known if any(n.startswith(f"binaries/{p}/") for n in names)]
 
 
 def write_csv(path, names, columns):
@@ -110,25 +114,25 @@ def embed_reference(fmu, model_dir, model, description):
 
 
 def write_model(fmu, model_dir, interface, spec, version, runs):
-    """One model directory; `runs` caches the references, computed once per interface."""
-    model = fmu.stem
+    """One model directory; `runs` caches the references, computed once per FMU and interface."""
+    model, fmi_version = fmu.stem, read_model_description(str(fmu)).fmiVersion
     model_dir.mkdir(parents=True, exist_ok=True)
-    if (model, interface) not in runs:
-        runs[model, interface] = reference(fmu, interface, spec)
-    inputs, outputs = runs[model, interface]
+    if (fmu, interface) not in runs:
+        runs[fmu, interface] = reference(fmu, interface, spec)
+    inputs, outputs = runs[fmu, interface]
     write_csv(model_dir / f"{model}_in.csv", *inputs)
     write_csv(model_dir / f"{model}_ref.csv", *outputs)
     stop = STOP[interface]
     (model_dir / f"{model}_ref.opt").write_text(
         f"StartTime, 0.0\nStopTime, {stop}\nStepSize, {STEP}\nRelTol, {RELATIVE_TOLERANCE[interface]}\n")
-    how = {"cs": f"FMI 2.0 co-simulation at {STEP:g} s steps, inputs held over each step",
-           "me": f"FMI 2.0 Model Exchange with CVode (relative tolerance {RELATIVE_TOLERANCE['me']:g}), the "
+    how = {"cs": f"FMI {fmi_version} co-simulation at {STEP:g} s steps, inputs held over each step",
+           "me": f"FMI {fmi_version} Model Exchange with CVode (relative tolerance {RELATIVE_TOLERANCE['me']:g}), the "
                  f"inputs held over each {STEP:g} s step as input events (a duplicate row at each step)"}[interface]
-    about = f"{spec['about']}; {how}, from 0 to {stop:g} s, run by fmpy (simulate_fmu) with the linux64 binary"
+    about = f"{spec['about']}; {how}, from 0 to {stop:g} s, run by fmpy (simulate_fmu) with the Linux binary"
     md = read_model_description(str(fmu))
     (model_dir / "ReadMe.md").write_text(
         f"# {model} {version}\n\n{md.description.rstrip('.')}. Exported by {TOOL} {version}.\n\n"
-        f"Reference: {about} (the win64 one is built from the same source). The .fmu carries this "
+        f"Reference: {about} (the Windows one is built from the same source). The .fmu carries this "
         f"reference and its inputs under {LS_REF}/.\n")
     shutil.copy(fmu, model_dir / fmu.name)
     embed_reference(model_dir / fmu.name, model_dir, model, f"fmpy's run: {about}")
@@ -141,13 +145,14 @@ def main():
     args = parser.parse_args()
     version = read_model_description(str(args.fmus / "GimbalAzimuthPlant.fmu")).generationTool.split()[-1]
     runs = {}
-    for model, spec in MODELS.items():
-        fmu = args.fmus / f"{model}.fmu"
-        for interface in ("cs", "me"):
-            for platform in platforms(fmu):
-                model_dir = args.out / "fmus" / "2.0" / interface / platform / TOOL / version / model
-                write_model(fmu, model_dir, interface, spec, version, runs)
-                print(f"wrote {model_dir}")
+    for fmi_version, (folder, known) in VERSIONS.items():
+        for model, spec in MODELS.items():
+            fmu = args.fmus / folder / f"{model}.fmu"
+            for interface in ("cs", "me"):
+                for platform in platforms(fmu, known):
+                    model_dir = args.out / "fmus" / fmi_version / interface / platform / TOOL / version / model
+                    write_model(fmu, model_dir, interface, spec, version, runs)
+                    print(f"wrote {model_dir}")
 
 
 if __name__ == "__main__":

@@ -15,11 +15,14 @@ from fmpy.fmi2 import (
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLANT_FMU = ROOT / "build" / "fmus" / "GimbalAzimuthPlant.fmu"
 CONTROLLER_FMU = ROOT / "build" / "fmus" / "GimbalRateController.fmu"
+#: The FMI 3.0 variants, packaged beside the FMI 2.0 ones from the same library.
+PLANT_FMU3 = ROOT / "build" / "fmus" / "fmi3" / "GimbalAzimuthPlant.fmu"
+CONTROLLER_FMU3 = ROOT / "build" / "fmus" / "fmi3" / "GimbalRateController.fmu"
 
 
 def ensure_fmus():
     """Build the packaged FMUs with scripts/build when they are missing."""
-    if not PLANT_FMU.is_file():
+    if not (PLANT_FMU.is_file() and PLANT_FMU3.is_file()):
         subprocess.run(["bash", str(ROOT / "scripts" / "build")], check=True)
 
 

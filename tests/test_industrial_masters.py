@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from test_closed_loop import DURATION, GIMBAL, H, LAWS, STEP, fmpy_loop, rust_master
-from conftest import CONTROLLER_FMU, PLANT_FMU, ROOT
+from conftest import CONTROLLER_FMU, CONTROLLER_FMU3, PLANT_FMU, PLANT_FMU3, ROOT
 
 # Ecos's library needs libtbb.so.12, which PyPI's tbb puts in the environment's lib folder; the
 # dynamic loader does not look there, so it is loaded first, by path.
@@ -86,11 +86,12 @@ def ecos_ssp_run(package):
         return ecos_steps(sim)
 
 
-def ecos_run(law):
-    """omega after each of the 2000 communication steps, the law given in Ecos's parameter set."""
+def ecos_run(law, fmus=(PLANT_FMU, CONTROLLER_FMU)):
+    """omega after each of the 2000 communication steps, the law given in Ecos's parameter set;
+    `fmus` the plant's and the controller's (the FMI 2.0 ones unless given)."""
     structure = EcosSimulationStructure()
-    structure.add_model("plant", str(PLANT_FMU))
-    structure.add_model("controller", str(CONTROLLER_FMU))
+    structure.add_model("plant", str(fmus[0]))
+    structure.add_model("controller", str(fmus[1]))
     for source, output, sink, input_ in WIRES:
         structure.make_real_connection(f"{source}::{output}", f"{sink}::{input_}")
     structure.add_parameter_set("step", {"controller::law": LAWS[law], "controller::rate_cmd": STEP})
@@ -149,3 +150,27 @@ def test_the_ssp_package_runs_its_bound_law_in_libcosim_and_ecos(plant_md, plant
         # Not the default law's response: the binding was applied.
         classical = fmpy_loop(plant_md, plant_dir, controller, "classical", jacobi=True)[1:]
         assert np.max(np.abs(jacobi - classical)) > 0.01
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_ecos_runs_the_fmi3_variants_as_the_fmi2_ones(law):
+    """Ecos loads the FMI 3.0 co-simulation FMUs (its FMI 3 importer: fmi3InstantiateCoSimulation,
+    fmi3EnterInitializationMode, fmi3DoStep) and closes the loop on them: the FMI 2.0 rates to
+    the bit, for every law."""
+    fmi3 = ecos_run(law, (PLANT_FMU3, CONTROLLER_FMU3))
+    fmi2 = ecos_run(law)
+    assert np.ptp(fmi2) > 0.5 * STEP
+    np.testing.assert_array_equal(fmi3, fmi2)
+
+
+def test_libcosim_has_no_fmi3_it_crashes_on_an_fmi3_fmu():
+    """What the masters table says of libcosim: adding an FMI 3.0 FMU kills the process
+    (libcosimpy 0.0.6 loads FMUs as FMI 2.0 only). Run apart, so the crash is measured, not
+    suffered; should a libcosimpy learn FMI 3.0, this fails and the table must change."""
+    script = ("from libcosimpy.CosimExecution import CosimExecution\n"
+              "from libcosimpy.CosimSlave import CosimLocalSlave\n"
+              "execution = CosimExecution.from_step_size(step_size=1000000)\n"
+              f"slave = CosimLocalSlave(fmu_path={str(PLANT_FMU3)!r}, instance_name='plant')\n"
+              "print('added', execution.add_local_slave(slave), flush=True)\n")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert run.returncode != 0 and "added" not in run.stdout, (run.returncode, run.stdout[-500:])

@@ -49,15 +49,17 @@ GetNominalsOfContinuousStates""".split()
 
 
 def test_library_exports_exactly_the_44_fmi2_functions(plant_dir):
-    """The 34 of co-simulation and the 10 of Model Exchange (which these FMUs refuse, see
-    test_fmi_every_call.py), nothing else."""
+    """The 34 of co-simulation and the 10 of Model Exchange (see test_fmi_every_call.py), and
+    beside them only the FMI 3.0 functions (the same library serves the FMI 3.0 variant; its
+    exact list is checked in test_fmi3.py)."""
     nm = shutil.which("nm")
     assert nm, "binutils' nm is needed to list the exported symbols"
     so = f"{plant_dir}/binaries/linux64/GimbalAzimuthPlant.so"
     listing = subprocess.run([nm, "-D", "--defined-only", so], check=True,
                              capture_output=True, text=True).stdout
     exported = sorted(line.split()[-1] for line in listing.splitlines() if line.strip())
-    assert exported == sorted("fmi2" + f for f in FMI2_CO_SIMULATION_FUNCTIONS + FMI2_MODEL_EXCHANGE_FUNCTIONS)
+    fmi2 = [name for name in exported if not name.startswith("fmi3")]
+    assert fmi2 == sorted("fmi2" + f for f in FMI2_CO_SIMULATION_FUNCTIONS + FMI2_MODEL_EXCHANGE_FUNCTIONS)
 
 
 @pytest.mark.parametrize("package", ["plant-fmu", "controller-fmu"])

@@ -15,7 +15,7 @@ import zipfile
 import pytest
 from fmpy.validation import validate_fmu
 
-from conftest import CONTROLLER_FMU, PLANT_FMU, ROOT
+from conftest import CONTROLLER_FMU, CONTROLLER_FMU3, PLANT_FMU, PLANT_FMU3, ROOT
 
 SOURCES = ROOT / "tests" / "win64"
 FMUS = {"plant": PLANT_FMU, "controller": CONTROLLER_FMU}
@@ -49,6 +49,17 @@ def test_both_fmus_carry_linux64_and_win64_and_no_shim(plant_fmu):
     for fmu in FMUS.values():
         assert platforms(fmu) == ["linux64", "win64"], platforms(fmu)
         assert not any("bcryptprimitives" in n for n in zipfile.ZipFile(fmu).namelist())
+
+
+def test_the_fmi3_fmus_carry_the_same_libraries_under_fmi3_platform_tuples(plant_fmu):
+    """One library per platform serves both versions: the FMI 3.0 FMU's x86_64-linux and
+    x86_64-windows binaries are the FMI 2.0 FMU's linux64 and win64 ones, byte for byte."""
+    for fmu2, fmu3 in [(PLANT_FMU, PLANT_FMU3), (CONTROLLER_FMU, CONTROLLER_FMU3)]:
+        assert platforms(fmu3) == ["x86_64-linux", "x86_64-windows"], platforms(fmu3)
+        two, three = zipfile.ZipFile(fmu2), zipfile.ZipFile(fmu3)
+        for old, new in [("linux64", "x86_64-linux"), ("win64", "x86_64-windows")]:
+            library = next(n for n in two.namelist() if n.startswith(f"binaries/{old}/"))
+            assert two.read(library) == three.read(library.replace(old, new, 1)), library
 
 
 @pytest.mark.parametrize("law", [1, 2, 3])

@@ -53,6 +53,7 @@ static INFO: ModelInfo = ModelInfo {
     // which put them (and so the serialized parameters) in the declaration's order; 2 since.
     state_version: 2,
     model_exchange: true,
+    early_return: false,
 };
 
 type V = Variable<ControllerFmu>;
@@ -342,6 +343,7 @@ impl FmuModel for ControllerFmu {
 
 #[cfg(feature = "export")]
 fmu_src::export_fmu!(ControllerFmu);
+fmu_src::export_fmu3!(ControllerFmu);
 
 #[cfg(test)]
 mod tests {
@@ -354,6 +356,16 @@ mod tests {
             "/../modelDescription/GimbalRateController.xml"
         );
         fmu_src::xml::check_committed::<ControllerFmu>(std::path::Path::new(path)).unwrap();
+    }
+
+    /// The committed FMI 3.0 modelDescription must be what the code generates.
+    #[test]
+    fn committed_fmi3_model_description_matches_the_code() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/fmi3/GimbalRateController.xml"
+        );
+        fmu_src::xml3::check_committed::<ControllerFmu>(std::path::Path::new(path)).unwrap();
     }
 
     #[test]

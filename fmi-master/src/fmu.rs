@@ -414,7 +414,7 @@ fn load_library(
         message,
     };
     let host = Platform::host().ok_or_else(|| library_error(platform::unsupported_host()))?;
-    let relative = host.library_path(identifier);
+    let relative = host.library_path(fmu_src::FmiVersion::V2, identifier);
     let file = dir.join(&relative);
     if !file.is_file() {
         return Err(library_error(format!(

@@ -30,7 +30,10 @@ fn build_foreign_fmu(dir: &Path) -> PathBuf {
             "modelDescription.xml".to_string(),
             sources.join("modelDescription.xml"),
         ),
-        (host.library_path("Accumulator"), library),
+        (
+            host.library_path(fmu_src::FmiVersion::V2, "Accumulator"),
+            library,
+        ),
     ] {
         zip.start_file(name, options).unwrap();
         zip.write_all(&std::fs::read(path).unwrap()).unwrap();

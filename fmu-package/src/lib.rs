@@ -1,6 +1,7 @@
-//! Packaging of `fmu-src` models: the `.fmu` zip archive (modelDescription.xml, the shared
-//! library under `binaries/<platform>/`, documentation/index.html) and the small command-line
-//! tool each FMU ships to build it. A build-time crate: it is not linked into any FMU binary.
+//! Packaging of `fmu-src` models: the `.fmu` zip archives of FMI 2.0 and FMI 3.0
+//! (modelDescription.xml, the shared library under `binaries/<platform>/`,
+//! documentation/index.html; one library serves both, it exports both function sets) and the
+//! small command-line tool each FMU ships to build them. A build-time crate: it is not linked into any FMU binary.
 
 use std::fs::File;
 use std::io::{self, Write};
@@ -10,7 +11,7 @@ use clap::{Parser, Subcommand};
 use zip::write::SimpleFileOptions;
 
 use fmu_src::platform::{self, Platform, PLATFORMS};
-use fmu_src::{docs, xml, FmuModel};
+use fmu_src::{docs, xml, xml3, FmiVersion, FmuModel};
 
 /// A built shared library and the FMI platform it is for.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,8 +51,30 @@ impl Binary {
     }
 }
 
-/// Write `<out_dir>/<modelIdentifier>.fmu` with each of `binaries` under its platform's folder.
-pub fn write_fmu<M: FmuModel>(binaries: &[Binary], out_dir: &Path) -> io::Result<PathBuf> {
+/// The modelDescription.xml of `version`.
+pub fn description<M: FmuModel>(version: FmiVersion) -> String {
+    match version {
+        FmiVersion::V2 => xml::model_description::<M>(),
+        FmiVersion::V3 => xml3::model_description::<M>(),
+    }
+}
+
+/// Where the FMU or description of `version` goes under `dir`: FMI 2.0 in `dir` itself (as
+/// before FMI 3.0 came), FMI 3.0 in `dir/fmi3`.
+pub fn version_dir(dir: &Path, version: FmiVersion) -> PathBuf {
+    match version {
+        FmiVersion::V2 => dir.to_path_buf(),
+        FmiVersion::V3 => dir.join("fmi3"),
+    }
+}
+
+/// Write the `.fmu` of `version` with each of `binaries` under its platform's folder into
+/// [`version_dir`] of `out_dir`.
+pub fn write_fmu<M: FmuModel>(
+    version: FmiVersion,
+    binaries: &[Binary],
+    out_dir: &Path,
+) -> io::Result<PathBuf> {
     let id = M::info().model_identifier;
     let mut libraries = Vec::with_capacity(binaries.len());
     for (k, binary) in binaries.iter().enumerate() {
@@ -70,13 +93,14 @@ pub fn write_fmu<M: FmuModel>(binaries: &[Binary], out_dir: &Path) -> io::Result
                 ),
             )
         })?;
-        libraries.push((binary.platform.library_path(id), bytes));
+        libraries.push((binary.platform.library_path(version, id), bytes));
     }
-    std::fs::create_dir_all(out_dir)?;
+    let out_dir = version_dir(out_dir, version);
+    std::fs::create_dir_all(&out_dir)?;
     let path = out_dir.join(format!("{id}.fmu"));
     let mut zip = zip::ZipWriter::new(File::create(&path)?);
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    let description = xml::model_description::<M>();
+    let description = description::<M>(version);
     let documentation = docs::index_html::<M>();
     let mut entries: Vec<(&str, &[u8])> = vec![
         ("modelDescription.xml", description.as_bytes()),
@@ -109,13 +133,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Write the modelDescription.xml generated from the variable table into DIR.
+    /// Write the modelDescription.xml of FMI 2.0 (into DIR) and FMI 3.0 (into DIR/fmi3)
+    /// generated from the variable table.
     Describe {
         /// Folder to write `<modelIdentifier>.xml` into.
         #[arg(long)]
         out: PathBuf,
     },
-    /// Zip the built shared library with its modelDescription and documentation.
+    /// Zip the built shared library with its modelDescription and documentation, as an FMI 2.0
+    /// FMU in OUT and an FMI 3.0 FMU in OUT/fmi3.
     Package {
         /// A built cdylib, for this machine (target/release/libgimbal_azimuth_plant.so) or as
         /// FOLDER=PATH for another platform (win64=target/x86_64-pc-windows-gnu/release/…dll);
@@ -130,23 +156,27 @@ enum Command {
 
 /// `main` of an FMU crate's packaging tool.
 pub fn tool_main<M: FmuModel>() -> std::process::ExitCode {
-    let result = match Cli::parse().command {
-        Command::Describe { out } => std::fs::create_dir_all(&out).and_then(|_| {
-            let path = out.join(model_description_file::<M>());
-            std::fs::write(&path, xml::model_description::<M>()).map(|_| path)
-        }),
-        Command::Package { library, out } => write_fmu::<M>(&library, &out),
-    };
-    match result {
-        Ok(path) => {
-            println!("wrote {}", path.display());
-            std::process::ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::ExitCode::FAILURE
+    let command = Cli::parse().command;
+    for version in [FmiVersion::V2, FmiVersion::V3] {
+        let result = match &command {
+            Command::Describe { out } => {
+                let dir = version_dir(out, version);
+                std::fs::create_dir_all(&dir).and_then(|_| {
+                    let path = dir.join(model_description_file::<M>());
+                    std::fs::write(&path, description::<M>(version)).map(|_| path)
+                })
+            }
+            Command::Package { library, out } => write_fmu::<M>(version, library, out),
+        };
+        match result {
+            Ok(path) => println!("wrote {}", path.display()),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return std::process::ExitCode::FAILURE;
+            }
         }
     }
+    std::process::ExitCode::SUCCESS
 }
 
 #[cfg(test)]

@@ -103,7 +103,7 @@ pub fn index_html<M: FmuModel>() -> String {
         info.documentation_html
     );
     for (vr, var) in M::variables().iter().enumerate() {
-        let attrs = type_attributes(var, &defaults);
+        let attrs = type_attributes(var, &defaults, crate::FmiVersion::V2);
         let attr = |key: &str| {
             attrs
                 .iter()

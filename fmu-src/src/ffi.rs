@@ -7,7 +7,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use fmi_sys::fmi2::*;
 
-use crate::instance::{send_log, Call, CallResult, Failure, Instance, Interface, Snapshot};
+use crate::instance::{
+    Call, CallResult, CoSimulationEvents, Failure, Instance, Interface, Logger, Snapshot,
+};
 use crate::model::FmuModel;
 
 /// fmi2GetTypesPlatform.
@@ -32,7 +34,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 ///
 /// # Safety
 /// `c` must be null or a pointer returned by [`instantiate`] for the same `M` and not freed.
-unsafe fn with_instance<M: FmuModel>(
+pub(crate) unsafe fn with_instance<M: FmuModel>(
     c: fmi2Component,
     call: Call,
     function: &str,
@@ -65,7 +67,7 @@ unsafe fn with_instance<M: FmuModel>(
 ///
 /// # Safety
 /// A non-null `ptr` must point to `len` valid elements.
-unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> CallResult<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> CallResult<&'a [T]> {
     if len == 0 {
         return Ok(&[]);
     }
@@ -82,7 +84,11 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> CallResult<&'a 
 ///
 /// # Safety
 /// A non-null `ptr` must point to `len` writable elements.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, len: usize, what: &str) -> CallResult<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(
+    ptr: *mut T,
+    len: usize,
+    what: &str,
+) -> CallResult<&'a mut [T]> {
     if len == 0 {
         return Ok(&mut []);
     }
@@ -139,60 +145,105 @@ pub unsafe fn instantiate<M: FmuModel>(
         );
         return std::ptr::null_mut();
     };
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let name = if instance_name.is_null() {
-            CString::default()
-        } else {
-            // SAFETY: non-null and NUL-terminated per the contract.
-            unsafe { CStr::from_ptr(instance_name) }.to_owned()
-        };
-        let refuse = |message: String| {
-            // SAFETY: logger and environment are the master's own.
-            unsafe {
-                send_log(
-                    callbacks.logger,
-                    callbacks.componentEnvironment,
-                    &name,
-                    fmi2Status_fmi2Error,
-                    "logStatusError",
-                    &format!("fmi2Instantiate: {message}"),
-                )
+    let request = Request {
+        function: "fmi2Instantiate",
+        interface: interface_of::<M>(fmu_type),
+        name: instance_name,
+        token: guid,
+        given_token: fmu_guid,
+        logger: (Logger::V2(callbacks.logger), callbacks.componentEnvironment),
+        logging_on: logging_on != 0,
+        events: CoSimulationEvents::default(),
+    };
+    // SAFETY: the strings per the contract.
+    unsafe { request.instantiate::<M>() }
+}
+
+/// What an fmiXInstantiate call asks for, checked by [`Request::instantiate`].
+pub struct Request {
+    /// The C function, for messages.
+    pub function: &'static str,
+    /// The interface asked for, or why the FMU cannot give it.
+    pub interface: Result<Interface, String>,
+    /// `instanceName`.
+    pub name: *const c_char,
+    /// This build's GUID or instantiation token (rendered on first use, inside the guard).
+    pub token: fn() -> &'static str,
+    /// The GUID or token the master read from the modelDescription.
+    pub given_token: *const c_char,
+    /// The master's logger and its environment.
+    pub logger: (Logger, *mut std::ffi::c_void),
+    /// `loggingOn`.
+    pub logging_on: bool,
+    /// How an FMI 3.0 co-simulation instance meets its events (the default for the rest).
+    pub events: CoSimulationEvents,
+}
+
+impl Request {
+    /// A new instance, or NULL with the reason logged (an empty name, an interface the FMU does
+    /// not have, a token of another build); no panic escapes.
+    ///
+    /// # Safety
+    /// `name` and `given_token` must be NULL or NUL-terminated.
+    pub unsafe fn instantiate<M: FmuModel>(self) -> *mut std::ffi::c_void {
+        let function = self.function;
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            let name = if self.name.is_null() {
+                CString::default()
+            } else {
+                // SAFETY: non-null and NUL-terminated per the contract.
+                unsafe { CStr::from_ptr(self.name) }.to_owned()
             };
+            let (logger, environment) = self.logger;
+            let refuse = |message: String| {
+                // SAFETY: logger and environment are the master's own.
+                unsafe {
+                    logger.send(
+                        environment,
+                        &name,
+                        fmi2Status_fmi2Error,
+                        "logStatusError",
+                        &format!("{function}: {message}"),
+                    )
+                };
+                std::ptr::null_mut()
+            };
+            if name.is_empty() {
+                return refuse("instanceName is NULL or empty".into());
+            }
+            let interface = match self.interface {
+                Ok(interface) => interface,
+                Err(message) => return refuse(message),
+            };
+            let token = (self.token)();
+            let given = if self.given_token.is_null() {
+                String::from("NULL")
+            } else {
+                // SAFETY: non-null and NUL-terminated per the contract.
+                unsafe { CStr::from_ptr(self.given_token) }
+                    .to_string_lossy()
+                    .into_owned()
+            };
+            if given != token {
+                return refuse(format!(
+                    "fmuGUID {given} does not match this FMU's GUID {token}: the modelDescription.xml \
+                     and the binary come from different builds"
+                ));
+            }
+            let mut instance =
+                Instance::<M>::with_logger(interface, name, token, self.logger, self.logging_on);
+            instance.use_events(self.events);
+            Box::into_raw(Box::new(instance)) as *mut std::ffi::c_void
+        }));
+        outcome.unwrap_or_else(|payload| {
+            eprintln!(
+                "{}: {function}: internal error: {}",
+                M::info().model_identifier,
+                panic_message(&*payload)
+            );
             std::ptr::null_mut()
-        };
-        if name.is_empty() {
-            return refuse("instanceName is NULL or empty".into());
-        }
-        let interface = match interface_of::<M>(fmu_type) {
-            Ok(interface) => interface,
-            Err(message) => return refuse(message),
-        };
-        let guid = guid();
-        let given = if fmu_guid.is_null() {
-            String::from("NULL")
-        } else {
-            // SAFETY: non-null and NUL-terminated per the contract.
-            unsafe { CStr::from_ptr(fmu_guid) }
-                .to_string_lossy()
-                .into_owned()
-        };
-        if given != guid {
-            return refuse(format!(
-                "fmuGUID {given} does not match this FMU's GUID {guid}: the modelDescription.xml \
-                 and the binary come from different builds"
-            ));
-        }
-        let instance =
-            Instance::<M>::for_interface(interface, name, guid, callbacks, logging_on != 0);
-        Box::into_raw(Box::new(instance)) as fmi2Component
-    }));
-    outcome.unwrap_or_else(|payload| {
-        eprintln!(
-            "{identifier}: fmi2Instantiate: internal error: {}",
-            panic_message(&*payload)
-        );
-        std::ptr::null_mut()
-    })
+        })
+    }
 }
 
 /// fmi2FreeInstance.

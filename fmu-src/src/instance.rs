@@ -1,7 +1,7 @@
-//! One FMU instance: the FMI 2.0 state machines of Model Exchange and co-simulation, argument
-//! checks, logging, and the typed access to the model's variable table (the Model Exchange calls in
-//! [`continuous`]). Pure Rust; `ffi` turns C calls into
-//! calls on this type.
+//! One FMU instance: the state machines of Model Exchange and co-simulation in FMI 2.0 and 3.0,
+//! argument checks, logging, and the typed access to the model's variable table (the Model
+//! Exchange calls in [`continuous`]). Pure Rust; `ffi` and `ffi3` turn C calls into calls on this
+//! type.
 
 use std::ffi::{CStr, CString};
 
@@ -9,9 +9,11 @@ use fmi_sys::fmi2::{
     fmi2CallbackFunctions, fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status,
     fmi2Status_fmi2Error, fmi2Status_fmi2Fatal, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
 };
+use fmi_sys::fmi3::fmi3LogMessageCallback;
 
-use crate::model::{Accessor, BaseType, Causality, FmuModel, Role, Variable};
+use crate::model::{time_reference, Accessor, BaseType, Causality, FmuModel, Role, Variable};
 use crate::state::{self, StateError, StateReader, StateWriter};
+use crate::version::FmiVersion;
 
 mod continuous;
 
@@ -67,6 +69,21 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// How `version` names the phase in messages.
+    pub fn name(self, version: FmiVersion) -> &'static str {
+        match (self, version) {
+            (Phase::StepComplete, FmiVersion::V3) => "StepMode",
+            (Phase::Instantiated, _) => "Instantiated",
+            (Phase::InitializationMode, _) => "InitializationMode",
+            (Phase::StepComplete, _) => "StepComplete",
+            (Phase::EventMode, _) => "EventMode",
+            (Phase::Terminated, _) => "Terminated",
+            (Phase::Error, _) => "Error",
+            (Phase::Fatal, _) => "Fatal",
+            (Phase::ContinuousTimeMode, _) => "ContinuousTimeMode",
+        }
+    }
+
     fn from_u8(v: u8) -> Option<Phase> {
         [
             Phase::Instantiated,
@@ -116,6 +133,16 @@ pub enum Call {
     GetEventIndicators,
     GetContinuousStates,
     GetNominals,
+    /// FMI 3.0: fmi3EnterStepMode (from Event Mode, which a co-simulation instance without
+    /// event mode never enters).
+    EnterStepMode,
+    /// FMI 3.0: fmi3EvaluateDiscreteStates.
+    EvaluateDiscreteStates,
+    /// FMI 3.0: what the FMU is (numbers of states and indicators, variable dependencies).
+    Inquiry,
+    /// FMI 3.0: a capability the modelDescription declares absent (clocks, configuration
+    /// mode, output derivatives): refused with its reason in any live phase.
+    Capability,
 }
 
 const INST: u8 = Phase::Instantiated as u8;
@@ -157,6 +184,35 @@ impl Call {
             Call::GetDerivatives => EVENT | CT | TERM | ERR,
             Call::GetEventIndicators | Call::GetContinuousStates => INIT | EVENT | CT | TERM | ERR,
             Call::GetNominals => INST | EVENT | CT | TERM | ERR,
+            Call::EnterStepMode => EVENT,
+            Call::EvaluateDiscreteStates => EVENT,
+            Call::Inquiry | Call::Capability => LIVE,
+        }
+    }
+
+    /// Whether, in `version`, the call belongs to a co-simulation instance's Event Mode (FMI
+    /// 3.0 only: entering it, updating the discrete states there, leaving it for Step Mode).
+    pub const fn in_co_simulation_event_mode(self, version: FmiVersion) -> bool {
+        matches!(version, FmiVersion::V3)
+            && matches!(
+                self,
+                Call::EnterEventMode
+                    | Call::NewDiscreteStates
+                    | Call::EvaluateDiscreteStates
+                    | Call::EnterStepMode
+            )
+    }
+
+    /// The phases in which the call is legal in `version` (FMI 3.0, section 3.2 and 4.2: the
+    /// state vectors may be read in Initialization Mode, Event Mode is entered only from
+    /// Continuous-Time Mode).
+    pub const fn allowed_in(self, version: FmiVersion) -> u8 {
+        match (version, self) {
+            (FmiVersion::V3, Call::GetDerivatives | Call::GetNominals) => {
+                INST | INIT | EVENT | CT | TERM | ERR
+            }
+            (FmiVersion::V3, Call::EnterEventMode) => CT,
+            _ => self.allowed(),
         }
     }
 }
@@ -175,6 +231,7 @@ impl Call {
             | Call::GetEventIndicators
             | Call::GetContinuousStates
             | Call::GetNominals => Some(Interface::ModelExchange),
+            Call::EnterStepMode => Some(Interface::CoSimulation),
             Call::SetRealInputDerivatives
             | Call::GetRealOutputDerivatives
             | Call::DoStep
@@ -235,11 +292,60 @@ impl<M> Snapshot<M> {
     }
 }
 
+/// The master's logging callback, as the FMI version it instantiated the FMU with has it.
+#[derive(Clone, Copy, Debug)]
+pub enum Logger {
+    /// fmi2CallbackLogger (printf-style, with the instance name).
+    V2(fmi2CallbackLogger),
+    /// fmi3LogMessageCallback (the message as it is).
+    V3(fmi3LogMessageCallback),
+}
+
+impl Logger {
+    /// Send `message` (worded with FMI 2.0 function names) in `category`, in the words of the
+    /// logger's version.
+    ///
+    /// # Safety
+    /// The logger and `environment` must be what the master passed to fmiXInstantiate.
+    pub unsafe fn send(
+        self,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &CStr,
+        status: fmi2Status,
+        category: &str,
+        message: &str,
+    ) {
+        let message = self.version().worded(message);
+        // SAFETY: per the contract.
+        unsafe {
+            match self {
+                Logger::V2(logger) => send_log(
+                    logger,
+                    environment,
+                    instance_name,
+                    status,
+                    category,
+                    &message,
+                ),
+                Logger::V3(logger) => send_log3(logger, environment, status, category, &message),
+            }
+        }
+    }
+
+    /// The FMI version of the instance that logs through it.
+    pub fn version(self) -> FmiVersion {
+        match self {
+            Logger::V2(_) => FmiVersion::V2,
+            Logger::V3(_) => FmiVersion::V3,
+        }
+    }
+}
+
 /// One instance of an FMU wrapping model `M`.
 pub struct Instance<M: FmuModel> {
     name: CString,
     guid: &'static str,
-    logger: fmi2CallbackLogger,
+    logger: Logger,
     environment: fmi2ComponentEnvironment,
     enabled_categories: [bool; LOG_CATEGORIES.len()],
     interface: Interface,
@@ -249,6 +355,28 @@ pub struct Instance<M: FmuModel> {
     model: M,
     /// Whether anything changed since the model last updated its outputs.
     outputs_stale: bool,
+    /// How an FMI 3.0 co-simulation instance meets its events (none for FMI 2.0).
+    events: CoSimulationEvents,
+}
+
+/// What an FMI 3.0 co-simulation master asked for at fmi3InstantiateCoSimulation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CoSimulationEvents {
+    /// `eventModeUsed`: the instance enters Event Mode after initialisation and when a step
+    /// asks for it.
+    pub event_mode: bool,
+    /// `earlyReturnAllowed` (with event mode and a model that can): a step stops at its first
+    /// event.
+    pub early_return: bool,
+}
+
+/// Where an fmi3DoStep ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepEnd {
+    /// The instance's time now (s): the step's end, or the event it stopped at.
+    pub time: f64,
+    /// Whether it stopped before the step's end, at an event that needs Event Mode.
+    pub early: bool,
 }
 
 impl<M: FmuModel> Instance<M> {
@@ -270,11 +398,31 @@ impl<M: FmuModel> Instance<M> {
         callbacks: &fmi2CallbackFunctions,
         logging_on: bool,
     ) -> Self {
+        let logger = Logger::V2(callbacks.logger);
+        Self::with_logger(
+            interface,
+            name,
+            guid,
+            (logger, callbacks.componentEnvironment),
+            logging_on,
+        )
+    }
+
+    /// Create an instance for `interface` that logs through `logger` with its `environment`
+    /// (the version of the logger is the version of the instance); `guid` is the GUID or
+    /// instantiation token of that version's modelDescription.
+    pub fn with_logger(
+        interface: Interface,
+        name: CString,
+        guid: &'static str,
+        (logger, environment): (Logger, fmi2ComponentEnvironment),
+        logging_on: bool,
+    ) -> Self {
         Self {
             name,
             guid,
-            logger: callbacks.logger,
-            environment: callbacks.componentEnvironment,
+            logger,
+            environment,
             enabled_categories: [logging_on; LOG_CATEGORIES.len()],
             interface,
             phase: Phase::Instantiated,
@@ -282,7 +430,27 @@ impl<M: FmuModel> Instance<M> {
             stop_time: None,
             model: M::new(),
             outputs_stale: true,
+            events: CoSimulationEvents::default(),
         }
+    }
+
+    /// Meet events as an FMI 3.0 co-simulation master asked (see [`CoSimulationEvents`]);
+    /// early return only where the model can.
+    pub fn use_events(&mut self, events: CoSimulationEvents) {
+        self.events = CoSimulationEvents {
+            early_return: events.event_mode && events.early_return && M::info().early_return,
+            ..events
+        };
+    }
+
+    /// The FMI version the instance was made with.
+    pub fn version(&self) -> FmiVersion {
+        self.logger.version()
+    }
+
+    /// The interface the instance was made for.
+    pub fn interface(&self) -> Interface {
+        self.interface
     }
 
     /// The current phase of the state machine.
@@ -305,10 +473,9 @@ impl<M: FmuModel> Instance<M> {
         if !self.enabled_categories[category] {
             return;
         }
-        // SAFETY: both came from the master's fmi2Instantiate call.
+        // SAFETY: both came from the master's fmiXInstantiate call.
         unsafe {
-            send_log(
-                self.logger,
+            self.logger.send(
                 self.environment,
                 &self.name,
                 status,
@@ -327,11 +494,34 @@ impl<M: FmuModel> Instance<M> {
 
     /// Check the state machine for `call` (named `function` in messages).
     pub fn check_phase(&self, call: Call, function: &str) -> CallResult {
+        if self.interface == Interface::CoSimulation
+            && call.in_co_simulation_event_mode(self.version())
+        {
+            return self.check_co_simulation_event(call, function);
+        }
         let interface = call.interface().unwrap_or(self.interface);
-        if interface == self.interface && call.allowed() & self.phase as u8 != 0 {
+        if interface == self.interface && call.allowed_in(self.version()) & self.phase as u8 != 0 {
             return Ok(());
         }
         Err(self.illegal(interface, function))
+    }
+
+    /// The calls of an FMI 3.0 co-simulation instance's Event Mode: legal only if the master
+    /// asked for event mode, in the phases FMI 3.0 gives them.
+    fn check_co_simulation_event(&self, call: Call, function: &str) -> CallResult {
+        if !self.events.event_mode {
+            return Err(Failure::error(format!(
+                "{function}: eventModeUsed was false at fmi3InstantiateCoSimulation, so this instance has no Event Mode"
+            )));
+        }
+        let allowed = match call {
+            Call::EnterEventMode => DONE,
+            _ => EVENT,
+        };
+        if allowed & self.phase as u8 != 0 {
+            return Ok(());
+        }
+        Err(self.illegal(Interface::CoSimulation, function))
     }
 
     /// Why a call is illegal now (out of line, as [`Instance::wrong_reference`]).
@@ -346,8 +536,8 @@ impl<M: FmuModel> Instance<M> {
             ));
         }
         Failure::error(format!(
-            "{function}: illegal call in state {:?}",
-            self.phase
+            "{function}: illegal call in state {}",
+            self.phase.name(self.version())
         ))
     }
 
@@ -429,6 +619,7 @@ impl<M: FmuModel> Instance<M> {
         let refused = |e: String| Failure::error(format!("fmi2ExitInitializationMode: {e}"));
         self.model.initialize().map_err(refused)?;
         self.phase = match self.interface {
+            Interface::CoSimulation if self.events.event_mode => Phase::EventMode,
             Interface::CoSimulation => Phase::StepComplete,
             Interface::ModelExchange => {
                 self.model.start_continuous_time().map_err(refused)?;
@@ -454,6 +645,45 @@ impl<M: FmuModel> Instance<M> {
 
     /// fmi2DoStep: advance by `step` from `current` (which must be the instance's time).
     pub fn do_step(&mut self, current: f64, step: f64) -> CallResult {
+        self.check_step(current, step)?;
+        self.outputs_stale = true;
+        self.model
+            .do_step(current, step)
+            .map_err(|e| Failure::error(format!("fmi2DoStep at t = {current}: {e}")))?;
+        self.time = current + step;
+        Ok(())
+    }
+
+    /// fmi3DoStep: [`Instance::do_step`], stopping at the model's first event inside the step
+    /// when the master allowed early return.
+    pub fn step_to_event(&mut self, current: f64, step: f64) -> CallResult<StepEnd> {
+        if !self.events.early_return {
+            self.do_step(current, step)?;
+            return Ok(StepEnd {
+                time: self.time,
+                early: false,
+            });
+        }
+        self.check_step(current, step)?;
+        self.outputs_stale = true;
+        let reached = self
+            .model
+            .step_to_event(current, step)
+            .map_err(|e| Failure::error(format!("fmi3DoStep at t = {current}: {e}")))?;
+        let early = reached < step;
+        self.time = if early {
+            current + reached
+        } else {
+            current + step
+        };
+        Ok(StepEnd {
+            time: self.time,
+            early,
+        })
+    }
+
+    /// Why a step of `step` from `current` cannot be taken, if it cannot.
+    fn check_step(&self, current: f64, step: f64) -> CallResult {
         if !(step.is_finite() && step > 0.0) {
             return Err(Failure::error(format!(
                 "fmi2DoStep: communicationStepSize {step} must be a finite positive number"
@@ -474,11 +704,6 @@ impl<M: FmuModel> Instance<M> {
                 )));
             }
         }
-        self.outputs_stale = true;
-        self.model
-            .do_step(current, step)
-            .map_err(|e| Failure::error(format!("fmi2DoStep at t = {current}: {e}")))?;
-        self.time = current + step;
         Ok(())
     }
 
@@ -532,10 +757,10 @@ impl<M: FmuModel> Instance<M> {
     #[inline(never)]
     fn not_settable(&self, var: &Variable<M>, vr: u32, function: &str) -> Failure {
         Failure::error(format!(
-            "{function}: {} {} (value reference {vr}) cannot be set in state {:?}",
+            "{function}: {} {} (value reference {vr}) cannot be set in state {}",
             var.causality.as_str(),
             var.name,
-            self.phase
+            self.phase.name(self.version())
         ))
     }
 
@@ -547,8 +772,11 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    /// fmi2GetReal for one value reference.
+    /// fmi2GetReal for one value reference (and, in FMI 3.0, the independent variable's).
     pub fn get_real(&mut self, vr: u32) -> CallResult<f64> {
+        if self.version() == FmiVersion::V3 && vr == time_reference::<M>() {
+            return Ok(self.time);
+        }
         self.refresh();
         match &self.variable(vr, BaseType::Real, "fmi2GetReal")?.accessor {
             Accessor::Real { get, .. } => Ok(get(&self.model)),
@@ -583,6 +811,19 @@ impl<M: FmuModel> Instance<M> {
     /// fmi2GetString / fmi2SetString: this layer's models have no String variables.
     pub fn no_string(&self, vr: u32, function: &str) -> CallResult {
         self.variable(vr, BaseType::String, function).map(|_| ())
+    }
+
+    /// An FMI 3.0 get or set of a type no variable has (Float32, Int8, …, String, Binary):
+    /// the reference is refused with the type it has.
+    pub fn absent_type(&self, vr: u32, type_name: &str, function: &str) -> Failure {
+        match M::variables().get(vr as usize) {
+            Some(var) => Failure::error(format!(
+                "{function}: value reference {vr} ({}) is a {}, not a {type_name}",
+                var.name,
+                crate::xml3::element_of(var)
+            )),
+            None => Self::wrong_reference(vr, BaseType::Real, function),
+        }
     }
 
     /// fmi2SetReal for one value reference: finite, within min/max, settable now.
@@ -691,6 +932,28 @@ impl<M: FmuModel> Instance<M> {
         let (plus, minus) = (perturbed(1.0), perturbed(-1.0));
         for (out, get) in result.iter_mut().zip(&getters) {
             *out = (get(&plus) - get(&minus)) / (2.0 * delta);
+        }
+        Ok(())
+    }
+
+    /// fmi3GetAdjointDerivative: `sensitivity = seedᵀ · (∂unknowns/∂knowns)`, one
+    /// directional derivative per known (see [`Instance::directional_derivative`]).
+    pub fn adjoint_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> CallResult {
+        let mut column = vec![0.0; unknowns.len()];
+        for (k, known) in knowns.iter().enumerate() {
+            self.directional_derivative(
+                unknowns,
+                std::slice::from_ref(known),
+                &[1.0],
+                &mut column,
+            )?;
+            sensitivity[k] = seed.iter().zip(&column).map(|(s, j)| s * j).sum();
         }
         Ok(())
     }
@@ -808,6 +1071,24 @@ fn out_of_bounds<T: std::fmt::Display>(
         range(min),
         range(max)
     ))
+}
+
+/// Call an FMI 3.0 master's logger with `message` as it is.
+///
+/// # Safety
+/// `logger` and `environment` must be what the master passed to fmi3Instantiate*.
+unsafe fn send_log3(
+    logger: fmi3LogMessageCallback,
+    environment: fmi2ComponentEnvironment,
+    status: fmi2Status,
+    category: &str,
+    message: &str,
+) {
+    let Some(logger) = logger else { return };
+    let text = CString::new(message.replace('\0', " ")).expect("interior NULs were replaced");
+    let category = CString::new(category).expect("category names have no NUL");
+    // SAFETY: per the contract; both strings are NUL-terminated and outlive the call.
+    unsafe { logger(environment, status, category.as_ptr(), text.as_ptr()) };
 }
 
 /// Call the master's logger. The message is passed as the format string with `%` doubled,

@@ -598,6 +598,9 @@ pub struct ModelInfo {
     /// Whether the model also runs under an external integrator (FMI Model Exchange): its
     /// state, derivative and event-indicator rows and [`FmuModel::event_update`] define it.
     pub model_exchange: bool,
+    /// Whether a co-simulation step can stop at the model's first event inside it
+    /// ([`FmuModel::step_to_event`]): FMI 3.0's early return (`mightReturnEarlyFromDoStep`).
+    pub early_return: bool,
 }
 
 /// What an event (fmi2NewDiscreteStates) did.
@@ -644,6 +647,14 @@ pub trait FmuModel: Clone + Send + 'static {
     /// Must not allocate.
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), String>;
 
+    /// Advance as [`FmuModel::do_step`], but stop right after the first event inside the step
+    /// (an FMI 3.0 co-simulation step that may return early); returns the time advanced (s),
+    /// `step` when no event fell inside. Only called when [`ModelInfo::early_return`] says so;
+    /// the default never stops early. Must not allocate.
+    fn step_to_event(&mut self, time: f64, step: f64) -> Result<f64, String> {
+        self.do_step(time, step).map(|_| step)
+    }
+
     /// Bring what the getters read up to date with the inputs, parameters and state (the
     /// Reference FMUs' `calculateValues`). The export layer calls it before the first read after
     /// anything changed (a dirty flag), so a master reading many outputs evaluates the model
@@ -669,6 +680,12 @@ pub trait FmuModel: Clone + Send + 'static {
 
     /// Restore what [`FmuModel::write_state`] wrote (parameters and inputs are already set).
     fn read_state(&mut self, input: &mut StateReader<'_>) -> Result<(), StateError>;
+}
+
+/// The value reference of the independent variable, time (s), in the FMI 3.0 modelDescription,
+/// which must declare one: the reference after the table's last row (FMI 2.0 declares none).
+pub fn time_reference<M: FmuModel>() -> u32 {
+    M::variables().len() as u32
 }
 
 /// Set the parameter or input `name` of `model` through the variable table, as a master's

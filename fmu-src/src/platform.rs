@@ -1,12 +1,16 @@
-//! FMI 2.0 platforms: the `binaries/<folder>` an FMU keeps its shared library in, for each
-//! operating system and architecture. One table, read by the packaging (where to put a library)
+//! FMI platforms: the `binaries/<folder>` an FMU keeps its shared library in, for each
+//! operating system and architecture, as FMI 2.0 and FMI 3.0 name it. One table, read by the packaging (where to put a library)
 //! and by the project's master (where to look for one).
 
-/// One platform of the FMI 2.0 standard (section 2.3).
+use crate::version::FmiVersion;
+
+/// One platform of the FMI standard (section 2.3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Platform {
-    /// The folder under `binaries/` (`linux64`, `win64`, …).
+    /// The FMI 2.0 folder under `binaries/` (`linux64`, `win64`, …).
     pub folder: &'static str,
+    /// The FMI 3.0 platform tuple, its folder under `binaries/` (`x86_64-linux`, …).
+    pub fmi3_folder: &'static str,
     /// Rust's `target_os` of the platform (`std::env::consts::OS`).
     pub os: &'static str,
     /// Rust's `target_arch` of the platform (`std::env::consts::ARCH`).
@@ -19,30 +23,35 @@ pub struct Platform {
 pub const PLATFORMS: &[Platform] = &[
     Platform {
         folder: "linux64",
+        fmi3_folder: "x86_64-linux",
         os: "linux",
         arch: "x86_64",
         library_suffix: ".so",
     },
     Platform {
         folder: "linux32",
+        fmi3_folder: "x86-linux",
         os: "linux",
         arch: "x86",
         library_suffix: ".so",
     },
     Platform {
         folder: "win64",
+        fmi3_folder: "x86_64-windows",
         os: "windows",
         arch: "x86_64",
         library_suffix: ".dll",
     },
     Platform {
         folder: "win32",
+        fmi3_folder: "x86-windows",
         os: "windows",
         arch: "x86",
         library_suffix: ".dll",
     },
     Platform {
         folder: "darwin64",
+        fmi3_folder: "x86_64-darwin",
         os: "macos",
         arch: "x86_64",
         library_suffix: ".dylib",
@@ -60,11 +69,15 @@ impl Platform {
         Self::of(std::env::consts::OS, std::env::consts::ARCH)
     }
 
-    /// Path of the shared library of `model_identifier` inside an FMU archive.
-    pub fn library_path(&self, model_identifier: &str) -> String {
+    /// Path of the shared library of `model_identifier` inside an FMU archive of `version`.
+    pub fn library_path(&self, version: FmiVersion, model_identifier: &str) -> String {
+        let folder = match version {
+            FmiVersion::V2 => self.folder,
+            FmiVersion::V3 => self.fmi3_folder,
+        };
         format!(
-            "binaries/{}/{model_identifier}{}",
-            self.folder, self.library_suffix
+            "binaries/{folder}/{model_identifier}{}",
+            self.library_suffix
         )
     }
 }
@@ -90,9 +103,19 @@ mod tests {
     #[test]
     fn the_host_and_the_standard_names_agree() {
         let linux = Platform::of("linux", "x86_64").expect("linux64");
-        assert_eq!(linux.library_path("M"), "binaries/linux64/M.so");
+        assert_eq!(
+            linux.library_path(FmiVersion::V2, "M"),
+            "binaries/linux64/M.so"
+        );
+        assert_eq!(
+            linux.library_path(FmiVersion::V3, "M"),
+            "binaries/x86_64-linux/M.so"
+        );
         let windows = Platform::of("windows", "x86_64").expect("win64");
-        assert_eq!(windows.library_path("M"), "binaries/win64/M.dll");
+        assert_eq!(
+            windows.library_path(FmiVersion::V3, "M"),
+            "binaries/x86_64-windows/M.dll"
+        );
         assert!(Platform::of("plan9", "mips").is_none());
         if let Some(host) = Platform::host() {
             assert_eq!(host.library_suffix, std::env::consts::DLL_SUFFIX);

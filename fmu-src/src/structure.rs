@@ -1,6 +1,8 @@
-//! The ModelStructure rules of FMI 2.0 (section 2.2.8), checked on a rendered
-//! modelDescription against the model's table: what the generator wrote is read back as a
-//! master reads it, so a generator fault or a hand-edited file is caught, not trusted.
+//! The ModelStructure rules of FMI 2.0 (section 2.2.8) and FMI 3.0 (section 2.4.8), checked on
+//! a rendered modelDescription against the model's table: what the generator wrote is read back
+//! as a master reads it, so a generator fault or a hand-edited file is caught, not trusted. Both
+//! versions are read into one [`Description`] (FMI 3.0's value references turned into the
+//! positions FMI 2.0 counts by), so one set of rules checks both.
 
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
@@ -35,16 +37,39 @@ impl Scalar {
     }
 }
 
-/// What a modelDescription says of its structure.
+/// What a modelDescription says of its structure; variables by their 1-based position.
 #[derive(Debug, Default)]
 struct Description {
+    version: String,
     model_exchange: bool,
+    /// FMI 2.0's `numberOfEventIndicators`; FMI 3.0's number of `<EventIndicator>`s.
     event_indicators: Option<usize>,
     variables: Vec<Scalar>,
     outputs: Vec<usize>,
     derivatives: Vec<usize>,
     initial_unknowns: Vec<usize>,
+    /// FMI 3.0's `<EventIndicator>` list (FMI 2.0 has none).
+    indicators: Option<Vec<usize>>,
 }
+
+/// The FMI 3.0 variable elements (each carries its attributes itself).
+const FMI3_TYPES: &[&str] = &[
+    "Float32",
+    "Float64",
+    "Int8",
+    "UInt8",
+    "Int16",
+    "UInt16",
+    "Int32",
+    "UInt32",
+    "Int64",
+    "UInt64",
+    "Boolean",
+    "String",
+    "Binary",
+    "Enumeration",
+    "Clock",
+];
 
 /// The value of attribute `name` of an element, unescaped (the exporter's checks and the
 /// importer read attributes alike).
@@ -69,8 +94,14 @@ fn number(e: &BytesStart<'_>, name: &str) -> Result<Option<usize>, String> {
 }
 
 fn parse(xml: &str) -> Result<Description, String> {
+    if xml.contains("fmiVersion=\"3.0\"") {
+        return parse3(xml);
+    }
     let mut reader = Reader::from_str(xml);
-    let mut d = Description::default();
+    let mut d = Description {
+        version: "2.0".into(),
+        ..Description::default()
+    };
     let mut list: Option<&'static str> = None;
     loop {
         let event = reader
@@ -113,6 +144,78 @@ fn parse(xml: &str) -> Result<Description, String> {
     }
 }
 
+/// An FMI 3.0 modelDescription, its value references turned into positions.
+fn parse3(xml: &str) -> Result<Description, String> {
+    let mut reader = Reader::from_str(xml);
+    let mut d = Description {
+        version: "3.0".into(),
+        indicators: Some(Vec::new()),
+        ..Description::default()
+    };
+    let (mut references, mut derivative_refs) = (Vec::new(), Vec::new());
+    let mut structure: Vec<(String, usize)> = Vec::new();
+    let mut in_variables = false;
+    loop {
+        let event = reader
+            .read_event()
+            .map_err(|e| format!("modelDescription at byte {}: {e}", reader.error_position()))?;
+        match event {
+            Event::Eof => break,
+            Event::Start(ref e) if e.name().as_ref() == "ModelVariables" => in_variables = true,
+            Event::End(ref e) if e.name().as_ref() == "ModelVariables" => in_variables = false,
+            Event::Start(ref e) | Event::Empty(ref e) => {
+                let element = e.name().as_ref().to_string();
+                let reference = number(e, "valueReference")?;
+                match element.as_str() {
+                    "ModelExchange" => d.model_exchange = true,
+                    name if in_variables && FMI3_TYPES.contains(&name) => {
+                        let real = name.starts_with("Float");
+                        let default_variability = if real { "continuous" } else { "discrete" };
+                        d.variables.push(Scalar {
+                            name: attribute(e, "name").unwrap_or_default(),
+                            causality: attribute(e, "causality").unwrap_or_else(|| "local".into()),
+                            variability: attribute(e, "variability")
+                                .unwrap_or_else(|| default_variability.into()),
+                            initial: attribute(e, "initial"),
+                            real,
+                            derivative: None,
+                        });
+                        references.push(reference.ok_or("a variable has no valueReference")?);
+                        derivative_refs.push(number(e, "derivative")?);
+                    }
+                    "Output"
+                    | "ContinuousStateDerivative"
+                    | "InitialUnknown"
+                    | "EventIndicator" => {
+                        let reference = reference
+                            .ok_or_else(|| format!("an <{element}> has no valueReference"))?;
+                        structure.push((element, reference));
+                    }
+                    _ => {}
+                }
+            }
+            _ => {}
+        }
+    }
+    let position = |vr: usize| references.iter().position(|&r| r == vr).map(|i| i + 1);
+    for (var, derivative) in d.variables.iter_mut().zip(derivative_refs) {
+        // A reference to no variable stays visible as position 0, which the rules report.
+        var.derivative = derivative.map(|vr| position(vr).unwrap_or(0));
+    }
+    for (element, vr) in structure {
+        let at = position(vr)
+            .ok_or_else(|| format!("<{element} valueReference=\"{vr}\"> is no variable"))?;
+        match element.as_str() {
+            "Output" => d.outputs.push(at),
+            "ContinuousStateDerivative" => d.derivatives.push(at),
+            "InitialUnknown" => d.initial_unknowns.push(at),
+            _ => d.indicators.get_or_insert_with(Vec::new).push(at),
+        }
+    }
+    d.event_indicators = d.indicators.as_ref().map(Vec::len);
+    Ok(d)
+}
+
 /// Check the ModelStructure of `xml`, the modelDescription of `M`: every rule broken is named.
 pub fn check<M: FmuModel>(xml: &str) -> Result<(), String> {
     let d = parse(xml)?;
@@ -125,8 +228,9 @@ pub fn check<M: FmuModel>(xml: &str) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "{}: the modelDescription breaks the FMI 2.0 ModelStructure rules:\n  {}",
+            "{}: the modelDescription breaks the FMI {} ModelStructure rules:\n  {}",
             M::info().model_name,
+            d.version,
             broken.join("\n  ")
         ))
     }
@@ -143,6 +247,18 @@ fn check_event_indicators<M: FmuModel>(d: &Description, broken: &mut Vec<String>
             "numberOfEventIndicators=\"{n}\", but the table has {declared} event indicators"
         )),
         _ => {}
+    }
+    if let Some(listed) = &d.indicators {
+        let named: Vec<&str> = listed
+            .iter()
+            .map(|&i| d.variables[i - 1].name.as_str())
+            .collect();
+        let table: Vec<&str> = rows::<M>(Kind::EventIndicator).map(|v| v.name).collect();
+        if named != table {
+            broken.push(format!(
+                "ModelStructure/EventIndicator lists {named:?}; the table's event indicators are {table:?}"
+            ));
+        }
     }
     for row in rows::<M>(Kind::EventIndicator) {
         match d.variables.iter().find(|v| v.name == row.name) {
@@ -350,5 +466,78 @@ mod tests {
         assert!(e.contains("state s has no variable"), "{e}");
         let e = broken(&edited(" derivative=\"4\"", " derivative=\"99\""));
         assert!(e.contains("which is no variable"), "{e}");
+    }
+
+    fn generated3() -> String {
+        crate::xml3::model_description::<Doubler>()
+    }
+
+    /// The FMI 3.0 description with `from` replaced by `to`, which must occur in it.
+    fn edited3(from: &str, to: &str) -> String {
+        let xml = generated3();
+        assert!(
+            xml.contains(from),
+            "{from:?} is in the generated FMI 3.0 XML"
+        );
+        xml.replacen(from, to, 1)
+    }
+
+    #[test]
+    fn the_generated_fmi3_description_keeps_every_rule() {
+        check::<Doubler>(&generated3()).unwrap();
+    }
+
+    #[test]
+    fn fmi3_a_missing_or_extra_event_indicator_is_caught() {
+        let e = broken(&edited3("<EventIndicator valueReference=\"5\"/>", ""));
+        assert!(e.contains("FMI 3.0 ModelStructure rules"), "{e}");
+        assert!(e.contains("ModelStructure/EventIndicator lists []"), "{e}");
+        let e = broken(&edited3(
+            "<EventIndicator valueReference=\"5\"/>",
+            "<EventIndicator valueReference=\"5\"/><EventIndicator valueReference=\"3\"/>",
+        ));
+        assert!(
+            e.contains("the table's event indicators are [\"one_less_s\"]"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn fmi3_a_wrong_initial_unknowns_set_is_caught() {
+        let e = broken(&edited3("<InitialUnknown valueReference=\"1\"/>", ""));
+        assert!(e.contains("ModelStructure/InitialUnknowns lists"), "{e}");
+        let e = broken(&edited3(
+            "<InitialUnknown valueReference=\"1\"/>",
+            "<InitialUnknown valueReference=\"1\"/><InitialUnknown valueReference=\"0\"/>",
+        ));
+        assert!(
+            e.contains("InitialUnknowns"),
+            "an input is no initial unknown: {e}"
+        );
+    }
+
+    #[test]
+    fn fmi3_a_missing_or_wrong_derivative_is_caught() {
+        let e = broken(&edited3(" derivative=\"3\"", ""));
+        assert!(
+            e.contains("state s has no variable whose derivative"),
+            "{e}"
+        );
+        assert!(e.contains("ModelStructure/Derivatives lists"), "{e}");
+        let e = broken(&edited3(" derivative=\"3\"", " derivative=\"99\""));
+        assert!(e.contains("which is no variable"), "{e}");
+    }
+
+    #[test]
+    fn fmi3_an_event_indicator_on_a_discrete_variable_is_caught() {
+        let xml = generated3();
+        let at = xml.find("name=\"one_less_s\"").unwrap();
+        let (head, tail) = xml.split_at(at);
+        let tail = tail.replacen("variability=\"continuous\"", "variability=\"discrete\"", 1);
+        let e = broken(&format!("{head}{tail}"));
+        assert!(
+            e.contains("event indicator one_less_s is a discrete Real variable"),
+            "{e}"
+        );
     }
 }

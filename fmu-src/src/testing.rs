@@ -32,6 +32,7 @@ static INFO: ModelInfo = ModelInfo {
     documentation_html: "",
     state_version: 1,
     model_exchange: true,
+    early_return: false,
 };
 
 type V = Variable<Doubler>;

@@ -7,6 +7,7 @@ use quick_xml::Writer;
 use crate::instance::{count, rows, Kind};
 use crate::model::{Accessor, Causality, FmuModel, Role, Variable};
 use crate::units::{self, UnitDef};
+use crate::version::FmiVersion;
 
 /// What the `<ModelExchange>` element promises; the export layer implements exactly this.
 const ME_CAPABILITIES: &[(&str, &str)] = &[
@@ -34,15 +35,21 @@ const CAPABILITIES: &[(&str, &str)] = &[
 ];
 
 /// Placeholder hashed in place of the GUID when the GUID itself is derived.
-const GUID_PLACEHOLDER: &str = "{00000000-0000-0000-0000-000000000000}";
+pub(crate) const GUID_PLACEHOLDER: &str = "{00000000-0000-0000-0000-000000000000}";
 
 /// Namespace for the name-based (v5) UUIDs of this project's FMUs.
-const GUID_NAMESPACE: uuid::Uuid = uuid::Uuid::from_u128(0x6a1e_3c2d_8f4b_4e7a_9d51_0c3b_7e2f_a914);
+pub(crate) const GUID_NAMESPACE: uuid::Uuid =
+    uuid::Uuid::from_u128(0x6a1e_3c2d_8f4b_4e7a_9d51_0c3b_7e2f_a914);
 
 /// The FMU's GUID: a v5 UUID of its modelDescription, so any change to the variable table,
 /// units or capabilities gives a new GUID and old states or descriptions are refused.
 pub fn guid<M: FmuModel>() -> String {
-    let body = render::<M>(GUID_PLACEHOLDER);
+    derived_token(&render::<M>(GUID_PLACEHOLDER))
+}
+
+/// The GUID or instantiation token of a description rendered with the placeholder in its
+/// place: a v5 UUID of that text.
+pub(crate) fn derived_token(body: &str) -> String {
     format!(
         "{{{}}}",
         uuid::Uuid::new_v5(&GUID_NAMESPACE, body.as_bytes()).hyphenated()
@@ -60,8 +67,17 @@ pub fn real_to_string(value: f64) -> String {
 }
 
 fn render<M: FmuModel>(guid: &str) -> String {
+    render_document(guid, write_document::<M>)
+}
+
+/// A document written by `write` with `token` (GUID or instantiation token), after the XML
+/// declaration.
+pub(crate) fn render_document(
+    token: &str,
+    write: fn(&mut Writer<Vec<u8>>, &str) -> io::Result<()>,
+) -> String {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    write_document::<M>(&mut w, guid).expect("writing to a Vec cannot fail");
+    write(&mut w, token).expect("writing to a Vec cannot fail");
     let mut xml = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     xml.push_str(std::str::from_utf8(&w.into_inner()).expect("quick-xml writes UTF-8"));
     xml.push('\n');
@@ -105,7 +121,7 @@ fn write_document<M: FmuModel>(w: &mut Writer<Vec<u8>>, guid: &str) -> io::Resul
 }
 
 /// The units the variable table uses, in order of first use, from the catalogue.
-fn used_units<M: FmuModel>() -> Vec<&'static UnitDef> {
+pub(crate) fn used_units<M: FmuModel>() -> Vec<&'static UnitDef> {
     let mut units: Vec<&'static UnitDef> = Vec::new();
     for var in M::variables() {
         if let Accessor::Real {
@@ -126,7 +142,7 @@ fn used_units<M: FmuModel>() -> Vec<&'static UnitDef> {
     units
 }
 
-fn write_units<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
+pub(crate) fn write_units<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     w.create_element("UnitDefinitions")
         .write_inner_content(|w| {
             for unit in used_units::<M>() {
@@ -163,7 +179,7 @@ fn write_units<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     Ok(())
 }
 
-fn write_log_categories(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
+pub(crate) fn write_log_categories(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     w.create_element("LogCategories").write_inner_content(|w| {
         for (name, description) in crate::instance::LOG_CATEGORIES {
             w.create_element("Category")
@@ -175,7 +191,7 @@ fn write_log_categories(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     Ok(())
 }
 
-fn write_default_experiment<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
+pub(crate) fn write_default_experiment<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     let e = M::info().default_experiment;
     let values = [
         ("startTime", e.start_time),
@@ -191,7 +207,7 @@ fn write_default_experiment<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<
 }
 
 /// The `initial` attribute implied by causality (FMI 2.0 table of legal combinations).
-fn initial_of(causality: Causality) -> Option<&'static str> {
+pub(crate) fn initial_of(causality: Causality) -> Option<&'static str> {
     match causality {
         Causality::Parameter => Some("exact"),
         Causality::CalculatedParameter | Causality::Output | Causality::Local => Some("calculated"),
@@ -200,7 +216,7 @@ fn initial_of(causality: Causality) -> Option<&'static str> {
 }
 
 /// Whether the variable carries a start value.
-fn has_start(causality: Causality) -> bool {
+pub(crate) fn has_start(causality: Causality) -> bool {
     matches!(causality, Causality::Parameter | Causality::Input)
 }
 
@@ -208,6 +224,7 @@ fn has_start(causality: Causality) -> bool {
 pub(crate) fn type_attributes<M: FmuModel>(
     var: &Variable<M>,
     defaults: &M,
+    version: FmiVersion,
 ) -> Vec<(&'static str, String)> {
     let start = has_start(var.causality);
     let mut attrs = Vec::new();
@@ -225,7 +242,12 @@ pub(crate) fn type_attributes<M: FmuModel>(
             attrs.extend(min.map(|v| ("min", real_to_string(v))));
             attrs.extend(max.map(|v| ("max", real_to_string(v))));
             if let Role::Derivative(state) = var.role {
-                attrs.push(("derivative", index_of::<M>(state).to_string()));
+                // FMI 2.0 refers to the state by its 1-based index, FMI 3.0 by value reference.
+                let reference = match version {
+                    FmiVersion::V2 => index_of::<M>(state),
+                    FmiVersion::V3 => index_of::<M>(state) - 1,
+                };
+                attrs.push(("derivative", reference.to_string()));
             }
             if start {
                 attrs.push(("start", real_to_string(get(defaults))));
@@ -247,20 +269,27 @@ pub(crate) fn type_attributes<M: FmuModel>(
     attrs
 }
 
+/// The attributes both versions give a variable itself: name, value reference, description,
+/// causality, variability and `initial`.
+pub(crate) fn variable_attributes<M>(vr: usize, var: &Variable<M>) -> Vec<(&'static str, String)> {
+    let mut attrs = vec![
+        ("name", var.name.to_string()),
+        ("valueReference", vr.to_string()),
+        ("description", var.full_description()),
+        ("causality", var.causality.as_str().to_string()),
+        ("variability", var.variability().as_str().to_string()),
+    ];
+    attrs.extend(initial_of(var.causality).map(|i| ("initial", i.to_string())));
+    attrs
+}
+
 fn write_variables<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
     let defaults = M::new();
     w.create_element("ModelVariables")
         .write_inner_content(|w| {
             for (vr, var) in M::variables().iter().enumerate() {
-                let mut attrs = vec![
-                    ("name", var.name.to_string()),
-                    ("valueReference", vr.to_string()),
-                    ("description", var.full_description()),
-                    ("causality", var.causality.as_str().to_string()),
-                    ("variability", var.variability().as_str().to_string()),
-                ];
-                attrs.extend(initial_of(var.causality).map(|i| ("initial", i.to_string())));
-                let type_attrs = type_attributes(var, &defaults);
+                let attrs = variable_attributes(vr, var);
+                let type_attrs = type_attributes(var, &defaults, FmiVersion::V2);
                 w.create_element("ScalarVariable")
                     .with_attributes(attrs.iter().map(|(n, v)| (*n, v.as_str())))
                     .write_inner_content(|w| {
@@ -276,7 +305,7 @@ fn write_variables<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
 }
 
 /// 1-based index of the variable called `name` (ModelStructure refers to variables by it).
-fn index_of<M: FmuModel>(name: &str) -> usize {
+pub(crate) fn index_of<M: FmuModel>(name: &str) -> usize {
     M::variables()
         .iter()
         .position(|v| v.name == name)
@@ -286,7 +315,7 @@ fn index_of<M: FmuModel>(name: &str) -> usize {
 
 /// Whether the variable is an initial unknown (FMI 2.0 section 2.2.8): an output or a local
 /// state or derivative computed at initialisation, or a calculated parameter.
-fn is_initial_unknown<M>(var: &Variable<M>) -> bool {
+pub(crate) fn is_initial_unknown<M>(var: &Variable<M>) -> bool {
     let calculated = initial_of(var.causality) == Some("calculated");
     match var.causality {
         Causality::Output | Causality::CalculatedParameter => calculated,
@@ -346,10 +375,19 @@ fn write_structure<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
 /// the code generates (a test of each FMU crate calls this, so a stale committed file fails the
 /// build's tests).
 pub fn check_committed<M: FmuModel>(path: &std::path::Path) -> Result<(), String> {
+    committed_is::<M>(path, &model_description::<M>())
+}
+
+/// Whether the committed description at `path` keeps the ModelStructure rules and is
+/// `generated`.
+pub(crate) fn committed_is<M: FmuModel>(
+    path: &std::path::Path,
+    generated: &str,
+) -> Result<(), String> {
     let committed =
         std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     crate::structure::check::<M>(&committed)?;
-    if committed == model_description::<M>() {
+    if committed == generated {
         Ok(())
     } else {
         Err(format!(

@@ -589,6 +589,45 @@ impl Drive {
         omega_base: f64,
         h: f64,
     ) -> Result<(), StepError> {
+        self.check_step(u_cmd, tau_ext, omega_base, h)?;
+        self.base_accel = (omega_base - self.x[WB]) / h;
+        let tau = self.relative_torque(tau_ext);
+        self.advance(u_cmd, tau, h, false)?;
+        // The ramp ends on the input exactly, not on its propagated rounding.
+        self.x[WB] = omega_base;
+        Ok(())
+    }
+
+    /// [`Drive::step_on_base`], but stopping right after the first stick or slip that falls
+    /// inside the step (not at its start: that one the inputs set), with the load's new friction
+    /// mode in force: what a co-simulation step that returns early at its events does. Returns
+    /// the time advanced (s), `h` when no switch fell inside; the base's rate is then where its
+    /// ramp to `omega_base` has brought it. Allocation-free.
+    pub fn step_on_base_to_switch(
+        &mut self,
+        u_cmd: f64,
+        tau_ext: f64,
+        omega_base: f64,
+        h: f64,
+    ) -> Result<f64, StepError> {
+        self.check_step(u_cmd, tau_ext, omega_base, h)?;
+        self.base_accel = (omega_base - self.x[WB]) / h;
+        let tau = self.relative_torque(tau_ext);
+        let reached = self.advance(u_cmd, tau, h, true)?;
+        if reached == h {
+            self.x[WB] = omega_base;
+        }
+        Ok(reached)
+    }
+
+    /// Why a step of `h` seconds with these inputs cannot be taken, if it cannot.
+    fn check_step(
+        &self,
+        u_cmd: f64,
+        tau_ext: f64,
+        omega_base: f64,
+        h: f64,
+    ) -> Result<(), StepError> {
         if self.prepared.is_none() {
             return Err(StepError::NotPrepared);
         }
@@ -598,16 +637,19 @@ impl Drive {
         if !(u_cmd.is_finite() && tau_ext.is_finite() && omega_base.is_finite()) {
             return Err(StepError::BadInput);
         }
-        self.base_accel = (omega_base - self.x[WB]) / h;
-        let tau = self.relative_torque(tau_ext);
-        self.advance(u_cmd, tau, h)?;
-        // The ramp ends on the input exactly, not on its propagated rounding.
-        self.x[WB] = omega_base;
         Ok(())
     }
 
-    /// [`Drive::step_on_base`] once the base acceleration is set: `tau` on the relative motion.
-    fn advance(&mut self, u_cmd: f64, tau_ext: f64, h: f64) -> Result<(), StepError> {
+    /// [`Drive::step_on_base`] once the base acceleration is set: `tau` on the relative motion;
+    /// with `stop_at_switch`, only up to the first stick or slip inside the step. Returns the
+    /// time advanced (s).
+    fn advance(
+        &mut self,
+        u_cmd: f64,
+        tau_ext: f64,
+        h: f64,
+        stop_at_switch: bool,
+    ) -> Result<f64, StepError> {
         // A step of 1 ms give or take a rounding is ten sub-steps, not eleven: the cached
         // propagators then serve every such step.
         let substeps = (h / MAX_SUBSTEP * (1.0 - 1e-9)).ceil().max(1.0);
@@ -618,20 +660,24 @@ impl Drive {
         self.cache_propagators(dt, substeps as usize);
         let v = self.amplifier_output(u_cmd);
         if self.whole_step(v, tau_ext, substeps as usize, dt) {
-            return self.finite();
+            return self.finite().map(|_| h);
         }
-        for _ in 0..substeps as u64 {
+        for k in 0..substeps as u64 {
             self.encoder_angle = self.followed_encoder_angle();
-            self.substep(v, tau_ext, dt);
-            self.elapsed += dt;
+            let switched = self.substep(v, tau_ext, dt, stop_at_switch);
+            self.elapsed += switched.unwrap_or(dt);
             if self.delay.delay() > 0.0 {
                 let p = self.prepared.as_ref().expect("checked by step");
                 let u = self.inputs(v, tau_ext, self.motion);
                 let measured = (p.measured_row * self.x)[0] + (p.measured_input * u)[0];
                 self.delay.record(self.elapsed, measured);
             }
+            if let Some(part) = switched {
+                self.settle_mode(v, tau_ext);
+                return self.finite().map(|_| k as f64 * dt + part);
+            }
         }
-        self.finite()
+        self.finite().map(|_| h)
     }
 
     fn finite(&self) -> Result<(), StepError> {
@@ -774,7 +820,9 @@ impl Drive {
         }
     }
 
-    fn substep(&mut self, v: f64, tau_ext: f64, dt: f64) {
+    /// One sub-step of `dt`, its friction events located inside it; with `stop_at_switch`, only
+    /// up to the first one after its start, and then the time into the sub-step it fell at.
+    fn substep(&mut self, v: f64, tau_ext: f64, dt: f64, stop_at_switch: bool) -> Option<f64> {
         let mut remaining = dt;
         for _ in 0..MAX_EVENTS_PER_SUBSTEP {
             self.settle_mode(v, tau_ext);
@@ -793,12 +841,12 @@ impl Drive {
             };
             if self.frictionless() {
                 self.x = end;
-                return;
+                return None;
             }
             let torque_sign = self.applied_torque(&end, &u).signum();
             if self.event_value(motion, &end, &u, torque_sign) <= 0.0 {
                 self.x = end;
-                return;
+                return None;
             }
             let (t_event, x_event) = self.locate(motion, &u, torque_sign, dt, remaining, &end);
             self.x = x_event;
@@ -808,10 +856,14 @@ impl Drive {
                 self.x[W] = 0.0;
             }
             remaining -= t_event;
+            if stop_at_switch && remaining < dt {
+                return Some(dt - remaining);
+            }
             if remaining <= dt * 1e-12 {
-                return;
+                return None;
             }
         }
+        None
     }
 
     /// Build the event ladder for sub-steps of `dt`, unless it is already built for them.

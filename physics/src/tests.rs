@@ -925,3 +925,44 @@ fn a_drive_started_at_zero_rate_is_the_drive_at_rest() {
     let rest = prepared(DriveParams::default());
     assert_eq!(moved.state(), rest.state());
 }
+
+#[test]
+fn a_step_to_the_switch_stops_at_each_stick_and_slip_and_the_rest_meets_the_whole_step() {
+    let mut p = DriveParams::default();
+    p.inductance = 6.197e-3;
+    let mut d = prepared(p);
+    let (mut whole, h) = (d.clone(), 0.8);
+    // From rest the winding's current builds up: the load breaks away inside the step.
+    let breakaway = d.step_on_base_to_switch(0.5, 0.0, 0.0, h).unwrap();
+    assert!(breakaway > 0.0 && breakaway < 0.1, "{breakaway}");
+    assert!(!d.outputs(0.5, 0.0).stuck, "sliding from the switch on");
+    // The switch is located to the event ladder's last rung (0.1 ms / 4096, 24 ns).
+    let mut before = whole.clone();
+    before.step(0.5, 0.0, breakaway - 1e-7).unwrap();
+    assert!(before.outputs(0.5, 0.0).stuck, "still stuck just before it");
+    let rest = d
+        .step_on_base_to_switch(0.5, 0.0, 0.0, h - breakaway)
+        .unwrap();
+    assert_eq!(
+        rest,
+        h - breakaway,
+        "no other switch while the command holds"
+    );
+    whole.step(0.5, 0.0, h).unwrap();
+    // Released, the load slides to a stop inside the next step and stays stopped.
+    let stop = d.step_on_base_to_switch(0.0, 0.0, 0.0, h).unwrap();
+    assert!(stop > 0.0 && stop < h, "{stop}");
+    assert!(d.outputs(0.0, 0.0).stuck && d.outputs(0.0, 0.0).omega == 0.0);
+    let tail = d.step_on_base_to_switch(0.0, 0.0, 0.0, h - stop).unwrap();
+    assert_eq!(tail, h - stop);
+    whole.step(0.0, 0.0, h).unwrap();
+    let (a, b) = (d.outputs(0.0, 0.0), whole.outputs(0.0, 0.0));
+    for (x, y) in [
+        (a.theta, b.theta),
+        (a.omega, b.omega),
+        (a.current, b.current),
+    ] {
+        assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{x} vs {y}");
+    }
+    assert_eq!(a.stuck, b.stuck);
+}

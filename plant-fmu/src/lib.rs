@@ -73,6 +73,8 @@ static INFO: ModelInfo = ModelInfo {
     // gyro inputs to the payload; 2 until Model Exchange added its flag; 3 since.
     state_version: 3,
     model_exchange: true,
+    // A step stops at the load's first stick or slip inside it (Drive::step_on_base_to_switch).
+    early_return: true,
 };
 
 impl FmuModel for PlantFmu {
@@ -124,6 +126,12 @@ impl FmuModel for PlantFmu {
     fn do_step(&mut self, _time: f64, step: f64) -> Result<(), String> {
         self.drive
             .step_on_base(self.u_cmd, self.tau_ext, self.omega_base, step)
+            .map_err(|e| e.to_string())
+    }
+
+    fn step_to_event(&mut self, _time: f64, step: f64) -> Result<f64, String> {
+        self.drive
+            .step_on_base_to_switch(self.u_cmd, self.tau_ext, self.omega_base, step)
             .map_err(|e| e.to_string())
     }
 
@@ -180,6 +188,7 @@ impl FmuModel for PlantFmu {
 }
 
 fmu_src::export_fmu!(PlantFmu);
+fmu_src::export_fmu3!(PlantFmu);
 
 #[cfg(test)]
 mod tests {
@@ -193,6 +202,16 @@ mod tests {
             "/../modelDescription/GimbalAzimuthPlant.xml"
         );
         fmu_src::xml::check_committed::<PlantFmu>(std::path::Path::new(path)).unwrap();
+    }
+
+    /// The committed FMI 3.0 modelDescription must be what the code generates.
+    #[test]
+    fn committed_fmi3_model_description_matches_the_code() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/fmi3/GimbalAzimuthPlant.xml"
+        );
+        fmu_src::xml3::check_committed::<PlantFmu>(std::path::Path::new(path)).unwrap();
     }
 
     fn instance() -> fmu_src::instance::Instance<PlantFmu> {

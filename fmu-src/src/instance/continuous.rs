@@ -142,8 +142,13 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// fmi2NewDiscreteStates: the model's event at the present time. One call settles it (the
-    /// models here need no event iteration).
+    /// models here need no event iteration). In an FMI 3.0 co-simulation instance's Event Mode
+    /// nothing is left to do: the step that stopped at the event has switched the model there,
+    /// and inputs changed at the event act from the next step's start.
     pub fn new_discrete_states(&mut self) -> CallResult<EventUpdate> {
+        if self.interface == super::Interface::CoSimulation {
+            return Ok(EventUpdate::default());
+        }
         self.outputs_stale = true;
         let time = self.time;
         self.model
@@ -158,6 +163,11 @@ impl<M: FmuModel> Instance<M> {
     pub fn completed_integrator_step(&mut self) -> bool {
         self.refresh();
         rows::<M>(Kind::EventIndicator).any(|v| getter(v)(&self.model) <= 0.0)
+    }
+
+    /// fmi3EnterStepMode: from a co-simulation instance's Event Mode back to stepping.
+    pub fn enter_step_mode(&mut self) {
+        self.phase = Phase::StepComplete;
     }
 
     /// fmi2EnterContinuousTimeMode.
