@@ -1,11 +1,14 @@
 """The project's FMI master (`fmi-master`, driven by its `fmi-run` binary) against the FMI
-standard's own Reference FMUs (issue 20), built here from ../shared/reference-fmus with cmake
-and gcc (source and notes in ../shared/reference-fmus.md). Every FMI 2.0 co-simulation Reference
-FMU runs on the communication points of fmpy's `simulate_fmu`, and every output of every type
-at every point equals fmpy's to the bit; the state saved, restored and serialized into a fresh
-instance repeats the rest of the run to the bit; Stair's early end is recorded at its last
-successful time; Resource reads its file, also from a folder whose path has a space and a
-non-ASCII letter."""
+standard's own Reference FMUs (issues 20 and 22), built here from ../shared/reference-fmus with
+cmake and gcc as FMI 2.0 and as FMI 3.0 (source and notes in ../shared/reference-fmus.md). Every
+co-simulation Reference FMU of either version runs on the communication points of fmpy's
+`simulate_fmu`, and every output of every type at every point equals fmpy's to the bit; the
+state saved, restored and serialized into a fresh instance repeats the rest of the run to the
+bit; Stair's early end is recorded at its last successful time; Resource reads its file, also
+from a folder whose path has a space and a non-ASCII letter; the Model Exchange interfaces under
+the master's integrator meet fmpy's CVode. FMI 3.0's Feedthrough, whose variables are of every
+type of the standard, is refused by name and line: the master reads Float64, Int32,
+Enumeration, Boolean and String variables (docs/masters.md)."""
 
 import json
 import shutil
@@ -34,17 +37,35 @@ EXPERIMENTS = {
 }
 
 
+#: The FMI versions the Reference FMUs are built as, and the models each runs through the master.
+VERSIONS = {2: list(EXPERIMENTS), 3: [name for name in EXPERIMENTS if name != "Feedthrough"]}
+
+
 @pytest.fixture(scope="module")
-def reference_fmus(tmp_path_factory):
-    """The FMI 2.0 Reference FMUs, built from source."""
+def build_reference_fmus(tmp_path_factory):
+    """A function: the Reference FMUs of FMI version 2 or 3, built from source once."""
     cmake = shutil.which("cmake")
     assert cmake, "cmake is needed to build the Reference FMUs (Debian: cmake; scripts/test installs it)"
-    build = tmp_path_factory.mktemp("reference-fmus")
-    subprocess.run([cmake, "-S", SOURCE, "-B", build, "-DFMI_VERSION=2"], check=True, capture_output=True)
-    subprocess.run([cmake, "--build", build, "--target", *EXPERIMENTS], check=True, capture_output=True)
-    fmus = {name: build / "fmus" / f"{name}.fmu" for name in EXPERIMENTS}
-    assert all(p.is_file() for p in fmus.values()), list((build / "fmus").iterdir())
-    return fmus
+    built = {}
+
+    def build(version):
+        if version not in built:
+            folder = tmp_path_factory.mktemp(f"reference-fmus-{version}")
+            subprocess.run([cmake, "-S", SOURCE, "-B", folder, f"-DFMI_VERSION={version}"], check=True,
+                           capture_output=True)
+            subprocess.run([cmake, "--build", folder, "--target", *EXPERIMENTS], check=True, capture_output=True)
+            fmus = {name: folder / "fmus" / f"{name}.fmu" for name in EXPERIMENTS}
+            assert all(p.is_file() for p in fmus.values()), list((folder / "fmus").iterdir())
+            built[version] = fmus
+        return built[version]
+
+    return build
+
+
+@pytest.fixture(scope="module", params=list(VERSIONS), ids=lambda v: f"fmi{v}")
+def reference_fmus(request, build_reference_fmus):
+    """The Reference FMUs of one FMI version (2.0, then 3.0)."""
+    return build_reference_fmus(request.param)
 
 
 def fmi_run(fmu, points, start_values=None, repeat_from=None, unpack_in=None, tolerance=None):
@@ -73,11 +94,12 @@ def same(ours, theirs):
     return ours == theirs
 
 
-@pytest.fixture(scope="module", params=list(EXPERIMENTS))
-def runs(request, reference_fmus):
-    name = request.param
+@pytest.fixture(scope="module", params=[(v, name) for v, names in VERSIONS.items() for name in names],
+                ids=lambda p: f"fmi{p[0]}-{p[1]}")
+def runs(request, build_reference_fmus):
+    version, name = request.param
     stop, interval, start = EXPERIMENTS[name]
-    fmu = reference_fmus[name]
+    fmu = build_reference_fmus(version)[name]
     theirs = simulate_fmu(fmu, stop_time=stop, output_interval=interval, start_values=start,
                           fmi_type="CoSimulation")
     points = theirs["time"]
@@ -121,10 +143,10 @@ def test_stairs_early_end_is_recorded_at_its_last_successful_time(reference_fmus
     assert ours["rows"][-1][1] == theirs["counter"][-1]
 
 
-def test_strings_with_non_ascii_text_equal_fmpys_at_every_point(reference_fmus, tmp_path):
+def test_strings_with_non_ascii_text_equal_fmpys_at_every_point(build_reference_fmus, tmp_path):
     """fmpy records no Strings: its own FMU2Slave is read on the same points."""
     stop, interval, start = EXPERIMENTS["Feedthrough"]
-    fmu = reference_fmus["Feedthrough"]
+    fmu = build_reference_fmus(2)["Feedthrough"]
     md = read_model_description(fmu)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu, unzipdir=str(tmp_path / "fmpy")),
@@ -145,6 +167,16 @@ def test_strings_with_non_ascii_text_equal_fmpys_at_every_point(reference_fmus, 
     column = ours["outputs"].index("String_output") + 1
     assert [row[column] for row in ours["rows"]] == theirs
     assert theirs[-1] == start["String_input"]
+
+
+def test_fmi3_feedthrough_is_refused_naming_its_first_variable_of_a_type_the_master_does_not_read(
+        build_reference_fmus):
+    fmu = build_reference_fmus(3)["Feedthrough"]
+    out = subprocess.run([FMI_RUN, fmu, "--points", "0,1"], capture_output=True, text=True)
+    assert out.returncode != 0
+    first = next(v for v in read_model_description(fmu).modelVariables if v.type == "Float32")
+    assert f'"{first.name}" is a Float32' in out.stderr, out.stderr
+    assert "line " in out.stderr and "Float64, Int32, Enumeration, Boolean and String" in out.stderr, out.stderr
 
 
 def test_resource_reads_its_file_from_a_folder_with_a_space_and_an_umlaut(reference_fmus, tmp_path):

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use quick_xml::events::{BytesStart, Event};
 
 use crate::error::Error;
+use fmu_src::FmiVersion;
 
 /// The declared type of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,6 +46,7 @@ impl Kind {
         }
     }
 
+    /// The kind of FMI 2.0's type element `name`.
     fn from_element(name: &str) -> Option<Kind> {
         [
             Kind::Real,
@@ -56,12 +58,30 @@ impl Kind {
         .into_iter()
         .find(|k| k.as_str() == name)
     }
+
+    /// The kind of FMI 3.0's variable element `name`, for the types this master reads (an
+    /// Enumeration is an Int64 on the C side in FMI 3.0, an Integer one an Int32).
+    fn from_element3(name: &str) -> Option<Kind> {
+        match name {
+            "Float64" => Some(Kind::Real),
+            "Int32" => Some(Kind::Integer),
+            "Enumeration" => Some(Kind::Enumeration),
+            "Boolean" => Some(Kind::Boolean),
+            "String" => Some(Kind::String),
+            _ => None,
+        }
+    }
 }
 
-/// FMI 2.0 causality: the export layer's own enum, one for both sides.
+/// FMI 3.0's variable elements of the types this master does not read.
+const UNREAD3: &[&str] = &[
+    "Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64", "Binary", "Clock",
+];
+
+/// Causality: the export layer's own enum, one for both sides.
 pub use fmu_src::Causality;
 
-/// One `<ScalarVariable>`.
+/// One `<ScalarVariable>` (FMI 2.0) or scalar variable element (FMI 3.0).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScalarVariable {
     /// Its name (`amp.gain`, `omega_meas`).
@@ -80,8 +100,11 @@ pub struct ScalarVariable {
     pub initial: Option<String>,
     /// Its type element's `start` value as written, `None` when absent.
     pub start: Option<String>,
-    /// For a Real that is a state derivative: the index (from 1) of the state, `derivative`.
+    /// For a Real that is a state derivative: the index (from 1) of the state, `derivative`
+    /// (FMI 3.0 names the state by value reference: the index is that variable's).
     pub derivative: Option<usize>,
+    /// Its other names (FMI 3.0's `<Alias>` elements), each found by [`ModelDescription::variable`].
+    pub aliases: Vec<String>,
     /// Its line in modelDescription.xml, for messages.
     pub line: usize,
 }
@@ -93,8 +116,11 @@ pub struct RealRef(pub(crate) u32);
 
 /// An Integer or Enumeration variable's value reference, checked when it was resolved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(transparent)]
-pub struct IntegerRef(pub(crate) u32);
+pub struct IntegerRef {
+    pub(crate) vr: u32,
+    /// An FMI 3.0 Enumeration: read and written as an Int64.
+    pub(crate) int64: bool,
+}
 
 /// A Boolean variable's value reference, checked when it was resolved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -147,19 +173,21 @@ impl ScalarVariable {
 /// The parts of a modelDescription.xml a co-simulation master uses.
 #[derive(Clone, Debug)]
 pub struct ModelDescription {
+    /// `fmiVersion`: 2.0 or 3.0.
+    pub version: FmiVersion,
     /// `modelName`.
     pub model_name: String,
-    /// `guid`, passed to fmi2Instantiate.
+    /// `guid` (FMI 2.0) or `instantiationToken` (FMI 3.0), passed to the instantiate function.
     pub guid: String,
     /// `<CoSimulation modelIdentifier>`: the shared library's name.
     pub model_identifier: String,
     /// `<ModelExchange>`, when the FMU has that interface too.
     pub model_exchange: Option<ModelExchange>,
-    /// `numberOfEventIndicators`.
+    /// `numberOfEventIndicators` (FMI 2.0), the `<EventIndicator>` elements (FMI 3.0).
     pub event_indicators: usize,
-    /// `canGetAndSetFMUstate`.
+    /// `canGetAndSetFMUstate` (`canGetAndSetFMUState` in FMI 3.0).
     pub can_get_and_set_state: bool,
-    /// `canSerializeFMUstate`.
+    /// `canSerializeFMUstate` (`canSerializeFMUState`).
     pub can_serialize_state: bool,
     /// The `<LogCategories>` names.
     pub log_categories: Vec<String>,
@@ -176,12 +204,14 @@ pub struct ModelDescription {
 pub struct ModelExchange {
     /// `modelIdentifier`: the shared library's name for this interface.
     pub model_identifier: String,
-    /// Whether `fmi2CompletedIntegratorStep` must be called (`completedIntegratorStepNotNeeded`
-    /// false or absent).
+    /// Whether the completed-integrator-step function must be called
+    /// (`completedIntegratorStepNotNeeded` false or absent in FMI 2.0,
+    /// `needsCompletedIntegratorStep` true in FMI 3.0).
     pub needs_completed_integrator_step: bool,
 }
 
-/// The indices (from 1, into the variables) a `<ModelStructure>` lists, each with its line.
+/// The indices (from 1, into the variables) a `<ModelStructure>` lists, each with its line (FMI
+/// 3.0 lists value references: these are the indices of their variables).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Structure {
     /// `<Outputs>`.
@@ -209,22 +239,37 @@ struct Reading {
     version: Option<String>,
     guid: Option<String>,
     co_simulation: bool,
-    /// The ScalarVariable whose type element comes next.
+    /// The ScalarVariable whose type element comes next (FMI 2.0).
     current: Option<ScalarVariable>,
-    /// The ModelStructure section whose Unknowns come next.
+    /// The ModelStructure section whose Unknowns come next (FMI 2.0).
     section: Option<String>,
+    /// Inside `<ModelVariables>`.
+    in_variables: bool,
+    /// FMI 3.0's ModelStructure entries (element, value reference, line) and its derivatives'
+    /// `derivative` value references, resolved to indices once every variable is read.
+    by_reference: Vec<(String, u32, usize)>,
 }
 
 impl Reading {
     /// Take in the element `e` that starts at line `at`.
     fn start(&mut self, e: &BytesStart, at: usize) -> Result<(), String> {
+        let element = e.name().as_ref().to_string();
+        if element == "fmiModelDescription" {
+            self.version = attribute(e, "fmiVersion");
+        }
+        match self.version.as_deref() {
+            Some("3.0") => self.start3(e, &element, at),
+            _ => self.start2(e, &element, at),
+        }
+    }
+
+    /// [`Reading::start`] for FMI 2.0.
+    fn start2(&mut self, e: &BytesStart, element: &str, at: usize) -> Result<(), String> {
         let attr = |key: &str| attribute(e, key);
         let flag = |key: &str| attr(key).is_some_and(|v| v == "true");
         let md = &mut self.md;
-        let element = e.name().as_ref().to_string();
-        match element.as_str() {
+        match element {
             "fmiModelDescription" => {
-                self.version = attr("fmiVersion");
                 self.guid = attr("guid");
                 md.model_name = attr("modelName").unwrap_or_default();
                 md.event_indicators = match attr("numberOfEventIndicators") {
@@ -249,8 +294,10 @@ impl Reading {
                 md.can_serialize_state = flag("canSerializeFMUstate");
             }
             "Category" => md.log_categories.extend(attr("name")),
-            "ScalarVariable" => self.current = Some(scalar_variable(e, at)?),
-            "Outputs" | "Derivatives" | "InitialUnknowns" => self.section = Some(element.clone()),
+            "ScalarVariable" => self.current = Some(variable(e, at, "continuous")?),
+            "Outputs" | "Derivatives" | "InitialUnknowns" => {
+                self.section = Some(element.to_string())
+            }
             "Unknown" => {
                 let index = attr("index")
                     .and_then(|i| i.parse().ok())
@@ -269,38 +316,181 @@ impl Reading {
                     variable.kind = kind;
                     variable.start = attr("start");
                     variable.derivative = attr("derivative").and_then(|d| d.parse().ok());
-                    md.by_name
-                        .entry(variable.name.clone())
-                        .or_insert(md.variables.len());
-                    md.variables.push(variable);
+                    md.add(variable);
                 }
             }
         }
         Ok(())
     }
 
-    /// The description read, if it is one of an FMI 2.0 co-simulation FMU.
-    fn finish(self) -> Result<ModelDescription, String> {
-        match self.version.as_deref() {
-            Some("2.0") => {}
-            Some(v) => return Err(format!("fmiVersion {v:?}: only FMI 2.0 is supported")),
-            None => return Err("no fmiModelDescription element with an fmiVersion".into()),
+    /// [`Reading::start`] for FMI 3.0: typed variable elements, String start values as
+    /// `<Start>` children, a ModelStructure by value reference.
+    fn start3(&mut self, e: &BytesStart, element: &str, at: usize) -> Result<(), String> {
+        let attr = |key: &str| attribute(e, key);
+        let flag = |key: &str| attr(key).is_some_and(|v| v == "true");
+        let md = &mut self.md;
+        match element {
+            "fmiModelDescription" => {
+                self.guid = attr("instantiationToken");
+                md.model_name = attr("modelName").unwrap_or_default();
+            }
+            "ModelExchange" => {
+                md.model_exchange = Some(ModelExchange {
+                    model_identifier: attr("modelIdentifier")
+                        .ok_or("<ModelExchange> has no modelIdentifier")?,
+                    needs_completed_integrator_step: flag("needsCompletedIntegratorStep"),
+                })
+            }
+            "CoSimulation" => {
+                self.co_simulation = true;
+                md.model_identifier =
+                    attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
+                md.can_get_and_set_state = flag("canGetAndSetFMUState");
+                md.can_serialize_state = flag("canSerializeFMUState");
+            }
+            "Category" => md.log_categories.extend(attr("name")),
+            "ModelVariables" => self.in_variables = true,
+            "Output" | "ContinuousStateDerivative" | "InitialUnknown" | "EventIndicator" => {
+                let vr = attr("valueReference")
+                    .and_then(|v| v.parse().ok())
+                    .ok_or_else(|| {
+                        format!("line {at}: <{element}> without a valid valueReference")
+                    })?;
+                self.by_reference.push((element.to_string(), vr, at));
+            }
+            _ if !self.in_variables => {}
+            "Dimension" => {
+                let name = md.variables.last().map_or("", |v| v.name.as_str());
+                return Err(format!(
+                    "line {at}: variable {name:?} is an array: this master reads scalar variables"
+                ));
+            }
+            "Start" => {
+                if let Some(v) = md.variables.last_mut() {
+                    v.start = attr("value");
+                }
+            }
+            "Alias" => {
+                let name =
+                    attr("name").ok_or_else(|| format!("line {at}: an Alias has no name"))?;
+                let index = md
+                    .variables
+                    .len()
+                    .checked_sub(1)
+                    .ok_or_else(|| format!("line {at}: an Alias outside a variable"))?;
+                md.by_name.entry(name.clone()).or_insert(index);
+                md.variables[index].aliases.push(name);
+            }
+            kind => {
+                if let Some(kind) = Kind::from_element3(kind) {
+                    let continuous = if kind == Kind::Real {
+                        "continuous"
+                    } else {
+                        "discrete"
+                    };
+                    let mut variable = variable(e, at, continuous)?;
+                    variable.kind = kind;
+                    variable.start = attr("start");
+                    if let Some(state) = attr("derivative") {
+                        let vr = state.parse().map_err(|_| {
+                            format!("line {at}: derivative=\"{state}\" is not a value reference")
+                        })?;
+                        self.by_reference.push(("derivative".into(), vr, at));
+                        variable.derivative = Some(0);
+                    }
+                    md.add(variable);
+                } else if UNREAD3.contains(&kind) {
+                    let name = attr("name").unwrap_or_default();
+                    return Err(format!(
+                        "line {at}: variable {name:?} is a{} {kind}: this master reads Float64, Int32, Enumeration, Boolean and String variables",
+                        if kind.starts_with(['I', 'U']) { "n" } else { "" }
+                    ));
+                }
+            }
         }
-        let mut md = self.md;
-        md.guid = self.guid.ok_or("fmiModelDescription has no guid")?;
+        Ok(())
+    }
+
+    /// An element ended.
+    fn end(&mut self, name: &str) {
+        if self.section.as_deref() == Some(name) {
+            self.section = None;
+        }
+        if name == "ModelVariables" {
+            self.in_variables = false;
+        }
+    }
+
+    /// The description read, if it is one of an FMI 2.0 or 3.0 co-simulation FMU.
+    fn finish(mut self) -> Result<ModelDescription, String> {
+        self.md.version = match self.version.as_deref() {
+            Some("2.0") => FmiVersion::V2,
+            Some("3.0") => FmiVersion::V3,
+            Some(v) => return Err(format!("fmiVersion {v:?}: only FMI 2.0 and 3.0 are read")),
+            None => return Err("no fmiModelDescription element with an fmiVersion".into()),
+        };
+        let token = match self.md.version {
+            FmiVersion::V2 => "guid",
+            FmiVersion::V3 => "instantiationToken",
+        };
+        self.md.guid = self
+            .guid
+            .take()
+            .ok_or_else(|| format!("fmiModelDescription has no {token}"))?;
         if !self.co_simulation {
             return Err("no <CoSimulation> element: not a co-simulation FMU".into());
         }
-        Ok(md)
+        self.resolve_references()?;
+        Ok(self.md)
+    }
+
+    /// FMI 3.0's value references in the ModelStructure and in `derivative` as indices.
+    fn resolve_references(&mut self) -> Result<(), String> {
+        let md = &mut self.md;
+        let index_of: HashMap<u32, usize> = md
+            .variables
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(i, v)| (v.value_reference, i + 1))
+            .collect();
+        let mut derivatives = md.variables.iter_mut().filter(|v| v.derivative.is_some());
+        for (element, vr, line) in &self.by_reference {
+            let index = *index_of.get(vr).ok_or_else(|| {
+                format!("line {line}: {element} names value reference {vr}, which no variable has")
+            })?;
+            let entry = (index, *line);
+            match element.as_str() {
+                "Output" => md.structure.outputs.push(entry),
+                "ContinuousStateDerivative" => md.structure.derivatives.push(entry),
+                "InitialUnknown" => md.structure.initial_unknowns.push(entry),
+                "EventIndicator" => md.event_indicators += 1,
+                _ => {
+                    if let Some(v) = derivatives.next() {
+                        v.derivative = Some(index);
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 }
 
 impl ModelDescription {
+    /// Add `variable`, found by its name from now on.
+    fn add(&mut self, variable: ScalarVariable) {
+        self.by_name
+            .entry(variable.name.clone())
+            .or_insert(self.variables.len());
+        self.variables.push(variable);
+    }
+
     /// Parse a modelDescription.xml; an error says what is wrong and where.
     pub fn parse(xml: &str) -> Result<Self, String> {
         let mut reader = quick_xml::Reader::from_str(xml);
         let mut reading = Reading {
             md: ModelDescription {
+                version: FmiVersion::V2,
                 model_name: String::new(),
                 guid: String::new(),
                 model_identifier: String::new(),
@@ -318,6 +508,8 @@ impl ModelDescription {
             co_simulation: false,
             current: None,
             section: None,
+            in_variables: false,
+            by_reference: Vec::new(),
         };
         let lines = LineIndex::new(xml);
         loop {
@@ -327,12 +519,7 @@ impl ModelDescription {
                 .map_err(|e| format!("byte {}: {e}", reader.buffer_position()))?;
             match event {
                 Event::Start(e) | Event::Empty(e) => reading.start(&e, at)?,
-                Event::End(e) => {
-                    let name = e.name().as_ref().to_string();
-                    if reading.section.as_deref() == Some(name.as_str()) {
-                        reading.section = None;
-                    }
-                }
+                Event::End(e) => reading.end(e.name().as_ref()),
                 Event::Eof => break,
                 _ => {}
             }
@@ -384,8 +571,12 @@ impl ModelDescription {
 
     /// The Integer or Enumeration variable called `name`.
     pub fn integer(&self, name: &str) -> Result<IntegerRef, Error> {
-        self.typed(name, &[Kind::Integer, Kind::Enumeration], "Integer")
-            .map(IntegerRef)
+        let vr = self.typed(name, &[Kind::Integer, Kind::Enumeration], "Integer")?;
+        Ok(IntegerRef {
+            vr,
+            int64: self.version == FmiVersion::V3
+                && self.variables[self.by_name[name]].kind == Kind::Enumeration,
+        })
     }
 
     /// The Boolean variable called `name`.
@@ -400,11 +591,12 @@ impl ModelDescription {
     }
 }
 
-/// A `<ScalarVariable>` at line `line`, its type (Real until its type element is read) and
-/// what that element says still to come.
-fn scalar_variable(e: &BytesStart, line: usize) -> Result<ScalarVariable, String> {
+/// The variable element `e` at line `line` (FMI 2.0's `<ScalarVariable>`, FMI 3.0's typed
+/// element), its variability `variability` when the attribute is absent; its type Real and no
+/// start value until the caller knows them.
+fn variable(e: &BytesStart, line: usize, variability: &str) -> Result<ScalarVariable, String> {
     let attr = |key: &str| attribute(e, key);
-    let name = attr("name").ok_or_else(|| format!("line {line}: a ScalarVariable has no name"))?;
+    let name = attr("name").ok_or_else(|| format!("line {line}: a variable has no name"))?;
     let value_reference = attr("valueReference")
         .and_then(|v| v.parse().ok())
         .ok_or_else(|| format!("line {line}: variable {name:?} has no valid valueReference"))?;
@@ -419,10 +611,11 @@ fn scalar_variable(e: &BytesStart, line: usize) -> Result<ScalarVariable, String
         kind: Kind::Real,
         causality,
         description: attr("description").unwrap_or_default(),
-        variability: attr("variability").unwrap_or_else(|| "continuous".into()),
+        variability: attr("variability").unwrap_or_else(|| variability.into()),
         initial: attr("initial"),
         start: None,
         derivative: None,
+        aliases: Vec::new(),
         line,
     })
 }
@@ -470,6 +663,22 @@ mod tests {
 
     const CONTROLLER: &str = include_str!("../../modelDescription/GimbalRateController.xml");
     const PLANT: &str = include_str!("../../modelDescription/GimbalAzimuthPlant.xml");
+    const PLANT3: &str = include_str!("../../modelDescription/fmi3/GimbalAzimuthPlant.xml");
+    const CONTROLLER3: &str = include_str!("../../modelDescription/fmi3/GimbalRateController.xml");
+
+    /// An FMI 3.0 description with `variables` in its ModelVariables.
+    fn fmi3(variables: &str) -> String {
+        format!(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="M" instantiationToken="t">
+  <CoSimulation modelIdentifier="M"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent"/>
+{variables}
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#
+        )
+    }
 
     #[test]
     fn parses_the_committed_model_descriptions_with_their_types() {
@@ -528,5 +737,81 @@ mod tests {
         assert!(ModelDescription::parse(&me)
             .unwrap_err()
             .contains("co-simulation"));
+    }
+
+    #[test]
+    fn fmi3_descriptions_read_as_the_fmi2_ones_of_the_same_table() {
+        for (two, three) in [(PLANT, PLANT3), (CONTROLLER, CONTROLLER3)] {
+            let (two, three) = (
+                ModelDescription::parse(two).unwrap(),
+                ModelDescription::parse(three).unwrap(),
+            );
+            assert_eq!(three.version, FmiVersion::V3);
+            assert!(three.problems().is_empty(), "{:?}", three.problems());
+            assert_eq!(three.model_identifier, two.model_identifier);
+            assert_eq!(three.event_indicators, two.event_indicators);
+            assert_eq!(
+                three.structure.derivatives.len(),
+                two.structure.derivatives.len()
+            );
+            assert_eq!(three.structure.outputs.len(), two.structure.outputs.len());
+            assert_eq!(three.can_get_and_set_state, two.can_get_and_set_state);
+            assert_eq!(three.model_exchange.is_some(), two.model_exchange.is_some());
+            for v in &two.variables {
+                let w = three.variable(&v.name).unwrap();
+                assert_eq!(
+                    (w.kind, w.causality, &w.start),
+                    (v.kind, v.causality, &v.start),
+                    "{}",
+                    v.name
+                );
+            }
+        }
+        let plant = ModelDescription::parse(PLANT3).unwrap();
+        assert_eq!(plant.event_indicators, 2);
+        for &(index, _) in &plant.structure.derivatives {
+            let derivative = &plant.variables[index - 1];
+            let state = &plant.variables[derivative.derivative.unwrap() - 1];
+            assert_eq!(derivative.name, format!("der({})", state.name));
+        }
+    }
+
+    #[test]
+    fn fmi3_enumerations_are_int64_and_strings_take_their_start_element() {
+        let md = ModelDescription::parse(&fmi3(
+            r#"    <Enumeration name="mode" valueReference="1" causality="parameter" variability="tunable" declaredType="Mode" start="2"/>
+    <Int32 name="count" valueReference="2" causality="parameter" variability="fixed" start="3"/>
+    <String name="label" valueReference="3" causality="parameter" variability="fixed"><Start value="hi"/></String>
+    <Float64 name="x" valueReference="4" causality="output"><Alias name="y"/></Float64>"#,
+        ))
+        .unwrap();
+        assert!(md.integer("mode").unwrap().int64);
+        assert!(!md.integer("count").unwrap().int64);
+        assert_eq!(md.variable("count").unwrap().variability, "fixed");
+        assert_eq!(md.variable("label").unwrap().start.as_deref(), Some("hi"));
+        assert_eq!(md.real("y").unwrap(), md.real("x").unwrap());
+    }
+
+    #[test]
+    fn fmi3_types_and_arrays_the_master_does_not_read_are_refused_by_name_and_line() {
+        let e = ModelDescription::parse(&fmi3(
+            r#"    <Float32 name="f" valueReference="1" causality="output"/>"#,
+        ))
+        .unwrap_err();
+        assert!(
+            e.contains("line 5") && e.contains("\"f\"") && e.contains("Float32"),
+            "{e}"
+        );
+        let e = ModelDescription::parse(&fmi3(
+            r#"    <Float64 name="v" valueReference="1" causality="output"><Dimension start="2"/></Float64>"#,
+        ))
+        .unwrap_err();
+        assert!(e.contains("\"v\"") && e.contains("array"), "{e}");
+        let e = ModelDescription::parse(&fmi3("").replace(
+            "<ModelStructure/>",
+            "<ModelStructure><Output valueReference=\"9\"/></ModelStructure>",
+        ))
+        .unwrap_err();
+        assert!(e.contains("value reference 9"), "{e}");
     }
 }

@@ -113,6 +113,8 @@ pub enum Error {
     Invalid {
         /// The FMU.
         path: PathBuf,
+        /// Its FMI version, `2.0` or `3.0`.
+        version: &'static str,
         /// What is wrong.
         problems: Vec<String>,
     },
@@ -134,10 +136,12 @@ pub enum Error {
         /// The instance it was given to.
         instance: String,
     },
-    /// fmi2Instantiate returned NULL.
+    /// The instantiate function returned NULL, or was not called.
     Instantiate {
         /// The instance name asked for.
         instance: String,
+        /// `fmi2Instantiate`, `fmi3InstantiateCoSimulation` or `fmi3InstantiateModelExchange`.
+        function: &'static str,
         /// What the FMU logged, if anything.
         message: Option<String>,
     },
@@ -191,24 +195,38 @@ impl fmt::Display for Error {
             Error::BadValue { name, kind, value } => {
                 write!(f, "{name} is {}: {value} is not one", kind.with_article())
             }
-            Error::Invalid { path, problems } => write!(
+            Error::Invalid {
+                path,
+                version,
+                problems,
+            } => write!(
                 f,
-                "{}: modelDescription.xml is not valid FMI 2.0: {}",
+                "{}: modelDescription.xml is not valid FMI {version}: {}",
                 path.display(),
                 problems.join("; ")
             ),
             Error::BadText { name, value } => {
-                write!(f, "{name} is a String: {value:?} holds a NUL byte, which it cannot")
+                write!(
+                    f,
+                    "{name} is a String: {value:?} holds a NUL byte, which it cannot"
+                )
             }
-            Error::AfterFatal { instance, function } => write!(
-                f,
-                "{instance}: {function} not called: the instance returned fmi2Fatal before, and only fmi2FreeInstance may follow"
-            ),
+            Error::AfterFatal { instance, function } => {
+                let v = version_of(function);
+                write!(
+                    f,
+                    "{instance}: {function} not called: the instance returned {v}Fatal before, and only {v}FreeInstance may follow"
+                )
+            }
             Error::ForeignState { instance } => {
                 write!(f, "{instance}: the saved state belongs to another instance")
             }
-            Error::Instantiate { instance, message } => {
-                write!(f, "{instance}: fmi2Instantiate failed")?;
+            Error::Instantiate {
+                instance,
+                function,
+                message,
+            } => {
+                write!(f, "{instance}: {function} failed")?;
                 message.iter().try_for_each(|m| write!(f, ": {m}"))
             }
             Error::Call {
@@ -222,7 +240,10 @@ impl fmt::Display for Error {
                 if !context.is_empty() {
                     write!(f, " ({context})")?;
                 }
-                write!(f, " returned {status}")?;
+                match (version_of(function), status) {
+                    ("fmi3", Status::Unknown(_)) | ("fmi2", _) => write!(f, " returned {status}")?,
+                    (v, _) => write!(f, " returned {}", status.to_string().replacen("fmi2", v, 1))?,
+                }
                 message.iter().try_for_each(|m| write!(f, ": {m}"))
             }
         }
@@ -230,3 +251,12 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// `fmi2` or `fmi3`, the prefix of `function`'s name.
+fn version_of(function: &str) -> &'static str {
+    if function.starts_with("fmi3") {
+        "fmi3"
+    } else {
+        "fmi2"
+    }
+}

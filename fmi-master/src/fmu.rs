@@ -1,47 +1,24 @@
 //! A loaded FMU: the unpacked archive, its model description, and its library with the FMI 2.0
-//! functions resolved once.
+//! or 3.0 functions resolved once. The functions both versions declare with one C signature
+//! are here; those whose signatures differ are in `fmi2` and `fmi3`.
 
 use std::ffi::{c_void, CString};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use fmi_sys::fmi2::*;
+use fmi_sys::fmi3::*;
 use fmu_src::platform::{self, Platform};
+use fmu_src::FmiVersion;
 use libloading::Library;
 
 use crate::description::ModelDescription;
 use crate::error::Error;
 use crate::instance::Instance;
+use crate::{fmi2, fmi3};
 
-pub(crate) type Instantiate = unsafe extern "C" fn(
-    fmi2String,
-    fmi2Type,
-    fmi2String,
-    fmi2String,
-    *const fmi2CallbackFunctions,
-    fmi2Boolean,
-    fmi2Boolean,
-) -> fmi2Component;
 pub(crate) type FreeInstance = unsafe extern "C" fn(fmi2Component);
-pub(crate) type SetDebugLogging =
-    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
-pub(crate) type SetupExperiment = unsafe extern "C" fn(
-    fmi2Component,
-    fmi2Boolean,
-    fmi2Real,
-    fmi2Real,
-    fmi2Boolean,
-    fmi2Real,
-) -> fmi2Status;
 pub(crate) type Lifecycle = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-pub(crate) type Get<T> =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut T) -> fmi2Status;
-pub(crate) type Set<T> =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const T) -> fmi2Status;
-pub(crate) type DoStep =
-    unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
-pub(crate) type GetStatus<T> =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut T) -> fmi2Status;
 pub(crate) type GetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
 pub(crate) type SetState = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
 pub(crate) type StateSize =
@@ -50,67 +27,103 @@ pub(crate) type Serialize =
     unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
 pub(crate) type Deserialize =
     unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
-
 pub(crate) type SetTime = unsafe extern "C" fn(fmi2Component, fmi2Real) -> fmi2Status;
 pub(crate) type GetVector = unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
 pub(crate) type SetVector =
     unsafe extern "C" fn(fmi2Component, *const fmi2Real, usize) -> fmi2Status;
-pub(crate) type NewDiscreteStates =
-    unsafe extern "C" fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status;
-pub(crate) type CompletedIntegratorStep = unsafe extern "C" fn(
-    fmi2Component,
-    fmi2Boolean,
-    *mut fmi2Boolean,
-    *mut fmi2Boolean,
-) -> fmi2Status;
 
-/// The standard header's function types are these signatures (checked at compile time).
+/// Both standard headers declare these functions with these signatures (checked at compile
+/// time; the serialize pair differs only in its byte type, `char` against `uint8_t`).
 const _: () = {
-    let _: fn(Instantiate) -> fmi2InstantiateTYPE = Some;
     let _: fn(FreeInstance) -> fmi2FreeInstanceTYPE = Some;
-    let _: fn(SetDebugLogging) -> fmi2SetDebugLoggingTYPE = Some;
-    let _: fn(SetupExperiment) -> fmi2SetupExperimentTYPE = Some;
+    let _: fn(FreeInstance) -> fmi3FreeInstanceTYPE = Some;
     let _: fn(Lifecycle) -> fmi2ExitInitializationModeTYPE = Some;
-    let _: fn(Get<fmi2Real>) -> fmi2GetRealTYPE = Some;
-    let _: fn(Get<fmi2Integer>) -> fmi2GetIntegerTYPE = Some;
-    let _: fn(Get<fmi2Boolean>) -> fmi2GetBooleanTYPE = Some;
-    let _: fn(Set<fmi2Real>) -> fmi2SetRealTYPE = Some;
-    let _: fn(Set<fmi2Integer>) -> fmi2SetIntegerTYPE = Some;
-    let _: fn(Set<fmi2Boolean>) -> fmi2SetBooleanTYPE = Some;
-    let _: fn(Get<fmi2String>) -> fmi2GetStringTYPE = Some;
-    let _: fn(Set<fmi2String>) -> fmi2SetStringTYPE = Some;
-    let _: fn(DoStep) -> fmi2DoStepTYPE = Some;
-    let _: fn(Lifecycle) -> fmi2CancelStepTYPE = Some;
-    let _: fn(GetStatus<fmi2Status>) -> fmi2GetStatusTYPE = Some;
-    let _: fn(GetStatus<fmi2Real>) -> fmi2GetRealStatusTYPE = Some;
-    let _: fn(GetStatus<fmi2Integer>) -> fmi2GetIntegerStatusTYPE = Some;
-    let _: fn(GetStatus<fmi2Boolean>) -> fmi2GetBooleanStatusTYPE = Some;
-    let _: fn(GetStatus<fmi2String>) -> fmi2GetStringStatusTYPE = Some;
+    let _: fn(Lifecycle) -> fmi3ExitInitializationModeTYPE = Some;
+    let _: fn(Lifecycle) -> fmi3EnterEventModeTYPE = Some;
+    let _: fn(Lifecycle) -> fmi3EnterContinuousTimeModeTYPE = Some;
     let _: fn(GetState) -> fmi2GetFMUstateTYPE = Some;
+    let _: fn(GetState) -> fmi3GetFMUStateTYPE = Some;
     let _: fn(SetState) -> fmi2SetFMUstateTYPE = Some;
+    let _: fn(SetState) -> fmi3SetFMUStateTYPE = Some;
     let _: fn(GetState) -> fmi2FreeFMUstateTYPE = Some;
+    let _: fn(GetState) -> fmi3FreeFMUStateTYPE = Some;
     let _: fn(StateSize) -> fmi2SerializedFMUstateSizeTYPE = Some;
+    let _: fn(StateSize) -> fmi3SerializedFMUStateSizeTYPE = Some;
     let _: fn(Serialize) -> fmi2SerializeFMUstateTYPE = Some;
     let _: fn(Deserialize) -> fmi2DeSerializeFMUstateTYPE = Some;
     let _: fn(Lifecycle) -> fmi2EnterEventModeTYPE = Some;
-    let _: fn(NewDiscreteStates) -> fmi2NewDiscreteStatesTYPE = Some;
     let _: fn(Lifecycle) -> fmi2EnterContinuousTimeModeTYPE = Some;
-    let _: fn(CompletedIntegratorStep) -> fmi2CompletedIntegratorStepTYPE = Some;
     let _: fn(SetTime) -> fmi2SetTimeTYPE = Some;
+    let _: fn(SetTime) -> fmi3SetTimeTYPE = Some;
     let _: fn(SetVector) -> fmi2SetContinuousStatesTYPE = Some;
+    let _: fn(SetVector) -> fmi3SetContinuousStatesTYPE = Some;
     let _: fn(GetVector) -> fmi2GetDerivativesTYPE = Some;
+    let _: fn(GetVector) -> fmi3GetContinuousStateDerivativesTYPE = Some;
     let _: fn(GetVector) -> fmi2GetEventIndicatorsTYPE = Some;
+    let _: fn(GetVector) -> fmi3GetEventIndicatorsTYPE = Some;
     let _: fn(GetVector) -> fmi2GetContinuousStatesTYPE = Some;
+    let _: fn(GetVector) -> fmi3GetContinuousStatesTYPE = Some;
     let _: fn(GetVector) -> fmi2GetNominalsOfContinuousStatesTYPE = Some;
+    let _: fn(GetVector) -> fmi3GetNominalsOfContinuousStatesTYPE = Some;
 };
 
-/// The Model Exchange functions (present when the FMU declares `<ModelExchange>` with the
-/// co-simulation's library).
+/// The FMI 2.0 functions the master calls whose FMI 3.0 counterpart has another name than its
+/// prefix changed: the master speaks FMI 2.0 names inside and calls and reports by these.
+const RENAMED: &[(&str, &str)] = &[
+    ("fmi2GetReal", "fmi3GetFloat64"),
+    ("fmi2SetReal", "fmi3SetFloat64"),
+    ("fmi2GetInteger", "fmi3GetInt32"),
+    ("fmi2SetInteger", "fmi3SetInt32"),
+    ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"),
+    ("fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"),
+    ("fmi2GetFMUstate", "fmi3GetFMUState"),
+    ("fmi2SetFMUstate", "fmi3SetFMUState"),
+    ("fmi2FreeFMUstate", "fmi3FreeFMUState"),
+    ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
+    ("fmi2SerializeFMUstate", "fmi3SerializeFMUState"),
+    ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+    ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
+    ("fmi2FreeInstance", "fmi3FreeInstance"),
+    ("fmi2SetDebugLogging", "fmi3SetDebugLogging"),
+    ("fmi2EnterInitializationMode", "fmi3EnterInitializationMode"),
+    ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
+    ("fmi2Terminate", "fmi3Terminate"),
+    ("fmi2Reset", "fmi3Reset"),
+    ("fmi2GetBoolean", "fmi3GetBoolean"),
+    ("fmi2SetBoolean", "fmi3SetBoolean"),
+    ("fmi2GetString", "fmi3GetString"),
+    ("fmi2SetString", "fmi3SetString"),
+    ("fmi2DoStep", "fmi3DoStep"),
+    ("fmi2SetTime", "fmi3SetTime"),
+    ("fmi2SetContinuousStates", "fmi3SetContinuousStates"),
+    ("fmi2GetEventIndicators", "fmi3GetEventIndicators"),
+    ("fmi2GetContinuousStates", "fmi3GetContinuousStates"),
+    (
+        "fmi2GetNominalsOfContinuousStates",
+        "fmi3GetNominalsOfContinuousStates",
+    ),
+    ("fmi2EnterEventMode", "fmi3EnterEventMode"),
+    ("fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode"),
+    ("fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep"),
+];
+
+/// The name under which `version` has the FMI 2.0 function `function` (itself for FMI 2.0, and
+/// for a function FMI 3.0 does not have).
+pub(crate) fn named(version: FmiVersion, function: &'static str) -> &'static str {
+    match version {
+        FmiVersion::V2 => function,
+        FmiVersion::V3 => RENAMED
+            .iter()
+            .find(|(two, _)| *two == function)
+            .map_or(function, |(_, three)| three),
+    }
+}
+
+/// The Model Exchange functions both versions share (present when the FMU declares
+/// `<ModelExchange>` with the co-simulation's library).
 pub(crate) struct ModelExchangeApi {
     pub enter_event_mode: Lifecycle,
-    pub new_discrete_states: NewDiscreteStates,
     pub enter_continuous_time_mode: Lifecycle,
-    pub completed_integrator_step: CompletedIntegratorStep,
     pub set_time: SetTime,
     pub set_continuous_states: SetVector,
     pub get_derivatives: GetVector,
@@ -129,33 +142,87 @@ pub(crate) struct StateApi {
     pub deserialize: Deserialize,
 }
 
-/// The FMI 2.0 functions the master calls, resolved at load.
+/// The functions of one version whose signatures are that version's own.
+pub(crate) enum Functions {
+    /// FMI 2.0.
+    V2(fmi2::Functions),
+    /// FMI 3.0.
+    V3(fmi3::Functions),
+}
+
+/// The functions the master calls, resolved at load.
 pub(crate) struct Api {
-    pub instantiate: Instantiate,
     pub free_instance: FreeInstance,
-    pub set_debug_logging: SetDebugLogging,
-    pub setup_experiment: SetupExperiment,
-    pub enter_initialization_mode: Lifecycle,
     pub exit_initialization_mode: Lifecycle,
     pub terminate: Lifecycle,
     pub reset: Lifecycle,
-    pub get_real: Get<fmi2Real>,
-    pub get_integer: Get<fmi2Integer>,
-    pub get_boolean: Get<fmi2Boolean>,
-    pub set_real: Set<fmi2Real>,
-    pub set_integer: Set<fmi2Integer>,
-    pub set_boolean: Set<fmi2Boolean>,
-    pub get_string: Get<fmi2String>,
-    pub set_string: Set<fmi2String>,
-    pub do_step: DoStep,
-    pub cancel_step: Lifecycle,
-    pub get_status: GetStatus<fmi2Status>,
-    pub get_real_status: GetStatus<fmi2Real>,
-    pub get_integer_status: GetStatus<fmi2Integer>,
-    pub get_boolean_status: GetStatus<fmi2Boolean>,
-    pub get_string_status: GetStatus<fmi2String>,
     pub states: Option<StateApi>,
     pub model_exchange: Option<ModelExchangeApi>,
+    pub functions: Functions,
+}
+
+impl Api {
+    /// Resolve every function the master calls in `library`, of the FMU at `path` described by
+    /// `description`.
+    fn resolve(
+        library: &Library,
+        path: &Path,
+        description: &ModelDescription,
+    ) -> Result<Self, Error> {
+        let version = description.version;
+        macro_rules! get {
+            ($function:literal) => {
+                resolve(library, path, named(version, $function))
+            };
+        }
+        let states = if description.can_get_and_set_state {
+            Some(StateApi {
+                get: get!("fmi2GetFMUstate")?,
+                set: get!("fmi2SetFMUstate")?,
+                free: get!("fmi2FreeFMUstate")?,
+                size: get!("fmi2SerializedFMUstateSize")?,
+                serialize: get!("fmi2SerializeFMUstate")?,
+                deserialize: get!("fmi2DeSerializeFMUstate")?,
+            })
+        } else {
+            None
+        };
+        let has_model_exchange = description
+            .model_exchange
+            .as_ref()
+            .is_some_and(|me| me.model_identifier == description.model_identifier);
+        let model_exchange = if has_model_exchange {
+            Some(ModelExchangeApi {
+                enter_event_mode: get!("fmi2EnterEventMode")?,
+                enter_continuous_time_mode: get!("fmi2EnterContinuousTimeMode")?,
+                set_time: get!("fmi2SetTime")?,
+                set_continuous_states: get!("fmi2SetContinuousStates")?,
+                get_derivatives: get!("fmi2GetDerivatives")?,
+                get_event_indicators: get!("fmi2GetEventIndicators")?,
+                get_continuous_states: get!("fmi2GetContinuousStates")?,
+                get_nominals: get!("fmi2GetNominalsOfContinuousStates")?,
+            })
+        } else {
+            None
+        };
+        let functions = match version {
+            FmiVersion::V2 => {
+                Functions::V2(fmi2::Functions::resolve(library, path, has_model_exchange)?)
+            }
+            FmiVersion::V3 => {
+                Functions::V3(fmi3::Functions::resolve(library, path, has_model_exchange)?)
+            }
+        };
+        Ok(Self {
+            free_instance: get!("fmi2FreeInstance")?,
+            exit_initialization_mode: get!("fmi2ExitInitializationMode")?,
+            terminate: get!("fmi2Terminate")?,
+            reset: get!("fmi2Reset")?,
+            states,
+            model_exchange,
+            functions,
+        })
+    }
 }
 
 /// An unpacked, loaded FMU. Instances borrow it.
@@ -163,7 +230,8 @@ pub struct Fmu {
     path: PathBuf,
     description: ModelDescription,
     pub(crate) api: Api,
-    /// The `file:` URI of the unpacked `resources` folder, for fmi2Instantiate.
+    /// The unpacked `resources` folder as fmi2Instantiate takes it (a `file:` URI) or as
+    /// fmi3Instantiate* do (a path ending in a separator).
     pub(crate) resource_location: CString,
     /// Declared before the folder so that the library is unloaded before the folder goes.
     _library: Library,
@@ -187,7 +255,11 @@ pub fn file_uri(path: &Path) -> String {
     out
 }
 
-fn resolve<T: Copy>(library: &Library, path: &Path, name: &'static str) -> Result<T, Error> {
+pub(crate) fn resolve<T: Copy>(
+    library: &Library,
+    path: &Path,
+    name: &'static str,
+) -> Result<T, Error> {
     // SAFETY: `T` is the standard's signature for `name` (checked against fmi-sys above).
     unsafe { library.get::<T>(name.as_bytes()) }
         .map(|symbol| *symbol)
@@ -256,52 +328,19 @@ impl Fmu {
         if !problems.is_empty() {
             return Err(Error::Invalid {
                 path: path.to_path_buf(),
+                version: description.version.as_str(),
                 problems,
             });
         }
-        let resource_location = CString::new(file_uri(&dir.path().join("resources")))
+        let resources = dir.path().join("resources");
+        let resource_location = match description.version {
+            FmiVersion::V2 => file_uri(&resources),
+            FmiVersion::V3 => format!("{}{}", resources.display(), std::path::MAIN_SEPARATOR),
+        };
+        let resource_location = CString::new(resource_location)
             .map_err(|_| archive_error("the unpacked folder's path has a NUL byte".into()))?;
-        let library = load_library(path, dir.path(), &description.model_identifier, &platforms)?;
-        let states = if description.can_get_and_set_state {
-            Some(StateApi {
-                get: resolve(&library, path, "fmi2GetFMUstate")?,
-                set: resolve(&library, path, "fmi2SetFMUstate")?,
-                free: resolve(&library, path, "fmi2FreeFMUstate")?,
-                size: resolve(&library, path, "fmi2SerializedFMUstateSize")?,
-                serialize: resolve(&library, path, "fmi2SerializeFMUstate")?,
-                deserialize: resolve(&library, path, "fmi2DeSerializeFMUstate")?,
-            })
-        } else {
-            None
-        };
-        let model_exchange = model_exchange_api(&library, path, &description)?;
-        let api = Api {
-            instantiate: resolve(&library, path, "fmi2Instantiate")?,
-            free_instance: resolve(&library, path, "fmi2FreeInstance")?,
-            set_debug_logging: resolve(&library, path, "fmi2SetDebugLogging")?,
-            setup_experiment: resolve(&library, path, "fmi2SetupExperiment")?,
-            enter_initialization_mode: resolve(&library, path, "fmi2EnterInitializationMode")?,
-            exit_initialization_mode: resolve(&library, path, "fmi2ExitInitializationMode")?,
-            terminate: resolve(&library, path, "fmi2Terminate")?,
-            reset: resolve(&library, path, "fmi2Reset")?,
-            get_real: resolve(&library, path, "fmi2GetReal")?,
-            get_integer: resolve(&library, path, "fmi2GetInteger")?,
-            get_boolean: resolve(&library, path, "fmi2GetBoolean")?,
-            set_real: resolve(&library, path, "fmi2SetReal")?,
-            set_integer: resolve(&library, path, "fmi2SetInteger")?,
-            set_boolean: resolve(&library, path, "fmi2SetBoolean")?,
-            get_string: resolve(&library, path, "fmi2GetString")?,
-            set_string: resolve(&library, path, "fmi2SetString")?,
-            do_step: resolve(&library, path, "fmi2DoStep")?,
-            cancel_step: resolve(&library, path, "fmi2CancelStep")?,
-            get_status: resolve(&library, path, "fmi2GetStatus")?,
-            get_real_status: resolve(&library, path, "fmi2GetRealStatus")?,
-            get_integer_status: resolve(&library, path, "fmi2GetIntegerStatus")?,
-            get_boolean_status: resolve(&library, path, "fmi2GetBooleanStatus")?,
-            get_string_status: resolve(&library, path, "fmi2GetStringStatus")?,
-            states,
-            model_exchange,
-        };
+        let library = load_library(path, dir.path(), &description, &platforms)?;
+        let api = Api::resolve(&library, path, &description)?;
         Ok(Self {
             path: path.to_path_buf(),
             description,
@@ -338,37 +377,11 @@ impl Fmu {
     }
 }
 
-/// The Model Exchange functions, when the FMU has that interface in its co-simulation library.
-fn model_exchange_api(
-    library: &Library,
-    path: &Path,
-    description: &ModelDescription,
-) -> Result<Option<ModelExchangeApi>, Error> {
-    match &description.model_exchange {
-        Some(me) if me.model_identifier == description.model_identifier => {
-            Ok(Some(ModelExchangeApi {
-                enter_event_mode: resolve(library, path, "fmi2EnterEventMode")?,
-                new_discrete_states: resolve(library, path, "fmi2NewDiscreteStates")?,
-                enter_continuous_time_mode: resolve(library, path, "fmi2EnterContinuousTimeMode")?,
-                completed_integrator_step: resolve(library, path, "fmi2CompletedIntegratorStep")?,
-                set_time: resolve(library, path, "fmi2SetTime")?,
-                set_continuous_states: resolve(library, path, "fmi2SetContinuousStates")?,
-                get_derivatives: resolve(library, path, "fmi2GetDerivatives")?,
-                get_event_indicators: resolve(library, path, "fmi2GetEventIndicators")?,
-                get_continuous_states: resolve(library, path, "fmi2GetContinuousStates")?,
-                get_nominals: resolve(library, path, "fmi2GetNominalsOfContinuousStates")?,
-            }))
-        }
-        _ => Ok(None),
-    }
-}
-
-/// Load `binaries/<this platform>/<identifier><suffix>` from the unpacked FMU in `dir`.
 /// Unpack `archive` into `dir`, leaving out the binaries of other platforms than this one (a
-/// master loads only its own: a win64 DLL is megabytes unzipped for nothing); returns every
+/// master loads only its own, under either version's folder name: a win64 DLL is megabytes unzipped for nothing); returns every
 /// platform folder the FMU has binaries for, in archive order.
 fn unpack(archive: &mut zip::ZipArchive<std::fs::File>, dir: &Path) -> Result<Vec<String>, String> {
-    let host = Platform::host().map(|p| p.folder);
+    let host = Platform::host().map(|p| [p.folder, p.fmi3_folder]);
     let mut platforms: Vec<String> = Vec::new();
     for index in 0..archive.len() {
         let mut entry = archive.by_index(index).map_err(|e| e.to_string())?;
@@ -383,7 +396,7 @@ fn unpack(archive: &mut zip::ZipArchive<std::fs::File>, dir: &Path) -> Result<Ve
                 if !platforms.iter().any(|p| *p == folder) {
                     platforms.push(folder.to_string());
                 }
-                if host != Some(folder.as_ref()) {
+                if !host.is_some_and(|h| h.contains(&folder.as_ref())) {
                     continue;
                 }
             }
@@ -403,10 +416,12 @@ fn unpack(archive: &mut zip::ZipArchive<std::fs::File>, dir: &Path) -> Result<Ve
     Ok(platforms)
 }
 
+/// Load `binaries/<this platform>/<identifier><suffix>` (the platform's folder of the FMU's
+/// version) from the unpacked FMU in `dir`.
 fn load_library(
     fmu: &Path,
     dir: &Path,
-    identifier: &str,
+    description: &ModelDescription,
     platforms: &[String],
 ) -> Result<Library, Error> {
     let library_error = |message: String| Error::Library {
@@ -414,7 +429,7 @@ fn load_library(
         message,
     };
     let host = Platform::host().ok_or_else(|| library_error(platform::unsupported_host()))?;
-    let relative = host.library_path(fmu_src::FmiVersion::V2, identifier);
+    let relative = host.library_path(description.version, &description.model_identifier);
     let file = dir.join(&relative);
     if !file.is_file() {
         return Err(library_error(format!(

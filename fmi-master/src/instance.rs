@@ -6,10 +6,13 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
 
 use fmi_sys::fmi2::*;
+use fmi_sys::fmi3::{fmi3Status, fmi3String};
+use fmu_src::FmiVersion;
 
 use crate::description::{BooleanRef, IntegerRef, Kind, RealRef, ScalarVariable, StringRef, Value};
 use crate::error::{Error, Status};
-use crate::fmu::{allocator, Fmu, GetStatus, StateApi};
+use crate::fmi2::GetStatus;
+use crate::fmu::{allocator, named, Fmu, Functions, StateApi};
 
 mod model_exchange;
 
@@ -28,6 +31,8 @@ const STATUS_CATEGORIES: &[&str] = &[
 /// [`Error`] of the call that failed.
 struct Sink {
     last_error: Mutex<Option<String>>,
+    /// The instance's name, for FMI 3.0's messages (which do not carry it).
+    name: CString,
 }
 
 unsafe extern "C" {
@@ -76,6 +81,27 @@ extern "C" fn fmi_master_log(
     }
 }
 
+/// FMI 3.0's log callback: the message, already formatted, to [`fmi_master_log`].
+unsafe extern "C" fn fmi_master_log3(
+    environment: *mut c_void,
+    status: fmi3Status,
+    category: fmi3String,
+    message: fmi3String,
+) {
+    // SAFETY: the environment is the Sink this master gave the instance, alive until it is freed.
+    let name = unsafe { (environment as *const Sink).as_ref() }
+        .map_or(std::ptr::null(), |sink| sink.name.as_ptr());
+    fmi_master_log(environment, name, status, category, message);
+}
+
+/// Where an FMI 3.0 co-simulation step ended: `lastSuccessfulTime` and `terminateSimulation`
+/// of the last fmi3DoStep (FMI 2.0 has status functions for them instead).
+#[derive(Clone, Copy, Debug, Default)]
+struct StepEnd {
+    time: f64,
+    terminated: bool,
+}
+
 /// A state saved by [`Instance::save_state`] or read by [`Instance::deserialize_state`]; it
 /// belongs to that instance and is freed with it.
 #[derive(Debug)]
@@ -96,8 +122,13 @@ pub struct Instance<'a> {
     states: Vec<fmi2FMUstate>,
     /// For a Model Exchange instance: the master's integrator and what it keeps between steps.
     continuous: Option<Box<Continuous>>,
-    /// Kept alive for the FMU, which may hold pointers to them until it is freed.
-    _callbacks: Box<fmi2CallbackFunctions>,
+    /// `fmi2SetupExperiment`'s start and stop time, which FMI 3.0 takes at
+    /// fmi3EnterInitializationMode.
+    experiment: (f64, Option<f64>),
+    /// FMI 3.0: where the last step ended.
+    step_end: std::cell::Cell<StepEnd>,
+    /// Kept alive for an FMI 2.0 FMU, which may hold pointers to them until it is freed.
+    _callbacks: Option<Box<fmi2CallbackFunctions>>,
     sink: Box<Sink>,
 }
 
@@ -108,41 +139,89 @@ impl<'a> Instance<'a> {
 
     /// An instance of `fmuType` `kind`.
     fn create(fmu: &'a Fmu, name: &str, kind: fmi2Type) -> Result<Self, Error> {
+        let md = fmu.description();
+        let model_exchange = kind == fmi2Type_fmi2ModelExchange;
+        let function = match (md.version, model_exchange) {
+            (FmiVersion::V2, _) => "fmi2Instantiate",
+            (FmiVersion::V3, true) => "fmi3InstantiateModelExchange",
+            (FmiVersion::V3, false) => "fmi3InstantiateCoSimulation",
+        };
+        let refused = |message: &str| Error::Instantiate {
+            instance: name.to_string(),
+            function,
+            message: Some(message.into()),
+        };
+        let instance_name =
+            CString::new(name).map_err(|_| refused("the instance name has a NUL byte"))?;
+        let guid = CString::new(md.guid.as_str())
+            .map_err(|_| refused("the GUID or instantiation token has a NUL byte"))?;
         let sink = Box::new(Sink {
             last_error: Mutex::new(None),
+            name: instance_name.clone(),
         });
-        let (allocate, free) = allocator();
-        let callbacks = Box::new(fmi2CallbackFunctions {
-            logger: Some(fmi_master_logger),
-            allocateMemory: allocate,
-            freeMemory: free,
-            stepFinished: None,
-            componentEnvironment: &*sink as *const Sink as *mut c_void,
-        });
-        let instance_name = CString::new(name).map_err(|_| Error::Instantiate {
-            instance: name.to_string(),
-            message: Some("the instance name has a NUL byte".into()),
-        })?;
-        let md = fmu.description();
-        let guid = CString::new(md.guid.as_str()).map_err(|_| Error::Instantiate {
-            instance: name.to_string(),
-            message: Some("the GUID has a NUL byte".into()),
-        })?;
-        // SAFETY: NUL-terminated strings and callbacks that outlive the instance.
-        let component = unsafe {
-            (fmu.api.instantiate)(
-                instance_name.as_ptr(),
-                kind,
-                guid.as_ptr(),
-                fmu.resource_location.as_ptr(),
-                &*callbacks,
-                0,
-                0,
-            )
+        let environment = &*sink as *const Sink as *mut c_void;
+        let mut callbacks = None;
+        let component = match &fmu.api.functions {
+            Functions::V2(api) => {
+                let (allocate, free) = allocator();
+                let boxed = callbacks.insert(Box::new(fmi2CallbackFunctions {
+                    logger: Some(fmi_master_logger),
+                    allocateMemory: allocate,
+                    freeMemory: free,
+                    stepFinished: None,
+                    componentEnvironment: environment,
+                }));
+                // SAFETY: NUL-terminated strings and callbacks that outlive the instance.
+                unsafe {
+                    (api.instantiate)(
+                        instance_name.as_ptr(),
+                        kind,
+                        guid.as_ptr(),
+                        fmu.resource_location.as_ptr(),
+                        &**boxed,
+                        0,
+                        0,
+                    )
+                }
+            }
+            Functions::V3(api) => {
+                let (name, token, resources) = (
+                    instance_name.as_ptr(),
+                    guid.as_ptr(),
+                    fmu.resource_location.as_ptr(),
+                );
+                let logger = Some(fmi_master_log3 as _);
+                match (&api.model_exchange, model_exchange) {
+                    // SAFETY: NUL-terminated strings and an environment that outlives the
+                    // instance.
+                    (Some(me), true) => unsafe {
+                        (me.instantiate)(name, token, resources, false, false, environment, logger)
+                    },
+                    // SAFETY: as above; no intermediate variables, no event mode, no early
+                    // return: this master steps synchronously to each communication point.
+                    _ => unsafe {
+                        (api.instantiate)(
+                            name,
+                            token,
+                            resources,
+                            false,
+                            false,
+                            false,
+                            false,
+                            std::ptr::null(),
+                            0,
+                            environment,
+                            logger,
+                            None,
+                        )
+                    },
+                }
+            }
         };
         if component.is_null() {
             return Err(Error::Instantiate {
                 instance: name.to_string(),
+                function,
                 message: sink.last_error.lock().ok().and_then(|mut m| m.take()),
             });
         }
@@ -154,6 +233,8 @@ impl<'a> Instance<'a> {
             fatal: std::cell::Cell::new(false),
             states: Vec::new(),
             continuous: None,
+            experiment: (0.0, None),
+            step_end: Default::default(),
             _callbacks: callbacks,
             sink,
         };
@@ -173,16 +254,13 @@ impl<'a> Instance<'a> {
             return Ok(());
         }
         let pointers: Vec<fmi2String> = names.iter().map(|c| c.as_ptr()).collect();
+        let (c, n, categories) = (self.component, pointers.len(), pointers.as_ptr());
         // SAFETY: a live component and an array of NUL-terminated category names.
         self.call(
             "fmi2SetDebugLogging",
-            || unsafe {
-                (self.fmu.api.set_debug_logging)(
-                    self.component,
-                    1,
-                    pointers.len(),
-                    pointers.as_ptr(),
-                )
+            || match &self.fmu.api.functions {
+                Functions::V2(api) => unsafe { (api.set_debug_logging)(c, 1, n, categories) },
+                Functions::V3(api) => unsafe { (api.set_debug_logging)(c, true, n, categories) },
             },
             String::new,
         )
@@ -198,9 +276,15 @@ impl<'a> Instance<'a> {
         self.fmu
     }
 
-    /// Call the FMU (`ffi`, the function called `function`) unless an earlier call returned
-    /// fmi2Fatal; `Ok` for fmi2OK and fmi2Warning, otherwise the error, with `context`
-    /// (computed only then) and what the FMU logged.
+    /// The FMI version of its FMU.
+    pub fn version(&self) -> FmiVersion {
+        self.fmu.description().version
+    }
+
+    /// Call the FMU (`ffi`, the function FMI 2.0 calls `function`, reported by its name in the
+    /// FMU's version) unless an earlier call returned fmi2Fatal; `Ok` for fmi2OK and
+    /// fmi2Warning, otherwise the error, with `context` (computed only then) and what the FMU
+    /// logged.
     fn call(
         &self,
         function: &'static str,
@@ -210,7 +294,7 @@ impl<'a> Instance<'a> {
         if self.fatal.get() {
             return Err(Error::AfterFatal {
                 instance: self.name.clone(),
-                function,
+                function: named(self.version(), function),
             });
         }
         match Status::of(ffi()) {
@@ -228,20 +312,25 @@ impl<'a> Instance<'a> {
         }
         Error::Call {
             instance: self.name.clone(),
-            function,
+            function: named(self.version(), function),
             context,
             status,
             message: self.sink.last_error.lock().ok().and_then(|mut m| m.take()),
         }
     }
 
-    /// fmi2SetupExperiment (no tolerance) from `start`, to `stop` if given.
+    /// fmi2SetupExperiment (no tolerance) from `start`, to `stop` if given; an FMI 3.0 FMU is
+    /// given them at [`Instance::enter_initialization_mode`].
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
+        self.experiment = (start, stop);
+        let Functions::V2(api) = &self.fmu.api.functions else {
+            return Ok(());
+        };
         // SAFETY: a live component of this library.
         self.call(
             "fmi2SetupExperiment",
             || unsafe {
-                (self.fmu.api.setup_experiment)(
+                (api.setup_experiment)(
                     self.component,
                     0,
                     0.0,
@@ -254,13 +343,28 @@ impl<'a> Instance<'a> {
         )
     }
 
-    /// fmi2EnterInitializationMode.
+    /// fmi2EnterInitializationMode (fmi3EnterInitializationMode with the experiment's start and
+    /// stop time, no tolerance).
     pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
-        // SAFETY: a live component of this library.
+        let (c, (start, stop)) = (self.component, self.experiment);
         self.call(
             "fmi2EnterInitializationMode",
-            || unsafe { (self.fmu.api.enter_initialization_mode)(self.component) },
-            String::new,
+            || match &self.fmu.api.functions {
+                // SAFETY: a live component of this library.
+                Functions::V2(api) => unsafe { (api.enter_initialization_mode)(c) },
+                // SAFETY: as above.
+                Functions::V3(api) => unsafe {
+                    (api.enter_initialization_mode)(
+                        c,
+                        false,
+                        0.0,
+                        start,
+                        stop.is_some(),
+                        stop.unwrap_or(0.0),
+                    )
+                },
+            },
+            || format!("start {start}"),
         )
     }
 
@@ -308,10 +412,14 @@ impl<'a> Instance<'a> {
         if self.continuous.is_some() {
             return self.integrate(time, step);
         }
+        let api = match &self.fmu.api.functions {
+            Functions::V2(api) => api,
+            Functions::V3(_) => return self.do_step3(time, step),
+        };
         // SAFETY: a live component of this library.
         let outcome = self.call(
             "fmi2DoStep",
-            || unsafe { (self.fmu.api.do_step)(self.component, time, step, 1) },
+            || unsafe { (api.do_step)(self.component, time, step, 1) },
             || format!("t = {time}, step {step}"),
         );
         match outcome {
@@ -328,7 +436,7 @@ impl<'a> Instance<'a> {
                 // SAFETY: a live component whose step is pending, as fmi2CancelStep requires.
                 let _ = self.call(
                     "fmi2CancelStep",
-                    || unsafe { (self.fmu.api.cancel_step)(self.component) },
+                    || unsafe { (api.cancel_step)(self.component) },
                     String::new,
                 );
                 self.running = false;
@@ -346,6 +454,53 @@ impl<'a> Instance<'a> {
             }
             Ok(()) => Ok(()),
         }
+    }
+
+    /// fmi3DoStep from `time` by `step`, where the step ended kept for
+    /// [`Instance::last_successful_time`] and [`Instance::terminated`]; an FMU that ends the
+    /// simulation is reported as a discarded step.
+    fn do_step3(&mut self, time: f64, step: f64) -> Result<(), Error> {
+        let Functions::V3(api) = &self.fmu.api.functions else {
+            unreachable!("called for FMI 3.0 only")
+        };
+        let (mut event, mut terminate, mut early, mut reached) = (false, false, false, time);
+        // SAFETY: a live component of this library and four output slots.
+        let outcome = self.call(
+            "fmi2DoStep",
+            || unsafe {
+                (api.do_step)(
+                    self.component,
+                    time,
+                    step,
+                    true,
+                    &mut event,
+                    &mut terminate,
+                    &mut early,
+                    &mut reached,
+                )
+            },
+            || format!("t = {time}, step {step}"),
+        );
+        self.step_end.set(StepEnd {
+            time: reached,
+            terminated: terminate,
+        });
+        let outcome = outcome.and_then(|()| match terminate {
+            false => Ok(()),
+            true => Err(Error::Call {
+                instance: self.name.clone(),
+                function: "fmi3DoStep",
+                context: format!(
+                    "t = {time}, step {step}: the FMU ends the simulation at t = {reached}"
+                ),
+                status: Status::Discard,
+                message: None,
+            }),
+        });
+        if outcome.is_err() {
+            self.running = false;
+        }
+        outcome
     }
 
     /// The name of the variable with value reference `vr`, for messages.
@@ -367,17 +522,14 @@ impl<'a> Instance<'a> {
 
     /// Several Reals in one call: `values[i]` gets `refs[i]`.
     pub fn get_reals(&self, refs: &[RealRef], values: &mut [f64]) -> Result<(), Error> {
-        let n = refs.len().min(values.len());
+        let (c, n) = (self.component, refs.len().min(values.len()));
+        let (vrs, out) = (refs.as_ptr() as *const u32, values.as_mut_ptr());
         // SAFETY: RealRef is a transparent u32; both arrays hold `n` elements.
         self.call(
             "fmi2GetReal",
-            || unsafe {
-                (self.fmu.api.get_real)(
-                    self.component,
-                    refs.as_ptr() as *const u32,
-                    n,
-                    values.as_mut_ptr(),
-                )
+            || match &self.fmu.api.functions {
+                Functions::V2(api) => unsafe { (api.get_real)(c, vrs, n, out) },
+                Functions::V3(api) => unsafe { (api.get_float64)(c, vrs, n, out, n) },
             },
             || self.names(refs.iter().map(|r| r.0)),
         )
@@ -390,74 +542,121 @@ impl<'a> Instance<'a> {
 
     /// Set several Reals in one call.
     pub fn set_reals(&mut self, refs: &[RealRef], values: &[f64]) -> Result<(), Error> {
-        let n = refs.len().min(values.len());
+        let (c, n) = (self.component, refs.len().min(values.len()));
+        let (vrs, given) = (refs.as_ptr() as *const u32, values.as_ptr());
         // SAFETY: RealRef is a transparent u32; both arrays hold `n` elements.
         self.call(
             "fmi2SetReal",
-            || unsafe {
-                (self.fmu.api.set_real)(
-                    self.component,
-                    refs.as_ptr() as *const u32,
-                    n,
-                    values.as_ptr(),
-                )
+            || match &self.fmu.api.functions {
+                Functions::V2(api) => unsafe { (api.set_real)(c, vrs, n, given) },
+                Functions::V3(api) => unsafe { (api.set_float64)(c, vrs, n, given, n) },
             },
             || assignments(refs.iter().map(|r| self.name_of(r.0)), values),
         )
     }
 
-    /// One Integer (or Enumeration).
+    /// One Integer (or Enumeration; an FMI 3.0 one is an Int64 in a range of whole numbers
+    /// this master reads as 32-bit).
     pub fn get_integer(&self, r: IntegerRef) -> Result<i32, Error> {
-        let mut value = 0;
-        // SAFETY: one value reference and one output slot.
+        let (c, vr) = (self.component, &r.vr);
+        let (mut value, mut wide) = (0, 0i64);
+        let function = if r.int64 {
+            "fmi3GetInt64"
+        } else {
+            "fmi2GetInteger"
+        };
         self.call(
-            "fmi2GetInteger",
-            || unsafe { (self.fmu.api.get_integer)(self.component, &r.0, 1, &mut value) },
-            || self.name_of(r.0),
+            function,
+            || match &self.fmu.api.functions {
+                // SAFETY: one value reference and one output slot.
+                Functions::V2(api) => unsafe { (api.get_integer)(c, vr, 1, &mut value) },
+                // SAFETY: as above.
+                Functions::V3(api) if r.int64 => unsafe { (api.get_int64)(c, vr, 1, &mut wide, 1) },
+                // SAFETY: as above.
+                Functions::V3(api) => unsafe { (api.get_int32)(c, vr, 1, &mut value, 1) },
+            },
+            || self.name_of(r.vr),
         )?;
-        Ok(value)
+        if !r.int64 {
+            return Ok(value);
+        }
+        i32::try_from(wide).map_err(|_| Error::Call {
+            instance: self.name.clone(),
+            function,
+            context: format!(
+                "{} = {wide}: beyond the 32-bit range this master reads",
+                self.name_of(r.vr)
+            ),
+            status: Status::Error,
+            message: None,
+        })
     }
 
     /// Set one Integer (or Enumeration).
     pub fn set_integer(&mut self, r: IntegerRef, value: i32) -> Result<(), Error> {
-        // SAFETY: one value reference and one value.
+        let (c, vr, wide) = (self.component, &r.vr, i64::from(value));
         self.call(
-            "fmi2SetInteger",
-            || unsafe { (self.fmu.api.set_integer)(self.component, &r.0, 1, &value) },
-            || format!("{} = {value}", self.name_of(r.0)),
+            if r.int64 {
+                "fmi3SetInt64"
+            } else {
+                "fmi2SetInteger"
+            },
+            || match &self.fmu.api.functions {
+                // SAFETY: one value reference and one value.
+                Functions::V2(api) => unsafe { (api.set_integer)(c, vr, 1, &value) },
+                // SAFETY: as above.
+                Functions::V3(api) if r.int64 => unsafe { (api.set_int64)(c, vr, 1, &wide, 1) },
+                // SAFETY: as above.
+                Functions::V3(api) => unsafe { (api.set_int32)(c, vr, 1, &value, 1) },
+            },
+            || format!("{} = {value}", self.name_of(r.vr)),
         )
     }
 
     /// One Boolean.
     pub fn get_boolean(&self, r: BooleanRef) -> Result<bool, Error> {
-        let mut value: fmi2Boolean = 0;
-        // SAFETY: one value reference and one output slot.
+        let (c, vr) = (self.component, &r.0);
+        let (mut two, mut three): (fmi2Boolean, bool) = (0, false);
         self.call(
             "fmi2GetBoolean",
-            || unsafe { (self.fmu.api.get_boolean)(self.component, &r.0, 1, &mut value) },
+            || match &self.fmu.api.functions {
+                // SAFETY: one value reference and one output slot.
+                Functions::V2(api) => unsafe { (api.get_boolean)(c, vr, 1, &mut two) },
+                // SAFETY: as above.
+                Functions::V3(api) => unsafe { (api.get_boolean)(c, vr, 1, &mut three, 1) },
+            },
             || self.name_of(r.0),
         )?;
-        Ok(value != 0)
+        Ok(two != 0 || three)
     }
 
     /// Set one Boolean.
     pub fn set_boolean(&mut self, r: BooleanRef, value: bool) -> Result<(), Error> {
-        let v = value as fmi2Boolean;
-        // SAFETY: one value reference and one value.
+        let (c, vr, two) = (self.component, &r.0, value as fmi2Boolean);
         self.call(
             "fmi2SetBoolean",
-            || unsafe { (self.fmu.api.set_boolean)(self.component, &r.0, 1, &v) },
+            || match &self.fmu.api.functions {
+                // SAFETY: one value reference and one value.
+                Functions::V2(api) => unsafe { (api.set_boolean)(c, vr, 1, &two) },
+                // SAFETY: as above.
+                Functions::V3(api) => unsafe { (api.set_boolean)(c, vr, 1, &value, 1) },
+            },
             || format!("{} = {value}", self.name_of(r.0)),
         )
     }
 
     /// One String, as UTF-8 (bytes that are not are replaced).
     pub fn get_string(&self, r: StringRef) -> Result<String, Error> {
+        let (c, vr) = (self.component, &r.0);
         let mut value: fmi2String = std::ptr::null();
         self.call(
             "fmi2GetString",
-            // SAFETY: one value reference and one output slot.
-            || unsafe { (self.fmu.api.get_string)(self.component, &r.0, 1, &mut value) },
+            || match &self.fmu.api.functions {
+                // SAFETY: one value reference and one output slot.
+                Functions::V2(api) => unsafe { (api.get_string)(c, vr, 1, &mut value) },
+                // SAFETY: as above.
+                Functions::V3(api) => unsafe { (api.get_string)(c, vr, 1, &mut value, 1) },
+            },
             || self.name_of(r.0),
         )?;
         Ok(owned(value))
@@ -469,11 +668,15 @@ impl<'a> Instance<'a> {
             name: self.name_of(r.0),
             value: value.to_string(),
         })?;
-        let pointer = text.as_ptr();
+        let (c, vr, pointer) = (self.component, &r.0, text.as_ptr());
         self.call(
             "fmi2SetString",
-            // SAFETY: one value reference and one NUL-terminated string, alive for the call.
-            || unsafe { (self.fmu.api.set_string)(self.component, &r.0, 1, &pointer) },
+            || match &self.fmu.api.functions {
+                // SAFETY: one value reference and one NUL-terminated string, alive for the call.
+                Functions::V2(api) => unsafe { (api.set_string)(c, vr, 1, &pointer) },
+                // SAFETY: as above.
+                Functions::V3(api) => unsafe { (api.set_string)(c, vr, 1, &pointer, 1) },
+            },
             || format!("{} = {value:?}", self.name_of(r.0)),
         )
     }
@@ -496,9 +699,24 @@ impl<'a> Instance<'a> {
         Ok(value)
     }
 
+    /// The FMI 2.0 functions, for the status family FMI 3.0 does not have (its fmi3DoStep
+    /// returns what they tell).
+    fn status_api(&self, function: &'static str) -> Result<&'a crate::fmi2::Functions, Error> {
+        match &self.fmu.api.functions {
+            Functions::V2(api) => Ok(api),
+            Functions::V3(_) => Err(Error::Call {
+                instance: self.name.clone(),
+                function,
+                context: "an FMI 2.0 function: this FMU is FMI 3.0, whose fmi3DoStep returns the step's status".into(),
+                status: Status::Error,
+                message: None,
+            }),
+        }
+    }
+
     /// fmi2GetStatus(fmi2DoStepStatus): how the last (asynchronous) step stands.
     pub fn do_step_status(&self) -> Result<Option<Status>, Error> {
-        let api = &self.fmu.api;
+        let api = self.status_api("fmi2GetStatus")?;
         let status = self.status_of(
             "fmi2GetStatus",
             api.get_status,
@@ -511,7 +729,7 @@ impl<'a> Instance<'a> {
 
     /// fmi2GetStringStatus(fmi2PendingStatus): what a pending step waits for.
     pub fn pending_status(&self) -> Result<String, Error> {
-        let api = &self.fmu.api;
+        let api = self.status_api("fmi2GetStringStatus")?;
         let text = self.status_of(
             "fmi2GetStringStatus",
             api.get_string_status,
@@ -523,12 +741,15 @@ impl<'a> Instance<'a> {
     }
 
     /// fmi2GetRealStatus(fmi2LastSuccessfulTime): where the FMU's last step ended, after a
-    /// step it discarded.
+    /// step it discarded (FMI 3.0: the `lastSuccessfulTime` of the last fmi3DoStep).
     pub fn last_successful_time(&self) -> Result<f64, Error> {
         if let Some(c) = &self.continuous {
             return Ok(c.time());
         }
-        let api = &self.fmu.api;
+        if self.version() == FmiVersion::V3 {
+            return Ok(self.step_end.get().time);
+        }
+        let api = self.status_api("fmi2GetRealStatus")?;
         self.status_of(
             "fmi2GetRealStatus",
             api.get_real_status,
@@ -539,12 +760,16 @@ impl<'a> Instance<'a> {
     }
 
     /// fmi2GetBooleanStatus(fmi2Terminated): whether the FMU ended the simulation (a step it
-    /// discarded because it has nothing left to compute, not because the step failed).
+    /// discarded because it has nothing left to compute, not because the step failed; FMI 3.0:
+    /// the `terminateSimulation` of the last fmi3DoStep).
     pub fn terminated(&self) -> Result<bool, Error> {
         if let Some(c) = &self.continuous {
             return Ok(c.ended());
         }
-        let api = &self.fmu.api;
+        if self.version() == FmiVersion::V3 {
+            return Ok(self.step_end.get().terminated);
+        }
+        let api = self.status_api("fmi2GetBooleanStatus")?;
         let value = self.status_of(
             "fmi2GetBooleanStatus",
             api.get_boolean_status,
@@ -558,7 +783,7 @@ impl<'a> Instance<'a> {
     /// fmi2GetIntegerStatus of status kind `kind` (as the header numbers it): no kind of FMI
     /// 2.0 is an Integer, so an FMU answers fmi2Discard; here to complete the family.
     pub fn integer_status(&self, kind: fmi2StatusKind) -> Result<i32, Error> {
-        let api = &self.fmu.api;
+        let api = self.status_api("fmi2GetIntegerStatus")?;
         self.status_of(
             "fmi2GetIntegerStatus",
             api.get_integer_status,
@@ -607,7 +832,7 @@ impl<'a> Instance<'a> {
     fn state_api(&self) -> Result<&'a StateApi, Error> {
         self.fmu.api.states.as_ref().ok_or_else(|| Error::Call {
             instance: self.name.clone(),
-            function: "fmi2GetFMUstate",
+            function: named(self.version(), "fmi2GetFMUstate"),
             context: "the FMU does not declare canGetAndSetFMUstate".into(),
             status: Status::Error,
             message: None,

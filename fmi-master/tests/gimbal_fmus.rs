@@ -1,10 +1,15 @@
-//! The master against the project's two packaged FMUs. Needs build/fmus (scripts/build);
-//! scripts/test runs these after packaging: `cargo test -p fmi-master -- --ignored`.
+//! The master against the project's two packaged FMUs, FMI 2.0 (build/fmus) and FMI 3.0
+//! (build/fmus/fmi3). Needs build/fmus (scripts/build); scripts/test runs these after
+//! packaging: `cargo test -p fmi-master -- --ignored`.
 
 use std::path::{Path, PathBuf};
 
 use fmi_master::{Causality, Error, Fmu, Kind, Value};
 
+/// Where in build/fmus each FMI version's FMUs are.
+const VERSIONS: [&str; 2] = ["", "fmi3/"];
+
+/// The FMU `name` (`fmi3/` first for the FMI 3.0 one).
 fn fmu(name: &str) -> Fmu {
     let path: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../build/fmus")
@@ -15,8 +20,8 @@ fn fmu(name: &str) -> Fmu {
 #[test]
 #[ignore = "needs build/fmus: run scripts/build first"]
 fn every_variable_of_both_fmus_reads_as_its_own_type() {
-    for name in ["GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"] {
-        let fmu = fmu(name);
+    for name in both_fmus_of_both_versions() {
+        let fmu = fmu(&name);
         let mut inst = fmu.instantiate("all variables").unwrap();
         inst.setup_experiment(0.0, None).unwrap();
         inst.enter_initialization_mode().unwrap();
@@ -69,7 +74,13 @@ fn the_control_law_is_an_integer_and_a_bad_parameter_comes_with_the_fmus_reason(
 #[test]
 #[ignore = "needs build/fmus: run scripts/build first"]
 fn plant_states_saved_serialized_and_restored_rerun_bit_identically() {
-    let fmu = fmu("GimbalAzimuthPlant.fmu");
+    for version in VERSIONS {
+        plant_states_rerun(&fmu(&format!("{version}GimbalAzimuthPlant.fmu")));
+    }
+}
+
+/// The plant's states saved, serialized and restored repeat its run.
+fn plant_states_rerun(fmu: &Fmu) {
     let md = fmu.description();
     let (u, omega, current) = (
         md.real("u_cmd").unwrap(),
@@ -107,6 +118,16 @@ fn plant_states_saved_serialized_and_restored_rerun_bit_identically() {
     let restored = other.deserialize_state(&bytes).unwrap();
     other.restore_state(&restored).unwrap();
     assert_eq!(first, run(&mut other, 800));
+}
+
+/// Both FMUs' names in build/fmus, of both versions.
+fn both_fmus_of_both_versions() -> Vec<String> {
+    VERSIONS
+        .iter()
+        .flat_map(|v| {
+            ["GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"].map(|n| format!("{v}{n}"))
+        })
+        .collect()
 }
 
 /// The states a synchronous co-simulation slave can be in.
@@ -157,8 +178,8 @@ fn legal(state: State, set: bool, causality: Causality) -> bool {
 #[ignore = "needs build/fmus: run scripts/build first"]
 fn every_get_and_set_of_both_fmus_in_every_state_is_ok_or_refused_never_fatal() {
     use State::*;
-    for name in ["GimbalAzimuthPlant.fmu", "GimbalRateController.fmu"] {
-        let fmu = fmu(name);
+    for name in both_fmus_of_both_versions() {
+        let fmu = fmu(&name);
         let start = brought_to(&fmu, InitializationMode);
         let values: Vec<Value> = fmu
             .description()
@@ -262,8 +283,31 @@ fn the_plant_integrated_by_the_master_meets_its_co_simulation_stick_slip() {
 
 #[test]
 #[ignore = "needs build/fmus: run scripts/build first"]
+fn the_fmi3_plant_through_the_master_runs_as_the_fmi2_one_to_the_bit_in_both_interfaces() {
+    let (two, three) = (
+        fmu("GimbalAzimuthPlant.fmu"),
+        fmu("fmi3/GimbalAzimuthPlant.fmu"),
+    );
+    assert_eq!(three.description().version, fmu_src::FmiVersion::V3);
+    for tolerance in [None, Some(1e-8)] {
+        assert_eq!(
+            sticking_run(&two, tolerance),
+            sticking_run(&three, tolerance),
+            "{tolerance:?}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
 fn the_controller_integrated_by_the_master_takes_its_samples_at_its_time_events() {
-    let fmu = fmu("GimbalRateController.fmu");
+    for version in VERSIONS {
+        controller_samples_at_time_events(&fmu(&format!("{version}GimbalRateController.fmu")));
+    }
+}
+
+/// The controller's Model Exchange interface samples as its co-simulation one does.
+fn controller_samples_at_time_events(fmu: &Fmu) {
     let md = fmu.description();
     let (cmd, meas, out) = (
         md.real("rate_cmd").unwrap(),

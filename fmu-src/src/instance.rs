@@ -716,7 +716,7 @@ impl<M: FmuModel> Instance<M> {
     ) -> CallResult<&'static Variable<M>> {
         match M::variables().get(vr as usize) {
             Some(var) if var.base_type() == expected => Ok(var),
-            _ => Err(Self::wrong_reference(vr, expected, function)),
+            _ => Err(self.wrong_reference(vr, expected, function)),
         }
     }
 
@@ -724,9 +724,14 @@ impl<M: FmuModel> Instance<M> {
     /// paths only branch to it).
     #[cold]
     #[inline(never)]
-    fn wrong_reference(vr: u32, expected: BaseType, function: &str) -> Failure {
+    fn wrong_reference(&self, vr: u32, expected: BaseType, function: &str) -> Failure {
         let vars = M::variables();
         match vars.get(vr as usize) {
+            None if self.version() == FmiVersion::V3 && vr == time_reference::<M>() => {
+                Failure::error(format!(
+                    "{function}: value reference {vr} is time, the independent variable: a Float64 the master reads and does not set"
+                ))
+            }
             None => Failure::error(format!(
                 "{function}: unknown value reference {vr} (this FMU has 0..{})",
                 vars.len().saturating_sub(1)
@@ -822,7 +827,7 @@ impl<M: FmuModel> Instance<M> {
                 var.name,
                 crate::xml3::element_of(var)
             )),
-            None => Self::wrong_reference(vr, BaseType::Real, function),
+            None => self.wrong_reference(vr, BaseType::Real, function),
         }
     }
 

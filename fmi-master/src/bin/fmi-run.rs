@@ -62,11 +62,12 @@ fn as_json(value: Value) -> Json {
     }
 }
 
-/// Time and every output, in file order.
+/// Time and every output, in file order, each followed by its aliases.
 fn sample(inst: &Instance, time: f64) -> Result<Json, Error> {
     let mut row = vec![json!(time)];
     for v in outputs(inst.fmu()) {
-        row.push(as_json(inst.get_value(v)?));
+        let value = as_json(inst.get_value(v)?);
+        row.extend(std::iter::repeat_n(value, 1 + v.aliases.len()));
     }
     Ok(Json::Array(row))
 }
@@ -76,6 +77,13 @@ fn outputs(fmu: &Fmu) -> impl Iterator<Item = &fmi_master::ScalarVariable> {
         .variables
         .iter()
         .filter(|v| v.causality == Causality::Output)
+}
+
+/// The names of the columns after time: each output's, then its aliases'.
+fn output_names(fmu: &Fmu) -> Vec<String> {
+    outputs(fmu)
+        .flat_map(|v| std::iter::once(&v.name).chain(&v.aliases).cloned())
+        .collect()
 }
 
 /// A started instance: start values set, initialised.
@@ -147,7 +155,7 @@ fn run(args: &Args) -> Result<Json, Error> {
     rows.extend(first.rows);
     let mut out = json!({
         "model": model,
-        "outputs": outputs(&fmu).map(|v| v.name.clone()).collect::<Vec<_>>(),
+        "outputs": output_names(&fmu),
     });
     if first.ended_at.is_some() || from >= args.points.len() - 1 {
         out["rows"] = Json::Array(rows);

@@ -7,10 +7,11 @@
 //! until no new discrete states are needed, fmi2EnterContinuousTimeMode, the integrator restarted.
 
 use fmi_sys::fmi2::*;
+use fmu_src::FmiVersion;
 
 use super::Instance;
 use crate::error::{Error, Status};
-use crate::fmu::{Fmu, ModelExchangeApi};
+use crate::fmu::{named, Fmu, Functions, ModelExchangeApi};
 use crate::integrate::{crossed, Integrator, Reached, System};
 
 /// Event iterations at one instant before the master gives up (an FMU that always asks for
@@ -98,7 +99,7 @@ impl System for Evaluation<'_, '_> {
     fn step_too_small(&mut self, t: f64, h: f64) -> Error {
         Error::Call {
             instance: self.inst.name.clone(),
-            function: "fmi2GetDerivatives",
+            function: named(self.inst.version(), "fmi2GetDerivatives"),
             context: format!(
                 "the integrator's step fell to {h:e} s at t = {t}: derivatives that are not finite, or a model too stiff for an explicit method"
             ),
@@ -115,9 +116,14 @@ impl<'a> Instance<'a> {
         name: &str,
         tolerance: f64,
     ) -> Result<Self, Error> {
+        let instantiate = match fmu.description().version {
+            FmiVersion::V2 => "fmi2Instantiate",
+            FmiVersion::V3 => "fmi3InstantiateModelExchange",
+        };
         if !(tolerance.is_finite() && tolerance > 0.0) {
             return Err(Error::Instantiate {
                 instance: name.to_string(),
+                function: instantiate,
                 message: Some(format!(
                     "the integrator's relative tolerance {tolerance} is not a finite positive number"
                 )),
@@ -126,6 +132,7 @@ impl<'a> Instance<'a> {
         if fmu.api.model_exchange.is_none() {
             return Err(Error::Instantiate {
                 instance: name.to_string(),
+                function: instantiate,
                 message: Some(format!(
                     "{} has no Model Exchange interface in its co-simulation library",
                     fmu.path().display()
@@ -198,10 +205,9 @@ impl<'a> Instance<'a> {
         let mut info = fmi2EventInfo::default();
         let mut iterations = 0;
         loop {
-            // SAFETY: a live component in Event Mode and a slot for the event's outcome.
             self.call(
                 "fmi2NewDiscreteStates",
-                || unsafe { (api.new_discrete_states)(component, &mut info) },
+                || self.new_discrete_states(&mut info),
                 at,
             )?;
             if info.terminateSimulation != 0 {
@@ -214,7 +220,7 @@ impl<'a> Instance<'a> {
             if iterations == MAX_EVENT_ITERATIONS {
                 return Err(Error::Call {
                     instance: self.name.clone(),
-                    function: "fmi2NewDiscreteStates",
+                    function: named(self.version(), "fmi2NewDiscreteStates"),
                     context: format!(
                         "still asks for new discrete states after {MAX_EVENT_ITERATIONS} iterations at t = {}",
                         c.time
@@ -248,6 +254,46 @@ impl<'a> Instance<'a> {
         self.vector("fmi2GetEventIndicators", api.get_event_indicators, &mut c.z)?;
         c.integrator.restart();
         Ok(())
+    }
+
+    /// fmi2NewDiscreteStates, or fmi3UpdateDiscreteStates with its flags into `info`.
+    fn new_discrete_states(&self, info: &mut fmi2EventInfo) -> fmi2Status {
+        let c = self.component;
+        match &self.fmu.api.functions {
+            Functions::V2(api) => {
+                let me = api
+                    .model_exchange
+                    .as_ref()
+                    .expect("resolved with the interface");
+                // SAFETY: a live component in Event Mode and a slot for the event's outcome.
+                unsafe { (me.new_discrete_states)(c, info) }
+            }
+            Functions::V3(api) => {
+                let me = api
+                    .model_exchange
+                    .as_ref()
+                    .expect("resolved with the interface");
+                let mut flags = [false; 5];
+                let [update, terminate, nominals, values, defined] = &mut flags;
+                let mut next = 0.0;
+                // SAFETY: a live instance in Event Mode and six output slots.
+                let status = unsafe {
+                    (me.update_discrete_states)(
+                        c, update, terminate, nominals, values, defined, &mut next,
+                    )
+                };
+                let [update, terminate, nominals, values, defined] = flags.map(fmi2Boolean::from);
+                *info = fmi2EventInfo {
+                    newDiscreteStatesNeeded: update,
+                    terminateSimulation: terminate,
+                    nominalsOfContinuousStatesChanged: nominals,
+                    valuesOfContinuousStatesChanged: values,
+                    nextEventTimeDefined: defined,
+                    nextEventTime: next,
+                };
+                status
+            }
+        }
     }
 
     /// [`Instance::do_step`] of a Model Exchange instance: integrate from `time` over `step`.
@@ -308,20 +354,44 @@ impl<'a> Instance<'a> {
         if !needed {
             return Ok(false);
         }
-        let api = self.me_api();
+        let component = self.component;
         let (mut enter, mut terminate): (fmi2Boolean, fmi2Boolean) = (0, 0);
-        // SAFETY: a live component in Continuous-Time Mode and two flag slots.
+        let (mut enter3, mut terminate3) = (false, false);
         self.call(
             "fmi2CompletedIntegratorStep",
-            || unsafe {
-                (api.completed_integrator_step)(self.component, 1, &mut enter, &mut terminate)
+            || match &self.fmu.api.functions {
+                Functions::V2(api) => {
+                    let me = api
+                        .model_exchange
+                        .as_ref()
+                        .expect("resolved with the interface");
+                    // SAFETY: a live component in Continuous-Time Mode and two flag slots.
+                    unsafe {
+                        (me.completed_integrator_step)(component, 1, &mut enter, &mut terminate)
+                    }
+                }
+                Functions::V3(api) => {
+                    let me = api
+                        .model_exchange
+                        .as_ref()
+                        .expect("resolved with the interface");
+                    // SAFETY: as above.
+                    unsafe {
+                        (me.completed_integrator_step)(
+                            component,
+                            true,
+                            &mut enter3,
+                            &mut terminate3,
+                        )
+                    }
+                }
             },
             String::new,
         )?;
-        if terminate != 0 {
+        if terminate != 0 || terminate3 {
             return Err(self.ended_by_the_fmu(c, "fmi2CompletedIntegratorStep"));
         }
-        Ok(enter != 0)
+        Ok(enter != 0 || enter3)
     }
 
     /// The FMU asked to end the simulation: reported as fmi2Discard, the run ended at
@@ -330,7 +400,7 @@ impl<'a> Instance<'a> {
         c.ended = true;
         Error::Call {
             instance: self.name.clone(),
-            function,
+            function: named(self.version(), function),
             context: format!("the FMU ends the simulation at t = {}", c.time),
             status: Status::Discard,
             message: None,
