@@ -1,6 +1,7 @@
 """The gimbal on a moving base, in fmpy: the plant FMU with the controller FMU (or a command of
 its own) and a base, either a structural FMU from another exporter (the mount of
-tests/structural/GimbalMount.py, built with pythonfmu) or a base rate prescribed in time.
+tests/structural/GimbalMount.py, built with pythonfmu; GimbalMount3.py is the same for
+pythonfmu3) or a base rate prescribed in time.
 
 Step order of one communication step from t (what each FMU sees):
 1. the controller reads rate_cmd and the plant's omega_meas, omega_gyro and theta at t, steps;
@@ -18,16 +19,22 @@ from fmpy import extract, read_model_description
 
 from conftest import CONTROLLER_FMU, PLANT_FMU, ROOT, Master, ensure_fmus
 
-MOUNT_SOURCE = ROOT / "tests" / "structural" / "GimbalMount.py"
+STRUCTURAL = ROOT / "tests" / "structural"
+MOUNT_SOURCE = STRUCTURAL / "GimbalMount.py"
+MOUNT3_SOURCE = STRUCTURAL / "GimbalMount3.py"
 LAWS = {"classical": 1, "pole_placement": 2, "lqr": 3}
 FEEDBACK = {"encoder": 1, "gyro": 2}
 
 
-def build_mount(directory):
-    """GimbalMount.fmu built by pythonfmu into `directory`; its path."""
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(MOUNT_SOURCE), "-d", str(directory)],
+def build_mount(directory, fmi3=False):
+    """GimbalMount.fmu built by pythonfmu (FMI 2.0) into `directory`, or with `fmi3`
+    GimbalMount3.fmu by pythonfmu3 (FMI 3.0), each with the shared physics of
+    tests/structural/torsional_mount.py; its path."""
+    exporter, source = ("pythonfmu3", MOUNT3_SOURCE) if fmi3 else ("pythonfmu", MOUNT_SOURCE)
+    subprocess.run([sys.executable, "-m", exporter, "build", "-f", str(source),
+                    str(STRUCTURAL / "torsional_mount.py"), "-d", str(directory)],
                    check=True, capture_output=True)
-    return pathlib.Path(directory) / "GimbalMount.fmu"
+    return pathlib.Path(directory) / f"{source.stem}.fmu"
 
 
 class Fmu:

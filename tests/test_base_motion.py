@@ -7,15 +7,20 @@ InitialUnknowns and outputs without start values: the project lives with that). 
 - a stiff mount shows in the stepped-sine response u_cmd -> omega_meas, and `gimbal diagnose`
   names it at the two frequencies the inertias and the stiffness give;
 - the loop closed on the gyro holds the load still in space against the base's motion, the loop
-  closed on the encoder carries the load with the base (scripts/base_motion.py draws both)."""
+  closed on the encoder carries the load with the base (scripts/base_motion.py draws both);
+- the same mount rebuilt with pythonfmu3 (FMI 3.0) runs coupled to the plant in the project's own
+  master, `gimbal simulate --mount`, and conserves the momentum as the fmpy run does, to 1e-12."""
 
+import csv
 import ctypes
 import glob
 import json
 import math
 import os
+import pathlib
 import subprocess
 import sys
+import sysconfig
 
 import numpy as np
 import pytest
@@ -61,14 +66,7 @@ def momentum_check(base_rate, inertial_rate):
 
 @pytest.mark.parametrize("h", [1e-3, 1e-4])
 def test_a_free_base_and_the_load_keep_their_angular_momentum_in_fmpy(fmus, h):
-    rig = CoupledRig(fmus["plant"], controller=fmus["controller"], mount=fmus["mount"],
-                     mount_values={"inertia": BASE_INERTIA})
-    base, load = [rig.base_rate()], [rig.plant.get("omega_inertial")]
-    for k in range(int(round(DURATION / h))):
-        rig.step(h, rate_cmd=command(k * h))
-        base.append(rig.base_rate())
-        load.append(rig.plant.get("omega_inertial"))
-    rig.free()
+    base, load = fmpy_run(fmus, h)
     drift, peak, base_peak = momentum_check(base, load)
     print(f"angular momentum drift {drift / peak:.3%} of the peak load momentum {peak:.4f} N.m.s")
     assert peak > 0.1 and base_peak > 0.1, "the load and the base both turn"
@@ -109,6 +107,66 @@ def test_a_free_base_and_the_load_keep_their_angular_momentum_in_libcosim(fmus, 
     print(f"angular momentum drift {drift / peak:.3%} of the peak load momentum {peak:.4f} N.m.s")
     assert peak > 0.1 and base_peak > 0.1, "the load and the base both turn"
     assert drift < 0.01 * peak, (drift, peak)
+
+
+def fmpy_run(fmus, h):
+    """The base's and the load's inertial rates (rad/s) of the closed loop on the free base in
+    fmpy, at every communication point."""
+    rig = CoupledRig(fmus["plant"], controller=fmus["controller"], mount=fmus["mount"],
+                     mount_values={"inertia": BASE_INERTIA})
+    base, load = [rig.base_rate()], [rig.plant.get("omega_inertial")]
+    for k in range(int(round(DURATION / h))):
+        rig.step(h, rate_cmd=command(k * h))
+        base.append(rig.base_rate())
+        load.append(rig.plant.get("omega_inertial"))
+    rig.free()
+    return np.array(base), np.array(load)
+
+
+def python_library():
+    """Python's shared library: a pythonfmu FMU embeds the interpreter and takes its symbols from
+    the host process, which a host that is not Python must load first (LD_PRELOAD)."""
+    library = pathlib.Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    assert library.is_file(), f"{library}: a Python built without a shared library cannot host pythonfmu FMUs"
+    return library
+
+
+def test_the_pythonfmu3_mount_in_gimbal_simulate_keeps_the_momentum_as_fmpy_does(fmus, tmp_path):
+    h = 1e-3
+    mount3 = build_mount(tmp_path, fmi3=True)
+    steps = int(round(DURATION / h))
+    commands = tmp_path / "rate_cmd.csv"
+    commands.write_text("time,rate_cmd\n" + "".join(f"{k * h!r},{command(k * h)!r}\n" for k in range(steps + 1)))
+    out = tmp_path / "run.csv"
+    run = subprocess.run([GIMBAL, "simulate", "--mount", mount3, "--mount-set", f"inertia={BASE_INERTIA}",
+                          "--rate-cmd", commands, "--duration", str(DURATION), "--step-size", str(h), "-o", out],
+                         capture_output=True, text=True, env={**os.environ, "LD_PRELOAD": str(python_library())})
+    assert run.returncode == 0, run.stderr
+    rows = list(csv.DictReader(out.open()))
+    base, load = (np.array([float(r[c]) for r in rows]) for c in ("omega_base", "omega_inertial"))
+    drift, peak, base_peak = momentum_check(base, load)
+    print(f"angular momentum drift {drift / peak:.3%} of the peak load momentum {peak:.4f} N.m.s")
+    assert peak > 0.1 and base_peak > 0.1, "the load and the base both turn"
+    assert drift < 0.01 * peak, (drift, peak)
+    theirs_base, theirs_load = fmpy_run(fmus, h)
+    # Measured: 2.0e-15 and 3.2e-15 rad/s (the same physics in both exporters' FMUs; the same
+    # coupling order in both masters).
+    assert np.max(np.abs(base - theirs_base)) < 1e-12
+    assert np.max(np.abs(load - theirs_load)) < 1e-12
+
+
+def test_a_mount_without_its_ports_or_its_execution_tool_is_refused_by_name(tmp_path):
+    controller = ROOT / "build" / "fmus" / "GimbalRateController.fmu"
+    run = subprocess.run([GIMBAL, "simulate", "--mount", controller, "--duration", "0.01"],
+                         capture_output=True, text=True)
+    assert run.returncode != 0
+    assert "GimbalRateController.fmu" in run.stderr and "`tau`" in run.stderr and "`rate`" in run.stderr, run.stderr
+    mount3 = build_mount(tmp_path, fmi3=True)
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    run = subprocess.run([GIMBAL, "simulate", "--mount", mount3, "--duration", "0.01"], capture_output=True,
+                         text=True, env=env)
+    assert run.returncode != 0
+    assert "--mount" in run.stderr and "needsExecutionTool" in run.stderr and "LD_PRELOAD" in run.stderr, run.stderr
 
 
 def mount_mode(stiffness, base_inertia):

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use gimbal_sim::cosim::Order;
 use gimbal_sim::parameters::{last_value, plant_params, split_plant_controller, with_file};
 use gimbal_sim::simulate::{
-    design_mismatch, loop_metrics, redesigned, ControllerParam, ControllerParams, LoopMetrics,
-    Metrics, RateCommand, StepTest, Trace,
+    design_mismatch, loop_metrics, redesigned, run_mounted, ControllerParam, ControllerParams,
+    LoopMetrics, Metrics, MountSetup, RateCommand, StepTest, Trace,
 };
 
 use crate::args::{parse_assignment, parse_rate_command, LawArgs};
@@ -47,6 +47,16 @@ pub struct SimulateArgs {
     /// overrides them.
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Put the gimbal's base on this structural FMU, of any exporter and FMI 2.0 or 3.0
+    /// co-simulation: its Real input `tau` takes the plant's `tau_base` (the drive's reaction
+    /// torque on the base, N·m) and its Real output `rate` gives the plant's `omega_base` (the
+    /// base's inertial rate, rad/s), exchanged at each communication point, the two stepping
+    /// from the same instant. The CSV then has `omega_base` and `omega_inertial` columns.
+    #[arg(long)]
+    pub mount: Option<PathBuf>,
+    /// Parameter of the mount (NAME=VALUE, repeatable), set during its initialisation.
+    #[arg(long = "mount-set", value_parser = parse_assignment, requires = "mount")]
+    pub mount_set: Vec<(String, f64)>,
     /// Write the time series here (CSV).
     #[arg(short = 'o', long)]
     pub output: Option<PathBuf>,
@@ -133,7 +143,18 @@ pub fn simulation(args: &SimulateArgs) -> Result<Simulation, String> {
         test = redesigned(fmus, &test);
     }
     let design_model_differs = design_mismatch(fmus, &test);
-    let trace = gimbal_sim::simulate::run(fmus, &test).map_err(crate::said)?;
+    let mount = args
+        .mount
+        .as_deref()
+        .map(|path| {
+            fmi_master::Fmu::load(path).map_err(|e| format!("{}: {e}", crate::said_flag("--mount")))
+        })
+        .transpose()?;
+    let setup = mount.as_ref().map(|fmu| MountSetup {
+        fmu,
+        settings: &args.mount_set,
+    });
+    let trace = run_mounted(fmus, &test, setup).map_err(crate::said)?;
     let metrics = gimbal_sim::simulate::metrics(&test, &trace).map_err(crate::said)?;
     let linear = match args.margins {
         true => Some(loop_metrics(fmus, &test).map_err(crate::said)?),
@@ -182,7 +203,7 @@ pub fn write_csv(path: &Path, trace: &Trace) -> Result<(), String> {
 fn write_trace(partial: &Path, path: &Path, trace: &Trace) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let mut w = csv::Writer::from_path(partial).map_err(|e| err(&e))?;
-    w.write_record([
+    let mut header = vec![
         "time",
         "rate_cmd",
         "omega",
@@ -190,8 +211,11 @@ fn write_trace(partial: &Path, path: &Path, trace: &Trace) -> Result<(), String>
         "u_cmd",
         "current",
         "amp_saturated",
-    ])
-    .map_err(|e| err(&e))?;
+    ];
+    if trace.base.is_some() {
+        header.extend(["omega_base", "omega_inertial"]);
+    }
+    w.write_record(&header).map_err(|e| err(&e))?;
     for k in 0..trace.time.len() {
         let row = [
             trace.time[k],
@@ -202,7 +226,11 @@ fn write_trace(partial: &Path, path: &Path, trace: &Trace) -> Result<(), String>
             trace.current[k],
             trace.amp_saturated[k] as u8 as f64,
         ];
-        w.write_record(row.iter().map(|v| v.to_string()))
+        let base = trace
+            .base
+            .iter()
+            .flat_map(|b| [b.omega_base[k], b.omega_inertial[k]]);
+        w.write_record(row.into_iter().chain(base).map(|v| v.to_string()))
             .map_err(|e| err(&e))?;
     }
     w.flush().map_err(|e| err(&e))

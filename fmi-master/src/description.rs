@@ -187,6 +187,9 @@ pub struct ModelDescription {
     pub event_indicators: usize,
     /// `canGetAndSetFMUstate` (`canGetAndSetFMUState` in FMI 3.0).
     pub can_get_and_set_state: bool,
+    /// `<CoSimulation needsExecutionTool>`: the FMU needs a tool present on the host (a
+    /// pythonfmu FMU: Python's shared library and packages).
+    pub needs_execution_tool: bool,
     /// `canSerializeFMUstate` (`canSerializeFMUState`).
     pub can_serialize_state: bool,
     /// The `<LogCategories>` names.
@@ -292,6 +295,7 @@ impl Reading {
                     attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
                 md.can_get_and_set_state = flag("canGetAndSetFMUstate");
                 md.can_serialize_state = flag("canSerializeFMUstate");
+                md.needs_execution_tool = flag("needsExecutionTool");
             }
             "Category" => md.log_categories.extend(attr("name")),
             "ScalarVariable" => self.current = Some(variable(e, at, "continuous")?),
@@ -347,6 +351,7 @@ impl Reading {
                     attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
                 md.can_get_and_set_state = flag("canGetAndSetFMUState");
                 md.can_serialize_state = flag("canSerializeFMUState");
+                md.needs_execution_tool = flag("needsExecutionTool");
             }
             "Category" => md.log_categories.extend(attr("name")),
             "ModelVariables" => self.in_variables = true,
@@ -498,6 +503,7 @@ impl ModelDescription {
                 event_indicators: 0,
                 can_get_and_set_state: false,
                 can_serialize_state: false,
+                needs_execution_tool: false,
                 log_categories: Vec::new(),
                 variables: Vec::new(),
                 structure: Structure::default(),

@@ -67,58 +67,6 @@ const _: () = {
     let _: fn(GetVector) -> fmi3GetNominalsOfContinuousStatesTYPE = Some;
 };
 
-/// The FMI 2.0 functions the master calls whose FMI 3.0 counterpart has another name than its
-/// prefix changed: the master speaks FMI 2.0 names inside and calls and reports by these.
-const RENAMED: &[(&str, &str)] = &[
-    ("fmi2GetReal", "fmi3GetFloat64"),
-    ("fmi2SetReal", "fmi3SetFloat64"),
-    ("fmi2GetInteger", "fmi3GetInt32"),
-    ("fmi2SetInteger", "fmi3SetInt32"),
-    ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"),
-    ("fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"),
-    ("fmi2GetFMUstate", "fmi3GetFMUState"),
-    ("fmi2SetFMUstate", "fmi3SetFMUState"),
-    ("fmi2FreeFMUstate", "fmi3FreeFMUState"),
-    ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
-    ("fmi2SerializeFMUstate", "fmi3SerializeFMUState"),
-    ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
-    ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
-    ("fmi2FreeInstance", "fmi3FreeInstance"),
-    ("fmi2SetDebugLogging", "fmi3SetDebugLogging"),
-    ("fmi2EnterInitializationMode", "fmi3EnterInitializationMode"),
-    ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
-    ("fmi2Terminate", "fmi3Terminate"),
-    ("fmi2Reset", "fmi3Reset"),
-    ("fmi2GetBoolean", "fmi3GetBoolean"),
-    ("fmi2SetBoolean", "fmi3SetBoolean"),
-    ("fmi2GetString", "fmi3GetString"),
-    ("fmi2SetString", "fmi3SetString"),
-    ("fmi2DoStep", "fmi3DoStep"),
-    ("fmi2SetTime", "fmi3SetTime"),
-    ("fmi2SetContinuousStates", "fmi3SetContinuousStates"),
-    ("fmi2GetEventIndicators", "fmi3GetEventIndicators"),
-    ("fmi2GetContinuousStates", "fmi3GetContinuousStates"),
-    (
-        "fmi2GetNominalsOfContinuousStates",
-        "fmi3GetNominalsOfContinuousStates",
-    ),
-    ("fmi2EnterEventMode", "fmi3EnterEventMode"),
-    ("fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode"),
-    ("fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep"),
-];
-
-/// The name under which `version` has the FMI 2.0 function `function` (itself for FMI 2.0, and
-/// for a function FMI 3.0 does not have).
-pub(crate) fn named(version: FmiVersion, function: &'static str) -> &'static str {
-    match version {
-        FmiVersion::V2 => function,
-        FmiVersion::V3 => RENAMED
-            .iter()
-            .find(|(two, _)| *two == function)
-            .map_or(function, |(_, three)| three),
-    }
-}
-
 /// The Model Exchange functions both versions share (present when the FMU declares
 /// `<ModelExchange>` with the co-simulation's library).
 pub(crate) struct ModelExchangeApi {
@@ -172,7 +120,7 @@ impl Api {
         let version = description.version;
         macro_rules! get {
             ($function:literal) => {
-                resolve(library, path, named(version, $function))
+                resolve(library, path, version.named($function))
             };
         }
         let states = if description.can_get_and_set_state {
@@ -233,9 +181,22 @@ pub struct Fmu {
     /// The unpacked `resources` folder as fmi2Instantiate takes it (a `file:` URI) or as
     /// fmi3Instantiate* do (a path ending in a separator).
     pub(crate) resource_location: CString,
-    /// Declared before the folder so that the library is unloaded before the folder goes.
-    _library: Library,
+    /// Declared before the folder so that the library is unloaded before the folder goes;
+    /// `None` only while dropped (see [`Fmu`]'s `Drop`).
+    library: Option<Library>,
     _dir: tempfile::TempDir,
+}
+
+impl Drop for Fmu {
+    /// Unloads the library, but that of an FMU that declares `needsExecutionTool`: such a
+    /// library embeds the tool it needs (pythonfmu's an interpreter, whose finalisation on
+    /// unloading corrupts the host's heap, pythonfmu issues #213 and #228) and stays loaded
+    /// until the process ends, as fmpy leaves it.
+    fn drop(&mut self) {
+        if self.description.needs_execution_tool {
+            std::mem::forget(self.library.take());
+        }
+    }
 }
 
 /// `path` as a `file:` URI (`file:///…`), each byte outside the unreserved set and `/`
@@ -346,7 +307,7 @@ impl Fmu {
             description,
             api,
             resource_location,
-            _library: library,
+            library: Some(library),
             _dir: dir,
         })
     }
@@ -442,7 +403,13 @@ fn load_library(
         )));
     }
     // SAFETY: loading an FMU's library runs its initialisers; the FMU is trusted code.
-    unsafe { Library::new(&file) }.map_err(|e| library_error(format!("{relative}: {e}")))
+    unsafe { Library::new(&file) }.map_err(|e| {
+        let hint = match description.needs_execution_tool {
+            true => "; the FMU declares needsExecutionTool: the tool it embeds must be on this host (for a pythonfmu FMU outside a Python process: Python's shared library preloaded, LD_PRELOAD, and the packages it imports on PYTHONPATH)",
+            false => "",
+        };
+        library_error(format!("{relative}: {e}{hint}"))
+    })
 }
 
 unsafe extern "C" {

@@ -12,7 +12,7 @@ use fmu_src::FmiVersion;
 use crate::description::{BooleanRef, IntegerRef, Kind, RealRef, ScalarVariable, StringRef, Value};
 use crate::error::{Error, Status};
 use crate::fmi2::GetStatus;
-use crate::fmu::{allocator, named, Fmu, Functions, StateApi};
+use crate::fmu::{allocator, Fmu, Functions, StateApi};
 
 mod model_exchange;
 
@@ -294,7 +294,7 @@ impl<'a> Instance<'a> {
         if self.fatal.get() {
             return Err(Error::AfterFatal {
                 instance: self.name.clone(),
-                function: named(self.version(), function),
+                function: self.version().named(function),
             });
         }
         match Status::of(ffi()) {
@@ -312,7 +312,7 @@ impl<'a> Instance<'a> {
         }
         Error::Call {
             instance: self.name.clone(),
-            function: named(self.version(), function),
+            function: self.version().named(function),
             context,
             status,
             message: self.sink.last_error.lock().ok().and_then(|mut m| m.take()),
@@ -832,7 +832,7 @@ impl<'a> Instance<'a> {
     fn state_api(&self) -> Result<&'a StateApi, Error> {
         self.fmu.api.states.as_ref().ok_or_else(|| Error::Call {
             instance: self.name.clone(),
-            function: named(self.version(), "fmi2GetFMUstate"),
+            function: self.version().named("fmi2GetFMUstate"),
             context: "the FMU does not declare canGetAndSetFMUstate".into(),
             status: Status::Error,
             message: None,

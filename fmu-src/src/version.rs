@@ -13,9 +13,9 @@ pub enum FmiVersion {
     V3,
 }
 
-/// The FMI 2.0 functions whose FMI 3.0 counterpart has another name (the rest only change
-/// their prefix), and the phrases of messages that name an FMI 2.0 argument.
-const RENAMED: &[(&str, &str)] = &[
+/// Every FMI 2.0 function the exporter and the master name that FMI 3.0 has too, with its FMI 3.0
+/// name: first those renamed beyond their prefix, then those whose prefix alone changes.
+pub const FUNCTION_NAMES: &[(&str, &str)] = &[
     ("fmi2GetReal", "fmi3GetFloat64"),
     ("fmi2SetReal", "fmi3SetFloat64"),
     ("fmi2GetInteger", "fmi3GetInt32"),
@@ -28,6 +28,36 @@ const RENAMED: &[(&str, &str)] = &[
     ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
     ("fmi2SerializeFMUstate", "fmi3SerializeFMUState"),
     ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+    ("fmi2FreeInstance", "fmi3FreeInstance"),
+    ("fmi2SetDebugLogging", "fmi3SetDebugLogging"),
+    ("fmi2EnterInitializationMode", "fmi3EnterInitializationMode"),
+    ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
+    ("fmi2Terminate", "fmi3Terminate"),
+    ("fmi2Reset", "fmi3Reset"),
+    ("fmi2GetBoolean", "fmi3GetBoolean"),
+    ("fmi2SetBoolean", "fmi3SetBoolean"),
+    ("fmi2GetString", "fmi3GetString"),
+    ("fmi2SetString", "fmi3SetString"),
+    ("fmi2DoStep", "fmi3DoStep"),
+    ("fmi2SetTime", "fmi3SetTime"),
+    ("fmi2SetContinuousStates", "fmi3SetContinuousStates"),
+    ("fmi2GetEventIndicators", "fmi3GetEventIndicators"),
+    ("fmi2GetContinuousStates", "fmi3GetContinuousStates"),
+    (
+        "fmi2GetNominalsOfContinuousStates",
+        "fmi3GetNominalsOfContinuousStates",
+    ),
+    ("fmi2EnterEventMode", "fmi3EnterEventMode"),
+    ("fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode"),
+    ("fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep"),
+    (
+        "fmi2GetDirectionalDerivative",
+        "fmi3GetDirectionalDerivative",
+    ),
+];
+
+/// The phrases of messages that name an FMI 2.0 function or argument FMI 3.0 has in another form.
+const RENAMED_PHRASES: &[(&str, &str)] = &[
     ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
     (
         "fmuType of fmi2Instantiate",
@@ -46,6 +76,18 @@ impl FmiVersion {
         }
     }
 
+    /// The name this version gives the FMI 2.0 function `function` (itself in FMI 2.0, and for a
+    /// function FMI 3.0 does not have).
+    pub fn named(self, function: &'static str) -> &'static str {
+        match self {
+            FmiVersion::V2 => function,
+            FmiVersion::V3 => FUNCTION_NAMES
+                .iter()
+                .find(|(two, _)| *two == function)
+                .map_or(function, |(_, three)| three),
+        }
+    }
+
     /// A message of the layer (written with FMI 2.0 function names) as this version names
     /// them, so an FMI 3.0 master reads `fmi3SetFloat64: …` where an FMI 2.0 one reads
     /// `fmi2SetReal: …`.
@@ -54,7 +96,10 @@ impl FmiVersion {
             return Cow::Borrowed(message);
         }
         let mut text = message.to_string();
-        for (old, new) in RENAMED {
+        let renamed = FUNCTION_NAMES
+            .iter()
+            .filter(|(two, three)| two[4..] != three[4..]);
+        for (old, new) in renamed.chain(RENAMED_PHRASES) {
             text = text.replace(old, new);
         }
         Cow::Owned(text.replace("fmi2", "fmi3"))

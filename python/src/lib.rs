@@ -132,6 +132,8 @@ fn simulate(
             set: assignments(params)?,
             redesign,
             params: params_file,
+            mount: None,
+            mount_set: Vec::new(),
             output: None,
             plot: None,
             fmu_dir: FmuDirArg {

@@ -125,6 +125,22 @@ struct PlantPorts {
     tau_ext: RealRef,
     /// `omega_meas`, `omega_gyro` and `theta`, what the controller reads.
     measured: [RealRef; 3],
+    /// `omega_base` and `tau_base`, what a mount exchanges with it.
+    base: [RealRef; 2],
+}
+
+/// The names of a mount FMU's ports: its Real input `tau` (the drive's reaction torque on the
+/// base, N·m) and its Real output `rate` (the base's inertial rate, rad/s).
+pub const MOUNT_PORTS: [&str; 2] = ["tau", "rate"];
+
+/// A structural FMU the gimbal's base rests on, from any exporter: an instance stepping beside
+/// the plant, given the plant's `tau_base` and giving it `omega_base` at each communication
+/// point (Jacobi between the two: both step from the values at the start of the step, as
+/// libcosim and Ecos couple).
+struct Mount<'f> {
+    instance: Instance<'f>,
+    /// `tau` and `rate` ([`MOUNT_PORTS`]).
+    ports: [RealRef; 2],
 }
 
 /// The controller variables the engine uses.
@@ -148,6 +164,7 @@ pub struct Rig<'f> {
     plant: Instance<'f>,
     ports: PlantPorts,
     controller: Option<Controller<'f>>,
+    mount: Option<Mount<'f>>,
     /// The time reached (s).
     time: f64,
     /// The command from now on: `u_cmd` open loop, `rate_cmd` closed loop.
@@ -183,11 +200,13 @@ impl<'f> Rig<'f> {
                 md.real("omega_gyro")?,
                 md.real("theta")?,
             ],
+            base: [md.real("omega_base")?, md.real("tau_base")?],
         };
         Ok(Self {
             plant: initialised(&fmus.plant, "plant", start, plant)?,
             ports,
             controller: None,
+            mount: None,
             time: start,
             command: 0.0,
         })
@@ -228,6 +247,36 @@ impl<'f> Rig<'f> {
             start,
         });
         Ok(rig)
+    }
+
+    /// The rig with its base on the mount `fmu` (set up with `settings` during its
+    /// initialisation) from `start`: the plant's `omega_base` is the mount's `rate` from now on.
+    pub fn mounted(mut self, fmu: &'f Fmu, settings: &[(String, f64)], start: f64) -> Result<Self> {
+        let md = fmu.description();
+        let ports = MOUNT_PORTS.map(|name| md.real(name));
+        let [Ok(tau), Ok(rate)] = ports else {
+            return Err(Error::Input(format!(
+                "{}: a mount needs a Real input `tau` (the drive's reaction torque on the base, N.m) and a Real output `rate` (the base's inertial rate, rad/s)",
+                fmu.path().display()
+            )));
+        };
+        let instance = initialised(fmu, "mount", start, settings)?;
+        let rate_now = instance.get_real(rate)?;
+        self.plant.set_real(self.ports.base[0], rate_now)?;
+        self.mount = Some(Mount {
+            instance,
+            ports: [tau, rate],
+        });
+        Ok(self)
+    }
+
+    /// The mount's `rate` now (rad/s), with a mount.
+    pub fn base_rate(&self) -> Result<Option<f64>> {
+        self.mount
+            .as_ref()
+            .map(|m| m.instance.get_real(m.ports[1]))
+            .transpose()
+            .map_err(Into::into)
     }
 
     /// The controller's sample time (s), in closed loop.
@@ -275,7 +324,13 @@ impl<'f> Rig<'f> {
         let start = self.time;
         let applied = match &mut self.controller {
             None => {
-                self.plant.do_step(start, end - start)?;
+                step_plant(
+                    &mut self.plant,
+                    &self.ports,
+                    self.mount.as_mut(),
+                    start,
+                    end,
+                )?;
                 self.command
             }
             Some(controller) => {
@@ -288,7 +343,15 @@ impl<'f> Rig<'f> {
                         Exchange::AtCommunicationPoints => end,
                         Exchange::AtSamples => controller.next_sample(a).min(end),
                     };
-                    let u = exchange(controller, &mut self.plant, &self.ports, self.command, a, b)?;
+                    let u = exchange(
+                        controller,
+                        &mut self.plant,
+                        &self.ports,
+                        self.mount.as_mut(),
+                        self.command,
+                        a,
+                        b,
+                    )?;
                     first.get_or_insert(u);
                     a = b;
                 }
@@ -345,6 +408,7 @@ fn exchange(
     controller: &mut Controller,
     plant: &mut Instance,
     ports: &PlantPorts,
+    mount: Option<&mut Mount>,
     rate: f64,
     a: f64,
     b: f64,
@@ -363,8 +427,29 @@ fn exchange(
         }
     };
     plant.set_real(ports.u_cmd, u)?;
-    plant.do_step(a, b - a)?;
+    step_plant(plant, ports, mount, a, b)?;
     Ok(u)
+}
+
+/// The plant's step over `[a, b)`, its inputs set; with a mount, the mount's too: the plant
+/// takes the mount's rate at `a`, the mount the plant's reaction torque at `a` (with the
+/// command just set), and both step.
+fn step_plant(
+    plant: &mut Instance,
+    ports: &PlantPorts,
+    mount: Option<&mut Mount>,
+    a: f64,
+    b: f64,
+) -> Result<()> {
+    if let Some(mount) = mount {
+        let [tau, rate] = mount.ports;
+        let [omega_base, tau_base] = ports.base;
+        plant.set_real(omega_base, mount.instance.get_real(rate)?)?;
+        mount.instance.set_real(tau, plant.get_real(tau_base)?)?;
+        mount.instance.do_step(a, b - a)?;
+    }
+    plant.do_step(a, b - a)?;
+    Ok(())
 }
 
 /// A plant output to record.
@@ -374,6 +459,9 @@ pub enum Probe {
     Real(RealRef),
     /// A Boolean output, recorded as 0 or 1.
     Boolean(BooleanRef),
+    /// The base's inertial rate (rad/s): the mount's `rate`, or without a mount the plant's
+    /// `omega_base`.
+    BaseRate,
 }
 
 /// What [`record`] collected: a column per probe and the `u_cmd` applied from each time on.
@@ -422,7 +510,7 @@ pub fn record_read(
         .iter()
         .filter_map(|p| match p {
             Probe::Real(r) => Some(*r),
-            Probe::Boolean(_) => None,
+            Probe::Boolean(_) | Probe::BaseRate => None,
         })
         .collect();
     let mut values = vec![0.0; reals.len()];
@@ -443,6 +531,10 @@ pub fn record_read(
             column.push(match probe {
                 Probe::Real(_) => *real.next().expect("one value per Real probe"),
                 Probe::Boolean(b) => rig.plant.get_boolean(*b)? as u8 as f64,
+                Probe::BaseRate => match rig.base_rate()? {
+                    Some(rate) => rate,
+                    None => rig.plant.get_real(rig.ports.base[0])?,
+                },
             });
         }
         if read == Read::BeforeCommand {

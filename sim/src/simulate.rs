@@ -154,6 +154,27 @@ pub struct Trace {
     pub current: Vec<f64>,
     /// Amplifier at the bus voltage.
     pub amp_saturated: Vec<bool>,
+    /// On a mount: how the base and the load turn in space.
+    pub base: Option<BaseMotion>,
+}
+
+/// How the base and the load turned in space, in a run on a mount FMU.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BaseMotion {
+    /// The base's inertial rate, the mount's `rate` (rad/s).
+    pub omega_base: Vec<f64>,
+    /// The load's inertial rate, the base's plus the drive's (rad/s).
+    pub omega_inertial: Vec<f64>,
+}
+
+/// A structural FMU the gimbal's base rests on (see [`crate::cosim::MOUNT_PORTS`]), with the
+/// values its parameters are set to.
+#[derive(Clone, Copy)]
+pub struct MountSetup<'a> {
+    /// The mount, loaded.
+    pub fmu: &'a fmi_master::Fmu,
+    /// Its parameters by name.
+    pub settings: &'a [(String, f64)],
 }
 
 /// Step-response metrics of a run, as `gimbal simulate --json` prints them.
@@ -253,6 +274,11 @@ fn route(fmus: &Fmus, set: &[(String, f64)]) -> Result<(Assignments, Assignments
 
 /// Run `test` on `fmus` (loaded with the controller).
 pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
+    run_mounted(fmus, test, None)
+}
+
+/// [`run`] with the base on `mount` when given.
+pub fn run_mounted(fmus: &Fmus, test: &StepTest, mount: Option<MountSetup>) -> Result<Trace> {
     let (plant, extra) = route(fmus, &test.set)?;
     let settings = controller_settings(test.law, test.filterset, &extra);
     let coupling = Coupling {
@@ -260,6 +286,9 @@ pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
         exchange: Exchange::AtCommunicationPoints,
     };
     let mut rig = Rig::closed_loop(fmus, &plant, &settings, coupling, 0.0)?;
+    if let Some(mount) = mount {
+        rig = rig.mounted(mount.fmu, mount.settings, 0.0)?;
+    }
     let h = match test.step_size {
         Some(h) => h,
         None => rig.sample_time().expect("a closed loop"),
@@ -283,17 +312,27 @@ pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
     }
     let steps = (d / h).round();
     let time: Vec<f64> = (0..=steps as usize).map(|k| k as f64 * h).collect();
-    let probes = [
+    let mut probes = vec![
         Probe::Real(rig.plant_real("omega")?),
         Probe::Real(rig.plant_real("omega_meas")?),
         Probe::Real(rig.plant_real("current")?),
         Probe::Boolean(rig.plant_boolean("saturated")?),
     ];
+    if mount.is_some() {
+        probes.extend([
+            Probe::BaseRate,
+            Probe::Real(rig.plant_real("omega_inertial")?),
+        ]);
+    }
     let rate_cmd: Vec<f64> = time.iter().map(|t| test.command.at(*t)).collect();
     let recording = record(&mut rig, &time, |k| rate_cmd[k], &probes)?;
     let mut columns = recording.columns.into_iter();
     let mut next = || columns.next().expect("one column per probe");
     let (omega, omega_meas, current, saturated) = (next(), next(), next(), next());
+    let base = mount.map(|_| BaseMotion {
+        omega_base: next(),
+        omega_inertial: next(),
+    });
     Ok(Trace {
         rate_cmd,
         time,
@@ -302,6 +341,7 @@ pub fn run(fmus: &Fmus, test: &StepTest) -> Result<Trace> {
         u_cmd: recording.u_cmd,
         current,
         amp_saturated: saturated.iter().map(|s| *s != 0.0).collect(),
+        base,
     })
 }
 

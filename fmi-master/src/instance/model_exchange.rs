@@ -11,7 +11,7 @@ use fmu_src::FmiVersion;
 
 use super::Instance;
 use crate::error::{Error, Status};
-use crate::fmu::{named, Fmu, Functions, ModelExchangeApi};
+use crate::fmu::{Fmu, Functions, ModelExchangeApi};
 use crate::integrate::{crossed, Integrator, Reached, System};
 
 /// Event iterations at one instant before the master gives up (an FMU that always asks for
@@ -99,7 +99,7 @@ impl System for Evaluation<'_, '_> {
     fn step_too_small(&mut self, t: f64, h: f64) -> Error {
         Error::Call {
             instance: self.inst.name.clone(),
-            function: named(self.inst.version(), "fmi2GetDerivatives"),
+            function: self.inst.version().named("fmi2GetDerivatives"),
             context: format!(
                 "the integrator's step fell to {h:e} s at t = {t}: derivatives that are not finite, or a model too stiff for an explicit method"
             ),
@@ -220,7 +220,7 @@ impl<'a> Instance<'a> {
             if iterations == MAX_EVENT_ITERATIONS {
                 return Err(Error::Call {
                     instance: self.name.clone(),
-                    function: named(self.version(), "fmi2NewDiscreteStates"),
+                    function: self.version().named("fmi2NewDiscreteStates"),
                     context: format!(
                         "still asks for new discrete states after {MAX_EVENT_ITERATIONS} iterations at t = {}",
                         c.time
@@ -400,7 +400,7 @@ impl<'a> Instance<'a> {
         c.ended = true;
         Error::Call {
             instance: self.name.clone(),
-            function: named(self.version(), function),
+            function: self.version().named(function),
             context: format!("the FMU ends the simulation at t = {}", c.time),
             status: Status::Discard,
             message: None,
