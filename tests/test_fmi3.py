@@ -17,7 +17,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Error
 from fmpy.validation import validate_fmu
 
-from conftest import CONTROLLER_FMU, CONTROLLER_FMU3, PLANT_FMU3
+from conftest import CONTROLLER_FMU, CONTROLLER_FMU3, PLANT_FMU3, ROOT
 from test_model_exchange import STOP, command, exact, held  # noqa: F401 (exact: a fixture)
 
 FMI3_FUNCTIONS = """
@@ -374,3 +374,35 @@ def test_fmucontainer_packs_the_fmi3_loop_into_an_fmi3_fmu_that_runs_as_a_jacobi
     assert len(packed) == len(jacobi) and np.ptp(jacobi) > 0.5 * STEP
     difference = np.max(np.abs(packed["omega"] - jacobi))
     assert difference < 1e-9, difference
+
+
+GIMBAL = ROOT / "target" / "release" / "gimbal"
+
+
+def gimbal_simulate(tmp_path, name, *args):
+    """The CSV `gimbal simulate ARGS -o` writes, as text."""
+    out = tmp_path / f"{name}.csv"
+    run = subprocess.run([GIMBAL, "simulate", "--duration", "1", "-o", out, *args], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    return out.read_text()
+
+
+@pytest.mark.parametrize("law", ["classical", "pole-placement", "lqr"])
+def test_gimbal_simulate_on_the_fmi3_fmus_writes_the_fmi2_trace_to_the_last_digit(tmp_path, law):
+    fmi3 = ["--fmu-dir", PLANT_FMU3.parent]
+    assert gimbal_simulate(tmp_path, "fmi3", "--law", law, *fmi3) == gimbal_simulate(tmp_path, "fmi2", "--law", law)
+    me3 = gimbal_simulate(tmp_path, "me3", "--law", law, "--model-exchange", *fmi3)
+    assert me3 == gimbal_simulate(tmp_path, "me2", "--law", law, "--model-exchange")
+
+
+@pytest.mark.parametrize("law", ["classical", "lqr"])
+def test_gimbal_simulate_integrates_the_model_exchange_plant_to_the_co_simulation_trace(tmp_path, law):
+    """The plant's Model Exchange interface under the master's integrator (relative tolerance
+    1e-8), the controller's command held over each millisecond: the closed loop's rates within
+    1e-9 rad/s of the co-simulation run (measured 2.1e-12 for the classical law), and not the
+    same numbers (the integrator ran)."""
+    cs, me = (np.genfromtxt(gimbal_simulate(tmp_path, name, "--law", law, *args).splitlines(), delimiter=",",
+                            names=True)
+              for name, args in [("cs", []), ("me", ["--model-exchange"])])
+    assert np.max(np.abs(me["omega"] - cs["omega"])) < 1e-9
+    assert np.count_nonzero(me["omega"] != cs["omega"]) > len(cs) // 2

@@ -39,6 +39,8 @@ CASES = [
     ),
     ({"law": 3, "step": -0.7, "step_size": 5e-4, "redesign": True, "params": {"load.inertia": 1.1}},
      ["--law", "3", "--step", "-0.7", "--step-size", "5e-4", "--redesign", "--set", "load.inertia=1.1"]),
+    ({"law": "lqr", "model_exchange": True, "tolerance": 1e-9, "duration": 0.5},
+     ["--law", "lqr", "--model-exchange", "--tolerance", "1e-9", "--duration", "0.5"]),
 ]
 
 

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gimbal_sim::cosim::Order;
+use gimbal_sim::cosim::{Order, PlantInterface};
 use gimbal_sim::parameters::{last_value, plant_params, split_plant_controller, with_file};
 use gimbal_sim::simulate::{
     design_mismatch, loop_metrics, redesigned, run_mounted, ControllerParam, ControllerParams,
@@ -35,6 +35,15 @@ pub struct SimulateArgs {
     /// The master's stepping order.
     #[arg(long, value_enum, default_value = "gauss-seidel")]
     pub master: Order,
+    /// Run the plant FMU's Model Exchange interface, integrated by the master (Dormand–Prince
+    /// 5(4), stick-slip located as state events) with the command held over each step, instead
+    /// of its co-simulation steps.
+    #[arg(long)]
+    pub model_exchange: bool,
+    /// The integrator's relative tolerance with `--model-exchange`; each state's absolute one is
+    /// this times its nominal.
+    #[arg(long, default_value_t = 1e-8, requires = "model_exchange")]
+    pub tolerance: f64,
     /// Parameter of the plant or the controller (NAME=VALUE, repeatable; the plant's name wins).
     #[arg(long = "set", value_parser = parse_assignment)]
     pub set: Vec<(String, f64)>,
@@ -92,6 +101,12 @@ impl SimulateArgs {
             step_size: self.step_size,
             set,
             order: self.master,
+            plant_interface: match self.model_exchange {
+                false => PlantInterface::CoSimulation,
+                true => PlantInterface::ModelExchange {
+                    tolerance: self.tolerance,
+                },
+            },
         })
     }
 }

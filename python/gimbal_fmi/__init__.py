@@ -85,6 +85,8 @@ def simulate(
     margins: bool = False,
     arrays: bool = False,
     fmu_dir: str | os.PathLike | None = None,
+    model_exchange: bool = False,
+    tolerance: float = 1e-8,
 ) -> Simulation:
     """A rate step (or `rate_cmd`) through the closed loop of both FMUs: `gimbal simulate`.
 
@@ -92,6 +94,9 @@ def simulate(
     params: plant or controller parameters by name (SI units), as `--set NAME=VALUE`.
     step: commanded step (rad/s); rate_cmd: `sine:A:F`, `ramp:S`, `step:R` or a CSV path instead.
     duration, step_size: simulated time and communication step (s).
+    model_exchange: run the plant's Model Exchange interface under the master's integrator at
+    relative tolerance `tolerance`, as `--model-exchange --tolerance`; fmu_dir: the folder of the
+    FMUs (the FMI 3.0 ones: its `fmi3` subfolder).
     margins: add `linear`, a `LoopMetrics` (phase and gain margins, crossover and bandwidth of
     the sampled loop on the plant's linearisation with these parameters).
     arrays: add `trace`, a `Trace` of numpy arrays (time, rate_cmd, omega, omega_meas, u_cmd,
@@ -105,7 +110,8 @@ def simulate(
         law=law, filterset=filterset, params=_params(params), params_file=_path(params_file),
         step=float(step), rate_cmd=rate_cmd, duration=float(duration),
         step_size=None if step_size is None else float(step_size), master=master,
-        redesign=bool(redesign), margins=bool(margins), fmu_dir=fmu_folder(fmu_dir), trace=bool(arrays)))
+        model_exchange=bool(model_exchange), tolerance=float(tolerance), redesign=bool(redesign),
+        margins=bool(margins), fmu_dir=fmu_folder(fmu_dir), trace=bool(arrays)))
 
 
 def design(

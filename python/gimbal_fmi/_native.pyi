@@ -11,8 +11,8 @@ class GimbalError(Exception):
 
 def simulate(*, law: str | int | None, filterset: str | int | None, params: Params,
              params_file: str | None, step: float, rate_cmd: str | None, duration: float,
-             step_size: float | None, master: str, redesign: bool, margins: bool, fmu_dir: str,
-             trace: bool) -> tuple[dict, Columns | None]:
+             step_size: float | None, master: str, model_exchange: bool, tolerance: float,
+             redesign: bool, margins: bool, fmu_dir: str, trace: bool) -> tuple[dict, Columns | None]:
     """`gimbal simulate`: the run's figures (the fields of its JSON, numbers not finite as NaN
     or infinity) and, with `trace`, the trace's columns by name."""
 

@@ -103,7 +103,7 @@ fn keyworded<T: Send>(
 /// columns by name (time, rate_cmd, omega, omega_meas, u_cmd, current, amp_saturated). The
 /// simulation runs without the GIL.
 #[pyfunction]
-#[pyo3(signature = (*, law, filterset, params, params_file, step, rate_cmd, duration, step_size, master, redesign, margins, fmu_dir, trace))]
+#[pyo3(signature = (*, law, filterset, params, params_file, step, rate_cmd, duration, step_size, master, model_exchange, tolerance, redesign, margins, fmu_dir, trace))]
 #[allow(clippy::too_many_arguments)] // the keyword arguments of `gimbal_fmi.simulate`
 fn simulate(
     py: Python<'_>,
@@ -116,6 +116,8 @@ fn simulate(
     duration: f64,
     step_size: Option<f64>,
     master: String,
+    model_exchange: bool,
+    tolerance: f64,
     redesign: bool,
     margins: bool,
     fmu_dir: PathBuf,
@@ -129,6 +131,8 @@ fn simulate(
             duration,
             step_size,
             master: read("master", &master, choice)?,
+            model_exchange,
+            tolerance,
             set: assignments(params)?,
             redesign,
             params: params_file,

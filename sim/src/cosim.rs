@@ -171,14 +171,35 @@ pub struct Rig<'f> {
     command: f64,
 }
 
-/// Instantiate `fmu` as `name` from `start`, with `assignments` set during initialisation.
+/// Which of the plant FMU's interfaces runs it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum PlantInterface {
+    /// Co-simulation: the FMU's own exact steps.
+    #[default]
+    CoSimulation,
+    /// Model Exchange, integrated by the master (`fmi-master`'s Dormand–Prince 5(4) with event
+    /// location) at this relative tolerance, the inputs held over each communication step.
+    ModelExchange {
+        /// Relative tolerance; each state's absolute one is this times its nominal.
+        tolerance: f64,
+    },
+}
+
+/// Instantiate `fmu` as `name` through `interface` from `start`, with `assignments` set during
+/// initialisation.
 fn initialised<'f>(
     fmu: &'f Fmu,
     name: &str,
     start: f64,
     assignments: &[(String, f64)],
+    interface: PlantInterface,
 ) -> Result<Instance<'f>> {
-    let mut instance = fmu.instantiate(name)?;
+    let mut instance = match interface {
+        PlantInterface::CoSimulation => fmu.instantiate(name)?,
+        PlantInterface::ModelExchange { tolerance } => {
+            fmu.instantiate_model_exchange(name, tolerance)?
+        }
+    };
     instance.setup_experiment(start, None)?;
     instance.enter_initialization_mode()?;
     for (parameter, value) in assignments {
@@ -191,6 +212,16 @@ fn initialised<'f>(
 impl<'f> Rig<'f> {
     /// The plant alone from `start`, with the plant parameters `plant`; the command is `u_cmd`.
     pub fn open_loop(fmus: &'f Fmus, plant: &[(String, f64)], start: f64) -> Result<Self> {
+        Self::open_loop_as(fmus, plant, start, PlantInterface::CoSimulation)
+    }
+
+    /// [`Rig::open_loop`] with the plant run through `interface`.
+    pub fn open_loop_as(
+        fmus: &'f Fmus,
+        plant: &[(String, f64)],
+        start: f64,
+        interface: PlantInterface,
+    ) -> Result<Self> {
         let md = fmus.plant.description();
         let ports = PlantPorts {
             u_cmd: md.real("u_cmd")?,
@@ -203,7 +234,7 @@ impl<'f> Rig<'f> {
             base: [md.real("omega_base")?, md.real("tau_base")?],
         };
         Ok(Self {
-            plant: initialised(&fmus.plant, "plant", start, plant)?,
+            plant: initialised(&fmus.plant, "plant", start, plant, interface)?,
             ports,
             controller: None,
             mount: None,
@@ -221,6 +252,20 @@ impl<'f> Rig<'f> {
         coupling: Coupling,
         start: f64,
     ) -> Result<Self> {
+        let co_simulation = PlantInterface::CoSimulation;
+        Self::closed_loop_as(fmus, plant, controller, coupling, start, co_simulation)
+    }
+
+    /// [`Rig::closed_loop`] with the plant run through `interface` (the controller, a sampled
+    /// system, as co-simulation).
+    pub fn closed_loop_as(
+        fmus: &'f Fmus,
+        plant: &[(String, f64)],
+        controller: &[(String, f64)],
+        coupling: Coupling,
+        start: f64,
+        interface: PlantInterface,
+    ) -> Result<Self> {
         let fmu = fmus
             .controller
             .as_ref()
@@ -235,10 +280,11 @@ impl<'f> Rig<'f> {
             ],
             u_cmd: md.real("u_cmd")?,
         };
-        let instance = initialised(fmu, "controller", start, controller)?;
+        let co_simulation = PlantInterface::CoSimulation;
+        let instance = initialised(fmu, "controller", start, controller, co_simulation)?;
         let sample_time =
             instance.get_real(md.real(gimbal_controller::ControllerParam::SampleTime.name())?)?;
-        let mut rig = Self::open_loop(fmus, plant, start)?;
+        let mut rig = Self::open_loop_as(fmus, plant, start, interface)?;
         rig.controller = Some(Controller {
             instance,
             ports,
@@ -260,7 +306,7 @@ impl<'f> Rig<'f> {
                 fmu.path().display()
             )));
         };
-        let instance = initialised(fmu, "mount", start, settings)?;
+        let instance = initialised(fmu, "mount", start, settings, PlantInterface::CoSimulation)?;
         let rate_now = instance.get_real(rate)?;
         self.plant.set_real(self.ports.base[0], rate_now)?;
         self.mount = Some(Mount {

@@ -7,7 +7,7 @@ use gimbal_controller::DESIGN_PLANT_PREFIX;
 use gimbal_physics::PlantParam;
 use serde::Serialize;
 
-use crate::cosim::{record, Coupling, Exchange, Fmus, Order, Probe, Rig};
+use crate::cosim::{record, Coupling, Exchange, Fmus, Order, PlantInterface, Probe, Rig};
 use crate::error::{Error, Result, Setting};
 use crate::parameters::{last_value, split_plant_controller, Assignments};
 
@@ -118,6 +118,8 @@ pub struct StepTest {
     pub set: Assignments,
     /// Stepping order of the master.
     pub order: Order,
+    /// How the plant FMU runs: co-simulation, or Model Exchange under the master's integrator.
+    pub plant_interface: PlantInterface,
 }
 
 impl StepTest {
@@ -132,6 +134,7 @@ impl StepTest {
             step_size: None,
             set: Vec::new(),
             order: Order::GaussSeidel,
+            plant_interface: PlantInterface::CoSimulation,
         }
     }
 }
@@ -285,7 +288,8 @@ pub fn run_mounted(fmus: &Fmus, test: &StepTest, mount: Option<MountSetup>) -> R
         order: test.order,
         exchange: Exchange::AtCommunicationPoints,
     };
-    let mut rig = Rig::closed_loop(fmus, &plant, &settings, coupling, 0.0)?;
+    let interface = test.plant_interface;
+    let mut rig = Rig::closed_loop_as(fmus, &plant, &settings, coupling, 0.0, interface)?;
     if let Some(mount) = mount {
         rig = rig.mounted(mount.fmu, mount.settings, 0.0)?;
     }
