@@ -11,8 +11,10 @@ type of the standard, is refused by name and line: the master reads Float64, Int
 Enumeration, Boolean and String variables (docs/masters.md)."""
 
 import json
+import re
 import shutil
 import subprocess
+import zipfile
 
 import numpy as np
 import pytest
@@ -234,3 +236,32 @@ def test_a_model_exchange_state_restored_continues_the_run(reference_fmus):
     assert repeat["restored"] == repeat["fresh"]
     rest = np.array(ours["rows"][101:])
     assert np.max(np.abs(np.array(repeat["restored"]) - rest)) < 1e-6
+
+
+def model_exchange_only(fmu, folder):
+    """A copy of `fmu` whose modelDescription declares its Model Exchange interface alone (the
+    library unchanged), as Modelica tools often export."""
+    folder.mkdir(parents=True, exist_ok=True)
+    copy = folder / fmu.name
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(copy, "w", zipfile.ZIP_DEFLATED) as target:
+        for item in source.infolist():
+            data = source.read(item)
+            if item.filename == "modelDescription.xml":
+                data, removed = re.subn(rb"<CoSimulation\b[^>]*?/>|<CoSimulation\b.*?</CoSimulation>", b"", data,
+                                        flags=re.S)
+                assert removed == 1, item.filename
+            target.writestr(item, data)
+    return copy
+
+
+@pytest.mark.parametrize("name", ["BouncingBall", "VanDerPol"])
+def test_a_model_exchange_only_fmu_runs_under_the_masters_integrator(reference_fmus, tmp_path, name):
+    """The same run as the FMU with both interfaces, to the bit; asked for co-simulation, it is
+    refused with the reason."""
+    stop, interval, start = EXPERIMENTS[name]
+    only = model_exchange_only(reference_fmus[name], tmp_path / "me-only")
+    points = np.round(np.arange(0.0, stop + interval / 2, interval), 10)
+    both = fmi_run(reference_fmus[name], points, start, tolerance=1e-8)
+    assert fmi_run(only, points, start, tolerance=1e-8) == both
+    out = subprocess.run([FMI_RUN, only, "--points", "0,0.1"], capture_output=True, text=True)
+    assert out.returncode != 0 and "no <CoSimulation>" in out.stderr, out.stderr

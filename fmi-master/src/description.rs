@@ -179,8 +179,11 @@ pub struct ModelDescription {
     pub model_name: String,
     /// `guid` (FMI 2.0) or `instantiationToken` (FMI 3.0), passed to the instantiate function.
     pub guid: String,
-    /// `<CoSimulation modelIdentifier>`: the shared library's name.
+    /// `<CoSimulation modelIdentifier>`: the shared library's name (`<ModelExchange>`'s for an
+    /// FMU with that interface alone).
     pub model_identifier: String,
+    /// Whether the FMU has `<CoSimulation>` (without it, only Model Exchange instances run).
+    pub co_simulation: bool,
     /// `<ModelExchange>`, when the FMU has that interface too.
     pub model_exchange: Option<ModelExchange>,
     /// `numberOfEventIndicators` (FMI 2.0), the `<EventIndicator>` elements (FMI 3.0).
@@ -241,7 +244,9 @@ struct Reading {
     md: ModelDescription,
     version: Option<String>,
     guid: Option<String>,
-    co_simulation: bool,
+    /// `<ModelExchange>`'s capability flags (`canGetAndSetFMUstate`, `canSerializeFMUstate`,
+    /// `needsExecutionTool`), the FMU's when it has no `<CoSimulation>`.
+    model_exchange_flags: [bool; 3],
     /// The ScalarVariable whose type element comes next (FMI 2.0).
     current: Option<ScalarVariable>,
     /// The ModelStructure section whose Unknowns come next (FMI 2.0).
@@ -287,10 +292,15 @@ impl Reading {
                     model_identifier: attr("modelIdentifier")
                         .ok_or("<ModelExchange> has no modelIdentifier")?,
                     needs_completed_integrator_step: !flag("completedIntegratorStepNotNeeded"),
-                })
+                });
+                self.model_exchange_flags = [
+                    flag("canGetAndSetFMUstate"),
+                    flag("canSerializeFMUstate"),
+                    flag("needsExecutionTool"),
+                ];
             }
             "CoSimulation" => {
-                self.co_simulation = true;
+                md.co_simulation = true;
                 md.model_identifier =
                     attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
                 md.can_get_and_set_state = flag("canGetAndSetFMUstate");
@@ -343,10 +353,15 @@ impl Reading {
                     model_identifier: attr("modelIdentifier")
                         .ok_or("<ModelExchange> has no modelIdentifier")?,
                     needs_completed_integrator_step: flag("needsCompletedIntegratorStep"),
-                })
+                });
+                self.model_exchange_flags = [
+                    flag("canGetAndSetFMUState"),
+                    flag("canSerializeFMUState"),
+                    flag("needsExecutionTool"),
+                ];
             }
             "CoSimulation" => {
-                self.co_simulation = true;
+                md.co_simulation = true;
                 md.model_identifier =
                     attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
                 md.can_get_and_set_state = flag("canGetAndSetFMUState");
@@ -426,7 +441,7 @@ impl Reading {
         }
     }
 
-    /// The description read, if it is one of an FMI 2.0 or 3.0 co-simulation FMU.
+    /// The description read, if it is one of an FMI 2.0 or 3.0 FMU with an interface to run.
     fn finish(mut self) -> Result<ModelDescription, String> {
         self.md.version = match self.version.as_deref() {
             Some("2.0") => FmiVersion::V2,
@@ -442,8 +457,18 @@ impl Reading {
             .guid
             .take()
             .ok_or_else(|| format!("fmiModelDescription has no {token}"))?;
-        if !self.co_simulation {
-            return Err("no <CoSimulation> element: not a co-simulation FMU".into());
+        if !self.md.co_simulation {
+            let Some(me) = &self.md.model_exchange else {
+                return Err(
+                    "neither <CoSimulation> nor <ModelExchange>: no interface to run".into(),
+                );
+            };
+            self.md.model_identifier = me.model_identifier.clone();
+            [
+                self.md.can_get_and_set_state,
+                self.md.can_serialize_state,
+                self.md.needs_execution_tool,
+            ] = self.model_exchange_flags;
         }
         self.resolve_references()?;
         Ok(self.md)
@@ -499,6 +524,7 @@ impl ModelDescription {
                 model_name: String::new(),
                 guid: String::new(),
                 model_identifier: String::new(),
+                co_simulation: false,
                 model_exchange: None,
                 event_indicators: 0,
                 can_get_and_set_state: false,
@@ -511,7 +537,7 @@ impl ModelDescription {
             },
             version: None,
             guid: None,
-            co_simulation: false,
+            model_exchange_flags: [false; 3],
             current: None,
             section: None,
             in_variables: false,
@@ -736,13 +762,27 @@ mod tests {
     }
 
     #[test]
-    fn other_versions_and_model_exchange_only_fmus_are_refused() {
+    fn other_versions_and_fmus_without_an_interface_are_refused() {
         let v1 = CONTROLLER.replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"");
         assert!(ModelDescription::parse(&v1).unwrap_err().contains("1.0"));
-        let me = CONTROLLER.replace("<CoSimulation", "<ModelExchange");
-        assert!(ModelDescription::parse(&me)
+        let none = PLANT
+            .replace("<CoSimulation", "<Other")
+            .replace("<ModelExchange", "<Other");
+        assert!(ModelDescription::parse(&none)
             .unwrap_err()
-            .contains("co-simulation"));
+            .contains("no interface"));
+    }
+
+    #[test]
+    fn a_model_exchange_only_fmu_takes_its_identifier_and_flags_from_that_interface() {
+        for xml in [PLANT, PLANT3] {
+            let start = xml.find("<CoSimulation").unwrap();
+            let end = start + xml[start..].find("/>").unwrap() + 2;
+            let md = ModelDescription::parse(&format!("{}{}", &xml[..start], &xml[end..])).unwrap();
+            assert!(!md.co_simulation && md.model_exchange.is_some());
+            assert_eq!(md.model_identifier, "GimbalAzimuthPlant");
+            assert!(md.can_get_and_set_state && md.can_serialize_state);
+        }
     }
 
     #[test]

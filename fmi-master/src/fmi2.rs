@@ -74,6 +74,17 @@ pub(crate) struct ModelExchange {
     pub completed_integrator_step: CompletedIntegratorStep,
 }
 
+/// The co-simulation functions of FMI 2.0.
+pub(crate) struct CoSimulation {
+    pub do_step: DoStep,
+    pub cancel_step: Lifecycle,
+    pub get_status: GetStatus<fmi2Status>,
+    pub get_real_status: GetStatus<fmi2Real>,
+    pub get_integer_status: GetStatus<fmi2Integer>,
+    pub get_boolean_status: GetStatus<fmi2Boolean>,
+    pub get_string_status: GetStatus<fmi2String>,
+}
+
 /// The FMI 2.0 functions whose signatures are its own.
 pub(crate) struct Functions {
     pub instantiate: Instantiate,
@@ -88,24 +99,32 @@ pub(crate) struct Functions {
     pub set_boolean: Set<fmi2Boolean>,
     pub get_string: Get<fmi2String>,
     pub set_string: Set<fmi2String>,
-    pub do_step: DoStep,
-    pub cancel_step: Lifecycle,
-    pub get_status: GetStatus<fmi2Status>,
-    pub get_real_status: GetStatus<fmi2Real>,
-    pub get_integer_status: GetStatus<fmi2Integer>,
-    pub get_boolean_status: GetStatus<fmi2Boolean>,
-    pub get_string_status: GetStatus<fmi2String>,
+    pub co_simulation: Option<CoSimulation>,
     pub model_exchange: Option<ModelExchange>,
 }
 
 impl Functions {
-    /// Resolve them in `library` (of the FMU at `path`); the Model Exchange ones when
-    /// `model_exchange`.
+    /// Resolve them in `library` (of the FMU at `path`); the co-simulation ones when
+    /// `co_simulation`, the Model Exchange ones when `model_exchange`.
     pub(crate) fn resolve(
         library: &Library,
         path: &Path,
+        co_simulation: bool,
         model_exchange: bool,
     ) -> Result<Self, Error> {
+        let co_simulation = if co_simulation {
+            Some(CoSimulation {
+                do_step: resolve(library, path, "fmi2DoStep")?,
+                cancel_step: resolve(library, path, "fmi2CancelStep")?,
+                get_status: resolve(library, path, "fmi2GetStatus")?,
+                get_real_status: resolve(library, path, "fmi2GetRealStatus")?,
+                get_integer_status: resolve(library, path, "fmi2GetIntegerStatus")?,
+                get_boolean_status: resolve(library, path, "fmi2GetBooleanStatus")?,
+                get_string_status: resolve(library, path, "fmi2GetStringStatus")?,
+            })
+        } else {
+            None
+        };
         let model_exchange = if model_exchange {
             Some(ModelExchange {
                 new_discrete_states: resolve(library, path, "fmi2NewDiscreteStates")?,
@@ -127,13 +146,7 @@ impl Functions {
             set_boolean: resolve(library, path, "fmi2SetBoolean")?,
             get_string: resolve(library, path, "fmi2GetString")?,
             set_string: resolve(library, path, "fmi2SetString")?,
-            do_step: resolve(library, path, "fmi2DoStep")?,
-            cancel_step: resolve(library, path, "fmi2CancelStep")?,
-            get_status: resolve(library, path, "fmi2GetStatus")?,
-            get_real_status: resolve(library, path, "fmi2GetRealStatus")?,
-            get_integer_status: resolve(library, path, "fmi2GetIntegerStatus")?,
-            get_boolean_status: resolve(library, path, "fmi2GetBooleanStatus")?,
-            get_string_status: resolve(library, path, "fmi2GetStringStatus")?,
+            co_simulation,
             model_exchange,
         })
     }

@@ -110,9 +110,14 @@ pub(crate) struct ModelExchange {
     pub completed_integrator_step: CompletedIntegratorStep,
 }
 
+/// The co-simulation functions of FMI 3.0 whose signatures are its own.
+pub(crate) struct CoSimulation {
+    pub instantiate: InstantiateCoSimulation,
+    pub do_step: DoStep,
+}
+
 /// The FMI 3.0 functions whose signatures are its own.
 pub(crate) struct Functions {
-    pub instantiate: InstantiateCoSimulation,
     pub set_debug_logging: SetDebugLogging,
     pub enter_initialization_mode: EnterInitializationMode,
     pub get_float64: Get<fmi3Float64>,
@@ -125,18 +130,27 @@ pub(crate) struct Functions {
     pub set_int64: Set<fmi3Int64>,
     pub set_boolean: Set<fmi3Boolean>,
     pub set_string: Set<fmi3String>,
-    pub do_step: DoStep,
+    pub co_simulation: Option<CoSimulation>,
     pub model_exchange: Option<ModelExchange>,
 }
 
 impl Functions {
-    /// Resolve them in `library` (of the FMU at `path`); the Model Exchange ones when
-    /// `model_exchange`.
+    /// Resolve them in `library` (of the FMU at `path`); the co-simulation ones when
+    /// `co_simulation`, the Model Exchange ones when `model_exchange`.
     pub(crate) fn resolve(
         library: &Library,
         path: &Path,
+        co_simulation: bool,
         model_exchange: bool,
     ) -> Result<Self, Error> {
+        let co_simulation = if co_simulation {
+            Some(CoSimulation {
+                instantiate: resolve(library, path, "fmi3InstantiateCoSimulation")?,
+                do_step: resolve(library, path, "fmi3DoStep")?,
+            })
+        } else {
+            None
+        };
         let model_exchange = if model_exchange {
             Some(ModelExchange {
                 instantiate: resolve(library, path, "fmi3InstantiateModelExchange")?,
@@ -147,7 +161,6 @@ impl Functions {
             None
         };
         Ok(Self {
-            instantiate: resolve(library, path, "fmi3InstantiateCoSimulation")?,
             set_debug_logging: resolve(library, path, "fmi3SetDebugLogging")?,
             enter_initialization_mode: resolve(library, path, "fmi3EnterInitializationMode")?,
             get_float64: resolve(library, path, "fmi3GetFloat64")?,
@@ -160,7 +173,7 @@ impl Functions {
             set_int64: resolve(library, path, "fmi3SetInt64")?,
             set_boolean: resolve(library, path, "fmi3SetBoolean")?,
             set_string: resolve(library, path, "fmi3SetString")?,
-            do_step: resolve(library, path, "fmi3DoStep")?,
+            co_simulation,
             model_exchange,
         })
     }

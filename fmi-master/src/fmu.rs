@@ -153,13 +153,10 @@ impl Api {
         } else {
             None
         };
+        let (cs, me) = (description.co_simulation, has_model_exchange);
         let functions = match version {
-            FmiVersion::V2 => {
-                Functions::V2(fmi2::Functions::resolve(library, path, has_model_exchange)?)
-            }
-            FmiVersion::V3 => {
-                Functions::V3(fmi3::Functions::resolve(library, path, has_model_exchange)?)
-            }
+            FmiVersion::V2 => Functions::V2(fmi2::Functions::resolve(library, path, cs, me)?),
+            FmiVersion::V3 => Functions::V3(fmi3::Functions::resolve(library, path, cs, me)?),
         };
         Ok(Self {
             free_instance: get!("fmi2FreeInstance")?,

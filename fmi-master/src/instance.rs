@@ -151,6 +151,11 @@ impl<'a> Instance<'a> {
             function,
             message: Some(message.into()),
         };
+        if !model_exchange && !md.co_simulation {
+            return Err(refused(
+                "the FMU has no <CoSimulation>: instantiate its Model Exchange interface",
+            ));
+        }
         let instance_name =
             CString::new(name).map_err(|_| refused("the instance name has a NUL byte"))?;
         let guid = CString::new(md.guid.as_str())
@@ -191,16 +196,16 @@ impl<'a> Instance<'a> {
                     fmu.resource_location.as_ptr(),
                 );
                 let logger = Some(fmi_master_log3 as _);
-                match (&api.model_exchange, model_exchange) {
+                match (&api.model_exchange, &api.co_simulation, model_exchange) {
                     // SAFETY: NUL-terminated strings and an environment that outlives the
                     // instance.
-                    (Some(me), true) => unsafe {
+                    (Some(me), _, true) => unsafe {
                         (me.instantiate)(name, token, resources, false, false, environment, logger)
                     },
                     // SAFETY: as above; no intermediate variables, no event mode, no early
                     // return: this master steps synchronously to each communication point.
-                    _ => unsafe {
-                        (api.instantiate)(
+                    (_, Some(cs), false) => unsafe {
+                        (cs.instantiate)(
                             name,
                             token,
                             resources,
@@ -215,6 +220,8 @@ impl<'a> Instance<'a> {
                             None,
                         )
                     },
+                    // Checked before: the interface asked for is there.
+                    _ => std::ptr::null_mut(),
                 }
             }
         };
@@ -413,7 +420,10 @@ impl<'a> Instance<'a> {
             return self.integrate(time, step);
         }
         let api = match &self.fmu.api.functions {
-            Functions::V2(api) => api,
+            Functions::V2(api) => api
+                .co_simulation
+                .as_ref()
+                .expect("a co-simulation instance"),
             Functions::V3(_) => return self.do_step3(time, step),
         };
         // SAFETY: a live component of this library.
@@ -460,8 +470,12 @@ impl<'a> Instance<'a> {
     /// [`Instance::last_successful_time`] and [`Instance::terminated`]; an FMU that ends the
     /// simulation is reported as a discarded step.
     fn do_step3(&mut self, time: f64, step: f64) -> Result<(), Error> {
-        let Functions::V3(api) = &self.fmu.api.functions else {
-            unreachable!("called for FMI 3.0 only")
+        let Functions::V3(crate::fmi3::Functions {
+            co_simulation: Some(api),
+            ..
+        }) = &self.fmu.api.functions
+        else {
+            unreachable!("called for an FMI 3.0 co-simulation instance only")
         };
         let (mut event, mut terminate, mut early, mut reached) = (false, false, false, time);
         // SAFETY: a live component of this library and four output slots.
@@ -701,16 +715,21 @@ impl<'a> Instance<'a> {
 
     /// The FMI 2.0 functions, for the status family FMI 3.0 does not have (its fmi3DoStep
     /// returns what they tell).
-    fn status_api(&self, function: &'static str) -> Result<&'a crate::fmi2::Functions, Error> {
+    fn status_api(&self, function: &'static str) -> Result<&'a crate::fmi2::CoSimulation, Error> {
+        let refused = |context: &str| Error::Call {
+            instance: self.name.clone(),
+            function,
+            context: context.into(),
+            status: Status::Error,
+            message: None,
+        };
         match &self.fmu.api.functions {
-            Functions::V2(api) => Ok(api),
-            Functions::V3(_) => Err(Error::Call {
-                instance: self.name.clone(),
-                function,
-                context: "an FMI 2.0 function: this FMU is FMI 3.0, whose fmi3DoStep returns the step's status".into(),
-                status: Status::Error,
-                message: None,
+            Functions::V2(api) => api.co_simulation.as_ref().ok_or_else(|| {
+                refused("a co-simulation function: this FMU has Model Exchange alone")
             }),
+            Functions::V3(_) => Err(refused(
+                "an FMI 2.0 function: this FMU is FMI 3.0, whose fmi3DoStep returns the step's status",
+            )),
         }
     }
 

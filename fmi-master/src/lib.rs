@@ -16,7 +16,8 @@
 //! Every failure is an [`Error`] naming the file, instance, function and variable, with the
 //! message the FMU logged; after a fatal status only the free-instance function is called.
 //! FMI 3.0 variables of the types Float32, the 8-, 16- and 64-bit integers, Binary and Clock,
-//! and arrays, are refused at load by name and line. The `fmi-run` binary runs any
+//! and arrays, are refused at load by name and line. An FMU with `<ModelExchange>` alone loads
+//! too; its instances are Model Exchange ones. The `fmi-run` binary runs any
 //! co-simulation FMU through it. Knows nothing about gimbals.
 
 mod description;
