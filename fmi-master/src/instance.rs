@@ -102,6 +102,68 @@ struct StepEnd {
     terminated: bool,
 }
 
+/// The FMI 2.0 callbacks of an instance whose log goes to the [`Sink`] at `environment`.
+fn callbacks2(environment: *mut c_void) -> fmi2CallbackFunctions {
+    let (allocate, free) = allocator();
+    fmi2CallbackFunctions {
+        logger: Some(fmi_master_logger),
+        allocateMemory: allocate,
+        freeMemory: free,
+        stepFinished: None,
+        componentEnvironment: environment,
+    }
+}
+
+/// fmi2Instantiate of `kind` with the instance name, GUID and resource location `strings` and
+/// `callbacks` (which the caller keeps alive as long as the instance).
+fn instantiate2(
+    api: &crate::fmi2::Functions,
+    [name, guid, resources]: [*const c_char; 3],
+    kind: fmi2Type,
+    callbacks: &fmi2CallbackFunctions,
+) -> fmi2Component {
+    // SAFETY: NUL-terminated strings and callbacks that outlive the instance.
+    unsafe { (api.instantiate)(name, kind, guid, resources, callbacks, 0, 0) }
+}
+
+/// fmi3InstantiateModelExchange or fmi3InstantiateCoSimulation (no intermediate variables, no
+/// event mode, no early return: the master steps synchronously to each communication point)
+/// with the instance name, token and resource path `strings`, its log to the [`Sink`] at
+/// `environment`; NULL when the FMU lacks the interface.
+fn instantiate3(
+    api: &crate::fmi3::Functions,
+    [name, token, resources]: [*const c_char; 3],
+    model_exchange: bool,
+    environment: *mut c_void,
+) -> fmi2Component {
+    let logger = Some(fmi_master_log3 as _);
+    match (&api.model_exchange, &api.co_simulation, model_exchange) {
+        // SAFETY: NUL-terminated strings and an environment that outlive the instance.
+        (Some(me), _, true) => unsafe {
+            (me.instantiate)(name, token, resources, false, false, environment, logger)
+        },
+        // SAFETY: as above.
+        (_, Some(cs), false) => unsafe {
+            let no_intermediate_variables = std::ptr::null();
+            (cs.instantiate)(
+                name,
+                token,
+                resources,
+                false,
+                false,
+                false,
+                false,
+                no_intermediate_variables,
+                0,
+                environment,
+                logger,
+                None,
+            )
+        },
+        _ => std::ptr::null_mut(),
+    }
+}
+
 /// A state saved by [`Instance::save_state`] or read by [`Instance::deserialize_state`]; it
 /// belongs to that instance and is freed with it.
 #[derive(Debug)]
@@ -165,65 +227,14 @@ impl<'a> Instance<'a> {
             name: instance_name.clone(),
         });
         let environment = &*sink as *const Sink as *mut c_void;
+        let strings = [&instance_name, &guid, &fmu.resource_location].map(|c| c.as_ptr());
         let mut callbacks = None;
         let component = match &fmu.api.functions {
             Functions::V2(api) => {
-                let (allocate, free) = allocator();
-                let boxed = callbacks.insert(Box::new(fmi2CallbackFunctions {
-                    logger: Some(fmi_master_logger),
-                    allocateMemory: allocate,
-                    freeMemory: free,
-                    stepFinished: None,
-                    componentEnvironment: environment,
-                }));
-                // SAFETY: NUL-terminated strings and callbacks that outlive the instance.
-                unsafe {
-                    (api.instantiate)(
-                        instance_name.as_ptr(),
-                        kind,
-                        guid.as_ptr(),
-                        fmu.resource_location.as_ptr(),
-                        &**boxed,
-                        0,
-                        0,
-                    )
-                }
+                let boxed = callbacks.insert(Box::new(callbacks2(environment)));
+                instantiate2(api, strings, kind, boxed)
             }
-            Functions::V3(api) => {
-                let (name, token, resources) = (
-                    instance_name.as_ptr(),
-                    guid.as_ptr(),
-                    fmu.resource_location.as_ptr(),
-                );
-                let logger = Some(fmi_master_log3 as _);
-                match (&api.model_exchange, &api.co_simulation, model_exchange) {
-                    // SAFETY: NUL-terminated strings and an environment that outlives the
-                    // instance.
-                    (Some(me), _, true) => unsafe {
-                        (me.instantiate)(name, token, resources, false, false, environment, logger)
-                    },
-                    // SAFETY: as above; no intermediate variables, no event mode, no early
-                    // return: this master steps synchronously to each communication point.
-                    (_, Some(cs), false) => unsafe {
-                        (cs.instantiate)(
-                            name,
-                            token,
-                            resources,
-                            false,
-                            false,
-                            false,
-                            false,
-                            std::ptr::null(),
-                            0,
-                            environment,
-                            logger,
-                            None,
-                        )
-                    },
-                    // Checked before: the interface asked for is there.
-                    _ => std::ptr::null_mut(),
-                }
-            }
+            Functions::V3(api) => instantiate3(api, strings, model_exchange, environment),
         };
         if component.is_null() {
             return Err(Error::Instantiate {
