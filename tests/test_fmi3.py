@@ -175,6 +175,10 @@ def test_fmi3_messages_name_fmi3_functions_and_types():
     assert message.startswith("fmi3SetFloat64: output omega") and "StepMode" in message, message
     message = refusal_in_step_mode(lambda m: m.fmu.getFloat32([m.vr["u_cmd"]]))
     assert message == "fmi3GetFloat32: value reference 0 (u_cmd) is a Float64, not a Float32", message
+    message = refusal_in_step_mode(lambda m: m.fmu.getInt32([m.vr["u_cmd"]]))
+    assert message == "fmi3GetInt32: value reference 0 (u_cmd) is a Float64, not an Int32", message
+    message = refusal_in_step_mode(lambda m: m.fmu.getFloat64([m.vr["saturated"]]))
+    assert message.endswith("(saturated) is a Boolean, not a Float64"), message
 
 
 def test_time_reads_as_the_independent_variable():

@@ -736,12 +736,18 @@ impl<M: FmuModel> Instance<M> {
                 "{function}: unknown value reference {vr} (this FMU has 0..{})",
                 vars.len().saturating_sub(1)
             )),
-            Some(var) => Failure::error(format!(
-                "{function}: value reference {vr} ({}) is a {}, not a {}",
-                var.name,
-                var.base_type().as_str(),
-                expected.as_str()
-            )),
+            Some(var) => {
+                let (found, wanted) = match self.version() {
+                    FmiVersion::V2 => (var.base_type().as_str(), expected.as_str()),
+                    FmiVersion::V3 => (crate::xml3::element_of(var), expected.as_str3()),
+                };
+                Failure::error(format!(
+                    "{function}: value reference {vr} ({}) is {}, not {}",
+                    var.name,
+                    with_article(found),
+                    with_article(wanted)
+                ))
+            }
         }
     }
 
@@ -823,9 +829,10 @@ impl<M: FmuModel> Instance<M> {
     pub fn absent_type(&self, vr: u32, type_name: &str, function: &str) -> Failure {
         match M::variables().get(vr as usize) {
             Some(var) => Failure::error(format!(
-                "{function}: value reference {vr} ({}) is a {}, not a {type_name}",
+                "{function}: value reference {vr} ({}) is {}, not {}",
                 var.name,
-                crate::xml3::element_of(var)
+                with_article(crate::xml3::element_of(var)),
+                with_article(type_name)
             )),
             None => self.wrong_reference(vr, BaseType::Real, function),
         }
@@ -1125,10 +1132,23 @@ pub unsafe fn send_log(
     }
 }
 
+/// A type's name with its article, for messages ("an Int32", "a Float64").
+fn with_article(name: &str) -> String {
+    let vowel = name.starts_with(['A', 'E', 'I', 'O', 'U']);
+    format!("{} {name}", if vowel { "an" } else { "a" })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::testing::Doubler;
+
+    #[test]
+    fn type_names_take_their_article() {
+        assert_eq!(with_article("Int32"), "an Int32");
+        assert_eq!(with_article("Float64"), "a Float64");
+        assert_eq!(with_article("Integer"), "an Integer");
+    }
 
     fn doubler() -> Instance<Doubler> {
         // SAFETY: an all-NULL callback struct is valid (no logger: nothing is logged).

@@ -147,6 +147,16 @@ impl BaseType {
             BaseType::String => "String",
         }
     }
+
+    /// The FMI 3.0 type of the same values (`Float64`, `Int32`, `Boolean`, `String`).
+    pub fn as_str3(self) -> &'static str {
+        match self {
+            BaseType::Real => "Float64",
+            BaseType::Integer => "Int32",
+            BaseType::Boolean => "Boolean",
+            BaseType::String => "String",
+        }
+    }
 }
 
 /// What a Real row is to an integrator outside the model (Model Exchange); most rows are

@@ -8,7 +8,7 @@ use std::io;
 use quick_xml::Writer;
 
 use crate::instance::{rows, Kind};
-use crate::model::{time_reference, Accessor, Causality, FmuModel, Role, Variable};
+use crate::model::{time_reference, Causality, FmuModel, Role, Variable};
 use crate::version::FmiVersion;
 use crate::xml::{
     derived_token, is_initial_unknown, render_document, type_attributes, variable_attributes,
@@ -138,11 +138,7 @@ fn bool_text(value: bool) -> &'static str {
 
 /// The FMI 3.0 element of a variable's type.
 pub fn element_of<M>(var: &Variable<M>) -> &'static str {
-    match var.accessor {
-        Accessor::Real { .. } => "Float64",
-        Accessor::Integer { .. } => "Int32",
-        Accessor::Boolean { .. } => "Boolean",
-    }
+    var.base_type().as_str3()
 }
 
 fn write_variables<M: FmuModel>(w: &mut Writer<Vec<u8>>) -> io::Result<()> {
