@@ -1225,7 +1225,7 @@ fn build_dynamics(p: &DriveParams) -> (ModeDynamics, ModeDynamics, Row, InputRow
     a[(Z1, Z2)] = 1.0;
     a[(Z2, Z1)] = -wc * wc;
     a[(Z2, Z2)] = -2.0 * p.encoder_filter_damping * wc;
-    if p.encoder_counts_per_rev == 0 {
+    if p.encoder_reads_the_load() {
         a[(Z2, TH)] = wc * wc;
     } else {
         b[(Z2, U_THQ)] = wc * wc;
@@ -1319,6 +1319,7 @@ impl LinearDrive {
         params.validate()?;
         let mut p = *params;
         p.encoder_counts_per_rev = 0;
+        p.extension.backlash = 0.0;
         // At rest friction has no direction: an asymmetric drive is linearised on the mean.
         p.viscous_friction = p.viscous_at_rest();
         p.friction_asymmetric = false;

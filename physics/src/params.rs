@@ -708,6 +708,13 @@ impl DriveParams {
         self.amp_mode == CURRENT_AMPLIFIER
     }
 
+    /// Whether the encoder's rate filter reads the load angle itself: an encoder without counts
+    /// and without play between it and the load. Otherwise it reads the encoder shaft's angle
+    /// after the play, quantised, as the drive holds it over each sub-step.
+    pub fn encoder_reads_the_load(&self) -> bool {
+        self.encoder_counts_per_rev == 0 && self.extension.backlash == 0.0
+    }
+
     /// Whether the winding current is a state: a voltage amplifier driving a winding with
     /// inductance (a current amplifier's loop forces the current).
     pub fn winding_state(&self) -> bool {

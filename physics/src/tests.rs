@@ -575,6 +575,40 @@ fn backlash_holds_the_encoder_until_the_load_crosses_the_play() {
     );
 }
 
+/// While the load crosses the play after a reversal, the encoder shaft stands still: the rate
+/// derived from it falls towards zero though the load turns, and the loop that feeds it back
+/// sees no motion. Without play the measured rate follows the load.
+#[test]
+fn the_measured_rate_stands_still_while_the_load_crosses_the_play() {
+    let reversal = |backlash: f64| {
+        let mut p = DriveParams::default();
+        p.static_friction = 0.0;
+        p.coulomb_friction = 0.0;
+        p.extension.backlash = backlash;
+        let mut drive = prepared(p);
+        for _ in 0..300 {
+            drive.step(0.5, 0.0, 1e-3).unwrap();
+        }
+        // The smallest measured rate, against the load's, while the load runs backward.
+        let mut least: f64 = f64::INFINITY;
+        for _ in 0..400 {
+            drive.step(-0.5, 0.0, 1e-3).unwrap();
+            let out = drive.outputs(-0.5, 0.0);
+            if out.omega < -0.05 {
+                least = least.min(out.omega_meas.abs() / out.omega.abs());
+            }
+        }
+        least
+    };
+    let with_play = reversal(20e-3);
+    let without = reversal(0.0);
+    assert!(
+        with_play < 0.05,
+        "the encoder stands still in the gap: {with_play}"
+    );
+    assert!(without > 0.3, "the encoder follows the load: {without}");
+}
+
 /// Everything the drive reports of itself, without the base's and the gyro's outputs.
 fn drive_signals(o: &DriveOutputs) -> [f64; 9] {
     [
