@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{113fdd16-9d1a-577f-bf45-b3dc5974321f}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="2">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{f8e8fb3c-6d3a-5e9e-8e4c-20f05443be66}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="6">
   <ModelExchange modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -364,6 +364,18 @@
       <Real/>
     </ScalarVariable>
     <ScalarVariable name="indicator.friction[2]" valueReference="93" description="Stick-slip event indicator 2: while stuck, the margin to breakaway backward (N.m); while sliding, 1 (1)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="indicator.amplifier[1]" valueReference="94" description="Amplifier event indicator 1: while linear, the margin of the demand to the upper limit; at a limit, how far the demand is past it plus a 1e-9 hysteresis, zero where it leaves (V, or A for a current amplifier)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="indicator.amplifier[2]" valueReference="95" description="Amplifier event indicator 2: while linear, the margin of the demand to the lower limit (V, or A); at a limit, 1 (1)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="indicator.play[1]" valueReference="96" description="Backlash event indicator 1: while free in the play, the margin to taking it up forward plus a 1e-9 rad hysteresis (rad); while pushing, the load&apos;s rate in the pushing direction plus 1e-9 rad/s, zero where the load turns back (rad/s); without play, 1 (1)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="indicator.play[2]" valueReference="97" description="Backlash event indicator 2: while free, the margin to taking up the play backward plus 1e-9 rad (rad); while pushing or without play, 1 (1)" causality="local" variability="continuous" initial="calculated">
       <Real/>
     </ScalarVariable>
   </ModelVariables>

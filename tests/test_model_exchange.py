@@ -36,19 +36,28 @@ def held(table):
     return np.array(rows, dtype=table.dtype)
 
 
+def co_simulation(plant_fmu, name, start=None):
+    """The plant's co-simulation FMU initialised with the `start` values: the slave and the
+    value reference of each variable by name."""
+    md = read_model_description(plant_fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(plant_fmu),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    for variable, value in (start or {}).items():
+        s.setReal([vr[variable]], [value])
+    s.exitInitializationMode()
+    return s, vr
+
+
 @pytest.fixture(scope="module")
 def exact(plant_fmu):
     """The co-simulation FMU stepped per millisecond with the command; a millisecond in which
     the load sticks or slips is redone from its saved state in 1 µs steps, so each switch is
     known to 1 µs. Returns the switches (time, stuck after) and the rate at each millisecond."""
-    md = read_model_description(plant_fmu)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(plant_fmu),
-                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="exact")
-    s.instantiate()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    s.exitInitializationMode()
+    s, vr = co_simulation(plant_fmu, "exact")
     stuck, switches, rates = s.getBoolean([vr["stuck"]])[0], [], []
     for t, u in command()[:-1]:
         s.setReal([vr["u_cmd"]], [u])
@@ -73,9 +82,9 @@ def exact(plant_fmu):
     return switches, np.array(rates)
 
 
-def under_model_exchange(plant_fmu, solver, table, **options):
+def under_model_exchange(plant_fmu, solver, table, output=("omega", "stuck"), **options):
     return simulate_fmu(plant_fmu, fmi_type="ModelExchange", solver=solver, stop_time=STOP,
-                        input=table, output=["omega", "stuck"], **options)
+                        input=table, output=list(output), **options)
 
 
 def switches_of(result):
@@ -109,7 +118,7 @@ def compare(exact, result):
 def test_the_plant_declares_both_interfaces(plant_fmu):
     md = read_model_description(plant_fmu)
     assert md.modelExchange is not None and md.coSimulation is not None
-    assert md.numberOfContinuousStates == 13 and md.numberOfEventIndicators == 2
+    assert md.numberOfContinuousStates == 13 and md.numberOfEventIndicators == 6
 
 
 def test_cvode_meets_the_exact_stick_slip(plant_fmu, exact):
@@ -146,6 +155,108 @@ def test_a_plain_table_under_cvode_is_the_documented_sample_and_hold(plant_fmu, 
     dt, dw = compare(exact, result)
     print(f"CVode on a plain table: switch times within {dt:.2e} s, rates within {dw:.2e} rad/s")
     assert dt < 2e-3 and dw < 2e-3, (dt, dw)
+
+
+#: The play the backlash tests put between load and encoder (rad).
+PLAY = 4e-3
+
+
+def stepped(plant_fmu, commands, period, outputs, start=None):
+    """The co-simulation FMU stepped by `period` with `commands` (one per millisecond, held);
+    `outputs` at each millisecond."""
+    s, vr = co_simulation(plant_fmu, "stepped", start)
+    per_ms = int(round(PERIOD / period))
+    rows = []
+    for k, u in enumerate(commands):
+        s.setReal([vr["u_cmd"]], [u])
+        for j in range(per_ms):
+            s.doStep(k * PERIOD + j * period, period)
+        rows.append(s.getReal([vr[name] for name in outputs]))
+    s.terminate()
+    s.freeInstance()
+    return np.array(rows)
+
+
+def on_the_millisecond(result, name):
+    """`name` at each millisecond after its events (the last row of that time)."""
+    last = np.searchsorted(result["time"], GRID + 1e-12, side="right") - 1
+    return result[name][last]
+
+
+def contact(theta, theta_meas):
+    """Where the load is in the play, from the angles: +1 pushing forward, -1 backward, 0 free."""
+    ahead = theta - theta_meas
+    return np.where(ahead >= PLAY / 2 - 1e-9, 1, np.where(ahead <= -PLAY / 2 + 1e-9, -1, 0))
+
+
+#: The play under each solver: its options, and the bounds on the measured angle (rad) and on
+#: the measured rate against the co-simulation step at 0.1 ms sub-steps (rad/s).
+PLAY_RUNS = {
+    "CVode": (dict(output_interval=PERIOD, relative_tolerance=1e-8), 1e-6, 1e-3),
+    "Euler": (dict(step_size=1e-4, output_interval=1e-4), 1e-4, 2e-3),
+}
+
+
+@pytest.mark.parametrize("solver", PLAY_RUNS)
+def test_the_play_under_an_integrator_is_the_limit_of_the_steps_held_shaft(plant_fmu, solver):
+    """Backlash under CVode (relative tolerance 1e-8) and forward Euler at 0.1 ms: the load takes
+    up the play, leaves it and takes it up on the other flank as in co-simulation, at the same
+    milliseconds; no chattering; the measured angle within PLAY_RUNS's bound; the measured rate
+    within its bound of the co-simulation step, which holds the encoder shaft's angle over each
+    0.1 ms sub-step, and under CVode within a fifth of that of the step at 10 µs sub-steps
+    (measured, with -s: the numbers printed; docs/model-exchange.md).
+
+    fmpy's Euler keeps the indicators from before an event (`ForwardEuler.reset` does nothing),
+    so it sees each event it has just handled once more at its next step: it is allowed two
+    events per change where CVode is allowed one."""
+    options, angle_bound, rate_bound = PLAY_RUNS[solver]
+    table = command()
+    start = {"extension.backlash": PLAY}
+    outputs = ["theta", "theta_meas", "omega_meas"]
+    result = under_model_exchange(plant_fmu, solver, held(table), outputs + ["stuck"],
+                                  start_values=start, **options)
+    me = np.array([on_the_millisecond(result, name) for name in outputs]).T
+    coarse = stepped(plant_fmu, table["u_cmd"][:-1], PERIOD, outputs, start)
+    pushed = contact(me[:, 0], me[:, 1])
+    np.testing.assert_array_equal(pushed, contact(coarse[:, 0], coarse[:, 1]))
+    switches = np.count_nonzero(np.diff(pushed))
+    assert switches >= 3, f"the play is taken up and left: {switches}"
+    changes = switches + len(switches_of(result))
+    events = len(state_events(result))
+    assert events <= changes * (1 if solver == "CVode" else 2), (events, changes)
+    angle = np.max(np.abs(me[:, 1] - coarse[:, 1]))
+    rate = np.max(np.abs(me[:, 2] - coarse[:, 2]))
+    print(f"play under {solver}: {switches} contact changes, {events} state events, measured "
+          f"angle within {angle:.2e} rad, measured rate within {rate:.2e} rad/s of the step")
+    assert angle < angle_bound and rate < rate_bound, (angle, rate)
+    if solver == "CVode":
+        fine = stepped(plant_fmu, table["u_cmd"][:-1], 1e-5, outputs, start)
+        rate_fine = np.max(np.abs(me[:, 2] - fine[:, 2]))
+        print(f"  against the step at 10 µs sub-steps: {rate_fine:.2e} rad/s")
+        assert rate_fine < rate / 5, (rate, rate_fine)
+
+
+def test_the_amplifiers_limits_under_cvode_are_the_steps(plant_fmu):
+    """A command past the bus voltage's limit, held per millisecond: under CVode the amplifier
+    reaches and leaves its limit at the input events where the command crosses it, the
+    `saturated` flag at every millisecond is the co-simulation step's (both under the command
+    of the millisecond that ends there) and the rate within
+    5e-6 rad/s of it (measured: the number printed with -s)."""
+    table = command()
+    table["u_cmd"] *= 5.0
+    me = under_model_exchange(plant_fmu, "CVode", held(table), ["omega", "saturated"],
+                              output_interval=PERIOD, relative_tolerance=1e-8)
+    cs = stepped(plant_fmu, table["u_cmd"][:-1], PERIOD, ["omega", "v_motor"])
+    bus = next(float(v.start) for v in read_model_description(plant_fmu).modelVariables
+               if v.name == "amp.bus_voltage")
+    # At each millisecond before its input event: under the command that millisecond's step took.
+    first = np.searchsorted(me["time"], GRID - 1e-12, side="left")
+    saturated = me["saturated"][first].astype(bool)
+    assert saturated.any() and not saturated.all()
+    np.testing.assert_array_equal(saturated, np.abs(cs[:, 1]) >= bus)
+    rate = np.max(np.abs(on_the_millisecond(me, "omega") - cs[:, 0]))
+    print(f"amplifier limits under CVode: rate within {rate:.2e} rad/s")
+    assert rate < 5e-6, rate
 
 
 def test_the_controller_samples_at_its_time_events(controller_fmu):

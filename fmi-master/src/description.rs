@@ -814,7 +814,7 @@ mod tests {
             }
         }
         let plant = ModelDescription::parse(PLANT3).unwrap();
-        assert_eq!(plant.event_indicators, 2);
+        assert_eq!(plant.event_indicators, 6);
         for &(index, _) in &plant.structure.derivatives {
             let derivative = &plant.variables[index - 1];
             let state = &plant.variables[derivative.derivative.unwrap() - 1];

@@ -233,6 +233,27 @@ fn every_get_and_set_of_both_fmus_in_every_state_is_ok_or_refused_never_fatal() 
     }
 }
 
+/// The plant as co-simulation or integrated by the master at relative tolerance `tolerance`,
+/// initialised with the parameters `start`.
+fn started<'a>(
+    fmu: &'a Fmu,
+    tolerance: Option<f64>,
+    start: &[(fmi_master::RealRef, f64)],
+) -> fmi_master::Instance<'a> {
+    let mut inst = match tolerance {
+        Some(tolerance) => fmu.instantiate_model_exchange("plant (ME)", tolerance),
+        None => fmu.instantiate("plant (CS)"),
+    }
+    .unwrap();
+    inst.setup_experiment(0.0, None).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    for (r, value) in start {
+        inst.set_real(*r, *value).unwrap();
+    }
+    inst.exit_initialization_mode().unwrap();
+    inst
+}
+
 /// The plant on a 1.5 Hz sine command about a small bias held per millisecond for 1.5 s, as
 /// co-simulation or integrated by the master at relative tolerance `tolerance`; the rate and
 /// the stuck flag at each millisecond.
@@ -243,14 +264,7 @@ fn sticking_run(fmu: &Fmu, tolerance: Option<f64>) -> (Vec<f64>, Vec<bool>) {
         md.real("omega").unwrap(),
         md.boolean("stuck").unwrap(),
     );
-    let mut inst = match tolerance {
-        Some(tolerance) => fmu.instantiate_model_exchange("plant (ME)", tolerance),
-        None => fmu.instantiate("plant (CS)"),
-    }
-    .unwrap();
-    inst.setup_experiment(0.0, None).unwrap();
-    inst.enter_initialization_mode().unwrap();
-    inst.exit_initialization_mode().unwrap();
+    let mut inst = started(fmu, tolerance, &[]);
     let (mut rates, mut flags) = (Vec::new(), Vec::new());
     for k in 0..1500 {
         let t = k as f64 * 1e-3;
@@ -279,6 +293,65 @@ fn the_plant_integrated_by_the_master_meets_its_co_simulation_stick_slip() {
         .fold(0.0, f64::max);
     // Measured: 6.4e-9 rad/s (relative tolerance 1e-8; the stick-slip events located to 1e-12 s).
     assert!(worst < 1e-7, "rates within 1e-7 rad/s: {worst}");
+}
+
+/// The plant with 4 mrad of play and three times the sticking command, past the amplifier's
+/// limit at its peaks, as co-simulation or integrated by the master at relative tolerance
+/// `tolerance`: the rate, the measured angle and rate, and the saturated flag at each
+/// millisecond.
+fn play_and_limit_run(fmu: &Fmu, tolerance: Option<f64>) -> (Vec<[f64; 3]>, Vec<bool>) {
+    let md = fmu.description();
+    let real = |name: &str| md.real(name).unwrap();
+    let (u, outputs) = (
+        real("u_cmd"),
+        [real("omega"), real("theta_meas"), real("omega_meas")],
+    );
+    let saturated = md.boolean("saturated").unwrap();
+    let mut inst = started(fmu, tolerance, &[(real("extension.backlash"), 4e-3)]);
+    let (mut rows, mut flags) = (Vec::new(), Vec::new());
+    for k in 0..1500 {
+        let t = k as f64 * 1e-3;
+        let command = 3.0 * (0.6 * (std::f64::consts::TAU * 1.5 * t).sin() + 0.05);
+        inst.set_real(u, command).unwrap();
+        inst.do_step(t, 1e-3).unwrap();
+        rows.push(outputs.map(|vr| inst.get_real(vr).unwrap()));
+        flags.push(inst.get_boolean(saturated).unwrap());
+    }
+    (rows, flags)
+}
+
+#[test]
+#[ignore = "needs build/fmus: run scripts/build first"]
+fn the_plant_with_play_and_limits_integrated_by_the_master_meets_its_co_simulation() {
+    for name in ["GimbalAzimuthPlant.fmu", "fmi3/GimbalAzimuthPlant.fmu"] {
+        let fmu = fmu(name);
+        let (cs, cs_saturated) = play_and_limit_run(&fmu, None);
+        let (me, me_saturated) = play_and_limit_run(&fmu, Some(1e-8));
+        assert!(cs_saturated.contains(&true) && cs_saturated.contains(&false));
+        assert_eq!(
+            me_saturated, cs_saturated,
+            "{name}: saturated at the same milliseconds"
+        );
+        let worst = |i: usize| {
+            cs.iter()
+                .zip(&me)
+                .map(|(a, b)| (a[i] - b[i]).abs())
+                .fold(0.0, f64::max)
+        };
+        let (rate, angle, measured_rate) = (worst(0), worst(1), worst(2));
+        eprintln!("{name}: rate {rate:.2e} rad/s, measured angle {angle:.2e} rad, measured rate {measured_rate:.2e} rad/s");
+        // The measured rate differs by the co-simulation step's hold of the encoder shaft over
+        // each 0.1 ms sub-step (docs/model-exchange.md); the rest to the integrator's tolerance.
+        assert!(rate < 1e-6, "{name}: rates within 1e-6 rad/s: {rate}");
+        assert!(
+            angle < 1e-6,
+            "{name}: measured angles within 1e-6 rad: {angle}"
+        );
+        assert!(
+            measured_rate < 2e-3,
+            "{name}: measured rates within 2e-3 rad/s: {measured_rate}"
+        );
+    }
 }
 
 #[test]

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="GimbalAzimuthPlant" instantiationToken="{d953fec2-f8b5-58f7-a6da-ed767edb35e2}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="GimbalAzimuthPlant" instantiationToken="{baa95ba5-c47e-5fe0-ab6e-c88d200cb22f}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured">
   <ModelExchange modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="true" providesPerElementDependencies="false" providesEvaluateDiscreteStates="true" needsCompletedIntegratorStep="true"/>
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="true" providesPerElementDependencies="false" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true" providesEvaluateDiscreteStates="false" canHandleVariableCommunicationStepSize="true" mightReturnEarlyFromDoStep="true"/>
   <UnitDefinitions>
@@ -84,7 +84,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-6" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="94" description="Simulation time (s)" causality="independent" variability="continuous"/>
+    <Float64 name="time" valueReference="98" description="Simulation time (s)" causality="independent" variability="continuous"/>
     <Float64 name="u_cmd" valueReference="0" description="Analog command from the DSP to the servo amplifier (V)" causality="input" variability="continuous" unit="V" start="0.0"/>
     <Float64 name="tau_ext" valueReference="1" description="External or disturbance torque on the load, for coupling structural models (N.m)" causality="input" variability="continuous" unit="N.m" displayUnit="oz.in" start="0.0"/>
     <Float64 name="omega_base" valueReference="2" description="Inertial rate of the base the drive stands on, about the azimuth axis, for coupling a vehicle or a mount model; ramped over each step from the value set for the step before, so the base&apos;s acceleration is finite (rad/s)" causality="input" variability="continuous" unit="rad/s" displayUnit="deg/s" start="0.0"/>
@@ -179,6 +179,10 @@
     <Float64 name="der(state.gyro.acceleration)" valueReference="91" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated" unit="rad/s3" derivative="78"/>
     <Float64 name="indicator.friction[1]" valueReference="92" description="Stick-slip event indicator 1: while stuck, the margin of the applied torque to breakaway forward; while sliding, the rate in the sliding direction plus a 1e-9 rad/s hysteresis, zero at re-stick (N.m while stuck, rad/s while sliding)" causality="local" variability="continuous" initial="calculated"/>
     <Float64 name="indicator.friction[2]" valueReference="93" description="Stick-slip event indicator 2: while stuck, the margin to breakaway backward (N.m); while sliding, 1 (1)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator.amplifier[1]" valueReference="94" description="Amplifier event indicator 1: while linear, the margin of the demand to the upper limit; at a limit, how far the demand is past it plus a 1e-9 hysteresis, zero where it leaves (V, or A for a current amplifier)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator.amplifier[2]" valueReference="95" description="Amplifier event indicator 2: while linear, the margin of the demand to the lower limit (V, or A); at a limit, 1 (1)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator.play[1]" valueReference="96" description="Backlash event indicator 1: while free in the play, the margin to taking it up forward plus a 1e-9 rad hysteresis (rad); while pushing, the load&apos;s rate in the pushing direction plus 1e-9 rad/s, zero where the load turns back (rad/s); without play, 1 (1)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator.play[2]" valueReference="97" description="Backlash event indicator 2: while free, the margin to taking up the play backward plus 1e-9 rad (rad); while pushing or without play, 1 (1)" causality="local" variability="continuous" initial="calculated"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="3" dependencies="66 67 68 69 70 71 72 73 74 75 76 77 78"/>
@@ -258,5 +262,9 @@
     <InitialUnknown valueReference="91"/>
     <EventIndicator valueReference="92"/>
     <EventIndicator valueReference="93"/>
+    <EventIndicator valueReference="94"/>
+    <EventIndicator valueReference="95"/>
+    <EventIndicator valueReference="96"/>
+    <EventIndicator valueReference="97"/>
   </ModelStructure>
 </fmiModelDescription>

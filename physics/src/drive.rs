@@ -32,7 +32,8 @@
 mod continuous;
 
 pub use continuous::{
-    ContinuousState, CONTINUOUS_STATES, EVENT_INDICATORS, N_CONTINUOUS_STATES, N_EVENT_INDICATORS,
+    AmplifierRegion, ContinuousState, PlayContact, Relations, AMPLIFIER_HYSTERESIS,
+    CONTINUOUS_STATES, EVENT_INDICATORS, N_CONTINUOUS_STATES, N_EVENT_INDICATORS, PLAY_HYSTERESIS,
     RESTICK_HYSTERESIS,
 };
 
@@ -351,6 +352,10 @@ pub struct Drive {
     /// The base's angular acceleration over the last step (rad/s²): the base-rate input's
     /// change over the step's length.
     base_accel: f64,
+    /// Under an external integrator, the amplifier's region and the play's contact as the
+    /// last event set them ([`Drive::freeze_relations`]); `None` while the drive steps itself
+    /// and evaluates them from its inputs and state at once.
+    frozen: Option<Relations>,
 }
 
 /// Propagators over dt/2, dt/4, … for each motion (stuck, forward, reverse), for sub-steps of
@@ -380,6 +385,7 @@ impl Drive {
             delay: DelayLine::default(),
             encoder_angle: 0.0,
             base_accel: 0.0,
+            frozen: None,
             ladder: Box::new(Ladder {
                 h: 0.0,
                 steps: [[Propagator {
@@ -518,13 +524,26 @@ impl Drive {
     /// The amplifier's output for the command `u_cmd` (V): the winding voltage after the
     /// current-loop bias and bus saturation (V), or for a current amplifier the winding current
     /// after its bias and limit (A).
+    /// Under an external integrator, the region the last event froze instead of the limit
+    /// itself.
     pub fn amplifier_output(&self, u_cmd: f64) -> f64 {
+        let (demand, limit) = (self.amplifier_demand(u_cmd), self.amplifier_limit());
+        match self.frozen.map(|r| r.amplifier) {
+            None => demand.clamp(-limit, limit),
+            Some(AmplifierRegion::Linear) => demand,
+            Some(AmplifierRegion::High) => limit,
+            Some(AmplifierRegion::Low) => -limit,
+        }
+    }
+
+    /// What the command asks of the amplifier before its limit: the winding voltage (V) or,
+    /// for a current amplifier, the winding current (A), the current-loop bias included.
+    fn amplifier_demand(&self, u_cmd: f64) -> f64 {
         let p = &self.params;
         if p.current_amplifier() {
-            (p.amp_gain * u_cmd + p.current_bias).clamp(-p.current_limit, p.current_limit)
+            p.amp_gain * u_cmd + p.current_bias
         } else {
-            (p.amp_gain * u_cmd + p.resistance * p.current_bias)
-                .clamp(-p.bus_voltage, p.bus_voltage)
+            p.amp_gain * u_cmd + p.resistance * p.current_bias
         }
     }
 
@@ -546,9 +565,23 @@ impl Drive {
             .clamp(self.x[TH] - half, self.x[TH] + half)
     }
 
+    /// The encoder shaft's angle (rad). While the drive steps itself, where the load has pushed
+    /// it across the play; under an external integrator, where the frozen contact puts it: held
+    /// while free, half the play behind the load while pushed.
+    fn shaft_angle(&self) -> f64 {
+        let half = 0.5 * self.params.extension.backlash;
+        match self.frozen.map(|r| r.play) {
+            None => self.followed_encoder_angle(),
+            Some(PlayContact::Free) if half > 0.0 => self.encoder_angle,
+            Some(PlayContact::Free) => self.x[TH],
+            Some(PlayContact::Forward) => self.x[TH] - half,
+            Some(PlayContact::Backward) => self.x[TH] + half,
+        }
+    }
+
     /// The encoder's reading (rad): the shaft angle after the play, quantised to counts.
     fn quantised_angle(&self) -> f64 {
-        let angle = self.followed_encoder_angle();
+        let angle = self.shaft_angle();
         let counts = self.params.encoder_counts_per_rev;
         if counts == 0 {
             return angle;

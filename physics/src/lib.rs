@@ -10,9 +10,10 @@ pub mod drive;
 pub mod params;
 
 pub use drive::{
-    ContinuousState, Drive, DriveOutputs, LinearDrive, Motion, RateLoopModel, RateSensor,
-    StepError, CONTINUOUS_STATES, EVENT_INDICATORS, MAX_SUBSTEP, N_CONTINUOUS_STATES,
-    N_EVENT_INDICATORS, N_STATES,
+    AmplifierRegion, ContinuousState, Drive, DriveOutputs, LinearDrive, Motion, PlayContact,
+    RateLoopModel, RateSensor, Relations, StepError, AMPLIFIER_HYSTERESIS, CONTINUOUS_STATES,
+    EVENT_INDICATORS, MAX_SUBSTEP, N_CONTINUOUS_STATES, N_EVENT_INDICATORS, N_STATES,
+    PLAY_HYSTERESIS, RESTICK_HYSTERESIS,
 };
 pub use params::{
     AsNumber, Compliance, DriveParams, Extension, ParamError, ParamKind, ParamSpec, PlantParam,

@@ -6,7 +6,7 @@ mod variables;
 
 use fmu_src::state::{StateError, StateReader, StateWriter};
 use fmu_src::{DefaultExperiment, EventUpdate, FmuModel, ModelInfo, Variable};
-use gimbal_physics::{Drive, DriveOutputs, Motion, N_STATES};
+use gimbal_physics::{Drive, DriveOutputs, Motion, Relations, N_STATES};
 
 /// The plant model behind the FMU: the drive, the inputs the master set, and the drive's
 /// outputs for them (updated by the export layer before a read when anything changed).
@@ -70,8 +70,9 @@ static INFO: ModelInfo = ModelInfo {
     },
     documentation_html: include_str!("documentation.html"),
     // 1 until the base-motion port, which added the base acceleration and the base-rate and
-    // gyro inputs to the payload; 2 until Model Exchange added its flag; 3 since.
-    state_version: 3,
+    // gyro inputs to the payload; 2 until Model Exchange added its flag; 3 until the frozen
+    // amplifier region and play contact; 4 since.
+    state_version: 4,
     model_exchange: true,
     // A step stops at the load's first stick or slip inside it (Drive::step_on_base_to_switch).
     early_return: true,
@@ -101,11 +102,12 @@ impl FmuModel for PlantFmu {
     fn start_continuous_time(&mut self) -> Result<(), String> {
         self.drive.continuous_time_support().map_err(|param| {
             format!(
-                "{} is not 0: it is discrete (counts, play or a delay line) and has no \
+                "{} is not 0: it is discrete (encoder counts or a delay line) and has no \
                  continuous-time form; set it to 0 or run the FMU as co-simulation",
                 param.name()
             )
         })?;
+        self.drive.freeze_relations(self.u_cmd);
         self.continuous = true;
         self.follow_base_under_integrator();
         Ok(())
@@ -147,6 +149,7 @@ impl FmuModel for PlantFmu {
         out.f64(base_accel);
         out.bool(self.prepared);
         out.bool(self.continuous);
+        out.u8(self.drive.relations().map_or(u8::MAX, Relations::code));
         let (elapsed, encoder_angle, samples) = self.drive.measurement_memory();
         out.f64(elapsed);
         out.f64(encoder_angle);
@@ -165,12 +168,19 @@ impl FmuModel for PlantFmu {
         let base_accel = input.f64("base acceleration")?;
         self.prepared = input.bool("prepared flag")?;
         self.continuous = input.bool("Model Exchange flag")?;
+        let relations = match input.u8("frozen relations")? {
+            u8::MAX => None,
+            code => {
+                Some(Relations::from_code(code).ok_or(StateError::Invalid("frozen relations"))?)
+            }
+        };
         if self.prepared {
             self.drive
                 .prepare()
                 .map_err(|_| StateError::Invalid("parameters"))?;
         }
         self.drive.set_state(x, motion, base_accel);
+        self.drive.set_relations(relations);
         let elapsed = input.f64("elapsed time")?;
         let encoder_angle = input.f64("encoder angle")?;
         let count = input.i32("delay history length")?;
@@ -291,7 +301,10 @@ mod tests {
         let e = instance().deserialize(&old).err().expect("refused");
         assert_eq!(
             e,
-            fmu_src::state::StateError::StateVersion { found: 2, reads: 3 }
+            fmu_src::state::StateError::StateVersion {
+                found: 2,
+                reads: INFO.state_version
+            }
         );
         assert!(
             e.to_string().contains("version 2 of this model's state"),
@@ -353,11 +366,12 @@ mod tests {
             assert!(!var.description.is_empty(), "{}", var.name);
             if let fmu_src::Accessor::Real { unit, .. } = var.accessor {
                 let dimensionless = var.description.contains("(1)");
-                // A stick-slip indicator is a torque margin while stuck and a rate while
-                // sliding: its description gives both units.
+                // An indicator is a torque margin while stuck and a rate while sliding, an angle
+                // while free in the play and a rate while pushing: its description gives the
+                // units in parentheses.
                 let by_mode = matches!(var.role, fmu_src::Role::EventIndicator)
-                    && var.description.contains("while stuck")
-                    && var.description.contains("while sliding");
+                    && var.description.contains(" (")
+                    && var.description.ends_with(')');
                 assert!(
                     unit.is_some() || dimensionless || by_mode,
                     "{} has no unit",

@@ -3,7 +3,9 @@
 //! generated from their one declaration, `gimbal_physics::drive_parameters!`.
 
 use fmu_src::{Causality, Variable};
-use gimbal_physics::{PlantParam, CONTINUOUS_STATES, EVENT_INDICATORS, N_CONTINUOUS_STATES};
+use gimbal_physics::{
+    PlantParam, CONTINUOUS_STATES, EVENT_INDICATORS, N_CONTINUOUS_STATES, N_EVENT_INDICATORS,
+};
 
 use crate::PlantFmu;
 
@@ -163,14 +165,15 @@ const DERIVATIVE_NAMES: [&str; N_CONTINUOUS_STATES] = [
     "der(state.gyro.acceleration)",
 ];
 
-/// The stick-slip event indicators.
-const INDICATORS: [V; 2] = [
-    V::real(EVENT_INDICATORS[0].0, Local, EVENT_INDICATORS[0].1, |m| {
-        m.indicator(0)
-    })
-    .event_indicator(),
-    V::real(EVENT_INDICATORS[1].0, Local, EVENT_INDICATORS[1].1, |m| {
-        m.indicator(1)
-    })
-    .event_indicator(),
-];
+/// Rows `indicator.*` for the event indicators of the physics, by index.
+macro_rules! indicator_rows {
+    ($($k:literal)*) => {
+        /// The event indicators: friction, amplifier, play.
+        const INDICATORS: [V; N_EVENT_INDICATORS] = [$(
+            V::real(EVENT_INDICATORS[$k].0, Local, EVENT_INDICATORS[$k].1, |m| m.indicator($k))
+                .event_indicator(),
+        )*];
+    };
+}
+
+indicator_rows!(0 1 2 3 4 5);
