@@ -239,6 +239,11 @@ impl ModelDescription {
 
 pub use fmu_src::structure::attribute;
 
+/// The state flags' attribute names in FMI 2.0 (get and set, serialize).
+const STATE_FLAGS_2: [&str; 2] = ["canGetAndSetFMUstate", "canSerializeFMUstate"];
+/// FMI 3.0's spelling of them.
+const STATE_FLAGS_3: [&str; 2] = ["canGetAndSetFMUState", "canSerializeFMUState"];
+
 /// A model description as far as it is read, with what its checks need at the end.
 struct Reading {
     md: ModelDescription,
@@ -272,6 +277,44 @@ impl Reading {
     }
 
     /// [`Reading::start`] for FMI 2.0.
+    /// `<ModelExchange>` or `<CoSimulation>` (`element`), alike in both versions but for the
+    /// spelling of the state flags (`state_flags`: get-and-set, serialize) and how the
+    /// completed-integrator-step flag is put (`needs_completed_integrator_step`, read by the
+    /// caller).
+    fn interface(
+        &mut self,
+        e: &BytesStart,
+        element: &str,
+        state_flags: [&str; 2],
+        needs_completed_integrator_step: bool,
+    ) -> Result<(), String> {
+        let flag = |key: &str| attribute(e, key).is_some_and(|v| v == "true");
+        let model_identifier = attribute(e, "modelIdentifier")
+            .ok_or_else(|| format!("<{element}> has no modelIdentifier"))?;
+        let flags = [
+            flag(state_flags[0]),
+            flag(state_flags[1]),
+            flag("needsExecutionTool"),
+        ];
+        let md = &mut self.md;
+        if element == "ModelExchange" {
+            md.model_exchange = Some(ModelExchange {
+                model_identifier,
+                needs_completed_integrator_step,
+            });
+            self.model_exchange_flags = flags;
+        } else {
+            md.co_simulation = true;
+            md.model_identifier = model_identifier;
+            [
+                md.can_get_and_set_state,
+                md.can_serialize_state,
+                md.needs_execution_tool,
+            ] = flags;
+        }
+        Ok(())
+    }
+
     fn start2(&mut self, e: &BytesStart, element: &str, at: usize) -> Result<(), String> {
         let attr = |key: &str| attribute(e, key);
         let flag = |key: &str| attr(key).is_some_and(|v| v == "true");
@@ -287,26 +330,12 @@ impl Reading {
                     None => 0,
                 };
             }
-            "ModelExchange" => {
-                md.model_exchange = Some(ModelExchange {
-                    model_identifier: attr("modelIdentifier")
-                        .ok_or("<ModelExchange> has no modelIdentifier")?,
-                    needs_completed_integrator_step: !flag("completedIntegratorStepNotNeeded"),
-                });
-                self.model_exchange_flags = [
-                    flag("canGetAndSetFMUstate"),
-                    flag("canSerializeFMUstate"),
-                    flag("needsExecutionTool"),
-                ];
-            }
-            "CoSimulation" => {
-                md.co_simulation = true;
-                md.model_identifier =
-                    attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
-                md.can_get_and_set_state = flag("canGetAndSetFMUstate");
-                md.can_serialize_state = flag("canSerializeFMUstate");
-                md.needs_execution_tool = flag("needsExecutionTool");
-            }
+            "ModelExchange" | "CoSimulation" => self.interface(
+                e,
+                element,
+                STATE_FLAGS_2,
+                !flag("completedIntegratorStepNotNeeded"),
+            )?,
             "Category" => md.log_categories.extend(attr("name")),
             "ScalarVariable" => self.current = Some(variable(e, at, "continuous")?),
             "Outputs" | "Derivatives" | "InitialUnknowns" => {
@@ -348,26 +377,12 @@ impl Reading {
                 self.guid = attr("instantiationToken");
                 md.model_name = attr("modelName").unwrap_or_default();
             }
-            "ModelExchange" => {
-                md.model_exchange = Some(ModelExchange {
-                    model_identifier: attr("modelIdentifier")
-                        .ok_or("<ModelExchange> has no modelIdentifier")?,
-                    needs_completed_integrator_step: flag("needsCompletedIntegratorStep"),
-                });
-                self.model_exchange_flags = [
-                    flag("canGetAndSetFMUState"),
-                    flag("canSerializeFMUState"),
-                    flag("needsExecutionTool"),
-                ];
-            }
-            "CoSimulation" => {
-                md.co_simulation = true;
-                md.model_identifier =
-                    attr("modelIdentifier").ok_or("<CoSimulation> has no modelIdentifier")?;
-                md.can_get_and_set_state = flag("canGetAndSetFMUState");
-                md.can_serialize_state = flag("canSerializeFMUState");
-                md.needs_execution_tool = flag("needsExecutionTool");
-            }
+            "ModelExchange" | "CoSimulation" => self.interface(
+                e,
+                element,
+                STATE_FLAGS_3,
+                flag("needsCompletedIntegratorStep"),
+            )?,
             "Category" => md.log_categories.extend(attr("name")),
             "ModelVariables" => self.in_variables = true,
             "Output" | "ContinuousStateDerivative" | "InitialUnknown" | "EventIndicator" => {
