@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{f8e8fb3c-6d3a-5e9e-8e4c-20f05443be66}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="6">
+<fmiModelDescription fmiVersion="2.0" modelName="GimbalAzimuthPlant" guid="{2bcaa96c-2d52-5c85-8466-6e6b50f6f469}" description="Azimuth drive of a two-axis gimbal: servo amplifier with bus saturation, brushless torque motor with back-EMF, optional drive/structure compliance, stick-slip friction, load inertia on a base that may rotate, encoder rate filter and a rate gyro on the load (physics-based model of Chapter 2 of &apos;Modeling of a Gimbal Azimuth Drive and Simulation of Control Techniques&apos;, UNM 2010)." author="gimbal-fmi project" version="0.1.0" generationTool="fmu-src 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="6">
   <ModelExchange modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="GimbalAzimuthPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -321,43 +321,43 @@
     <ScalarVariable name="state.gyro.acceleration" valueReference="78" description="Rate gyro&apos;s second state, its output&apos;s rate (rad/s2)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.current)" valueReference="79" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.current)" valueReference="79" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="A/s" derivative="67"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.omega)" valueReference="80" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.omega)" valueReference="80" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="68"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.theta)" valueReference="81" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.theta)" valueReference="81" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s" derivative="69"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.compliance[1])" valueReference="82" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.compliance[1])" valueReference="82" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N.m.s" derivative="70"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.compliance[2])" valueReference="83" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.compliance[2])" valueReference="83" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N.m" derivative="71"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.encoder_filter.angle)" valueReference="84" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.encoder_filter.angle)" valueReference="84" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s" derivative="72"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.encoder_filter.rate)" valueReference="85" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.encoder_filter.rate)" valueReference="85" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="73"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.extension.mode[1])" valueReference="86" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.extension.mode[1])" valueReference="86" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad" derivative="74"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.extension.mode[2])" valueReference="87" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.extension.mode[2])" valueReference="87" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s" derivative="75"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.extension.lag)" valueReference="88" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.extension.lag)" valueReference="88" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="76"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.extension.highpass)" valueReference="89" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.extension.highpass)" valueReference="89" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="77"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.gyro.rate)" valueReference="90" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.gyro.rate)" valueReference="90" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="78"/>
     </ScalarVariable>
-    <ScalarVariable name="der(state.gyro.acceleration)" valueReference="91" description="Time derivative of the state of the same name, in the present friction mode" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(state.gyro.acceleration)" valueReference="91" description="Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s3" derivative="79"/>
     </ScalarVariable>
     <ScalarVariable name="indicator.friction[1]" valueReference="92" description="Stick-slip event indicator 1: while stuck, the margin of the applied torque to breakaway forward; while sliding, the rate in the sliding direction plus a 1e-9 rad/s hysteresis, zero at re-stick (N.m while stuck, rad/s while sliding)" causality="local" variability="continuous" initial="calculated">

@@ -139,7 +139,7 @@ macro_rules! state_rows {
         /// Their time derivatives, in the same order.
         const DERIVATIVES: [V; N_CONTINUOUS_STATES] = [$({
             let s = &CONTINUOUS_STATES[$k];
-            V::real(DERIVATIVE_NAMES[$k], Local, "Time derivative of the state of the same name, in the present friction mode", |m| m.derivative($k))
+            V::real(DERIVATIVE_NAMES[$k], Local, "Time derivative of the state of the same name, in the present modes (friction, amplifier region, play contact)", |m| m.derivative($k))
                 .unit(s.derivative_unit, None)
                 .derivative_of(s.name)
         },)*];

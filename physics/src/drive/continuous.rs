@@ -201,7 +201,8 @@ impl Drive {
     }
 
     /// The time derivative of continuous state `k` with `u_cmd` (V) and `tau_ext` (N·m)
-    /// applied, in the present friction mode; NaN before the drive is prepared.
+    /// applied, in the present modes (friction, amplifier region, play contact); NaN before
+    /// the drive is prepared.
     pub fn continuous_derivative(&self, k: usize, u_cmd: f64, tau_ext: f64) -> f64 {
         self.derivatives(u_cmd, tau_ext)
             .map_or(f64::NAN, |dx| dx[full_index(k)])
@@ -252,7 +253,7 @@ impl Drive {
     }
 
     /// The state's time derivative with `u_cmd` (V) and `tau_ext` (N·m) applied, in the
-    /// present friction mode (the base accelerating as over the last step).
+    /// present modes (the base accelerating as over the last step).
     pub fn derivatives(&self, u_cmd: f64, tau_ext: f64) -> Result<[f64; N_STATES], StepError> {
         let (u, dynamics) = self.held(u_cmd, tau_ext)?;
         Ok((dynamics.a * self.x + dynamics.b * u).into())
