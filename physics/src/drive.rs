@@ -524,6 +524,7 @@ impl Drive {
     /// The amplifier's output for the command `u_cmd` (V): the winding voltage after the
     /// current-loop bias and bus saturation (V), or for a current amplifier the winding current
     /// after its bias and limit (A).
+    ///
     /// Under an external integrator, the region the last event froze instead of the limit
     /// itself.
     pub fn amplifier_output(&self, u_cmd: f64) -> f64 {
