@@ -81,9 +81,11 @@ def test_every_variable_is_documented_with_units_and_legal_attributes(plant_md):
     for v in md.modelVariables:
         assert v.description, v.name
         assert v.initial in LEGAL[(v.causality, v.variability)], v.name
-        # A stick-slip indicator is a torque margin while stuck and a rate while sliding: its
-        # description names both units.
-        by_mode = v.name.startswith("indicator.") and "while stuck" in v.description
+        # An indicator is a torque margin while stuck and a rate while sliding, an angle while
+        # free in the play and a rate while pushing, volts or amperes by the amplifier: its
+        # description ends with the units in parentheses.
+        by_mode = (v.name.startswith("indicator.") and " (" in v.description
+                   and v.description.endswith(")"))
         if v.type == "Real" and "(1)" not in v.description and not by_mode:
             assert v.unit in units, f"{v.name} has no SI unit"
             unit = units[v.unit]
